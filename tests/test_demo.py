@@ -130,3 +130,56 @@ def test_helpers():
     )
     assert snapshot_label("07-001.000s-standby.png", final=True) == (1.0, "final standby")
     assert snapshot_label("odd.png") == (None, "odd.png")
+
+
+def test_missed_frames_section(demo):
+    out, _, _ = demo
+    results = json.loads((out / "results.json").read_text())
+    missed = results["missed"]
+    assert missed["engine"] == "fuzzy" and 0 <= missed["missed"] <= missed["counted"]
+    assert sum(missed["by_gesture"].values()) == missed["missed"]
+    assert len(missed["shown"]) == min(missed["spans"], 12)
+    for span in missed["shown"]:
+        assert span["advice"]["target"] == span["expected"] and not span["advice"]["achieved"]
+    html = (out / "index.html").read_text()
+    assert 'id="missed"' in html and 'data-key="missed.counted"' in html
+
+
+def test_demo_with_a_user_library_a_misfitted_glove_and_the_authenticated_link(tmp_path):
+    """The calibrate → demo path a user takes, over the authenticated link."""
+    scenario = tmp_path / "short.toml"
+    scenario.write_text(SCENARIO)
+    user = tmp_path / "me.toml"
+    calibrate = [
+        sys.executable,
+        "-m",
+        "handyman",
+        "calibrate",
+        "--glove",
+        "sim://calibration?subject=4&fit=2",
+        "--out",
+        str(user),
+        "--yes",
+    ]
+    proc = subprocess.run(calibrate, capture_output=True, text=True, timeout=HANG_GUARD)
+    assert proc.returncode == 0, proc.stderr
+    out = tmp_path / "report"
+    proc = subprocess.run(
+        [sys.executable, "-m", "handyman", "demo", "--out", str(out), "--scenario", str(scenario),
+         "--speed", SPEED, "--robot", "none", "--seed", "3", "--subject", "4", "--fit", "2",
+         "--library", str(user), "--auth"],
+        capture_output=True, text=True, timeout=HANG_GUARD,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    results = json.loads((out / "results.json").read_text())
+    assert results["config"]["library"] == str(user) and results["config"]["auth"] is True
+    assert "fit=2" in results["config"]["url"]
+    c = results["consistency"]
+    assert c["state_in_step"] and c["task_matches"] and c["offline_matches_live"]
+    auth = results["link"]["auth"]
+    assert auth["accepted"] == results["link"]["sent"] == results["link"]["received"]
+    assert auth["forged"] == auth["replayed"] == auth["stale"] == auth["malformed"] == 0
+    assert results["link"]["bandwidth"]["payload_bytes"] == 17
+    page = (out / "index.html").read_text()
+    assert "authenticated mode" in page and str(user) in page
+    assert not list(out.glob("*.key")) and "link.key" not in page  # the key left no trace

@@ -94,7 +94,17 @@ def test_sim_source_is_deterministic_and_takes_a_scenario_file(tmp_path):
 
 
 def test_builtin_scenarios_are_the_documented_ones():
-    assert set(builtin_scenarios()) == {"session", "XR", "XT", "YR", "YT", "ZR", "ZT", "PG"}
+    assert set(builtin_scenarios()) == {
+        "session",
+        "calibration",
+        "XR",
+        "XT",
+        "YR",
+        "YT",
+        "ZR",
+        "ZT",
+        "PG",
+    }
 
 
 @pytest.mark.parametrize(

@@ -16,13 +16,15 @@ import pytest
 from handyman.errors import LinkError
 from handyman.glove.frame import GloveFrame
 from handyman.link.codec import ValueWord
+from handyman.link.faults import FaultModel
+from handyman.link.relay import UdpRelay
 from handyman.link.runner import JsonLog, MasterLoop, run_master, run_slave
 from handyman.link.session import LinkConfig, MasterSession
 from handyman.link.transport import Loopback
 from handyman.link.udp import UdpReceiver, UdpSender, format_address, parse_address
 from handyman.slave import SlaveConfig, SlaveMachine, SlaveState, TaskTarget
 from handyman.taskspace import Dof, Mode
-from link_script import INDEX, LossyRelay, full_session, three_finger_manipulation
+from link_script import INDEX, full_session, three_finger_manipulation
 
 LOOPBACK = ("127.0.0.1", 0)
 BOUND = LinkConfig().resync_frames
@@ -91,39 +93,30 @@ class SlaveThread:
 
 
 class Relay:
-    """A UDP relay on 127.0.0.1 that loses, duplicates and reorders (seeded)."""
+    """The core's fault-injecting UDP relay on 127.0.0.1, run in a thread."""
 
-    def __init__(self, destination, lossy: LossyRelay):
-        self.lossy = lossy
-        self.inbox = UdpReceiver(LOOPBACK)
-        self.out = UdpSender(destination)
-        self.seen = 0
-        self.passed = 0
+    def __init__(self, destination, model: FaultModel):
+        self.relay = UdpRelay(LOOPBACK, destination, model)
         self.stop = threading.Event()
-        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread = threading.Thread(target=self.relay.run, args=(self.stop,), daemon=True)
         self.thread.start()
 
     @property
     def address(self):
-        return self.inbox.address
+        return self.relay.address
 
-    def _run(self):
-        while not self.stop.is_set():
-            got = self.inbox.receive(0.01)
-            if got:
-                self.seen += 1
-                for data in self.lossy.feed(got[0]):
-                    self.out.send(data)
-                    self.passed += 1
+    @property
+    def passed(self):
+        return self.relay.forwarded
 
     def close(self, expect_seen: int):
         deadline = time.monotonic() + WAIT
-        while self.seen < expect_seen and time.monotonic() < deadline:
+        while self.relay.stats.seen < expect_seen and time.monotonic() < deadline:
             time.sleep(0.005)
         self.stop.set()
         self.thread.join(WAIT)
-        self.inbox.close()
-        self.out.close()
+        assert not self.thread.is_alive()
+        self.relay.close()
 
 
 # -- addresses and sockets ---------------------------------------------------------------
@@ -235,8 +228,9 @@ def test_scripted_session_over_udp_ends_where_the_master_is(tmp_path):
 def test_lossy_relay_over_udp(seed):
     slave = SlaveThread()
     script = three_finger_manipulation().frames
-    lossy = LossyRelay(seed, lossless_after=len(script))  # the tail runs clean
-    relay = Relay(slave.address, lossy)
+    # 20 % loss, 10 % duplicates, 10 % reordering; the tail runs clean.
+    model = FaultModel(loss=0.2, duplicate=0.1, reorder=0.1, stop=len(script), seed=seed)
+    relay = Relay(slave.address, model)
     sent_values = {d: {0.0} for d in Dof}
     master_moved = set()
     with UdpSender(relay.address) as tx:
@@ -254,8 +248,8 @@ def test_lossy_relay_over_udp(seed):
         summary = run_master(gloves, loop, speed=1.0, rate=1 / FRAME_DT, tail=BOUND)
     relay.close(loop.sent)
     slave.finish(relay.passed)
-    assert sum(1 for what, _ in lossy.log if what == "lost") > 0.1 * len(script)
-    assert lossy.seen == loop.sent
+    assert relay.relay.stats.lost > 0.1 * len(script)
+    assert relay.relay.stats.seen == loop.sent
     t = slave.summary.target
     assert (t.state, t.mode, t.manipulation, t.task, t.holding) == (
         SlaveState.MANIPULATION,

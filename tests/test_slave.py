@@ -118,10 +118,12 @@ def test_full_session_whole_state_after_every_word():
         (vw(Dof.XR, 3), target(T.GRASP, three)),  # values need manipulation
         (sw(M.MANIPULATION3, Dof.XR), target(T.GRASP, three)),
         (sw(M.MANIPULATION3, Dof.XR), target(T.MANIPULATION, three, Dof.XR)),
-        (vw(Dof.XR, 1), target(T.MANIPULATION, three, Dof.XR, TaskPosition(XR=2.0))),
+        (vw(Dof.XR, 1), target(T.MANIPULATION, three, Dof.XR)),  # first of a run: waits
+        (vw(Dof.XR, 2), target(T.MANIPULATION, three, Dof.XR, TaskPosition(XR=2.0))),  # median
         (vw(Dof.XR, 2), target(T.MANIPULATION, three, Dof.XR, TaskPosition(XR=4.0))),
         (sw(M.MANIPULATION3, Dof.XT), target(T.MANIPULATION, three, Dof.XR, TaskPosition(XR=4.0))),
         (sw(M.MANIPULATION3, Dof.XT), target(T.MANIPULATION, three, Dof.XT, TaskPosition(XR=4.0))),
+        (vw(Dof.XT, -3), target(T.MANIPULATION, three, Dof.XT, TaskPosition(XR=4.0))),
         (vw(Dof.XT, -3), target(T.MANIPULATION, three, Dof.XT, TaskPosition(XR=4.0, XT=-3.0))),
         (vw(Dof.XR, 2), target(T.MANIPULATION, three, Dof.XT, TaskPosition(XR=4.0, XT=-3.0))),
         (sw(M.FORMATION3), target(T.MANIPULATION, three, Dof.XT, TaskPosition(XR=4.0, XT=-3.0))),
@@ -159,7 +161,7 @@ def test_manipulation_word_with_nothing_held_grasps_first():
 
 def test_other_mode_lets_go_before_grasping_again():
     f = Feed()
-    for data in (sw(M.GRASP2),) * 2 + (sw(M.MANIPULATION2, Dof.YT),) * 2 + (vw(Dof.YT, 4),):
+    for data in (sw(M.GRASP2),) * 2 + (sw(M.MANIPULATION2, Dof.YT),) * 2 + (vw(Dof.YT, 4),) * 2:
         f(data)
     assert f.slave.target == target(T.MANIPULATION, Mode.TWO, Dof.YT, TaskPosition(YT=4.0))
     f(sw(M.MANIPULATION3, Dof.XR))
@@ -190,14 +192,33 @@ def manipulating(f: Feed, state=M.MANIPULATION3, dof=Dof.XR):
         f(data)
 
 
-def test_held_dof_values_need_confirmation_active_ones_do_not():
+def test_held_dof_values_need_an_adjacent_pair():
     f = Feed()
     manipulating(f, dof=Dof.XT)
+    f(vw(Dof.XT, 5))
     assert f(vw(Dof.XT, 5)).task == TaskPosition(XT=5.0)
     assert f(vw(Dof.YR, 3)).task == TaskPosition(XT=5.0)  # a held DoF: pending
     assert f(vw(Dof.YR, 4)).task == TaskPosition(XT=5.0)  # differs: still pending
     assert f(vw(Dof.YR, 4)).task == TaskPosition(XT=5.0, YR=8.0)  # confirmed
-    assert f.slave.stats == SlaveStats(received=8)
+    # Equal values with anything between them are not a pair (two corrupted bytes
+    # rarely land next to each other).
+    for between in (vw(Dof.XT, 5), sw(M.MANIPULATION3, Dof.XT), b"\x00"):
+        f(between)
+        f(vw(Dof.YT, 2))
+        f(between)
+        assert f(vw(Dof.YT, 2)).task == TaskPosition(XT=5.0, YR=8.0), between
+    assert f.slave.stats == SlaveStats(received=21, invalid=2, gaps=2)  # around each 0x00
+
+
+def test_active_dof_follows_the_median_of_adjacent_values():
+    f = Feed()
+    manipulating(f, dof=Dof.ZT)
+    got = [f(vw(Dof.ZT, q)).task.ZT for q in (1, 2, 3, 4, 4, 9, 4, 4, 3, 0, 3, 2)]
+    # One frame behind while moving; a lone outlier (9, 0) never moves it.
+    assert got == [0.0, 1.0, 2.0, 3.0, 4.0, 4.0, 4.0, 4.0, 4.0, 3.0, 3.0, 3.0]
+    f(sw(M.MANIPULATION3, Dof.ZT))  # a state word ends the run: the next value waits
+    assert f(vw(Dof.ZT, 5)).task.ZT == 3.0
+    assert f(vw(Dof.ZT, 5)).task.ZT == 5.0
 
 
 def test_values_for_dofs_the_mode_lacks_are_ignored():
@@ -207,6 +228,7 @@ def test_values_for_dofs_the_mode_lacks_are_ignored():
         assert f(vw(Dof.ZR, 5)).task == TaskPosition.ZERO
     manipulating(g := Feed(), M.MANIPULATION_PISTOL, Dof.PG)
     assert g(vw(Dof.XR, 1)).task == TaskPosition.ZERO
+    g(vw(Dof.PG, 7))
     assert g(vw(Dof.PG, 7)).task == TaskPosition(PG=7.0)
     assert (f.slave.stats.ignored, g.slave.stats.ignored) == (3, 1)
 
@@ -218,8 +240,9 @@ def test_watchdog_holds_and_resumes_on_a_confirmed_word():
     f = Feed(watchdog=0.1)
     manipulating(f, dof=Dof.YT)
     f(vw(Dof.YT, 6))
+    f(vw(Dof.YT, 6))
     moving = target(T.MANIPULATION, Mode.THREE, Dof.YT, TaskPosition(YT=6.0))
-    assert f.slave.tick(f.t + 0.1) == moving  # not yet: strictly more than 0.1 s
+    assert f.slave.tick(f.t + 0.0999) == moving  # not yet: strictly more than 0.1 s
     lost = target(
         T.MANIPULATION, Mode.THREE, Dof.YT, TaskPosition(YT=6.0), holding=True, link_lost=True
     )
@@ -231,8 +254,9 @@ def test_watchdog_holds_and_resumes_on_a_confirmed_word():
     )
     f(sw(M.MANIPULATION3, Dof.YT))
     assert f(sw(M.MANIPULATION3, Dof.YT)) == moving
+    f(vw(Dof.YT, 9))
     assert f(vw(Dof.YT, 9)).task == TaskPosition(YT=9.0)
-    assert f.slave.stats == SlaveStats(received=9, ignored=1, gaps=1, link_losses=1)
+    assert f.slave.stats == SlaveStats(received=11, ignored=1, gaps=1, link_losses=1)
 
 
 def test_a_late_datagram_first_registers_the_loss():

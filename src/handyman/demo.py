@@ -27,12 +27,14 @@ taken when its "listening" line arrives, a few milliseconds after it).
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import json
 import queue
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -45,12 +47,14 @@ import numpy as np
 from .errors import HandymanError
 from .experiments import Trace, trace_master
 from .gestures import MASTER_STATES
+from .link.auth import DATAGRAM_SIZE
 from .link.runner import MasterLoop, Recognize
 from .link.session import MasterSession
 from .recognizer import ENGINES, make_recognizer
 from .taskspace import Dof
 
 if TYPE_CHECKING:
+    from .gestures import GestureLibrary
     from .glove.frame import GloveFrame
     from .glove.recording import Recording
     from .link.session import MasterFrame
@@ -58,9 +62,11 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DEFAULT_SPEED",
+    "MISSED_SHOWN",
     "DemoConfig",
     "DemoRun",
     "default_robot",
+    "missed_frames",
     "read_log",
     "run_demo",
 ]
@@ -95,6 +101,11 @@ class DemoConfig:
         speed: replay speed of the glove source (1 = real time).
         robot: the slave's ``--robot`` (``sim`` or ``none``).
         idle_exit: the slave's ``--idle-exit``: a safety net should this process die.
+        fit: the simulated glove's misfit factor (``sim://...&fit=``; 1 = as built in).
+        library: a user gesture library for the master's recogniser (``handyman
+            calibrate``), None for the shipped one. The virtual operator performs the
+            shipped gestures either way.
+        auth: run the link in authenticated mode (a fresh key for this run only).
     """
 
     out: Path = Path("handyman-demo")
@@ -106,11 +117,17 @@ class DemoConfig:
     speed: float = DEFAULT_SPEED
     robot: str = "sim"
     idle_exit: float = 30.0
+    fit: float = 1.0
+    library: str | None = None
+    auth: bool = False
 
     @property
     def url(self) -> str:
         """The glove source."""
-        return f"sim://{self.scenario}?seed={self.seed}&subject={self.subject}&mode={self.mode}"
+        fit = f"&fit={self.fit:g}" if self.fit != 1.0 else ""
+        return (
+            f"sim://{self.scenario}?seed={self.seed}&subject={self.subject}&mode={self.mode}{fit}"
+        )
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready form."""
@@ -124,6 +141,9 @@ class DemoConfig:
             "speed": self.speed,
             "robot": self.robot,
             "url": self.url,
+            "fit": self.fit,
+            "library": self.library,
+            "auth": self.auth,
         }
 
 
@@ -142,6 +162,7 @@ class DemoRun:
         snapshots: the slave's snapshot PNGs (paths in the report folder), in order.
         timings: wall-clock seconds of the phases.
         slave_stderr: what the slave printed.
+        library: the master's gesture library.
     """
 
     config: DemoConfig
@@ -155,6 +176,7 @@ class DemoRun:
     snapshots: list[Path] = field(default_factory=list)
     timings: dict[str, float] = field(default_factory=dict)
     slave_stderr: list[str] = field(default_factory=list)
+    library: GestureLibrary | None = None
 
 
 def read_log(path: Path) -> list[dict[str, Any]]:
@@ -335,6 +357,7 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
     from .gestures import load_library
     from .glove import open_glove
     from .glove.recording import Recording
+    from .link.auth import SealedSender, Sealer, generate_key, write_key
     from .link.runner import JsonLog, recognize_with, run_master, sensor_index_from_library
     from .link.session import LinkConfig
     from .link.udp import UdpSender, parse_address
@@ -363,11 +386,19 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
     if config.robot == "sim":
         snapdir.mkdir(exist_ok=True)
         slave_args += ["--snapshots", str(snapdir)]
+    lib = load_library(config.library)  # a broken user library fails before anything starts
+    keys = contextlib.ExitStack()
+    key: bytes | None = None
+    if config.auth:
+        # A key for this run only, in a private temporary folder, gone when the run ends.
+        folder = Path(keys.enter_context(tempfile.TemporaryDirectory(prefix="handyman-")))
+        key = generate_key()
+        write_key(str(folder / "link.key"), key)
+        slave_args += ["--auth", str(folder / "link.key")]
     progress(f"starting the slave: handyman slave {' '.join(slave_args)}")
     slave = _Slave(slave_args, progress)
     try:
         # The recogniser's engines are built while the slave starts up.
-        lib = load_library()
         recognizer = make_recognizer(config.engine, lib)
         address, slave_start = slave.wait_listening(_SLAVE_START_TIMEOUT)
         timings["slave_start_s"] = slave_start - t_start
@@ -378,7 +409,8 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
             recognize = recognize_with(recognizer, FeatureExtractor(src.rate, sensors=src.sensors))
             log = JsonLog(str(master_log))
             try:
-                with UdpSender(parse_address(address, what="slave")) as sender:
+                with UdpSender(parse_address(address, what="slave")) as udp:
+                    sender: Sender = udp if key is None else SealedSender(udp, Sealer(key))
                     capture = _CapturingLoop(recognize, session, sender)
 
                     def status() -> str:
@@ -415,6 +447,8 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
     except BaseException:  # also Ctrl-C: never leave the slave behind
         slave.terminate()
         raise
+    finally:
+        keys.close()
     timings["live_s"] = time.monotonic() - t_start
 
     recording = Recording.from_frames(kept, rate=src.rate)
@@ -433,6 +467,7 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
         snapshots=sorted(snapdir.glob("*.png")) if snapdir.is_dir() else [],
         timings=timings,
         slave_stderr=slave.lines,
+        library=lib,
     )
 
 
@@ -520,7 +555,7 @@ def demo_results(run: DemoRun) -> dict[str, Any]:
     from .experiments import SIX_DOF, manipulation_metrics, session_counted
     from .gestures import load_library
 
-    library = load_library()
+    library = run.library if run.library is not None else load_library()
     tr, rec = run.trace, run.recording
     seconds = len(rec) / rec.rate
     master_final = run.master_events[-1]
@@ -597,7 +632,10 @@ def demo_results(run: DemoRun) -> dict[str, Any]:
             "gaps": int(stats[-1]["gaps"]) if stats else 0,
             "link_losses": int(stats[-1]["link_losses"]) if stats else 0,
             "ignored": int(stats[-1]["ignored"]) if stats else 0,
-            "bandwidth": ev.bandwidth(len(rec), seconds).as_dict(),
+            "bandwidth": ev.bandwidth(
+                len(rec), seconds, payload_bytes=DATAGRAM_SIZE if run.config.auth else 1
+            ).as_dict(),
+            "auth": slave_final["stats"].get("auth"),
             "lag": _lags(run),
         },
         "latency": ev.latency(tr.latency if tr.latency is not None else []).as_dict(),
@@ -606,6 +644,82 @@ def demo_results(run: DemoRun) -> dict[str, Any]:
         "recognition": recognition,
         "changes": changes,
         "snapshots": _snapshots(run),
+        "missed": missed_frames(run.offline["fuzzy"], library),
+    }
+
+
+#: Missed spans the demo report explains (the longest; results.json counts them all).
+MISSED_SHOWN = 12
+#: Missed frames of one expected gesture closer than this (s) belong to one span.
+MISSED_GAP_S = 0.2
+
+
+def missed_frames(
+    trace: Trace, library: GestureLibrary, *, shown: int = MISSED_SHOWN
+) -> dict[str, Any]:
+    """Frames where a gesture was expected but not recognised, explained by the coach.
+
+    A frame is expected to be its label's gesture when it counts for recognition
+    (:func:`handyman.experiments.session_counted`). Missed frames with one label and
+    less than :data:`MISSED_GAP_S` apart form a span; the ``shown`` spans with the most
+    missed frames (in time order) each get the coach's advice
+    (:meth:`handyman.coach.Coach.advise`) for their middle missed frame, in the master
+    state the recogniser saw (the state before the frame).
+
+    Returns:
+        ``counted`` and ``missed`` frames, ``spans`` (how many), ``by_gesture`` (missed
+        frames per expected gesture) and ``shown``: one entry per explained span.
+    """
+    from .coach import Coach
+    from .experiments import session_counted
+
+    counted = session_counted(trace, library)  # (n,)
+    got = np.array([g or "" for g in trace.gestures])
+    missed = counted & (got != trace.labels)  # (n,)
+    gap = max(1, round(MISSED_GAP_S * trace.rate))
+    spans: list[list[int]] = []  # the missed frames of each span
+    for i in np.flatnonzero(missed).tolist():
+        last = spans[-1][-1] if spans else -gap - 1
+        if i - last <= gap and trace.labels[i] == trace.labels[last]:
+            spans[-1].append(i)
+        else:
+            spans.append([i])
+    longest = sorted(sorted(spans, key=lambda s: -len(s))[:shown])
+    before = ("standby", *trace.states[:-1])  # the state each frame was recognised in
+    coach = Coach(library)
+    entries = []
+    for frames in longest:
+        a, b = frames[0], frames[-1] + 1
+        k = frames[(len(frames) - 1) // 2]
+        expected = str(trace.labels[k])
+        advice = coach.advise(expected, trace.features[k], before[k])
+        seen = [trace.gestures[i] or "none" for i in frames]
+        recognised = max(dict.fromkeys(seen), key=seen.count)
+        entries.append(
+            {
+                "expected": expected,
+                "start_t": float(trace.t[a]),
+                "end_t": float(trace.t[b - 1]),
+                "frames": len(frames),
+                "recognised": recognised,
+                "frame_t": float(trace.t[k]),
+                "state": before[k],
+                "strength": advice.strength,
+                "posture": advice.posture,
+                "worst": advice.worst or "none",
+                "firing": ", ".join(f"{n} {v:.2f}" for n, v in advice.firing.items()) or "none",
+                "hint": "; ".join(advice.hints()) or "every input is inside its range",
+                "advice": advice.as_dict(),
+            }
+        )
+    labels = trace.labels[missed]
+    return {
+        "engine": "fuzzy",
+        "counted": int(counted.sum()),
+        "missed": int(missed.sum()),
+        "spans": len(spans),
+        "by_gesture": {g: int(np.sum(labels == g)) for g in library.names if np.any(labels == g)},
+        "shown": entries,
     }
 
 

@@ -84,6 +84,28 @@ class DataFileError(HandymanError, ValueError):
             )
         return f"{where}: {self.problem}"
 
+    @classmethod
+    def read_text(
+        cls, path: str | PathLike[str], *, source: str | None = None, hint: str = ""
+    ) -> str:
+        """The UTF-8 text of the file at ``path`` (a leading BOM is dropped).
+
+        Raises:
+            cls: the file is not UTF-8 text; the message names ``source`` (default: the
+                path), the line of the first bad byte and the byte, then ``hint``.
+            OSError: the file cannot be read.
+        """
+        with open(path, "rb") as f:
+            data = f.read()
+        try:
+            return data.decode("utf-8-sig")
+        except UnicodeDecodeError as exc:
+            raise cls(
+                f"not UTF-8 text (byte 0x{data[exc.start]:02x}){hint}",
+                source=source if source is not None else str(path),
+                line=data[: exc.start].count(b"\n") + 1,
+            ) from None
+
 
 class FisFormatError(DataFileError):
     """A ``.fis`` file (or FIS built in code) is malformed or inconsistent."""

@@ -43,6 +43,7 @@ if TYPE_CHECKING:
 
     from .gestures import GestureLibrary
     from .glove.recording import Recording
+    from .glove.scenarios import Scenario
     from .link.transport import Sender
     from .recognizer import Recognizer
 
@@ -282,6 +283,9 @@ class EvalConfig:
         engines: recognisers compared.
         ninapro: NinaPro ``.mat`` files to replay.
         sessions: also run the mixed ``session`` scenario for the confusion matrix.
+        fit: the simulated gloves' misfit factor (``sim://...&fit=``; 1 = as built in).
+        library: where the recognisers' library came from (recorded; the library itself
+            is :func:`run_experiments`'s ``library``), None for the shipped one.
     """
 
     subjects: tuple[int, ...] = (0, 1, 2, 3)
@@ -291,6 +295,8 @@ class EvalConfig:
     engines: tuple[str, ...] = ENGINES
     ninapro: tuple[str, ...] = ()
     sessions: bool = True
+    fit: float = 1.0
+    library: str | None = None
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready form."""
@@ -302,6 +308,8 @@ class EvalConfig:
             "engines": list(self.engines),
             "ninapro": list(self.ninapro),
             "sessions": self.sessions,
+            "fit": self.fit,
+            "library": self.library,
         }
 
 
@@ -435,21 +443,32 @@ def run_experiments(
     progress: Progress | None = None,
     library: GestureLibrary | None = None,
     example_subject: int | None = None,
+    operator_library: GestureLibrary | None = None,
 ) -> ExperimentResults:
     """Run the whole grid; see the module docstring.
 
     Args:
         config: what to run.
         progress: called after each recording with (done, total, what).
-        library: the gesture library (default: the shipped one).
+        library: the recognisers' gesture library (default: the shipped one), e.g. a
+            user library from ``handyman calibrate``.
+        operator_library: the library whose postures the virtual operator performs
+            (default: ``library``). Give the shipped library here when ``library`` is a
+            calibrated one: a person does not change how they hold a gesture because the
+            recogniser was fitted to them.
         example_subject: the subject whose first trial (three-finger mode when run)
             becomes the figures' example traces (default: the first subject).
     """
     from .gestures import load_library
-    from .glove.operator import simulate
+    from .glove.operator import simulate as simulate_
     from .glove.scenarios import resolve_scenario
 
     lib = library if library is not None else load_library()
+    performed = operator_library if operator_library is not None else lib
+
+    def simulate(scenario: Scenario, **kw: Any) -> Recording:
+        return simulate_(scenario, library=performed, fit=config.fit, **kw)
+
     recognizers = {e: make_recognizer(e, lib) for e in config.engines}
     cells = _cells(config)
     example_mode = "3" if 3 in config.modes else str(config.modes[0]) if config.modes else None
@@ -466,7 +485,7 @@ def run_experiments(
         for subject in config.subjects:
             for trial in range(config.trials):
                 seed = config.seed + trial
-                rec = simulate(scenario, subject=subject, seed=seed, mode=sim_mode, library=lib)
+                rec = simulate(scenario, subject=subject, seed=seed, mode=sim_mode)
                 for engine, recognizer in recognizers.items():
                     trace = trace_master(rec, recognizer, lib)
                     trials.append(
@@ -514,9 +533,7 @@ def run_experiments(
         report(done, total, f"NinaPro {path}")
     out.results["ninapro"] = ninapro
 
-    session = simulate(
-        resolve_scenario("session"), subject=ex_subject, seed=config.seed, mode=3, library=lib
-    )
+    session = simulate(resolve_scenario("session"), subject=ex_subject, seed=config.seed, mode=3)
     out.results["latency"] = {e: _latency(lib, session, e) for e in config.engines}
     out.results["link"] = _link(session, lib, recognizers)
     out.results["elapsed_s"] = time.perf_counter() - started
@@ -542,9 +559,7 @@ def _sessions(
     for mode in config.modes:
         for subject in config.subjects:
             for trial in range(config.trials):
-                rec = simulate(
-                    scenario, subject=subject, seed=config.seed + trial, mode=mode, library=lib
-                )
+                rec = simulate(scenario, subject=subject, seed=config.seed + trial, mode=mode)
                 frames += len(rec)
                 for engine, recognizer in recognizers.items():
                     trace = trace_master(rec, recognizer, lib)

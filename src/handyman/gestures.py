@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import functools
 import itertools
+import math
 import os
 import re
 import tomllib
@@ -57,6 +58,7 @@ __all__ = [
     "Witness",
     "check_uniqueness",
     "default_library_path",
+    "field_line",
     "load_library",
     "loads_library",
     "overlap_point",
@@ -324,13 +326,7 @@ def load_library(path: str | PathLike[str] | None = None) -> GestureLibrary:
 
 @functools.lru_cache(maxsize=16)
 def _load_cached(real: str, shown: str, mtime_ns: int, size: int) -> GestureLibrary:
-    with open(real, "rb") as f:
-        data = f.read()
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise LibraryError(f"not UTF-8 text ({exc.reason})", source=shown) from None
-    return loads_library(text, source=shown)
+    return loads_library(LibraryError.read_text(real, source=shown), source=shown)
 
 
 def loads_library(text: str, source: str = "<string>") -> GestureLibrary:
@@ -354,7 +350,7 @@ class _Builder:
 
     def __init__(self, text: str, source: str) -> None:
         self.source = source
-        self.lines = text.splitlines()
+        self.lines = text.split("\n")  # TOML's newline; str.splitlines breaks at more
         self.headers: dict[str, int] = {}
         for i, line in enumerate(self.lines, 1):
             m = re.match(r"\s*\[\s*([^\[\]]+?)\s*\]\s*(#.*)?$", line)
@@ -420,9 +416,13 @@ class _Builder:
     def number(self, obj: Any, path: str) -> float:
         if isinstance(obj, bool) or not isinstance(obj, int | float):
             raise self.error(path, f"expected a number, got {_kind(obj)}")
-        if not np.isfinite(obj):
+        try:
+            value = float(obj)  # a TOML integer may be too large for a float
+        except OverflowError:
+            value = math.inf
+        if not math.isfinite(value):
             raise self.error(path, "must be finite")
-        return float(obj)
+        return value
 
     def numbers(self, obj: Any, path: str, n: int | None = None) -> tuple[float, ...]:
         if not isinstance(obj, list):
@@ -953,3 +953,13 @@ def witness_frame(lib: GestureLibrary, report: OverlapReport, a: str, b: str) ->
         elif var.name in lib.neutral:
             x[k] = lib.neutral[var.name]
     return x
+
+
+def field_line(text: str, path: str) -> int | None:
+    """The line of a dotted field path (``gestures.XR.posture.TBase``) in library TOML
+    ``text``, found as :func:`loads_library`'s own messages find it; None if not found.
+
+    For checks made after loading (a calibrated library against its base library) that
+    must name the line like the loader does.
+    """
+    return _Builder(text, "<string>").line_of(path)

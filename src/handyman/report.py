@@ -713,11 +713,21 @@ def write_demo_report(out: Path, run: DemoRun, results: dict[str, Any]) -> Path:
     page = Page(
         "handyman demo: glove → master → one byte per frame over UDP → slave → hand", results
     )
+    fit = cfg.get("fit", 1.0)
     page.para(
         f"The virtual operator (subject {cfg['subject']}, seed {cfg['seed']}, "
-        f"{cfg['mode']}-finger mode) performs the '{cfg['scenario']}' scenario; the master "
-        f"recognises it with the {cfg['engine']} recogniser and sends one byte per glove "
-        "frame over UDP on 127.0.0.1 to a separate slave process driving the "
+        f"{cfg['mode']}-finger mode"
+        + (f", glove misfit {fit:g}" if fit != 1.0 else "")
+        + f") performs the '{cfg['scenario']}' scenario; the master "
+        f"recognises it with the {cfg['engine']} recogniser"
+        + (f" and the user library {cfg['library']}" if cfg.get("library") else "")
+        + " and sends "
+        + (
+            "one sealed datagram (authenticated mode) per glove frame"
+            if cfg.get("auth")
+            else "one byte per glove frame"
+        )
+        + " over UDP on 127.0.0.1 to a separate slave process driving the "
         + ("simulated MuJoCo hand" if cfg["robot"] == "sim" else "no robot (--robot none)")
         + f". Glove frames were played at {cfg['speed']:g}× real time. Every number on this "
         "page is in results.json.",
@@ -855,6 +865,9 @@ def write_demo_report(out: Path, run: DemoRun, results: dict[str, Any]) -> Path:
         "joints move."
     )
 
+    if "missed" in results:
+        _missed_section(page, results)
+
     page.heading("Link, latency and timing", anchor="link")
     page.table(
         ["item", "value"],
@@ -879,6 +892,14 @@ def write_demo_report(out: Path, run: DemoRun, results: dict[str, Any]) -> Path:
             ["slave start-up (s)", page.cell("timings.slave_start_s", 2)],
             ["master run, wall clock (s)", page.cell("timings.master_s", 2)],
             ["start to slave stopped (s)", page.cell("timings.live_s", 2)],
+            *(
+                [
+                    [f"authenticated mode: datagrams {k}", page.cell(f"link.auth.{k}")]
+                    for k in results["link"]["auth"]
+                ]
+                if results["link"].get("auth")
+                else []
+            ),
         ],
     )
     page.para(
@@ -899,6 +920,69 @@ def write_demo_report(out: Path, run: DemoRun, results: dict[str, Any]) -> Path:
     index = out / "index.html"
     index.write_text(page.render(), encoding="utf-8")
     return index
+
+
+def _missed_section(page: Page, results: Mapping[str, Any]) -> None:
+    """Frames a gesture was expected on but not recognised, with the coach's advice for
+    one frame of each of the longest spans (``results["missed"]``,
+    :func:`handyman.demo.missed_frames`)."""
+    missed = results["missed"]
+    page.heading("Missed frames: what the hand did wrong", anchor="missed")
+    page.table(
+        ["frames", "count"],
+        [
+            ["counted for recognition", page.cell("missed.counted")],
+            ["expected gesture not recognised", page.cell("missed.missed")],
+            ["spans of consecutive missed frames", page.cell("missed.spans")],
+            *[[g, page.cell(f"missed.by_gesture.{g}")] for g in missed["by_gesture"]],
+        ],
+    )
+    if not missed["shown"]:
+        page.para("The fuzzy recogniser recognised every counted frame as its gesture.")
+        return
+    rows = []
+    for i in range(len(missed["shown"])):
+        k = f"missed.shown.{i}"
+        rows.append(
+            [
+                f"span {i + 1}",
+                page.cell(f"{k}.expected"),
+                page.cell(f"{k}.start_t", 2),
+                page.cell(f"{k}.frames"),
+                page.cell(f"{k}.state"),
+                page.cell(f"{k}.recognised"),
+                page.cell(f"{k}.strength", 2),
+                page.cell(f"{k}.posture", 2),
+                page.cell(f"{k}.firing"),
+                page.cell(f"{k}.worst"),
+                page.cell(f"{k}.hint"),
+            ]
+        )
+    page.table(
+        [
+            "span",
+            "expected",
+            "from (s)",
+            "frames",
+            "master state",
+            "recognised",
+            "closeness",
+            "posture",
+            "also firing",
+            "most in the way",
+            "what to change (middle frame)",
+        ],
+        rows,
+    )
+    page.para(
+        "The fuzzy recogniser on the same frames (offline). Counted frames as in the "
+        "recognition table; for each of the longest spans of consecutive missed frames, "
+        "the gesture coach's advice for its middle frame in the state the recogniser saw: "
+        "closeness is the expected gesture's firing strength, posture the same without "
+        "its rate terms, and each input outside its label's range with the move that "
+        "brings it in (handyman coach gives the same advice live; docs/coach.md). The "
+        "full advice is in results.json."
+    )
 
 
 def markdown_summary(results: Mapping[str, Any]) -> str:

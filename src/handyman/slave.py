@@ -18,8 +18,11 @@ Holding still when in doubt:
 * A state word acts only when it equals the state word received before it (the master
   sends every change twice, then repeats the state at least every ``K`` frames), so one
   stale, reordered or corrupted word never moves the robot.
-* A value for the active DoF acts at once; a value for a held DoF (the master's periodic
-  refresh) acts only when it equals the previous value received for that DoF.
+* A value for the active DoF moves it to the median of its current value, the value in
+  the datagram just before (if it was a value of the same DoF) and this one, so it
+  follows the master one frame behind and no single corrupted byte can move it; a value
+  for a held DoF (the master's periodic refresh pair) acts only when the datagram just
+  before carried the same value.
 * Values count only in ``manipulation`` and only for the DoFs of the slave's mode.
 * Watchdog: with no valid byte for ``watchdog`` seconds the slave reports the link lost
   and holds its pose (:attr:`TaskTarget.holding`); when bytes return it resumes at the
@@ -206,7 +209,7 @@ class SlaveMachine:
         self._peer: Address | None = self.config.peer
         self._last_valid: float | None = None
         self._last_state: StateWord | None = None
-        self._last_value: dict[Dof, int] = {}
+        self._previous: ValueWord | None = None  # the last datagram, if a value word
         self._silent_since = start
         self._counts = dict.fromkeys(SlaveStats.__dataclass_fields__, 0)
 
@@ -255,7 +258,7 @@ class SlaveMachine:
             self._link_lost = True
             self._synced = False
             self._last_state = None
-            self._last_value.clear()
+            self._previous = None
             self._counts["link_losses"] += 1
         return self.target
 
@@ -272,6 +275,7 @@ class SlaveMachine:
         word = decode(data[0])
         if isinstance(word, InvalidWord):
             self._counts["invalid"] += 1
+            self._previous = None  # a pair must be two adjacent datagrams
             return self.target
         if self._last_valid is not None and t - self._last_valid > self.config.gap:
             self._counts["gaps"] += 1
@@ -279,8 +283,10 @@ class SlaveMachine:
         self._link_lost = False
         if isinstance(word, StateWord):
             self._on_state(word)
+            self._previous = None
         else:
             self._on_value(word)
+            self._previous = word
         return self.target
 
     # -- internals -----------------------------------------------------------------------
@@ -318,12 +324,8 @@ class SlaveMachine:
             new = SlaveStatus(new_state, master.mode)
         else:
             new = SlaveStatus(new_state, master.mode, master.manipulation)
-        if new.state is not SlaveState.MANIPULATION:
-            self._task = TaskPosition.ZERO
-            self._last_value.clear()
-        elif s.state is not SlaveState.MANIPULATION:
-            self._task = TaskPosition.ZERO  # a fresh manipulation starts at the grasp pose
-            self._last_value.clear()
+        if new.state is not SlaveState.MANIPULATION or s.state is not SlaveState.MANIPULATION:
+            self._task = TaskPosition.ZERO  # left, or entered afresh: the grasp pose
         self._status = new
         self._synced = True
 
@@ -337,7 +339,20 @@ class SlaveMachine:
         ):
             self._counts["ignored"] += 1
             return
-        confirmed = self._last_value.get(word.dof) == word.level
-        self._last_value[word.dof] = word.level
-        if word.dof is s.manipulation or confirmed:
-            self._task = self._task.with_value(word.dof, word.value)
+        # Pairs are two adjacent datagrams, so two corrupted bytes can only act together
+        # when nothing came between them.
+        previous = self._previous if (self._previous and self._previous.dof is word.dof) else None
+        if word.dof is not s.manipulation:
+            if previous == word:  # a held DoF: the refresh pair confirms it
+                self._task = self._task.with_value(word.dof, word.value)
+            return
+        if previous is None:
+            return  # the first value of a run only sets up the median
+        # The active DoF moves to the median of where it is, the previous value and this
+        # one: only as far as two adjacent values agree. One corrupted byte (any bit
+        # flipped, into any value of this DoF) cannot move it at all, and no value takes it
+        # past what the master sent; the price is one frame of lag.
+        x = self._task[word.dof]
+        v = sorted((x, previous.value, word.value))[1]
+        if v != x:
+            self._task = self._task.with_value(word.dof, v)

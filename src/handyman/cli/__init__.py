@@ -20,7 +20,20 @@ from ..errors import HandymanError, HandymanWarning
 __all__ = ["main"]
 
 # Verb modules, in the order their help is listed (data flow order).
-_COMMANDS = ("fis", "glove", "record", "gestures", "recognize", "master", "slave", "demo", "eval")
+_COMMANDS = (
+    "fis",
+    "glove",
+    "record",
+    "gestures",
+    "calibrate",
+    "recognize",
+    "coach",
+    "master",
+    "slave",
+    "link",
+    "demo",
+    "eval",
+)
 
 EXIT_OK = 0
 EXIT_ERROR = 1  # bad input, failed check

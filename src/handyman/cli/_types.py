@@ -12,7 +12,7 @@ import math
 from collections.abc import Callable
 from typing import Any
 
-__all__ = ["add_recognizer_options", "integer", "number"]
+__all__ = ["add_recognizer_options", "add_virtual_operator_options", "integer", "number"]
 
 
 def integer(lo: int | None = None, hi: int | None = None) -> Callable[[str], int]:
@@ -63,6 +63,28 @@ def number(
         return x
 
     return parse
+
+
+def add_virtual_operator_options(parser: Any) -> None:
+    """``--fit`` and ``--library`` for the verbs that run the virtual operator against a
+    (possibly calibrated) recogniser (``demo``, ``eval``): the operator performs the
+    shipped gestures with a glove that fits as badly as ``--fit`` says, and the master
+    recognises with ``--library``."""
+    from ..glove.operator import MAX_FIT
+
+    parser.add_argument(
+        "--fit",
+        type=number(0.0, MAX_FIT),
+        default=1.0,
+        metavar="F",
+        help=f"glove misfit of the simulated subjects, 0..{MAX_FIT:g} (default 1, as built in)",
+    )
+    parser.add_argument(
+        "--library",
+        metavar="USER.toml",
+        help="recognise with this gesture library (e.g. from handyman calibrate); the "
+        "virtual operator still performs the shipped gestures",
+    )
 
 
 def add_recognizer_options(parser: Any) -> None:

@@ -1,7 +1,8 @@
 """``handyman demo``: the main job, end to end on one machine, with a report.
 
 ``handyman demo [--out DIR] [--scenario NAME] [--engine fuzzy|command] [--subject K]
-[--seed N] [--mode 2|3|5] [--speed X] [--robot sim|none]``
+[--seed N] [--mode 2|3|5] [--speed X] [--robot sim|none] [--fit F] [--library USER.toml]
+[--auth]``
 
 Starts the real ``handyman slave`` as a separate process (UDP on 127.0.0.1, the MuJoCo
 hand), runs the real master path here on the virtual operator's session, then writes
@@ -19,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from ..glove.operator import N_SUBJECTS
-from ._types import integer, number
+from ._types import add_virtual_operator_options, integer, number
 
 __all__ = ["DEFAULT_OUT", "register"]
 
@@ -86,6 +87,12 @@ def register(subparsers: Any) -> None:
         default=None,
         help="what the slave drives (default sim when MuJoCo is installed, else none)",
     )
+    add_virtual_operator_options(p)
+    p.add_argument(
+        "--auth",
+        action="store_true",
+        help="authenticated link mode, with a fresh key for this run",
+    )
     p.set_defaults(func=_run)
 
 
@@ -122,6 +129,9 @@ def _run(args: argparse.Namespace) -> int:
         mode=args.mode,
         speed=args.speed,
         robot=robot,
+        fit=args.fit,
+        library=args.library,
+        auth=args.auth,
     )
     run = run_demo(config, progress)
     progress("writing the report")

@@ -1,7 +1,12 @@
 """``handyman eval``: the thesis's chapter 4 experiments, fuzzy against the command algorithm.
 
-``handyman eval [--out DIR] [--subjects N] [--trials N] [--modes 2 3 5] [--seed S]
-[--ninapro FILE.mat ...] [--no-sessions]``
+``handyman eval [--out DIR] [--subjects N | --subject K] [--trials N] [--modes 2 3 5]
+[--seed S] [--fit F] [--library USER.toml] [--ninapro FILE.mat ...] [--no-sessions]``
+
+``--library`` evaluates a user library (``handyman calibrate``) in place of the shipped
+one; the virtual operator still performs the shipped gestures, as a person would, so
+``handyman eval --library me.toml --subject 4 --fit 2`` measures what calibrating
+simulated subject 4's ill-fitting glove bought.
 
 Runs :func:`handyman.experiments.run_experiments` and writes the report folder
 (``index.html``, PNG figures, ``results.json``). Progress goes to standard error, one line
@@ -17,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from ..glove.operator import N_SUBJECTS
-from ._types import integer
+from ._types import add_virtual_operator_options, integer
 
 __all__ = ["DEFAULT_OUT", "register"]
 
@@ -40,13 +45,22 @@ def register(subparsers: Any) -> None:
         metavar="DIR",
         help=f"report folder (default ./{DEFAULT_OUT}/)",
     )
-    p.add_argument(
+    who = p.add_mutually_exclusive_group()
+    who.add_argument(
         "--subjects",
         type=integer(1, N_SUBJECTS),
         default=4,
         metavar="N",
         help="simulated subjects 0..N-1 (1..12, default 4)",
     )
+    who.add_argument(
+        "--subject",
+        type=integer(0, N_SUBJECTS - 1),
+        default=None,
+        metavar="K",
+        help="only simulated subject K (for a user library calibrated on that subject)",
+    )
+    add_virtual_operator_options(p)
     p.add_argument(
         "--trials",
         type=integer(1),
@@ -104,15 +118,24 @@ def _run(args: argparse.Namespace) -> int:
         if not Path(path).is_file():
             raise FileNotFoundError(2, "no such file", path)
     new_figure(1, 1)  # fail now, not after the run, when matplotlib is missing
+    library = operator = None
+    if args.library:
+        from ..gestures import load_library
+
+        library, operator = load_library(args.library), load_library()
     config = EvalConfig(
-        subjects=tuple(range(args.subjects)),
+        subjects=(args.subject,) if args.subject is not None else tuple(range(args.subjects)),
         trials=args.trials,
         modes=tuple(dict.fromkeys(args.modes)),
         seed=args.seed,
         ninapro=tuple(args.ninapro),
         sessions=not args.no_sessions,
+        fit=args.fit,
+        library=args.library,
     )
-    experiment = run_experiments(config, progress=_Progress())
+    experiment = run_experiments(
+        config, progress=_Progress(), library=library, operator_library=operator
+    )
     results = {"provenance": provenance(), "config": config.as_dict(), **experiment.results}
     results["claims"] = compare_with_thesis(results)
     experiment.results = results

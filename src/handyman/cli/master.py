@@ -2,7 +2,7 @@
 
 ``handyman master --glove URL --slave udp://HOST:PORT [--engine fuzzy|command]
 [--library FILE] [--debounce K] [--log FILE.jsonl] [--bind HOST:PORT] [--speed X]
-[--tail FRAMES]``
+[--tail FRAMES] [--auth KEYFILE|env:NAME]``
 
 Reads the glove, recognizes a gesture on every frame, runs the master state machine and
 the displacement processor, and sends exactly one byte per frame to the slave over UDP
@@ -10,7 +10,12 @@ the displacement processor, and sends exactly one byte per frame to the slave ov
 played at ``--speed`` on their frame times; a live glove runs at its own rate. The master
 exits when the source ends, after ``--tail`` frames without a gesture that let the slave
 catch up on anything lost at the very end; Ctrl-C or SIGTERM stop it at once. Either way
-the log's last line is the ``final`` event.
+the log's last line is the ``final`` event. A live glove (``serial://``) is watched: when
+it disconnects, freezes, saturates or its line turns corrupt the master sends nothing (the
+slave holds), says why, reopens the port with backoff, and once the glove is healthy
+again waits for the operator's standby before anything moves. With ``--auth`` every
+datagram is sealed with the shared key (:mod:`handyman.link.auth`); the slave must be
+given the same key.
 """
 
 from __future__ import annotations
@@ -63,6 +68,13 @@ def register(subparsers: Any) -> None:
         help="send from this local address (a fixed port to match the slave's --peer)",
     )
     p.add_argument(
+        "--auth",
+        metavar="KEYFILE|env:NAME",
+        help="authenticated mode: seal every datagram with the shared key in KEYFILE (hex or "
+        "raw, >= 16 bytes; `handyman link keygen`) or in the variable NAME "
+        "(env:HANDYMAN_LINK_KEY); the slave needs the same --auth",
+    )
+    p.add_argument(
         "--speed",
         type=number(0.0),
         default=1.0,
@@ -85,6 +97,8 @@ def _run(args: argparse.Namespace) -> int:
     from ..features import FeatureExtractor
     from ..gestures import load_library
     from ..glove import open_glove
+    from ..glove.health import GuardedGlove
+    from ..link.auth import SealedSender, Sealer, load_key
     from ..link.runner import (
         JsonLog,
         MasterLoop,
@@ -98,6 +112,7 @@ def _run(args: argparse.Namespace) -> int:
     from ..recognizer import make_recognizer
 
     destination = parse_address(args.slave, what="--slave")
+    key = load_key(args.auth) if args.auth else None
     bind = parse_address(args.bind, what="--bind") if args.bind else None
     lib = load_library(args.library)
     recognizer = make_recognizer(args.engine, lib, debounce=args.debounce)
@@ -105,28 +120,41 @@ def _run(args: argparse.Namespace) -> int:
     with open_glove(args.glove, paced=False) as src:
         session = MasterSession(sensor_index_from_library(lib, src.sensors))
         recognize = recognize_with(recognizer, FeatureExtractor(src.rate, sensors=src.sensors))
+        # A live glove runs under the health monitor and is reopened when it disconnects.
+        live = args.glove.startswith("serial:")
+        frames = (
+            GuardedGlove(src, lambda: open_glove(args.glove, paced=False), stop=stop)
+            if live
+            else src
+        )
         log = JsonLog(args.log)
         try:
-            with UdpSender(destination, bind) as sender, handle_signals(stop):
+            with UdpSender(destination, bind) as udp, handle_signals(stop):
+                sender = udp if key is None else SealedSender(udp, Sealer(key))
                 loop = MasterLoop(recognize, session, sender)
                 summary = run_master(
-                    src,
+                    frames,
                     loop,
                     log=log,
                     stop=stop,
                     speed=args.speed,
                     rate=src.rate,
                     tail=args.tail,
+                    notice=lambda text: print(f"handyman: master: {text}", file=sys.stderr),
                 )
         finally:
             log.close()
+            if isinstance(frames, GuardedGlove):
+                frames.close()
     s = summary.status
     print(
-        f"handyman: master: {summary.frames} frames, {summary.sent} datagrams to "
+        f"handyman: master: {summary.frames} frames, {summary.sent} "
+        f"{'sealed ' if key is not None else ''}datagrams to "
         f"{format_address(destination)}, {summary.inadmissible} gestures not admissible, "
         f"final state {s.state.value}"
         + (f" {s.manipulation.value}" if s.manipulation else "")
-        + (" (interrupted)" if summary.interrupted else ""),
+        + (" (interrupted)" if summary.interrupted else "")
+        + (f", {summary.glove_faults} glove faults" if summary.glove_faults else ""),
         file=sys.stderr,
     )
     if summary.send_errors:

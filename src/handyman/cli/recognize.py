@@ -13,14 +13,24 @@ before quantisation for the link. Extra columns follow: ``ambiguous`` (0/1),
 ``candidate`` (the gesture before debouncing) and, when the source's first frame carries
 one, ``label`` (ground truth).
 
+With ``--explain missed|all [--explain-out FILE.jsonl] [--target NAME]`` the gesture
+coach's explanation (:class:`handyman.coach.GestureAdvice`) of frames is written as JSON
+lines, one object per explained frame: ``missed`` (the default) explains the frames whose
+expected gesture was not recognised, ``all`` every frame with an expected gesture. The
+expected gesture is the frame's label (a manipulation's only while its tested joints
+move), or ``--target`` on every frame. ``docs/coach.md`` describes the fields.
+
 Rows are written as frames arrive; Ctrl-C stops a live glove and keeps the rows so far.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import itertools
+import json
 import sys
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
 from ..features import FeatureExtractor
@@ -31,9 +41,10 @@ if TYPE_CHECKING:
     import argparse
 
     from ..gestures import GestureLibrary
-    from ..recognizer import Recognizer
+    from ..glove.frame import GloveFrame
+    from ..recognizer import Recognition, Recognizer
 
-__all__ = ["COLUMNS", "register", "source_url"]
+__all__ = ["COLUMNS", "explain_path", "register", "source_url"]
 
 #: The leading columns of the output CSV, in order.
 COLUMNS = ("t", "output", "gesture", "state", *DOFS)
@@ -60,7 +71,26 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--out", required=True, metavar="FRAMES.csv", help="output CSV, or - for stdout")
     add_recognizer_options(p)
-    p.set_defaults(func=_run)
+    p.add_argument(
+        "--explain",
+        nargs="?",
+        const="missed",
+        choices=("missed", "all"),
+        help="write the coach's explanation of frames as JSON lines: missed (the default) "
+        "for frames whose expected gesture was not recognised, all for every frame with "
+        "one (fuzzy engine only)",
+    )
+    p.add_argument(
+        "--explain-out",
+        metavar="FILE.jsonl",
+        help="where the explanations go (default: FRAMES.explain.jsonl next to --out)",
+    )
+    p.add_argument(
+        "--target",
+        metavar="NAME",
+        help="with --explain: the expected gesture on every frame (default: the frame's label)",
+    )
+    p.set_defaults(func=_run, parser=p)
 
 
 def source_url(source: str) -> str:
@@ -68,27 +98,96 @@ def source_url(source: str) -> str:
     return source if "://" in source else f"replay://{source}"
 
 
+def explain_path(out: str, explain_out: str | None) -> str | None:
+    """Where ``--explain`` writes: ``explain_out``, else FRAMES.explain.jsonl beside a
+    CSV file (None when the CSV goes to stdout and no path is given)."""
+    if explain_out is not None:
+        return explain_out
+    if out == "-":
+        return None
+    return str(Path(out).with_suffix(".explain.jsonl"))
+
+
 def _run(args: argparse.Namespace) -> int:
     from ..glove import open_glove
     from ..recognizer import make_recognizer
 
+    explain_to: str | None = None
+    if args.explain is None and (args.explain_out is not None or args.target is not None):
+        args.parser.error("--explain-out and --target go with --explain")
+    if args.explain is not None:
+        if args.engine != "fuzzy":
+            args.parser.error("--explain explains the fuzzy recogniser: use --engine fuzzy")
+        explain_to = explain_path(args.out, args.explain_out)
+        if explain_to is None:
+            args.parser.error("with --out - (stdout), give --explain-out FILE.jsonl")
+        if explain_to == "-" and args.out == "-":
+            args.parser.error("--out and --explain-out cannot both be stdout")
     lib = load_library(args.library)
+    explainer = None
+    if args.explain is not None:
+        from ..coach import check_gesture
+
+        if args.target is not None:
+            check_gesture(lib, args.target)
+        explainer = _Explainer(lib, args.explain, args.target)
     recognizer = make_recognizer(args.engine, lib, debounce=args.debounce, prepare=False)
     url = source_url(args.source)
-    with open_glove(url, paced=False) as src:
-        if args.out == "-":
-            n, hits = _write(src, recognizer, lib, sys.stdout)
-        else:
-            with open(args.out, "w", encoding="utf-8", newline="") as f:
-                n, hits = _write(src, recognizer, lib, f)
+    with contextlib.ExitStack() as stack:
+        src = stack.enter_context(open_glove(url, paced=False))
+        out = sys.stdout if args.out == "-" else _open(stack, args.out)
+        if explainer is not None and explain_to is not None:
+            explainer.out = sys.stdout if explain_to == "-" else _open(stack, explain_to)
+        n, hits = _write(src, recognizer, lib, out, explainer)
     print(
-        f"handyman: recognize: {n} frames, {hits} with a gesture ({args.engine} engine)",
+        f"handyman: recognize: {n} frames, {hits} with a gesture ({args.engine} engine)"
+        + (f"; {explainer.written} explained in {explain_to}" if explainer is not None else ""),
         file=sys.stderr,
     )
     return 0
 
 
-def _write(src: Any, recognizer: Recognizer, lib: GestureLibrary, out: TextIO) -> tuple[int, int]:
+def _open(stack: contextlib.ExitStack, path: str) -> TextIO:
+    return stack.enter_context(open(path, "w", encoding="utf-8", newline=""))
+
+
+class _Explainer:
+    """Writes the coach's advice for the frames ``--explain`` selects, one JSON line each."""
+
+    def __init__(self, lib: GestureLibrary, which: str, target: str | None) -> None:
+        from ..coach import Coach
+        from ..experiments import motion_threshold
+
+        self.coach = Coach(lib)
+        self.lib = lib
+        self.which = which
+        self.target = target
+        self.threshold = motion_threshold(lib)
+        self.out: TextIO | None = None
+        self.written = 0
+
+    def frame(self, n: int, fr: GloveFrame, x: Any, state: str, res: Recognition) -> None:
+        """Consider frame ``n`` (features ``x``, recognised in ``state`` as ``res``)."""
+        from ..coach import expected_gesture
+
+        target = self.target or expected_gesture(self.lib, fr.label, x, self.threshold)
+        if target is None or (self.which == "missed" and res.gesture == target):
+            return
+        advice = self.coach.advise(target, x, state, res)
+        line = {"frame": n, "t": fr.t, "label": fr.label, "gesture": res.gesture}
+        line.update(advice.as_dict())
+        assert self.out is not None
+        self.out.write(json.dumps(line, allow_nan=False) + "\n")
+        self.written += 1
+
+
+def _write(
+    src: Any,
+    recognizer: Recognizer,
+    lib: GestureLibrary,
+    out: TextIO,
+    explainer: _Explainer | None = None,
+) -> tuple[int, int]:
     from ..link.runner import sensor_index_from_library
     from ..link.session import MasterSession
 
@@ -102,7 +201,11 @@ def _write(src: Any, recognizer: Recognizer, lib: GestureLibrary, out: TextIO) -
     n = hits = 0
     # Rows go out as frames arrive, so Ctrl-C on a live glove keeps every row so far.
     for fr in itertools.chain([first] if first is not None else [], frames):
-        res = recognizer.step(extractor.push(fr.values), session.status.state.value)
+        x = extractor.push(fr.values)
+        before = session.status.state.value
+        res = recognizer.step(x, before)
+        if explainer is not None:
+            explainer.frame(n, fr, x, before, res)
         session.step(res.gesture, fr.values)
         task = session.processor.task
         row = [

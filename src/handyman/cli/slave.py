@@ -3,7 +3,7 @@
 ``handyman slave [--listen udp://HOST:PORT] [--peer HOST[:PORT]] [--robot none|sim]
 [--snapshots DIR] [--view none|auto|native|browser] [--log FILE.jsonl]
 [--idle-exit SECONDS] [--watchdog SECONDS]
-[--allow-remote]``
+[--allow-remote] [--auth KEYFILE|env:NAME [--auth-state FILE]]``
 
 Listens for the master's datagrams, runs the slave state machine (``docs/protocol.md``,
 ``docs/state-machines.md``) and hands every target to the robot: ``none`` (log only) or
@@ -18,6 +18,15 @@ writes the log's ``final`` line either way.
 Pairing: with ``--peer`` only that host (and port, if given) is accepted; without it the
 slave pairs with the first sender of a valid state word, and re-pairs only after the link
 was lost (watchdog), so a restarted master is picked up and strangers are counted.
+
+Authenticated mode (``--auth``, the master's key): only datagrams whose tag is right and
+whose sequence number is fresh reach the state machine; the others are counted by reason
+(``auth`` in the log's ``stats``) and can neither move the robot nor keep a lost link
+alive. Without ``--auth-state`` the slave accepts only master sessions started at most
+``START_GRACE`` seconds before it, so after a slave restart the master must be restarted
+too; with it, the slave saves its replay high-water mark to FILE every second
+(:class:`handyman.link.auth.ReplayState`) and a restarted slave rejoins the running
+master within a second while still refusing every datagram its previous run accepted.
 """
 
 from __future__ import annotations
@@ -105,11 +114,25 @@ def register(subparsers: Any) -> None:
         action="store_true",
         help="permit listening on a non-loopback address",
     )
+    p.add_argument(
+        "--auth",
+        metavar="KEYFILE|env:NAME",
+        help="authenticated mode: accept only datagrams sealed with the shared key in KEYFILE "
+        "or in the variable NAME (env:HANDYMAN_LINK_KEY), as the master's --auth",
+    )
+    p.add_argument(
+        "--auth-state",
+        metavar="FILE",
+        help="with --auth: keep the replay high-water mark in FILE, so that a restarted "
+        "slave rejoins the running master within 1 s and still refuses replays "
+        "(without it, a restarted slave accepts only master sessions begun after it)",
+    )
     p.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
     from ..errors import HandymanError
+    from ..link.auth import Opener, ReplayState, load_key, session_floor
     from ..link.runner import JsonLog, Robot, handle_signals, run_slave
     from ..link.udp import UdpReceiver, format_address, parse_address
     from ..slave import SlaveConfig, SlaveMachine
@@ -121,6 +144,12 @@ def _run(args: argparse.Namespace) -> int:
     listen = parse_address(args.listen, what="--listen")
     peer = parse_address(args.peer, what="--peer", port_required=False) if args.peer else None
     config = SlaveConfig(watchdog=args.watchdog, peer=peer)
+    if args.auth_state and not args.auth:
+        raise HandymanError("--auth-state needs --auth")
+    key = load_key(args.auth) if args.auth else None
+    replay_state = ReplayState(args.auth_state) if args.auth_state else None
+    if replay_state is not None:
+        replay_state.load()  # a broken state file is reported before anything starts
     stop = threading.Event()
     with contextlib.ExitStack() as stack:
         robot: Robot | None = None
@@ -144,6 +173,13 @@ def _run(args: argparse.Namespace) -> int:
         )
         start = time.monotonic()
         machine = SlaveMachine(config, start=start)
+        opener: Opener | None = None
+        if key is not None:
+            opener = (
+                Opener(key, floor=session_floor())
+                if replay_state is None
+                else replay_state.opener(key, session_floor())
+            )
         log = JsonLog(args.log)
         try:
             with handle_signals(stop):
@@ -155,14 +191,24 @@ def _run(args: argparse.Namespace) -> int:
                     start=start,
                     idle_exit=args.idle_exit,
                     robot=robot,
+                    opener=opener,
+                    notice=lambda text: print(f"handyman: slave: {text}", file=sys.stderr),
                 )
         finally:
             log.close()
     s, t = summary.stats, summary.target
+    a = summary.auth
     print(
         f"handyman: slave: {'idle, exiting' if summary.reason == 'idle' else 'stopped'}: "
         f"{s.received} datagrams, {s.invalid} invalid, {s.unknown_peer} from unknown peers, "
-        f"final state {t.state.value}" + (f" {t.manipulation.value}" if t.manipulation else ""),
+        + (
+            ""
+            if a is None
+            else f"{a.rejected} rejected ({a.forged} forged, {a.replayed} replayed, "
+            f"{a.stale} stale, {a.malformed} malformed), "
+        )
+        + f"final state {t.state.value}"
+        + (f" {t.manipulation.value}" if t.manipulation else ""),
         file=sys.stderr,
     )
     return 0

@@ -29,7 +29,6 @@ import re
 import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Literal
 
 from ..errors import FisFormatError, FisFormatWarning
@@ -472,18 +471,10 @@ def load_fis(path: str | os.PathLike[str]) -> FIS:
         FisFormatError: the file is not valid (names the file and line).
         OSError: the file cannot be opened.
     """
-    data = Path(path).read_bytes()
     source = os.fspath(path)
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        line = data[: exc.start].count(b"\n") + 1
-        raise FisFormatError(
-            f"not UTF-8 text (byte 0x{data[exc.start]:02x}): not a .fis file, or one saved "
-            "in another encoding (re-save it as UTF-8)",
-            source=source,
-            line=line,
-        ) from None
+    text = FisFormatError.read_text(
+        path, hint=": not a .fis file, or one saved in another encoding (re-save it as UTF-8)"
+    )
     return loads_fis(text, source=source)
 
 

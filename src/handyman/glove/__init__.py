@@ -7,7 +7,7 @@ manager and iterator of :class:`GloveFrame`, with ``sensors``, ``rate``, ``stats
     serial:///dev/ttyUSB0?baud=115200&sensors=22&mode=stream&rate=90&status=0&timeout=1
     replay://FILE.csv?speed=1.0
     ninapro://FILE.mat?speed=1.0&rate=90&label=restimulus
-    sim://SCENARIO?seed=0&subject=0&mode=3&speed=0
+    sim://SCENARIO?seed=0&subject=0&mode=3&speed=0&fit=1
 
 A relative path follows ``://`` directly (``replay://rec.csv``), an absolute one takes a
 third slash (``replay:///tmp/rec.csv``). Optional packages (pyserial, scipy) are imported
@@ -199,9 +199,10 @@ def open_glove(url: str, *, clock: Clock | None = None, paced: bool = True) -> G
             "mode": _choice("2", "3", "5"),
             "speed": _SPEED,
             "rate": _RATE,
+            "fit": _number(float, 0.0),
         },
     )
-    from .operator import N_SUBJECTS, simulate
+    from .operator import MAX_FIT, N_SUBJECTS, simulate
     from .scenarios import resolve_scenario
 
     subject = int(_float(p, "subject", 0))
@@ -209,6 +210,9 @@ def open_glove(url: str, *, clock: Clock | None = None, paced: bool = True) -> G
         raise SourceURLError(
             f"{url}: parameter subject={subject}: the built-in subjects are 0..{N_SUBJECTS - 1}"
         )
+    fit = _float(p, "fit", 1.0)
+    if fit > MAX_FIT:
+        raise SourceURLError(f"{url}: parameter fit={fit:g}: must be <= {MAX_FIT:g}")
     scenario = resolve_scenario(target, url=url)
     recording = simulate(
         scenario,
@@ -217,6 +221,7 @@ def open_glove(url: str, *, clock: Clock | None = None, paced: bool = True) -> G
         mode=int(str(p.get("mode", "3"))),
         rate=_float(p, "rate", 90.0),
         url=url,
+        fit=fit,
     )
     return ArraySource(url, recording, speed=_float(p, "speed", 0.0), clock=pacing)
 

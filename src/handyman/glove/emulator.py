@@ -11,7 +11,10 @@ set commands ``B L J W Q`` (one byte) and ``K M P`` (three bytes) are acknowledg
 no effect. Any other byte is ignored, as is a query for another letter.
 
 Faults (:class:`Faults`) are drawn per frame from a seeded generator, and every injected
-fault is logged in :attr:`EmulatorCore.log` so tests know which frames were broken.
+fault is logged in :attr:`EmulatorCore.log` so tests know which frames were broken. A
+glove pulled from its interface unit or switched off and back on is played from outside,
+at any moment, with :meth:`GloveEmulator.unplug`/:meth:`~GloveEmulator.replug` and
+:meth:`~GloveEmulator.mute`/:meth:`~GloveEmulator.unmute`.
 """
 
 from __future__ import annotations
@@ -58,7 +61,10 @@ _ARGS: dict[int, int] = {
 }
 _ACK_ONLY = frozenset(b"BLJWQKMP")
 GARBAGE_MAX = 8  # bytes in one garbage burst
-DRAIN_QUIET = 0.1  # s the slave's input queue must stay empty before the port closes
+# s the slave's input queue must stay empty before the port closes: bytes still in the
+# kernel's flip buffer are not counted, and a host descheduled on a loaded machine leaves
+# them there for a while.
+DRAIN_QUIET = 0.25
 DRAIN_LIMIT = 3.0  # s, longest wait for the host to read before closing anyway
 
 
@@ -71,10 +77,20 @@ class Faults:
         drop: probability that one byte of the frame is lost.
         zero: probability that one sensor byte is sent as 0x00.
         sample_error: probability that the frame carries ``e s``.
+        from_frame: the four faults above hit frames from this one on ...
+        to_frame: ... up to, not including, this one (None: to the end).
         unplug_after: from this frame on, every reply is ``e g`` (glove pulled out of the
             interface unit).
         mute_after: from this frame on, the glove sends nothing (a read timeout).
         hangup_after: after this many frames the port closes (the cable is pulled).
+        freeze_after: from this frame on the glove repeats the values of the frame before
+            (a stuck glove or driver), while the source moves on ...
+        freeze_frames: ... for this many frames (None: to the end).
+        rail_after: from this frame on, sensor ``rail_sensor`` (None: every sensor) reads
+            ``rail_value`` (a saturated sensor) ...
+        rail_frames: ... for this many frames (None: to the end).
+        rail_value: the rail: 1 or 254 (the smallest and largest counts a glove sends).
+        rail_sensor: 0-based wire position of the saturated sensor; None: all of them.
         seed: seed of the fault generator.
     """
 
@@ -82,9 +98,17 @@ class Faults:
     drop: float = 0.0
     zero: float = 0.0
     sample_error: float = 0.0
+    from_frame: int = 0
+    to_frame: int | None = None
     unplug_after: int | None = None
     mute_after: int | None = None
     hangup_after: int | None = None
+    freeze_after: int | None = None
+    freeze_frames: int | None = None
+    rail_after: int | None = None
+    rail_frames: int | None = None
+    rail_value: int = RAW_MAX
+    rail_sensor: int | None = None
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -92,10 +116,39 @@ class Faults:
             p = getattr(self, name)
             if not 0.0 <= p <= 1.0:
                 raise ValueError(f"fault {name} is a probability in [0, 1], got {p}")
-        for name in ("unplug_after", "mute_after", "hangup_after"):
+        for name in (
+            "from_frame",
+            "to_frame",
+            "unplug_after",
+            "mute_after",
+            "hangup_after",
+            "freeze_after",
+            "freeze_frames",
+            "rail_after",
+            "rail_frames",
+            "rail_sensor",
+        ):
             n = getattr(self, name)
             if n is not None and n < 0:
                 raise ValueError(f"fault {name} is a frame count >= 0, got {n}")
+        if self.rail_value not in (RAW_MIN, RAW_MAX):
+            raise ValueError(f"fault rail_value is {RAW_MIN} or {RAW_MAX}, got {self.rail_value}")
+
+    def hits(self, k: int) -> bool:
+        """Frame ``k`` lies in [from_frame, to_frame), where the random faults strike."""
+        return k >= self.from_frame and (self.to_frame is None or k < self.to_frame)
+
+    @staticmethod
+    def _within(k: int, after: int | None, frames: int | None) -> bool:
+        return after is not None and k >= after and (frames is None or k < after + frames)
+
+    def frozen(self, k: int) -> bool:
+        """Frame ``k`` repeats the values before the freeze."""
+        return self._within(k, self.freeze_after, self.freeze_frames)
+
+    def railed(self, k: int) -> bool:
+        """Frame ``k`` has the saturated sensor(s) at the rail."""
+        return self._within(k, self.rail_after, self.rail_frames)
 
     @classmethod
     def parse(cls, spec: str) -> Faults:
@@ -134,6 +187,10 @@ class EmulatorCore:
         period: sample period in seconds (0 = as fast as possible).
         state: ``"ok"``, ``"mute"`` (sends nothing), ``"hangup"`` (the port must close) or
             ``"ended"`` (the source ran out; the port must close).
+        unplugged: set from outside: the glove is out of its interface unit (frames are
+            ``e g`` replies, ``?G`` says so) until it is cleared.
+        muted: set from outside: the glove is off: it hears and sends nothing (and takes
+            no samples from its source) until it is cleared.
         sent: data frames sent (including broken ones).
         log: (frame index, fault name) for every injected fault.
         ignored: command bytes ignored (unknown commands).
@@ -157,6 +214,8 @@ class EmulatorCore:
         self.sent = 0
         self.ignored = 0
         self.state = "ok"
+        self.unplugged = False
+        self.muted = False
         self._last = bytes([RAW_MIN]) * sensors
         self._reset()
 
@@ -175,6 +234,8 @@ class EmulatorCore:
 
     def receive(self, data: bytes) -> bytes:
         """Handle command bytes from the host; returns the bytes to send back."""
+        if self.muted:
+            return b""
         self._cmd += data
         out = bytearray()
         while self._cmd and self.state == "ok":
@@ -228,7 +289,9 @@ class EmulatorCore:
 
     def _query(self, args: bytes) -> bytes:
         x = args[:1]
-        plugged = self.faults.unplug_after is None or self.sent < self.faults.unplug_after
+        plugged = not self.unplugged and (
+            self.faults.unplug_after is None or self.sent < self.faults.unplug_after
+        )
         value = {
             b"S": bytes([self.fitted]),
             b"N": bytes([self.sensors]),
@@ -255,14 +318,32 @@ class EmulatorCore:
             self.sent += 1
             self.log.append((k, "unplug"))
             return encode_frame(layout, self._last[: layout.sensors], errors=ERROR_GLOVE_UNPLUGGED)
+        if self.muted:
+            return b""  # switched off: no sample, and the source waits
         try:
-            frame = next(self._frames)
+            frame = next(self._frames)  # the operator moves on whatever the glove does
         except StopIteration:
             self.state = "ended"
             return b""
+        if self.unplugged:
+            self.sent += 1
+            self.log.append((k, "unplug"))
+            return encode_frame(layout, self._last[: layout.sensors], errors=ERROR_GLOVE_UNPLUGGED)
         values = np.clip(frame.values, RAW_MIN, RAW_MAX).astype(np.uint8).tobytes()
+        if f.frozen(k):
+            values = self._last
+            self.log.append((k, "freeze"))
+        elif f.railed(k):
+            railed = bytearray(values)
+            for i in range(len(railed)) if f.rail_sensor is None else (f.rail_sensor,):
+                railed[i] = f.rail_value
+            values = bytes(railed)
+            self.log.append((k, "rail"))
         self._last = values
         status = PLUGGED_BIT | (frame.status or 0) | (0x02 if frame.button else 0)
+        if not f.hits(k):
+            self.sent += 1
+            return encode_frame(layout, values[: layout.sensors], status=status)
         rng = self._rng
         errors = b""
         if rng.random() < f.sample_error:
@@ -357,8 +438,6 @@ class GloveEmulator:
                             break
                 else:
                     next_tick = None
-                if core.state == "mute":
-                    out.clear()
                 if out:
                     with contextlib.suppress(BlockingIOError):
                         del out[: os.write(self._master, out)]
@@ -367,9 +446,20 @@ class GloveEmulator:
                     break
         except Exception as exc:  # the pty went away, or the source failed: report, stop
             self.error = exc
+            with contextlib.suppress(OSError):  # frames made before a source failure go out
+                self._flush(out)
+                self._let_host_read()
         finally:
             self._close_master()
             self.finished.set()
+
+    def _flush(self, out: bytearray) -> None:
+        """Write what is queued (within DRAIN_LIMIT)."""
+        deadline = time.monotonic() + DRAIN_LIMIT
+        while out and not self._stop.is_set() and time.monotonic() < deadline:
+            select.select([], [self._master], [], 0.02)
+            with contextlib.suppress(BlockingIOError):
+                del out[: os.write(self._master, out)]
 
     def _let_host_read(self) -> None:
         """Wait until the host has read what was sent: closing the master discards bytes
@@ -391,6 +481,22 @@ class GloveEmulator:
             if self._master >= 0:
                 os.close(self._master)
                 self._master = -1
+
+    def unplug(self) -> None:
+        """Pull the glove out of its interface unit: frames become ``e g`` replies."""
+        self.core.unplugged = True
+
+    def replug(self) -> None:
+        """Plug the glove back in."""
+        self.core.unplugged = False
+
+    def mute(self) -> None:
+        """Switch the glove off: it answers nothing (the port stays open)."""
+        self.core.muted = True
+
+    def unmute(self) -> None:
+        """Switch the glove back on (with the settings it had)."""
+        self.core.muted = False
 
     def wait(self, timeout: float | None = None) -> bool:
         """Block until the emulator has finished (source end, hangup); False on timeout."""

@@ -33,12 +33,20 @@ Subjects 0..:data:`N_SUBJECTS`−1 are built in. Subject 0 is the nominal, calib
 subject (gain 1, offset 0, no posture bias); the others are drawn from a fixed seed and
 differ in gains, offsets, style, speed, noise, tremor and enslaving. For a given scenario,
 subject, seed and mode the output is identical on every run.
+
+**Glove fit** (``fit``, default 1): how badly the glove sits on the hand, as a factor on
+the subject's own gain deviation and offsets: gain ``1 + fit·(gain − 1)``, offset
+``fit·offset``. ``fit=1`` is the subject as built in (bit for bit), ``fit=0`` a perfectly
+fitted glove, ``fit=2`` a loose or ill-sized one (gains 0.5–1.6, offsets up to ±40 counts):
+the case per-user calibration (:mod:`handyman.calibration`) is for. At most
+:data:`MAX_FIT`, where the lowest gain is still positive. Subject 0 has gain 1
+and offset 0, so its glove fits at any ``fit``.
 """
 
 from __future__ import annotations
 
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -54,6 +62,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "JOINTS",
+    "MAX_FIT",
     "N_SUBJECTS",
     "TRANSITION",
     "WRIST_NEUTRAL",
@@ -65,6 +74,8 @@ __all__ = [
 ]
 
 N_SUBJECTS = 12
+#: Largest glove misfit factor: at 3 the lowest built-in gain (0.75) becomes 0.25.
+MAX_FIT = 3.0
 TRANSITION = "transition"  # label of frames moving between postures
 JOINTS: tuple[str, ...] = (*ANGLE_INPUTS, "P2", "P3")  # the 12 modelled joints, raw counts
 WRIST_NEUTRAL = {"P2": 128.0, "P3": 128.0}  # nominal wrist counts, hand in line with forearm
@@ -155,14 +166,26 @@ class Subject:
         return bias
 
 
-def get_subject(index: int) -> Subject:
+def get_subject(index: int, *, fit: float = 1.0) -> Subject:
     """Built-in subject ``index`` (0..N_SUBJECTS-1); 0 is the nominal subject.
 
+    ``fit`` scales the glove's misfit: the gain deviation and the offsets (module
+    docstring, "Glove fit"); 1 leaves the subject as built in.
+
     Raises:
-        ValueError: index out of range.
+        ValueError: index out of range, or ``fit`` outside 0..:data:`MAX_FIT`.
     """
     if not 0 <= index < N_SUBJECTS:
         raise ValueError(f"subject must be in 0..{N_SUBJECTS - 1}, got {index}")
+    if not 0.0 <= fit <= MAX_FIT:
+        raise ValueError(f"fit must be in 0..{MAX_FIT:g}, got {fit}")
+    subject = _builtin_subject(index)
+    if fit == 1.0:  # exactly the built-in subject, not 1 + 1·(gain - 1)
+        return subject
+    return replace(subject, gain=1.0 + fit * (subject.gain - 1.0), offset=fit * subject.offset)
+
+
+def _builtin_subject(index: int) -> Subject:
     if index == 0:
         ones = np.ones(len(SENSORS_22))
         return Subject(0, ones, 0 * ones, 0.0, 1.0, 0.25, 10.0, 0.2, 0.4, 1.0, 1.0, 1.0)
@@ -346,6 +369,7 @@ def simulate(
     rate: float = 90.0,
     library: Any = None,
     url: str | None = None,
+    fit: float = 1.0,
 ) -> Recording:
     """Generate the glove frames of ``subject`` performing ``scenario``.
 
@@ -357,6 +381,8 @@ def simulate(
         rate: frame rate, Hz.
         library: a gesture library; default :func:`handyman.gestures.load_library`'s.
         url: recorded in the result's metadata.
+        fit: glove misfit factor (module docstring, "Glove fit"); 1 is the subject as
+            built in.
 
     Returns:
         A labelled 22-sensor :class:`~handyman.glove.recording.Recording`.
@@ -377,7 +403,7 @@ def simulate(
         )
     if not rate > 0:
         raise ValueError(f"rate must be positive, got {rate}")
-    subj = get_subject(subject)
+    subj = get_subject(subject, fit=fit)
     if library is None:
         from ..gestures import load_library
 
@@ -423,6 +449,8 @@ def simulate(
         "seed": str(seed),
         "mode": str(mode),
     }
+    if fit != 1.0:
+        meta["fit"] = f"{fit:g}"
     if url:
         meta["source"] = url
     return Recording(t, counts, rate, labels, None, meta, url)

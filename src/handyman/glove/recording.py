@@ -17,6 +17,7 @@ nothing is skipped except blank lines.
 from __future__ import annotations
 
 import csv
+import io
 import math
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
@@ -235,15 +236,17 @@ def read_recording(path: str | PathLike[str]) -> Recording:
     """Read a recording CSV.
 
     Raises:
-        RecordingError: naming file, line and column, for a missing or unknown column, a
-            row with the wrong number of fields, a non-numeric cell, a count that is not
-            an integer in 0..255, a button that is not 0/1, or time going backwards.
+        RecordingError: naming file, line and column, for text that is not UTF-8, a
+            missing or unknown column, a row with the wrong number of fields, a
+            non-numeric cell, a count that is not an integer in 0..255, a button that is
+            not 0/1, or time going backwards.
         FileNotFoundError: the file does not exist.
     """
     src = str(path)
-    with open(path, newline="", encoding="utf-8") as f:
-        text = f.read()
-    lines = text.splitlines(keepends=True)
+    text = RecordingError.read_text(path)
+    # Lines end at \n, \r\n or \r only, as editors count them (str.splitlines also
+    # breaks at \v, \f, \x1c.. and U+2028, which would skew the line numbers).
+    lines = io.StringIO(text, newline="").readlines()
     meta: dict[str, str] = {}
     first = 0
     while first < len(lines) and (lines[first].startswith("#") or not lines[first].strip()):

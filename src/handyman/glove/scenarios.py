@@ -179,7 +179,9 @@ def loads_scenario(text: str, *, name: str, source: str = "<string>") -> Scenari
         )
     # tomllib keeps no positions: find each [[steps]] header to name lines in messages.
     step_lines = [
-        i + 1 for i, ln in enumerate(text.splitlines()) if re.match(r"\s*\[\[\s*steps\s*\]\]", ln)
+        i + 1  # TOML lines end at \n (str.splitlines breaks at U+2028 and more too)
+        for i, ln in enumerate(text.split("\n"))
+        if re.match(r"\s*\[\[\s*steps\s*\]\]", ln)
     ]
     raw_steps = data.get("steps")
     if not isinstance(raw_steps, list) or not raw_steps:
@@ -241,11 +243,12 @@ def load_scenario(path: str | Path) -> Scenario:
     """Read a scenario file.
 
     Raises:
-        ScenarioError: the file is malformed.
+        ScenarioError: the file is not UTF-8 text or is malformed.
         FileNotFoundError: it does not exist.
     """
     p = Path(path)
-    return loads_scenario(p.read_text(encoding="utf-8"), name=p.stem, source=str(p))
+    text = ScenarioError.read_text(p)
+    return loads_scenario(text, name=p.stem, source=str(p))
 
 
 def _builtin_dir() -> Any:

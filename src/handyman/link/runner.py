@@ -26,11 +26,13 @@ from types import FrameType
 from typing import IO, TYPE_CHECKING, Any, Protocol
 
 from ..errors import LibraryError, LinkError
+from ..glove.health import GloveFault, GloveRecovered
 from ..master import GESTURES, MANIPULATION_GESTURES, MasterStatus
 from ..slave import SlaveMachine, SlaveStats, SlaveStatus, TaskTarget
 from ..taskspace import Dof, Mode, TaskPosition
+from .auth import DATAGRAM_SIZE, AuthStats, Opened, Opener, Rejected
 from .session import MasterFrame, MasterSession
-from .transport import Receiver, Sender
+from .transport import Address, Receiver, Sender
 
 if TYPE_CHECKING:
     from ..gestures import GestureLibrary
@@ -214,6 +216,13 @@ class MasterLoop:
         """A frame without a gesture (the tail after the source ends)."""
         return self.send(self.session.step(None, raw))
 
+    def resume(self, frame: GloveFrame) -> MasterFrame:
+        """Like :meth:`process`, but any gesture other than ``standby`` counts as none:
+        after a glove fault nothing moves until the operator shows standby."""
+        gesture = self.recognize(frame, self.session.status)
+        applied = "standby" if gesture == "standby" else None
+        return self.send(self.session.step(applied, frame.values))
+
     def send(self, out: MasterFrame) -> MasterFrame:
         """Send ``out``'s byte."""
         try:
@@ -238,6 +247,7 @@ class MasterSummary:
         status: the final master status.
         task: the final task position as sent.
         interrupted: stopped by a signal before the source ended.
+        glove_faults: glove faults (:mod:`handyman.glove.health`) during the run.
     """
 
     frames: int
@@ -248,6 +258,7 @@ class MasterSummary:
     status: MasterStatus
     task: TaskPosition
     interrupted: bool
+    glove_faults: int = 0
 
 
 def _master_state_event(t: float, out: MasterFrame) -> dict[str, Any]:
@@ -263,7 +274,7 @@ def _master_state_event(t: float, out: MasterFrame) -> dict[str, Any]:
 
 
 def run_master(
-    frames: Iterable[GloveFrame],
+    frames: Iterable[GloveFrame | GloveFault | GloveRecovered],
     loop: MasterLoop,
     *,
     log: JsonLog | None = None,
@@ -273,11 +284,21 @@ def run_master(
     rate: float = 90.0,
     tail: int = 0,
     stats_period: float = 1.0,
+    notice: Callable[[str], None] | None = None,
 ) -> MasterSummary:
     """Run the master until the frames end (or ``stop`` is set).
 
+    Glove faults: when ``frames`` is a :class:`~handyman.glove.health.GuardedGlove`, a
+    :class:`~handyman.glove.health.GloveFault` makes the master fall silent (no frames
+    come while the glove is faulty), so the slave's watchdog holds the robot; a
+    ``glove_fault`` event and a notice give the reason. After the
+    :class:`~handyman.glove.health.GloveRecovered` (a ``glove_ok`` event) the master
+    sends again, but applies no gesture but ``standby`` (:meth:`MasterLoop.resume`):
+    the operator shows standby, which restarts the task (``glove_resumed``), before
+    anything moves again. A run that ends during a fault sends no tail.
+
     Args:
-        frames: the glove source.
+        frames: the glove source (or a guarded one).
         loop: recognizer, session and sender.
         log: where the JSON-lines events go.
         stop: set it (e.g. from a signal handler) to stop after the current frame.
@@ -289,6 +310,7 @@ def run_master(
             slave is in step even if the last datagrams were lost (see
             :attr:`LinkConfig.resync_frames`).
         stats_period: seconds of frame time between ``stats`` events.
+        notice: called with a one-line message on each glove fault, recovery and resume.
     """
     from ..glove.source import SystemClock
 
@@ -326,21 +348,59 @@ def run_master(
             log.write(stats_event(t))
             next_stats = t + stats_period
 
+    faulty = awaiting_standby = False
+    glove_faults = 0
+
+    def health(item: GloveFault | GloveRecovered) -> None:
+        # No frame arrives during a fault, so the recovery is stamped fault time + duration.
+        nonlocal faulty, awaiting_standby, glove_faults
+        if isinstance(item, GloveFault):
+            faulty = awaiting_standby = True
+            glove_faults += 1
+            event = {"event": "glove_fault", "t": _t(t), "reason": item.reason}
+            text = f"glove fault ({item.reason}): {item.detail}; sending nothing: the slave holds"
+            held = last_out.task if last_out is not None else TaskPosition.ZERO
+            state = session.status.state.value
+            log.write({**event, "detail": item.detail, "state": state, "task": _task(held)})
+        else:
+            faulty = False
+            event = {"event": "glove_ok", "t": _t(t + item.seconds), "reason": item.fault.reason}
+            text = (
+                f"glove healthy again after {item.seconds:.1f} s ({item.fault.reason}"
+                + (f", reopened {item.reopens}x" if item.reopens else "")
+                + "): show standby to resume"
+            )
+            log.write({**event, "seconds": round(item.seconds, 3), "reopens": item.reopens})
+        if notice is not None:
+            notice(text)
+
     for frame in frames:
         if stop.is_set():
             interrupted = True
             break
+        if isinstance(frame, GloveFault | GloveRecovered):
+            health(frame)
+            continue
         if speed > 0:
             if origin is None:
                 origin = (frame.t, clk.now())
             clk.sleep(origin[1] + (frame.t - origin[0]) / speed - clk.now())
         t = frame.t
         last_raw = frame.values
-        emit(t, loop.process(frame))
+        if awaiting_standby:
+            out = loop.resume(frame)
+            if out.step.gesture == "standby":
+                awaiting_standby = False
+                log.write({"event": "glove_resumed", "t": _t(t)})
+                if notice is not None:
+                    notice("standby shown: the master resumes")
+            emit(t, out)
+        else:
+            emit(t, loop.process(frame))
     else:
         interrupted = stop.is_set()
     frames_seen = session.machine.frames
-    if not interrupted and last_raw is not None:
+    if not interrupted and not faulty and last_raw is not None:
         for _ in range(tail):
             if stop.is_set():
                 break
@@ -363,6 +423,7 @@ def run_master(
                 "sent": loop.sent,
                 "send_errors": loop.send_errors,
                 "inadmissible": m.inadmissible_total,
+                "glove_faults": glove_faults,
             },
         }
     )
@@ -375,10 +436,26 @@ def run_master(
         status=status,
         task=task,
         interrupted=interrupted,
+        glove_faults=glove_faults,
     )
 
 
 # -- slave -------------------------------------------------------------------------------
+
+# The first rejection of each kind, explained (None: plain mode got a sealed datagram).
+_AUTH_HINTS: dict[Rejected | None, str] = {
+    Rejected.MALFORMED: "rejected a {n}-byte datagram from {source}: authenticated mode expects "
+    f"{DATAGRAM_SIZE} bytes (a 1-byte one comes from a master without --auth)",
+    Rejected.FORGED: "rejected a datagram from {source} with a wrong tag: the master uses "
+    "another key, or someone is forging or altering datagrams",
+    Rejected.REPLAYED: "rejected a replayed datagram from {source} (its sequence number was "
+    "already accepted)",
+    Rejected.STALE: "rejected a stale datagram from {source}: its sequence number is older "
+    "than the replay window or than this slave (a master started before the slave must "
+    "be restarted)",
+    None: "got a {n}-byte datagram from {source}; the link's plain mode expects 1 byte "
+    "(is the master running with --auth?)",
+}
 
 
 @dataclass(frozen=True)
@@ -389,11 +466,13 @@ class SlaveSummary:
         target: the last target.
         stats: the counters.
         reason: ``"stopped"`` (signal or ``stop``) or ``"idle"`` (``idle_exit``).
+        auth: the opener's counters in authenticated mode, else None.
     """
 
     target: TaskTarget
     stats: SlaveStats
     reason: str
+    auth: AuthStats | None = None
 
 
 def _slave_state_event(t: float, target: TaskTarget) -> dict[str, Any]:
@@ -419,6 +498,8 @@ def run_slave(
     robot: Robot | None = None,
     poll: float = 0.01,
     stats_period: float = 1.0,
+    opener: Opener | None = None,
+    notice: Callable[[str], None] | None = None,
 ) -> SlaveSummary:
     """Run the slave until ``stop`` is set or ``idle_exit`` seconds pass without traffic.
 
@@ -434,10 +515,47 @@ def run_slave(
         robot: gets every target.
         poll: longest wait for a datagram before the watchdog and ``stop`` are checked.
         stats_period: seconds between ``stats`` events.
+        opener: authenticated mode (:mod:`handyman.link.auth`): every datagram must open,
+            and only its command byte reaches ``machine``; a rejected one never does (so
+            it cannot feed the watchdog) and is counted by reason.
+        notice: called with a one-line explanation the first time a datagram is
+            rejected for each reason, or (plain mode) when one looks sealed: a master
+            and slave that disagree on ``--auth`` or the key say so at once.
     """
     log = log or JsonLog(None)
     stop = stop or threading.Event()
     t0 = clock() if start is None else start
+    noticed: set[Rejected | None] = set()
+
+    def tell(now: float, why: Rejected | None, data: bytes, source: Address) -> None:
+        noticed.add(why)
+        text = _AUTH_HINTS[why].format(n=len(data), source=f"{source[0]}:{source[1]}")
+        log.write(
+            {
+                "event": "auth",
+                "t": _t(now - t0),
+                "rejected": None if why is None else why.value,
+                "length": len(data),
+                "source": f"{source[0]}:{source[1]}",
+                "message": text,
+            }
+        )
+        if notice is not None:
+            notice(text)
+
+    def unseal(got: tuple[bytes, Address], now: float) -> tuple[bytes, Address] | None:
+        data, source = got
+        if opener is None:
+            if len(data) == DATAGRAM_SIZE and None not in noticed:
+                tell(now, None, data, source)
+            return got
+        verdict = opener.open(data)
+        if isinstance(verdict, Opened):
+            return bytes((verdict.byte,)), source
+        if verdict not in noticed:
+            tell(now, verdict, data, source)
+        return None
+
     last_status: SlaveStatus | None = None
     next_stats = t0 + stats_period
     reason = "stopped"
@@ -455,6 +573,7 @@ def run_slave(
             "link_lost": machine.target.link_lost,
             "ignored": s.ignored,
             "link_losses": s.link_losses,
+            **({} if opener is None else {"auth": opener.stats.as_dict()}),
         }
 
     while not stop.is_set():
@@ -465,6 +584,8 @@ def run_slave(
             break
         got = receiver.receive(poll)
         now = clock()
+        if got is not None:
+            got = unseal(got, now)
         target = machine.receive(got[0], got[1], now) if got else machine.tick(now)
         if target.status != last_status:
             log.write(_slave_state_event(now - t0, target))
@@ -483,7 +604,12 @@ def run_slave(
             "mode": _mode(target.mode),
             "manipulation": _dof(target.manipulation),
             "task": _task(target.task),
-            "stats": {"received": s.received, "invalid": s.invalid, "unknown_peer": s.unknown_peer},
+            "stats": {
+                "received": s.received,
+                "invalid": s.invalid,
+                "unknown_peer": s.unknown_peer,
+                **({} if opener is None else {"auth": opener.stats.as_dict()}),
+            },
         }
     )
-    return SlaveSummary(target, s, reason)
+    return SlaveSummary(target, s, reason, None if opener is None else opener.stats)

@@ -2,13 +2,15 @@
 
 Addresses are written ``udp://HOST:PORT`` (IPv4). A receiver binds 127.0.0.1 unless told
 otherwise, and binding any non-loopback address needs ``allow_remote=True`` (the CLI's
-``--allow-remote``), so nothing is exposed to a network by accident. The sender does not
-``connect()``: a slave that is not up yet, or restarts, costs datagrams but never an error
-on the master.
+``--allow-remote``), so nothing is exposed to a network by accident. A sender to a
+loopback slave sends from 127.0.0.1 too (its socket never reads, but it is still a bound
+port). The sender does not ``connect()``: a slave that is not up yet, or restarts, costs
+datagrams but never an error on the master.
 """
 
 from __future__ import annotations
 
+import contextlib
 import ipaddress
 import select
 import socket
@@ -19,9 +21,14 @@ from .transport import Address
 
 __all__ = ["DATAGRAM_BUFFER", "UdpReceiver", "UdpSender", "format_address", "parse_address"]
 
-# Receive buffer: anything longer than one byte is invalid anyway; a larger datagram is
-# truncated by the kernel and still counted as invalid (its length is not 1).
+# Receive buffer: a datagram is 1 byte (plain) or 17 (authenticated mode); a larger one is
+# truncated by the kernel and still counted as invalid or malformed (its length is wrong).
 DATAGRAM_BUFFER = 64
+
+# Kernel receive buffer asked for (the kernel caps it at net.core.rmem_max). A one-byte
+# datagram costs about 1 KiB of buffer, so the common default (208 KiB) holds only ~270:
+# a slave descheduled for 30 ms at full replay speed would drop datagrams.
+RECEIVE_BUFFER = 4 * 1024 * 1024
 
 
 def parse_address(text: str, *, what: str = "address", port_required: bool = True) -> Address:
@@ -63,7 +70,10 @@ def format_address(address: Address) -> str:
 
 
 def _is_loopback(host: str) -> bool:
-    return ipaddress.ip_address(host).is_loopback
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:  # a name, not an address: parse_address resolves names
+        return False
 
 
 class UdpSender:
@@ -72,7 +82,8 @@ class UdpSender:
     Args:
         destination: the slave's address.
         bind: local address to send from (fixes the source port, to pair with a slave's
-            ``--peer``); default: an ephemeral port.
+            ``--peer``); default: an ephemeral port, on 127.0.0.1 when the destination
+            is a loopback address.
 
     Raises:
         LinkError: the socket cannot be created or bound.
@@ -81,6 +92,8 @@ class UdpSender:
     def __init__(self, destination: Address, bind: Address | None = None) -> None:
         self.destination = destination
         self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        if bind is None and _is_loopback(destination[0]):
+            bind = ("127.0.0.1", 0)
         if bind is not None:
             try:
                 self._sock.bind(bind)
@@ -90,7 +103,8 @@ class UdpSender:
 
     @property
     def local_address(self) -> Address:
-        """The address datagrams are sent from (port 0 before the first send)."""
+        """The address datagrams are sent from (port 0 before the first send to a remote
+        destination)."""
         host, port = self._sock.getsockname()[:2]
         return str(host), int(port)
 
@@ -142,6 +156,8 @@ class UdpReceiver:
             self._sock.close()
             raise LinkError(f"cannot listen on {format_address(address)}: {exc.strerror}") from None
         self._sock.setblocking(False)
+        with contextlib.suppress(OSError):  # best effort: the default still works
+            self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER)
 
     @property
     def address(self) -> Address:

@@ -1,0 +1,310 @@
+"""``handyman calibrate``: a guided session that fits the gesture library to one person.
+
+``handyman calibrate --glove URL --out USER.toml [--library BASE] [--mode 2|3|5|all]
+[--seconds S] [--countdown S] [--yes] [--save-recording FILE.csv]``
+
+For every gesture of the plan (:func:`handyman.calibration.plan`: standby, formations,
+grasps, manipulations) it prompts on standard error, waits for Enter (not with ``--yes``),
+counts down while the hand moves into the posture, and records ``--seconds`` of frames
+while a live line shows what the base library recognises now and how strongly the target
+gesture fires. For a manipulation it asks for the motion back and forth. Then it fits
+(:func:`handyman.calibration.calibrate`), writes ``USER.toml`` and ``USER.fis`` next to it,
+and prints the summary table on standard output.
+
+A source whose frames carry labels (``sim://``, a labelled recording) is followed by its
+labels instead of the clock: the countdown lasts until the frames show the prompted
+gesture, and the recording stops early if the gesture ends first. The virtual operator's
+``calibration`` scenario holds every gesture in the order prompted, so
+``handyman calibrate --glove "sim://calibration?subject=3&fit=2" --out u.toml --yes``
+runs unattended. ``--save-recording`` keeps every frame read (the prompted gesture as
+the label while recording, ``transition`` otherwise), written as it arrives;
+``--glove replay://FILE.csv?speed=0`` calibrates again from it.
+
+``handyman calibrate --check USER.toml [--library BASE]`` checks that a user library still
+fits its base library and passes the uniqueness check.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from datetime import UTC, datetime
+from typing import TYPE_CHECKING, Any, TextIO
+
+from ..errors import LibraryError, RecordingError
+from ._types import number
+from .glove import LiveLine
+
+if TYPE_CHECKING:
+    from ..gestures import GestureLibrary
+    from ..glove.frame import GloveFrame
+    from ..glove.recording import RecordingWriter
+    from ..glove.source import GloveSource
+    from ..recognizer import Recognizer
+
+__all__ = ["register"]
+
+TRANSITION = "transition"  # label of frames read but not recorded (as the virtual operator's)
+BAR = 10  # characters of the live strength bar
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``calibrate`` verb to the top-level parser."""
+    p = subparsers.add_parser(
+        "calibrate",
+        help="guided session: fit the gesture library's sets to one person and glove",
+        description="Prompt for every gesture, record a few seconds of each, fit the "
+        "membership functions (joint ranges and rate sets) to this person while keeping "
+        "the uniqueness check passing, and write a user library (TOML, and its .fis) that "
+        "recognize and master take with --library. Or, with --check, check a user library "
+        "against its base library.",
+    )
+    what = p.add_mutually_exclusive_group(required=True)
+    what.add_argument("--glove", metavar="URL", help="glove source (serial://, sim://, replay://)")
+    what.add_argument(
+        "--check", metavar="USER.toml", help="check a user library against --library and exit"
+    )
+    p.add_argument("--out", metavar="USER.toml", help="user library to write (with --glove)")
+    p.add_argument("--library", metavar="FILE", help="base gesture library TOML (default: shipped)")
+    p.add_argument(
+        "--mode",
+        choices=("2", "3", "5", "all"),
+        default="all",
+        help="finger mode whose gestures to calibrate (default all)",
+    )
+    p.add_argument(
+        "--seconds",
+        type=number(1.0, 60.0, what="a number of seconds"),
+        default=3.0,
+        metavar="S",
+        help="seconds recorded per gesture (default 3)",
+    )
+    p.add_argument(
+        "--countdown",
+        type=number(0.0, 30.0, what="a number of seconds"),
+        default=3.0,
+        metavar="S",
+        help="seconds to move into each posture before recording (default 3; a labelled "
+        "source is followed by its labels instead)",
+    )
+    p.add_argument("--yes", action="store_true", help="do not wait for Enter: run unattended")
+    p.add_argument(
+        "--save-recording", metavar="FILE.csv", help="keep every frame read, as a recording"
+    )
+    p.set_defaults(func=_run, parser=p)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from ..gestures import load_library
+
+    base = load_library(args.library)
+    if args.check is not None:
+        return _check(args.check, base)
+    if args.out is None:
+        args.parser.error("--glove needs --out USER.toml")
+    if args.out.endswith(".fis"):
+        args.parser.error("--out is the library's TOML; its .fis is written next to it")
+    return _calibrate(args, base)
+
+
+def _check(path: str, base: GestureLibrary) -> int:
+    from ..calibration import load_user_library
+    from ..gestures import check_uniqueness
+
+    user = load_user_library(path, base)
+    report = check_uniqueness(user)
+    if not report.ok:
+        pairs = ", ".join(f"{a}/{b} {v:.3f}" for a, b, v in report.violations)
+        raise LibraryError(
+            f"gestures sharing a state overlap above {report.threshold:g}: {pairs}", source=path
+        )
+    print(
+        f"{path}: fits {base.source} ({len(user.names)} gestures); largest shared overlap "
+        f"{report.max_shared():.3f} <= {report.threshold:g}"
+    )
+    return 0
+
+
+def _calibrate(args: argparse.Namespace, base: GestureLibrary) -> int:
+    from ..calibration import calibrate, plan, samples_from_recording, save_library
+    from ..glove import open_glove
+    from ..glove.recording import Recording
+    from ..recognizer import FuzzyRecognizer
+
+    names = plan(base, None if args.mode == "all" else int(args.mode))
+    err = sys.stderr
+    print(
+        f"handyman: calibrate: {len(names)} gestures ({', '.join(names)}), {args.seconds:g} s each",
+        file=err,
+    )
+    recognizer = FuzzyRecognizer(base, prepare=False)
+    with open_glove(args.glove) as source:
+        session = _Session(source, base, recognizer, args, err)
+        try:
+            for k, name in enumerate(names, 1):
+                session.gesture(name, f"[{k}/{len(names)}]")
+        except _NoAnswer:
+            print(
+                "handyman: error: no answer on standard input; use --yes to run unattended",
+                file=err,
+            )
+            return 1
+        finally:
+            session.close()
+            if session.writer is not None:
+                print(
+                    f"handyman: calibrate: {session.writer.count} frames kept in "
+                    f"{args.save_recording}",
+                    file=err,
+                )
+        rate = source.rate
+    recording = Recording.from_frames(session.frames, rate=rate, meta={"source": args.glove})
+    samples = samples_from_recording(recording, names, seconds=args.seconds)
+    t0 = time.perf_counter()
+    result = calibrate(base, samples, who=args.glove)
+    fitted = time.perf_counter() - t0
+    header = [
+        f"User library written by `handyman calibrate` on "
+        f"{datetime.now(UTC).isoformat(timespec='seconds')}",
+        f"glove: {args.glove}",
+        f"base library: {base.source}",
+        f"gestures: {', '.join(names)} ({args.seconds:g} s each)",
+        f"recall on the calibration frames: default {result.accuracy_before:.3f}, "
+        f"calibrated {result.accuracy_after:.3f}",
+        *result.notes,
+    ]
+    fis_path = save_library(result.library, args.out, header=header)
+    print(result.table())
+    print(f"handyman: calibrate: fitted in {fitted:.2f} s", file=err)
+    print(f"handyman: calibrate: wrote {args.out} and {fis_path}", file=err)
+    return 0
+
+
+class _NoAnswer(Exception):
+    """Standard input closed while waiting for Enter."""
+
+
+class _Session:
+    """Reads the glove, prompts, and keeps every frame read (relabelled)."""
+
+    def __init__(
+        self,
+        source: GloveSource,
+        lib: GestureLibrary,
+        recognizer: Recognizer,
+        args: argparse.Namespace,
+        err: TextIO,
+    ) -> None:
+        from ..features import FeatureExtractor
+
+        self.source = source
+        self.frames_in = iter(source)
+        self.lib = lib
+        self.recognizer = recognizer
+        self.args = args
+        self.err = err
+        self.line = LiveLine(err, 0.1 if err.isatty() else 1.0)
+        self.extractor = FeatureExtractor(source.rate, sensors=source.sensors)
+        self.frames: list[GloveFrame] = []
+        self.writer: RecordingWriter | None = None
+        self.labelled: bool | None = None  # known from the first frame
+        self._pending: GloveFrame | None = None  # read, not yet taken
+
+    # ------------------------------------------------------------------ frames
+    def _peek(self) -> GloveFrame | None:
+        """The next frame, not yet taken; None at the end of the source."""
+        if self._pending is None:
+            self._pending = next(self.frames_in, None)
+            if self._pending is not None and self.labelled is None:
+                self.labelled = self._pending.label is not None
+        return self._pending
+
+    def _first(self, gesture: str) -> GloveFrame:
+        frame = self._peek()
+        if frame is None:
+            self.line.done()
+            recording = getattr(self.source, "recording", None)
+            raise RecordingError(
+                f"the source ended before {gesture}: calibration needs every gesture of the plan",
+                source=getattr(recording, "source", None) or self.args.glove,
+                column="label" if self.labelled else None,
+            )
+        return frame
+
+    def _take(self, gesture: str, label: str, text: str) -> None:
+        """Keep the pending frame with ``label`` and show the live line for it."""
+        from ..glove.frame import GloveFrame
+        from ..glove.recording import RecordingWriter
+
+        frame = self._pending
+        assert frame is not None
+        self._pending = None
+        kept = GloveFrame(frame.t, frame.values, frame.status, frame.button, label)
+        self.frames.append(kept)
+        if self.args.save_recording:
+            if self.writer is None:
+                self.writer = RecordingWriter(
+                    self.args.save_recording,
+                    self.source.sensors,
+                    button=frame.button is not None,
+                    label=True,
+                    meta={
+                        "source": self.args.glove,
+                        "rate": f"{self.source.rate:g}",
+                        "recorded": datetime.now(UTC).isoformat(timespec="seconds"),
+                        "calibration": f"mode {self.args.mode}, {self.args.seconds:g} s each",
+                    },
+                )
+            self.writer.write(kept)
+        state = self.lib.gestures[gesture].admissible[0]
+        res = self.recognizer.step(self.extractor.push(frame.values), state)
+        s = float(res.strengths[gesture])
+        bar = "#" * round(BAR * s) + "-" * (BAR - round(BAR * s))
+        self.line.show(f"  {text}  {gesture} [{bar}] {s:4.2f}  now: {res.gesture or '-'}", frame.t)
+
+    # ------------------------------------------------------------------ steps
+    def gesture(self, name: str, counter: str) -> None:
+        """Prompt for gesture ``name``, wait, count down, record."""
+        from ..calibration import TIME_EPS
+
+        g = self.lib.gestures[name]
+        if g.motion is None:
+            what = f"hold {name}"
+        else:
+            moving = ", ".join(j for j, _ in g.motion.joints)
+            what = f"take the {name} posture, then move {moving} back and forth"
+        print(f"{counter} {what}: {g.description}", file=self.err)
+        if not self.args.yes:
+            print("  press Enter when ready", file=self.err, flush=True)
+            if sys.stdin.readline() == "":
+                raise _NoAnswer
+        frame = self._first(name)
+        if self.labelled:
+            while frame.label != name:  # the operator moves into the posture
+                self._take(name, TRANSITION, "get ready")
+                frame = self._first(name)
+        else:
+            t_go = frame.t + self.args.countdown
+            while frame.t < t_go:
+                self._take(name, TRANSITION, f"in {t_go - frame.t:3.1f} s")
+                frame = self._first(name)
+        t0 = last = frame.t
+        now: GloveFrame | None = frame
+        while now is not None and now.t < t0 + self.args.seconds - TIME_EPS:
+            if self.labelled and now.label != name:
+                break
+            self._take(name, name, f"recording {now.t - t0:3.1f}/{self.args.seconds:g} s")
+            last = now.t
+            now = self._peek()
+        self.line.done()
+        short = last + 1.0 / self.source.rate < t0 + self.args.seconds - TIME_EPS
+        if short and (now is None or (self.labelled and now.label != name)):
+            ended = "the source ended" if now is None else f"{name} ended"
+            print(f"  {ended} after {last - t0:.1f} of {self.args.seconds:g} s", file=self.err)
+
+    def close(self) -> None:
+        """Close the saved recording (every frame so far is in it)."""
+        self.line.done()
+        if self.writer is not None:
+            self.writer.close()

@@ -1,0 +1,461 @@
+"""Per-user calibration: the fit, its benefit on fresh sessions, the user-library file."""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from handyman import evaluation as ev
+from handyman.calibration import (
+    COVER,
+    MARGIN,
+    Calibration,
+    calibrate,
+    check_user_library,
+    dumps_library,
+    load_user_library,
+    plan,
+    recall,
+    samples_from_recording,
+    save_library,
+)
+from handyman.errors import LibraryError, RecordingError, SourceURLError
+from handyman.experiments import session_counted, trace_master
+from handyman.features import ANGLE_INPUTS, FEATURE_NAMES, compute_features
+from handyman.fuzzy.fisfile import dumps_fis
+from handyman.fuzzy.system import MembershipFunction, Variable
+from handyman.gestures import check_uniqueness, load_library, loads_library, set_overlap
+from handyman.glove import open_glove
+from handyman.glove.operator import get_subject, simulate
+from handyman.glove.recording import Recording
+from handyman.glove.scenarios import resolve_scenario
+from handyman.recognizer import FuzzyRecognizer
+
+SECONDS = 3.0
+
+
+@pytest.fixture(scope="module")
+def base():
+    return load_library()
+
+
+def _calibration_recording(subject: int, fit: float, seed: int = 1) -> Recording:
+    return simulate(resolve_scenario("calibration"), subject=subject, seed=seed, fit=fit)
+
+
+@pytest.fixture(scope="module")
+def misfit(base):
+    """Subject 1 with a loose glove (fit 2), calibrated on one session."""
+    rec = _calibration_recording(1, 2.0)
+    return calibrate(base, samples_from_recording(rec, plan(base), seconds=SECONDS))
+
+
+def _same(a, b):
+    """Library equality on every field but where it was read from."""
+    return dataclasses.replace(a, source="x") == dataclasses.replace(b, source="x")
+
+
+# ---------------------------------------------------------------------- the glove fit
+def test_fit_scales_the_gloves_misfit_and_leaves_fit_1_bit_identical():
+    s = get_subject(5)
+    assert get_subject(5, fit=1.0) is not s  # a fresh value, but the same numbers
+    np.testing.assert_array_equal(get_subject(5, fit=1.0).gain, s.gain)
+    loose = get_subject(5, fit=2.0)
+    np.testing.assert_allclose(loose.gain - 1.0, 2.0 * (s.gain - 1.0), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(loose.offset, 2.0 * s.offset, rtol=0, atol=0)
+    np.testing.assert_array_equal(get_subject(5, fit=0.0).gain, np.ones(22))
+    sc = resolve_scenario("XR")
+    a = simulate(sc, subject=5, seed=2)
+    b = simulate(sc, subject=5, seed=2, fit=1.0)
+    np.testing.assert_array_equal(a.raw, b.raw)
+    assert "fit" not in b.meta
+    assert simulate(sc, subject=5, seed=2, fit=2.0).meta["fit"] == "2"
+    for bad in (-0.5, 3.5, float("nan")):
+        with pytest.raises(ValueError, match=r"fit must be in 0\.\.3"):
+            get_subject(1, fit=bad)
+
+
+def test_sim_url_takes_fit():
+    with open_glove("sim://XR?subject=5&seed=2&fit=2") as src:
+        frames = list(src)
+    rec = simulate(resolve_scenario("XR"), subject=5, seed=2, fit=2.0)
+    np.testing.assert_array_equal(np.stack([f.values for f in frames]), rec.raw)
+    with pytest.raises(SourceURLError, match=r"fit=4: must be <= 3"):
+        open_glove("sim://XR?fit=4")
+    with pytest.raises(SourceURLError, match=r"fit='-1': must be >= 0"):
+        open_glove("sim://XR?fit=-1")
+
+
+# ---------------------------------------------------------------------- the plan
+def test_plan_orders_by_kind_and_keeps_the_modes_gestures(base):
+    assert plan(base) == (
+        "standby", "formation2", "formation3", "grasp2", "grasp3", "grasp5", "grasp_pistol",
+        "XR", "XT", "YR", "YT", "ZR", "ZT", "PG",
+    )  # fmt: skip
+    assert plan(base, 2) == (
+        "standby", "formation2", "grasp2", "grasp_pistol", "XR", "XT", "YR", "YT", "ZT", "PG",
+    )  # fmt: skip
+    assert plan(base, 5) == (
+        "standby", "grasp5", "grasp_pistol", "XR", "XT", "YR", "YT", "ZR", "ZT", "PG",
+    )  # fmt: skip
+
+
+def test_calibration_scenario_holds_every_gesture_long_enough(base):
+    rec = _calibration_recording(3, 2.0)
+    for name in plan(base):
+        held = np.flatnonzero(rec.labels == name)
+        assert len(held) / rec.rate >= 6.0, name
+
+
+# ---------------------------------------------------------------------- samples
+def test_samples_take_the_first_seconds_of_each_gesture_after_settling(base):
+    rec = _calibration_recording(2, 1.0)
+    samples = samples_from_recording(rec, ["standby", "XR"], seconds=2.0)
+    # 2 s at 90 Hz is 180 frames, less the 0.25 s settle (22 frames).
+    assert {k: len(v) for k, v in samples.items()} == {"standby": 158, "XR": 158}
+    first = int(np.argmax(rec.labels == "XR"))
+    F = compute_features(rec.raw, rec.rate)
+    np.testing.assert_array_equal(samples["XR"], F[first + 22 : first + 180])
+
+
+def test_samples_name_the_file_and_column_when_a_gesture_is_missing(base, tmp_path):
+    rec = simulate(resolve_scenario("XR"), subject=0, seed=0)  # no formation2, no PG
+    rec = dataclasses.replace(rec, source=str(tmp_path / "calib.csv"))
+    with pytest.raises(RecordingError) as info:
+        samples_from_recording(rec, plan(base))
+    msg = str(info.value)
+    assert msg.startswith(f"{tmp_path / 'calib.csv'}: column label: no frames labelled")
+    assert "'formation2'" in msg
+    unlabelled = dataclasses.replace(rec, labels=None)
+    with pytest.raises(RecordingError, match="needs a label column"):
+        samples_from_recording(unlabelled, ["standby"])
+
+
+# ---------------------------------------------------------------------- recall in batch
+def test_batch_recall_is_the_recognisers_decision_in_every_state(base, misfit):
+    rec = _calibration_recording(4, 2.0, seed=3)
+    samples = samples_from_recording(rec, plan(base), seconds=2.0)
+    for lib in (base, misfit.library):
+        got, counted = recall(lib, samples, counted_by=base)
+        recognizer = FuzzyRecognizer(lib, prepare=False)
+        for name, F in samples.items():
+            motion = base.gestures[name].motion
+            keep = np.ones(len(F), dtype=bool)
+            if motion is not None:
+                for j in motion.rates:
+                    keep &= np.abs(F[:, FEATURE_NAMES.index(f"D_{j}")]) >= 50.0
+            X = F[keep]
+            assert counted[name] == len(X)
+            hits = sum(
+                sum(g == name for g in recognizer.recognize(X, state).gestures)
+                for state in base.gestures[name].admissible
+            )
+            expected = hits / (len(X) * len(base.gestures[name].admissible))
+            assert got[name] == pytest.approx(expected, abs=1e-12), name
+
+
+# ---------------------------------------------------------------------- the fit
+def test_calibration_keeps_the_library_unique_and_its_rules(base, misfit):
+    assert isinstance(misfit, Calibration)
+    user = misfit.library
+    assert not misfit.kept_base
+    assert check_uniqueness(user).ok
+    check_user_library(user, base)  # same gestures, labels, codes, motions; sets in range
+    assert [g.name for g in user.gestures.values()] == list(base.names)
+    assert user.fis().rules == base.fis().rules
+    assert misfit.accuracy_before < 0.5  # measured 0.43
+    assert misfit.accuracy_after > 0.97
+    assert misfit.changes  # the sets did move
+    assert 0 < misfit.overlap[1] <= 0.15
+
+
+def test_every_recorded_label_covers_its_recorded_range(base, misfit):
+    """Step 2's promise, where no back-off was needed: each single-label posture's
+    recorded values (0.5-99.5 % plus MARGIN) have membership >= COVER."""
+    rec = _calibration_recording(1, 2.0)
+    samples = samples_from_recording(rec, plan(base), seconds=SECONDS)
+    user = misfit.library
+    for j in ANGLE_INPUTS:
+        if misfit.joints[j].level != 2.0:
+            continue
+        sets = {mf.name: mf for mf in user.inputs[ANGLE_INPUTS.index(j)].mfs}
+        for name, F in samples.items():
+            labels = base.gestures[name].posture.get(j)
+            if labels is None or len(labels) != 1:
+                continue
+            x = F[:, ANGLE_INPUTS.index(j)]
+            lo, hi = np.percentile(x, [0.5, 99.5])
+            pts = np.clip(np.array([lo - MARGIN, hi + MARGIN]), 0, 255)
+            assert sets[labels[0]](pts).min() >= COVER - 1e-9, (j, name)
+
+
+def test_the_affine_step_alone_keeps_every_overlap():
+    """Step 1 maps a joint's sets through user = gain * base + offset, which leaves the
+    overlap of any two of them unchanged."""
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        p = np.sort(rng.uniform(0, 255, 3))
+        q = np.sort(rng.uniform(0, 255, 3))
+        gain, offset = rng.uniform(0.3, 3.0), rng.uniform(-50, 50)
+        a, b = MembershipFunction("a", "trimf", p), MembershipFunction("b", "trimf", q)
+        am = MembershipFunction("a", "trimf", gain * p + offset)
+        bm = MembershipFunction("b", "trimf", gain * q + offset)
+        assert set_overlap(am, bm) == pytest.approx(set_overlap(a, b), abs=1e-9)
+
+
+@settings(max_examples=300, deadline=None)
+@given(  # counts to 1/1000: sets and ranges as recordings give them, no denormals
+    params=st.lists(st.integers(-100_000, 400_000), min_size=3, max_size=4).map(
+        lambda xs: sorted(x / 1000 for x in xs)
+    ),
+    ends=st.tuples(st.integers(-100_000, 400_000), st.integers(1_000, 200_000)).map(
+        lambda e: (e[0] / 1000, (e[0] + e[1]) / 1000)  # at least 1 count (in use 2 * MARGIN)
+    ),
+)
+def test_cover_reaches_the_range_and_changes_nothing_it_need_not(params, ends):
+    from handyman.calibration import _cover
+
+    lo, hi = ends
+    wide = (-1e6, 1e6)  # no clipping: the promise is exact
+    before = MembershipFunction("s", "trimf" if len(params) == 3 else "trapmf", params)
+    after = MembershipFunction("s", before.type, _cover(params, lo, hi, wide))
+    x = np.linspace(lo, hi, 101)
+    assert after(x).min() >= COVER - 1e-9
+    if before(x).min() >= COVER:
+        assert after.params == before.params
+
+
+def test_nominal_subject_is_not_made_worse(base):
+    rec = _calibration_recording(0, 1.0)
+    cal = calibrate(base, samples_from_recording(rec, plan(base), seconds=SECONDS))
+    assert cal.accuracy_after >= cal.accuracy_before - 1e-12
+    assert check_uniqueness(cal.library).ok
+
+
+def test_calibrate_rejects_bad_samples(base):
+    with pytest.raises(ValueError, match="at least one gesture"):
+        calibrate(base, {})
+    with pytest.raises(ValueError, match="unknown gesture 'wave'"):
+        calibrate(base, {"wave": np.zeros((5, 22))})
+    with pytest.raises(ValueError, match=r"standby: features must have shape \(n, 22\)"):
+        calibrate(base, {"standby": np.zeros((5, 21))})
+    with pytest.raises(ValueError, match="must be finite"):
+        calibrate(base, {"standby": np.full((5, 22), np.nan)})
+
+
+def test_calibration_improves_a_fresh_session_of_a_misfitted_subject(base, misfit):
+    """Subject 1, glove fit 2: calibrated on seed 1, measured on the mixed session with
+    seed 7 (never seen), closed loop through the master, counted as handyman eval
+    counts. Stated margin: accuracy up by at least 0.5, and at least 0.95."""
+    fresh = simulate(resolve_scenario("session"), subject=1, seed=7, mode=3, fit=2.0)
+    acc = {}
+    for key, lib in (("default", base), ("calibrated", misfit.library)):
+        trace = trace_master(fresh, FuzzyRecognizer(lib, prepare=False), lib)
+        counted = session_counted(trace, base)
+        acc[key] = ev.confusion(trace.labels, trace.gestures, base.names, counted=counted).accuracy
+    assert acc["calibrated"] >= 0.95
+    assert acc["calibrated"] - acc["default"] >= 0.5
+
+
+# ---------------------------------------------------------------------- files
+def test_dumps_round_trips_the_shipped_and_a_calibrated_library(base, misfit, tmp_path):
+    for lib in (base, misfit.library):
+        text = dumps_library(lib, header=["made here", "second line"])
+        again = loads_library(text)
+        assert _same(again, lib)
+        assert dumps_library(again, header=["made here", "second line"]) == text
+    path = tmp_path / "user.toml"
+    fis_path = save_library(misfit.library, path, header=["x"])
+    assert fis_path == tmp_path / "user.fis"
+    assert fis_path.read_text(encoding="utf-8") == dumps_fis(misfit.library.fis())
+    assert _same(load_library(path), misfit.library)
+    assert _same(load_user_library(path, base), misfit.library)
+
+
+_text = st.text(
+    alphabet=st.characters(blacklist_categories=("Cs",)), max_size=30
+)  # any character a TOML string can hold, control characters included
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    data=st.data(),
+    description=_text,
+    gesture_text=_text,
+)
+def test_dumps_round_trips_any_sets_and_text(base, data, description, gesture_text):
+    inputs = []
+    for v in base.inputs[: len(ANGLE_INPUTS)]:
+        mfs = []
+        for mf in v.mfs:
+            kind = data.draw(st.sampled_from(["trimf", "trapmf"]))
+            k = 3 if kind == "trimf" else 4
+            p = sorted(
+                data.draw(
+                    st.lists(
+                        st.floats(0, 255, allow_nan=False, allow_subnormal=True),
+                        min_size=k,
+                        max_size=k,
+                    )
+                )
+            )
+            mfs.append(MembershipFunction(mf.name, kind, p))
+        inputs.append(Variable(v.name, v.range, tuple(mfs)))
+    inputs += base.inputs[len(ANGLE_INPUTS) :]
+    first = base.names[0]
+    gestures = dict(base.gestures)
+    gestures[first] = dataclasses.replace(base.gestures[first], description=gesture_text)
+    lib = dataclasses.replace(
+        base, inputs=tuple(inputs), description=description, gestures=gestures
+    )
+    assert _same(loads_library(dumps_library(lib)), lib)
+
+
+# ---------------------------------------------------------------------- user-library errors
+@pytest.fixture(scope="module")
+def user_text(misfit):
+    return dumps_library(misfit.library)
+
+
+def _write(tmp_path, text):
+    p = tmp_path / "user.toml"
+    p.write_text(text, encoding="utf-8")
+    return p
+
+
+def _line_of(text, needle):
+    return next(i for i, ln in enumerate(text.splitlines(), 1) if needle in ln)
+
+
+def test_user_library_missing_a_gesture(base, user_text, tmp_path):
+    text = user_text[: user_text.index("[gestures.PG]")]
+    p = _write(tmp_path, text)
+    with pytest.raises(LibraryError) as info:
+        load_user_library(p, base)
+    assert str(info.value) == (
+        f"{p}:{_line_of(text, '[gestures.standby]')}: gestures: gesture 'PG' of the base "
+        f"library ({base.source}) is missing"
+    )
+
+
+def test_user_library_with_a_broken_set(base, user_text, tmp_path):
+    m = re.search(r"^TBase = \{ 5 = \[([^\]]*)\]", user_text, flags=re.M)
+    a, b, c = (float(x) for x in m.group(1).split(","))
+    broken = user_text.replace(m.group(0), f"TBase = {{ 5 = [{b!r}, {a!r}, {c!r}]")
+    p = _write(tmp_path, broken)
+    with pytest.raises(LibraryError) as info:
+        load_user_library(p, base)
+    line = _line_of(broken, "TBase = {")
+    assert str(info.value).startswith(
+        f"{p}:{line}: angles.sets.TBase.5: MF '5': trimf needs a <= b"
+    )
+
+
+def test_user_library_with_a_set_outside_the_range(base, user_text, tmp_path):
+    m = re.search(r"^(PProx = \{ 5 = \[)([^,]*),", user_text, flags=re.M)
+    text = user_text.replace(m.group(0), f"{m.group(1)}-20.0,")
+    p = _write(tmp_path, text)
+    with pytest.raises(LibraryError) as info:
+        load_user_library(p, base)
+    line = _line_of(text, "PProx = {")
+    msg = str(info.value)
+    assert msg.startswith(f"{p}:{line}: angles.sets.PProx.5: set [-20, ")
+    assert msg.endswith("] reaches outside the range [0, 255]")
+
+
+def test_user_library_whose_posture_differs(base, user_text, tmp_path):
+    start = user_text.index("[gestures.XR.posture]")
+    text = user_text[:start] + user_text[start:].replace('IProx = "5"', 'IProx = "45"', 1)
+    p = _write(tmp_path, text)
+    with pytest.raises(LibraryError) as info:
+        load_user_library(p, base)
+    line = _line_of(text, "[gestures.XR.posture]")
+    assert str(info.value).startswith(f"{p}:{line}: gestures.XR.posture: {{TBase: 45, IProx: 45")
+    assert "differs from the base library" in str(info.value)
+
+
+def test_user_library_with_other_labels(base, user_text, tmp_path):
+    text = user_text.replace("IBase = { 5 = ", "IBase = { five = ", 1)  # no gesture uses it
+    p = _write(tmp_path, text)
+    line = _line_of(text, "IBase = {")
+    with pytest.raises(LibraryError) as info:
+        load_user_library(p, base)
+    assert str(info.value) == (
+        f"{p}:{line}: angles.sets.IBase: labels five, 45, 90 differ from the base library "
+        f"({base.source}): 5, 45, 90"
+    )
+
+
+_FUZZ_EXAMPLES = 300
+
+
+@settings(
+    max_examples=_FUZZ_EXAMPLES,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
+@given(data=st.data())
+def test_fuzz_user_library_loader_raises_only_library_errors(base, user_text, tmp_path, data):
+    """Mutated user libraries either load and fit, or raise LibraryError naming the file."""
+    lines = user_text.splitlines()
+    for _ in range(data.draw(st.integers(1, 3))):
+        i = data.draw(st.integers(0, len(lines) - 1))
+        op = data.draw(st.sampled_from(["drop", "number", "junk", "swap"]))
+        if op == "drop":
+            del lines[i]
+        elif op == "number":
+            lines[i] = re.sub(
+                r"-?\d+\.\d+",
+                lambda _m: repr(data.draw(st.floats(-400, 400, allow_nan=False))),
+                lines[i],
+                count=1,
+            )
+        elif op == "junk":
+            lines[i] = lines[i][: data.draw(st.integers(0, len(lines[i])))] + data.draw(_text)
+        else:
+            j = data.draw(st.integers(0, len(lines) - 1))
+            lines[i], lines[j] = lines[j], lines[i]
+        if not lines:
+            break
+    p = tmp_path / "fuzz.toml"
+    p.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    try:
+        user = load_user_library(p, base)
+    except LibraryError as exc:
+        assert exc.source == str(p)
+        assert str(exc).startswith(str(p))
+    else:
+        check_user_library(user, base)
+
+
+_ARBITRARY_EXAMPLES = 10
+
+
+@settings(max_examples=_ARBITRARY_EXAMPLES, deadline=None)
+@given(data=st.data())
+def test_arbitrary_recordings_give_a_library_that_fits_and_stays_unique(base, data):
+    """Whatever the person did (wrong postures, a saturated or dead sensor, no motion),
+    the user library keeps the base library's rules, its sets stay in range and the
+    uniqueness check passes."""
+    names = data.draw(st.lists(st.sampled_from(base.names), min_size=1, max_size=6, unique=True))
+    samples = {}
+    for name in names:
+        n = data.draw(st.integers(1, 40))
+        centre = np.array(data.draw(st.lists(st.floats(0, 255), min_size=10, max_size=10)))
+        spread = data.draw(st.floats(0, 60))
+        seed = data.draw(st.integers(0, 2**32 - 1))
+        rng = np.random.default_rng(seed)
+        F = np.zeros((n, 22))
+        F[:, :10] = np.clip(centre + rng.normal(0, spread + 1e-9, (n, 10)), 1, 254).round()
+        F[:, 10:] = rng.normal(0, data.draw(st.floats(0, 400)), (n, 12))
+        samples[name] = F
+    cal = calibrate(base, samples)
+    check_user_library(cal.library, base)
+    assert check_uniqueness(cal.library).ok
+    assert set(cal.recall_after) == set(names)
+    assert cal.accuracy_after >= cal.accuracy_before - 1e-12  # else the base is kept

@@ -1,0 +1,190 @@
+"""``handyman calibrate``: the guided session on sim:// and recordings, files and errors."""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import io
+import sys
+
+import numpy as np
+import pytest
+
+from handyman.calibration import calibrate, load_user_library, plan, samples_from_recording
+from handyman.cli import main
+from handyman.gestures import load_library
+from handyman.glove.operator import simulate
+from handyman.glove.recording import read_recording, write_recording
+from handyman.glove.scenarios import resolve_scenario
+
+URL = "sim://calibration?subject=1&fit=2"
+
+
+@pytest.fixture(scope="module")
+def session(tmp_path_factory):
+    """One unattended mode-3 session on a misfitted virtual operator, 2 s per gesture:
+    (folder, user library, saved recording, exit code, stdout, stderr)."""
+    d = tmp_path_factory.mktemp("cal")
+    out, rec = d / "user.toml", d / "calib.csv"
+    args = ["calibrate", "--glove", URL, "--out", str(out), "--yes", "--mode", "3"]
+    args += ["--seconds", "2", "--save-recording", str(rec)]
+    stdout, stderr = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        code = main(args)
+    return d, out, rec, code, stdout.getvalue(), stderr.getvalue()
+
+
+def _run(args, capsys):
+    code = main(args)
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def _same(a, b):
+    return dataclasses.replace(a, source="x") == dataclasses.replace(b, source="x")
+
+
+def test_unattended_session_writes_the_user_library_and_its_fis(session):
+    d, out, rec, code, stdout, stderr = session
+    assert code == 0, stderr
+    base = load_library()
+    names = plan(base, 3)
+    assert stderr.startswith(f"handyman: calibrate: {len(names)} gestures (standby, formation3,")
+    for k, name in enumerate(names, 1):
+        assert f"[{k}/{len(names)}] " in stderr and name in stderr
+    assert "move TProx back and forth" in stderr  # the manipulation's prompt
+    lines = stdout.splitlines()
+    assert lines[0].split() == ["gesture", "frames", "default", "%", "calibrated", "%"]
+    assert [ln.split()[0] for ln in lines[1 : len(names) + 1]] == list(names)
+    total = lines[len(names) + 1].split()
+    assert total[0] == "all" and float(total[3]) > float(total[2]) + 30
+    user = load_user_library(out, base)  # fits its base: gestures, labels, ranges
+    assert (d / "user.fis").is_file()
+    # The CLI's frames are the pure path's: the same scenario, the first 2 s of each.
+    raw = simulate(resolve_scenario("calibration"), subject=1, fit=2.0)
+    direct = calibrate(base, samples_from_recording(raw, names, seconds=2.0), who=URL)
+    assert _same(user, direct.library)
+    # Every frame read was kept; each prompted gesture labels exactly its 2 s.
+    kept = read_recording(rec)
+    assert kept.meta["source"] == URL and kept.meta["calibration"] == "mode 3, 2 s each"
+    for name in names:
+        assert int(np.sum(kept.labels == name)) == 180, name
+    assert set(kept.labels.tolist()) == {*names, "transition"}
+    np.testing.assert_array_equal(kept.raw, raw.raw[: len(kept)])
+
+
+def test_the_saved_recording_calibrates_again_to_the_same_library(session, capsys):
+    d, out, rec, *_ = session
+    again = d / "again.toml"
+    args = ["calibrate", "--glove", f"replay://{rec}?speed=0", "--out", str(again), "--yes"]
+    code, _, stderr = _run([*args, "--mode", "3", "--seconds", "2"], capsys)
+    assert code == 0, stderr
+    a, b = load_library(again), load_library(out)
+    assert a.description.endswith(f"calibrated for replay://{rec}?speed=0")
+    assert _same(dataclasses.replace(a, description=b.description), b)
+
+
+def test_a_recording_without_a_gesture_is_a_clear_error_and_keeps_the_frames(session, capsys):
+    d, _, rec, *_ = session
+    kept = d / "kept.csv"
+    args = ["calibrate", "--glove", f"replay://{rec}?speed=0", "--out", str(d / "x.toml")]
+    code, _, stderr = _run([*args, "--yes", "--save-recording", str(kept)], capsys)
+    assert code == 1
+    lines = stderr.splitlines()
+    n = len(read_recording(kept))
+    assert n > 180  # standby, then everything up to the end looking for formation2
+    assert lines[-2:] == [
+        f"handyman: calibrate: {n} frames kept in {kept}",
+        f"handyman: error: {rec}: column label: the source ended before formation2: "
+        "calibration needs every gesture of the plan",
+    ]
+    assert not (d / "x.toml").exists()
+
+
+def test_check_accepts_the_user_library_and_names_the_line_of_a_broken_one(session, capsys):
+    d, out, *_ = session
+    code, stdout, _ = _run(["calibrate", "--check", str(out)], capsys)
+    assert code == 0
+    assert stdout.startswith(f"{out}: fits ") and "largest shared overlap 0.103 <= 0.15" in stdout
+    text = out.read_text(encoding="utf-8").replace(
+        "[gestures.ZT]\ncode = 510", "[gestures.ZT]\ncode = 530"
+    )
+    bad = d / "bad.toml"
+    bad.write_text(text, encoding="utf-8")
+    line = text.splitlines().index("code = 530") + 1
+    code, _, stderr = _run(["calibrate", "--check", str(bad)], capsys)
+    assert code == 1
+    assert stderr == (
+        f"handyman: error: {bad}:{line}: gestures.ZT.code: 530 differs from the base library "
+        f"({load_library().source}): 510\n"
+    )
+
+
+def test_usage_errors(capsys, tmp_path):
+    with pytest.raises(SystemExit) as info:
+        main(["calibrate", "--glove", URL])
+    assert info.value.code == 2
+    assert "--glove needs --out USER.toml" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["calibrate", "--glove", URL, "--check", "x.toml"])
+    assert "not allowed with argument" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["calibrate", "--glove", URL, "--out", "x", "--seconds", "0.5"])
+    assert "must be a number of seconds >= 1" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["calibrate", "--glove", URL, "--out", str(tmp_path / "me.fis")])
+    assert "--out is the library's TOML; its .fis is written next to it" in capsys.readouterr().err
+
+
+def test_without_yes_it_waits_for_enter(monkeypatch, capsys, tmp_path):
+    out = tmp_path / "u.toml"
+    args = ["calibrate", "--glove", URL, "--out", str(out), "--mode", "5", "--seconds", "1"]
+    monkeypatch.setattr(sys, "stdin", io.StringIO(""))
+    code, _, stderr = _run(args, capsys)
+    assert code == 1 and not out.exists()
+    assert stderr.splitlines()[-1] == (
+        "handyman: error: no answer on standard input; use --yes to run unattended"
+    )
+    monkeypatch.setattr(sys, "stdin", io.StringIO("\n" * 20))
+    code, _, stderr = _run(args, capsys)
+    assert code == 0, stderr
+    assert stderr.count("press Enter when ready") == len(plan(load_library(), 5))
+
+
+def test_an_unlabelled_source_is_followed_by_the_clock(capsys, tmp_path):
+    """A live glove has no labels: countdown, then --seconds of frames, per gesture."""
+    raw = simulate(resolve_scenario("calibration"), subject=2, seed=4)
+    path = tmp_path / "live.csv"
+    write_recording(path, dataclasses.replace(raw, labels=None))
+    kept = tmp_path / "kept.csv"
+    args = ["calibrate", "--glove", f"replay://{path}?speed=0", "--out", str(tmp_path / "u.toml")]
+    args += ["--yes", "--mode", "5", "--seconds", "1", "--countdown", "2"]
+    code, _, stderr = _run([*args, "--save-recording", str(kept)], capsys)
+    assert code == 0, stderr
+    rec = read_recording(kept)
+    names = plan(load_library(), 5)
+    labels = rec.labels.tolist()
+    assert len(labels) == 270 * len(names)  # 2 s countdown + 1 s recorded, at 90 Hz
+    for k, name in enumerate(names):
+        assert labels[270 * k : 270 * k + 180] == ["transition"] * 180
+        assert labels[270 * k + 180 : 270 * (k + 1)] == [name] * 90
+
+
+@pytest.mark.slow
+def test_eval_measures_the_user_library_on_the_same_misfitted_subject(session, capsys):
+    """``handyman eval --library``: the virtual operator performs the shipped gestures with
+    the same ill-fitting glove; only the recogniser's library differs."""
+    pytest.importorskip("matplotlib", reason="reports need matplotlib (extra 'plots')")
+    import json
+
+    d, out, *_ = session
+    accuracy = {}
+    for name, extra in (("default", []), ("user", ["--library", str(out)])):
+        args = ["eval", "--out", str(d / name), "--subject", "1", "--fit", "2", "--trials", "1"]
+        code, _, err = _run([*args, "--modes", "3", "--seed", "11", *extra], capsys)
+        assert code == 0, err
+        results = json.loads((d / name / "results.json").read_text())
+        assert results["config"]["subjects"] == [1] and results["config"]["fit"] == 2.0
+        assert results["config"]["library"] == (str(out) if extra else None)
+        accuracy[name] = results["recognition"]["engines"]["fuzzy"]["accuracy"]
+    assert accuracy["user"] > accuracy["default"] + 0.2, accuracy

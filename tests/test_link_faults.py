@@ -1,0 +1,445 @@
+"""Link faults: the fault channel itself, every single-bit flip, and sessions under faults.
+
+The sessions are the virtual operator's whole session (``sim://session``, mode 3) through
+the master once (module fixture), then the master's bytes through a seeded fault model
+into the slave, next to a reference slave that hears everything
+(:func:`handyman.link.faults.run_link`). ``scripts/link_faults.py`` prints the same
+measurements over more runs.
+"""
+
+import itertools
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from handyman.experiments import trace_master
+from handyman.gestures import load_library
+from handyman.glove.operator import simulate
+from handyman.glove.scenarios import resolve_scenario
+from handyman.link.codec import InvalidWord, StateWord, ValueWord, decode, encode
+from handyman.link.faults import FaultModel, FaultyChannel, run_link
+from handyman.link.session import LinkConfig
+from handyman.master import MasterState, MasterStatus
+from handyman.recognizer import make_recognizer
+from handyman.slave import SlaveMachine, SlaveState
+from handyman.taskspace import MODE_DOFS, Dof, Mode
+
+sys.path.insert(0, str(Path(__file__).parent.parent / "scripts"))
+from link_faults import PreviousRule  # the comparison rule, kept with the script
+
+BOUND = LinkConfig().resync_frames
+MASTER = ("127.0.0.1", 40001)
+DT = 1 / 90
+# The watchdog (0.1 s) holds after 9 silent frames: from the 10th at the latest (the 9th is
+# exactly 0.1 s, on either side of it by rounding), never before the 9th.
+WATCHDOG_FRAMES = 10
+
+
+# -- the channel -------------------------------------------------------------------------
+
+
+def play(model, n=5000, size=1):
+    ch = FaultyChannel(model)
+    for i in range(n):
+        ch.push(i * DT, bytes([i % 256]) * size)
+    return ch, ch.flush()
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"loss": 1.5},
+        {"corrupt": -0.1},
+        {"jitter": float("nan")},
+        {"reorder_depth": 0},
+        {"first": 5, "stop": 4},
+        {"outages": ((0, 0),)},
+        {"burst_enter": 0.1, "burst_exit": 0.0},
+    ],
+)
+def test_fault_model_validation(kwargs):
+    with pytest.raises(ValueError):
+        FaultModel(**kwargs)
+
+
+def test_a_clean_channel_delivers_everything_in_order_at_once():
+    ch = FaultyChannel(FaultModel())
+    for i in range(100):
+        ch.push(i * DT, bytes([i]))
+        assert [(d.t, d.data, d.index) for d in ch.due(i * DT)] == [(i * DT, bytes([i]), i)]
+    assert ch.stats.as_dict() == {
+        "seen": 100,
+        "lost": 0,
+        "corrupted": 0,
+        "duplicated": 0,
+        "reordered": 0,
+        "delivered": 100,
+        "last_fault": -1,
+    }
+
+
+@pytest.mark.parametrize("p", [0.1, 0.3, 0.5])
+def test_loss_rate_and_seed_determinism(p):
+    ch, out = play(FaultModel(loss=p, seed=3))
+    # 5000 Bernoulli trials: 4 standard deviations is at most 0.029.
+    assert abs(ch.stats.lost / 5000 - p) < 4 * (p * (1 - p) / 5000) ** 0.5
+    assert len(out) == 5000 - ch.stats.lost
+    _, again = play(FaultModel(loss=p, seed=3))
+    _, other = play(FaultModel(loss=p, seed=4))
+    assert [d.index for d in again] == [d.index for d in out]
+    assert [d.index for d in other] != [d.index for d in out]
+
+
+def test_outage_loses_exactly_its_datagrams():
+    _, out = play(FaultModel(outages=((100, 90), (1000, 1))))
+    got = {d.index for d in out}
+    assert got == set(range(5000)) - set(range(100, 190)) - {1000}
+
+
+def test_gilbert_elliott_bursts_have_the_configured_mean_length():
+    ch, out = play(FaultModel(burst_enter=0.01, burst_exit=0.2, seed=1), n=50_000)
+    got = sorted(d.index for d in out)
+    gaps = [b - a - 1 for a, b in itertools.pairwise(got) if b - a > 1]
+    # Geometric bursts, mean 1 / 0.2 = 5; the mean of ~500 bursts is within ±1.
+    assert 4.0 < np.mean(gaps) < 6.0
+    assert ch.stats.lost == sum(gaps) + (49_999 - got[-1])
+
+
+def test_duplicates_follow_and_corruption_flips_exactly_one_bit():
+    ch, out = play(FaultModel(duplicate=0.2, corrupt=0.2, seed=2), size=17)
+    assert ch.stats.duplicated == sum(d.duplicate for d in out)
+    assert abs(ch.stats.duplicated / 5000 - 0.2) < 0.03
+    for d in out:
+        sent = bytes([d.index % 256]) * 17
+        flips = sum(bin(a ^ b).count("1") for a, b in zip(sent, d.data, strict=True))
+        assert flips == (1 if d.corrupted else 0)
+    bits = {
+        i * 8 + (a ^ b).bit_length() - 1
+        for d in out
+        if d.corrupted
+        for i, (a, b) in enumerate(zip(bytes([d.index % 256]) * 17, d.data, strict=True))
+        if a != b
+    }
+    assert len(bits) > 100  # flips land all over the 136 bits of a sealed datagram
+
+
+@pytest.mark.parametrize("depth", [1, 2, 5])
+def test_a_held_datagram_is_overtaken_by_at_most_depth_others(depth):
+    ch, out = play(FaultModel(reorder=0.3, reorder_depth=depth, seed=depth))
+    order = [d.index for d in out]
+    assert sorted(order) == list(range(5000))
+    held = {d.index for d in out if d.held}
+    assert len(held) == ch.stats.reordered
+    # Overtaken by 1..depth datagrams that went straight through (and by later held ones
+    # released before it); a datagram that went straight through is never overtaken.
+    straight = [
+        sum(1 for j in order[:pos] if j > i and j not in held) for pos, i in enumerate(order)
+    ]
+    assert max(straight) == depth
+    assert all(
+        (1 <= n <= depth) == (i in held)
+        for n, i in zip(straight, order, strict=True)
+        if i < 5000 - depth  # the last held ones are flushed at the end
+    )
+
+
+def test_jitter_delays_within_bounds_and_reorders_only_close_datagrams():
+    ch = FaultyChannel(FaultModel(jitter=0.03, seed=5))
+    out = []
+    for i in range(2000):
+        ch.push(i * DT, bytes([i % 256]))
+        out += ch.due(i * DT)
+    out += ch.flush()
+    assert all(0 <= d.t - d.sent <= 0.03 for d in out)
+    assert [d.t for d in out] == sorted(d.t for d in out)
+    order = [d.index for d in out]
+    assert order != sorted(order)
+    assert all(abs(pos - i) <= 3 for pos, i in enumerate(order))  # 30 ms < 3 frames
+
+
+def test_faults_only_inside_the_window():
+    _, out = play(FaultModel(loss=0.5, duplicate=0.5, corrupt=0.5, first=1000, stop=2000))
+    touched = {d.index for d in out if d.corrupted or d.duplicate}
+    missing = set(range(5000)) - {d.index for d in out}
+    assert touched | missing <= set(range(1000, 2000)) and touched and missing
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    st.lists(st.binary(min_size=0, max_size=20), max_size=60),
+    st.integers(0, 2**16),
+    st.floats(0, 1),
+    st.floats(0, 1),
+    st.floats(0, 1),
+    st.floats(0, 1),
+)
+def test_datagrams_are_opaque(datagrams, seed, loss, dup, reorder, corrupt):
+    model = FaultModel(
+        loss=loss, duplicate=dup, reorder=reorder, reorder_depth=3, corrupt=corrupt, seed=seed
+    )
+    ch = FaultyChannel(model)
+    for i, data in enumerate(datagrams):
+        ch.push(i * DT, data)
+    out = ch.flush()
+    assert ch.in_flight == 0
+    for d in out:  # every delivery is a sent datagram, unchanged or with one bit flipped
+        sent = datagrams[d.index]
+        assert len(d.data) == len(sent)
+        diff = sum(bin(a ^ b).count("1") for a, b in zip(sent, d.data, strict=True))
+        assert diff == int(d.corrupted)
+    kept = {d.index for d in out}
+    assert len(out) == len(kept) + ch.stats.duplicated
+    assert len(kept) == len(datagrams) - ch.stats.lost
+
+
+# -- every single-bit flip ---------------------------------------------------------------
+
+
+def _flip_classes():
+    classes = {}
+    for byte in range(256):
+        for bit in range(8):
+            a, b = decode(byte), decode(byte ^ (1 << bit))
+            kind_a = type(a).__name__
+            kind_b = type(b).__name__
+            if isinstance(a, ValueWord) and isinstance(b, ValueWord):
+                kind_b += " same DoF" if a.dof is b.dof else " other DoF"
+            classes[(kind_a, kind_b)] = classes.get((kind_a, kind_b), 0) + 1
+    return classes
+
+
+def test_what_a_flipped_bit_does_to_each_of_the_256_bytes():
+    # The one-byte code has no redundancy to spare: of the 1816 flips of a valid word only
+    # 132 give an invalid byte; the rest are other valid words. The slave's rules must
+    # make those harmless.
+    assert _flip_classes() == {
+        ("ValueWord", "ValueWord same DoF"): 964,
+        ("ValueWord", "ValueWord other DoF"): 498,
+        ("ValueWord", "StateWord"): 57,
+        ("ValueWord", "InvalidWord"): 97,
+        ("StateWord", "StateWord"): 108,
+        ("StateWord", "ValueWord"): 57,
+        ("StateWord", "InvalidWord"): 35,
+        ("InvalidWord", "ValueWord"): 97,
+        ("InvalidWord", "StateWord"): 35,
+        ("InvalidWord", "InvalidWord"): 100,
+    }
+
+
+def _contexts(byte):
+    """Slave histories in which the master sends ``byte`` over and over, and that byte."""
+    word = decode(byte)
+    if isinstance(word, StateWord):
+        yield [byte] * 6, byte  # repeated until the slave is there (grasp, then manipulate)
+        return
+    assert isinstance(word, ValueWord)
+    for mode, dofs in MODE_DOFS.items():
+        if mode is Mode.FIVE or word.dof not in dofs:  # five-finger: the DoFs of three
+            continue
+        for active in dofs:
+            kind = {Mode.TWO: 2, Mode.THREE: 3, Mode.FIVE: 5, Mode.PISTOL: "_pistol"}[mode]
+            manip = encode(StateWord(MasterStatus(MasterState(f"manipulation{kind}"), active)))
+            grasp = encode(StateWord(MasterStatus(MasterState(f"grasp{kind}"))))
+            # grasp, manipulate, then the value twice (a pair or a run): in step at it.
+            yield [grasp, grasp, manip, manip, byte, byte], byte
+
+
+def test_no_single_bit_flip_of_any_byte_moves_the_slave_or_changes_its_state():
+    checked = 0
+    for byte in range(256):
+        if isinstance(decode(byte), InvalidWord):
+            continue  # the master never sends these
+        for history, repeat in _contexts(byte):
+            for bit in range(8):
+                flipped = byte ^ (1 << bit)
+                # The flip first, in the middle, and last of what the master repeats.
+                for seq in ([flipped, repeat, repeat], [repeat, flipped, repeat]):
+                    slave = SlaveMachine(start=0.0)
+                    t = 0.0
+                    for b in history:
+                        t += DT
+                        slave.receive(bytes([b]), MASTER, t)
+                    steady = slave.target
+                    assert not steady.holding
+                    for b in seq:
+                        t += DT
+                        now = slave.receive(bytes([b]), MASTER, t)
+                        assert (now.status, now.task) == (steady.status, steady.task), (
+                            f"byte {byte:#04x} bit {bit} -> {flipped:#04x} in {seq}"
+                        )
+                    checked += 1
+    # Contexts: 25 state words; each value byte once per (mode with its DoF, active DoF of
+    # that mode): 31 bytes x (5 + 6) for XR XT YR YT ZT, 31 x 6 for ZR, 16 for PG.
+    assert checked == 2 * 8 * (25 + 5 * 31 * 11 + 31 * 6 + 16)
+
+
+def test_a_flip_while_the_active_dof_catches_up_never_overshoots():
+    # The slave is at level L and the master has jumped to M (3 levels away, e.g. after a
+    # loss): with any bit of the first or second M flipped, every value the slave takes
+    # lies between L and M, and it reaches M.
+    checked = 0
+    for dof in Dof:
+        lo, hi = (0, 15) if dof is Dof.PG else (-15, 15)
+        mode, kind = (Mode.PISTOL, "_pistol") if dof is Dof.PG else (Mode.THREE, 3)
+        manip = encode(StateWord(MasterStatus(MasterState(f"manipulation{kind}"), dof)))
+        grasp = encode(StateWord(MasterStatus(MasterState(f"grasp{kind}"))))
+        for m in range(lo, hi + 1):
+            start = m - 3 if m - 3 >= lo else m + 3
+            a, b = encode(ValueWord(dof, start)), encode(ValueWord(dof, m))
+            lo_v, hi_v = sorted((ValueWord(dof, start).value, ValueWord(dof, m).value))
+            for bit in range(8):
+                for seq in ([b ^ (1 << bit), b, b, b], [b, b ^ (1 << bit), b, b]):
+                    slave = SlaveMachine(start=0.0)
+                    for i, byte in enumerate([grasp, grasp, manip, manip, a, a, *seq]):
+                        now = slave.receive(bytes([byte]), MASTER, (i + 1) * DT)
+                        if i >= 6:
+                            assert lo_v <= now.task[dof] <= hi_v, (dof, m, bit, seq)
+                            assert now.status.manipulation is dof and mode is now.mode
+                    assert now.task[dof] == ValueWord(dof, m).value
+                    checked += 1
+    assert checked == 2 * 8 * (6 * 31 + 16)
+
+
+def test_two_adjacent_identical_flips_are_beyond_one_byte():
+    # The documented limit: the same flip on two adjacent copies of a byte is a pair
+    # like any other; only the authenticated mode detects it.
+    slave = SlaveMachine(start=0.0)
+    xt = MasterStatus(MasterState.MANIPULATION3, Dof.XT)
+    seq = [encode(StateWord(MasterStatus(MasterState.GRASP3)))] * 2 + [encode(StateWord(xt))] * 2
+    seq += [encode(ValueWord(Dof.XT, 3))] * 2 + [encode(ValueWord(Dof.XT, 3)) ^ 0x08] * 2
+    for i, b in enumerate(seq):
+        slave.receive(bytes([b]), MASTER, (i + 1) * DT)
+    assert slave.target.task.XT == 11.0  # 3 mm sent, 11 mm after two flips of bit 3
+
+
+# -- sessions under faults ---------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def session():
+    """The master's bytes, sent task (n, 7) and active DoF over sim://session (mode 3)."""
+    lib = load_library()
+    rec = simulate(resolve_scenario("session"), subject=0, seed=0, mode=3, rate=90.0)
+    tr = trace_master(rec, make_recognizer("fuzzy", lib), lib)
+    active = [None if m is None else Dof(m) for m in tr.manipulation]
+    manip = [i for i, a in enumerate(active) if a is not None and i < len(active) - 2 * BOUND]
+    ends = [manip[round(p)] for p in np.linspace(0, len(manip) - 1, 5)[1:-1]]
+    return [int(b) for b in tr.bytes], tr.sent, active, ends
+
+
+def run(session, model, **kw):
+    stream, sent, active, _ = session
+    return run_link(stream, sent, active, model, **kw)
+
+
+def assert_safe(r, resync=BOUND):
+    assert r.unintended == 0, r.violations
+    assert r.over == 0, r.violations
+    assert r.invented == 0, r.violations
+    assert r.resync is not None and r.resync <= resync, r.resync
+    assert r.in_step[-1]
+
+
+@pytest.mark.parametrize("p", [0.0, 0.1, 0.2, 0.3, 0.4, 0.5])
+def test_random_loss(session, p):
+    for seed, end in enumerate(session[3]):
+        r = run(session, FaultModel(loss=p, stop=end, seed=seed))
+        assert_safe(r)
+        assert r.faults.lost == pytest.approx(p * end, abs=4 * (end * p * (1 - p)) ** 0.5 + 1)
+
+
+def test_one_second_burst(session):
+    for end in session[3]:
+        r = run(session, FaultModel(outages=((end - 90, 90),)))
+        assert_safe(r)
+        # Silent for 90 frames: the watchdog holds from the 10th frame of the burst.
+        assert r.holding[end - 90 + WATCHDOG_FRAMES - 1 : end].all()
+        assert not r.holding[end - 90 : end - 90 + WATCHDOG_FRAMES - 2].any()
+
+
+def test_gilbert_elliott_bursts(session):
+    for seed, end in enumerate(session[3]):
+        r = run(session, FaultModel(burst_enter=0.02, burst_exit=0.1, stop=end, seed=seed))
+        assert r.faults.lost > 0.05 * end
+        assert_safe(r)
+
+
+@pytest.mark.parametrize(
+    "model",
+    [
+        FaultModel(duplicate=0.3),
+        FaultModel(reorder=0.3),
+        FaultModel(reorder=0.3, reorder_depth=4),
+        FaultModel(duplicate=0.2, reorder=0.2, reorder_depth=3),
+    ],
+)
+def test_duplication_and_reordering(session, model):
+    for seed, end in enumerate(session[3]):
+        assert_safe(run(session, replace(model, stop=end, seed=seed)))
+
+
+@pytest.mark.parametrize("jitter", [0.03, 0.08])
+def test_delay_jitter(session, jitter):
+    for seed, end in enumerate(session[3]):
+        assert_safe(run(session, FaultModel(jitter=jitter, stop=end, seed=seed)))
+
+
+@pytest.mark.parametrize("p", [0.01, 0.05])
+def test_random_bit_flips(session, p):
+    for seed, end in enumerate(session[3]):
+        r = run(session, FaultModel(corrupt=p, stop=end, seed=seed))
+        assert r.faults.corrupted > 0
+        assert r.lone == 0, r.violations  # one flipped bit never acts
+        assert r.resync is not None and r.resync <= BOUND
+
+
+def test_everything_at_once(session):
+    model = FaultModel(loss=0.2, duplicate=0.1, reorder=0.1, reorder_depth=3, jitter=0.03)
+    for seed, end in enumerate(session[3]):
+        assert_safe(run(session, replace(model, stop=end, seed=seed)))
+
+
+def test_master_killed(session):
+    stream = session[0]
+    for k in session[3]:
+        r = run(session, FaultModel(outages=((k, len(stream)),)))
+        assert r.unintended == 0 and r.over == 0
+        assert r.holding[k + WATCHDOG_FRAMES - 1 :].all()
+        assert not r.holding[k : k + WATCHDOG_FRAMES - 2].any()
+
+
+def test_master_killed_slave_never_moves_after(session):
+    stream = session[0]
+    k = session[3][1]
+    slave = SlaveMachine(start=0.0)
+    for i in range(k):
+        slave.receive(bytes([stream[i]]), MASTER, (i + 1) * DT)
+    at_kill = slave.target
+    assert at_kill.state is SlaveState.MANIPULATION and at_kill.task.moved()
+    for i in range(k, k + 300):
+        now = slave.tick((i + 1) * DT)
+        assert now.task == at_kill.task and now.status == at_kill.status
+    assert now.holding and now.link_lost
+
+
+def test_slave_restarted(session):
+    for k in session[3]:
+        r = run(session, FaultModel(), restart=k)
+        assert r.fault_end == k
+        assert_safe(r)
+
+
+def test_the_checks_catch_the_previous_rule(session):
+    """The checks can fail: under 5 % flips the previous rule overshot and invented values
+    on single flipped bits."""
+    stream, sent, active, ends = session
+    model = FaultModel(corrupt=0.05, stop=ends[-1], seed=1)
+    r = run_link(stream, sent, active, model, slave_type=PreviousRule)
+    assert r.over >= 4 and r.lone > 0 and r.invented > 0
+    now = run_link(stream, sent, active, model)
+    assert now.lone == 0 and now.over < r.over

@@ -1,0 +1,318 @@
+"""Link faults on real sockets: the UDP relay, sealed datagrams, a killed master, a
+restarted slave. Everything on 127.0.0.1 with port 0 (or a port just freed), bounded waits.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+from handyman.link.auth import (
+    CHECKPOINT_EVERY,
+    Opened,
+    Opener,
+    Rejected,
+    Sealer,
+    generate_key,
+    write_key,
+)
+from handyman.link.faults import FaultModel, FaultyChannel
+from handyman.link.relay import UdpRelay
+from handyman.link.runner import run_slave
+from handyman.link.udp import UdpReceiver, UdpSender, format_address, parse_address
+from handyman.slave import SlaveConfig, SlaveMachine, SlaveState
+from handyman.taskspace import Dof
+
+LOOPBACK = ("127.0.0.1", 0)
+WAIT = 15.0
+
+
+class RelayThread:
+    def __init__(self, destination, model):
+        self.relay = UdpRelay(LOOPBACK, destination, model, record=True)
+        self.stop = threading.Event()
+        self.thread = threading.Thread(target=self.relay.run, args=(self.stop,), daemon=True)
+        self.thread.start()
+
+    def close(self, seen):
+        deadline = time.monotonic() + WAIT
+        while self.relay.stats.seen < seen and time.monotonic() < deadline:
+            time.sleep(0.005)
+        self.stop.set()
+        self.thread.join(WAIT)
+        assert not self.thread.is_alive()
+        self.relay.close()
+
+
+class Reader:
+    """Reads a socket in a thread while the test sends: a one-byte datagram costs the
+    kernel's receive buffer about 1 KiB, so the default buffer holds only a few hundred."""
+
+    def __init__(self, rx):
+        self.rx, self.got = rx, []
+        self.stop = threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self):
+        while not self.stop.is_set():
+            d = self.rx.receive(0.01)
+            if d:
+                self.got.append(d[0])
+
+    def finish(self, expect):
+        deadline = time.monotonic() + WAIT
+        while len(self.got) < expect and time.monotonic() < deadline:
+            time.sleep(0.01)
+        time.sleep(0.05)  # nothing more than expected arrives
+        self.stop.set()
+        self.thread.join(WAIT)
+        return self.got
+
+
+def send_paced(tx, datagrams, gap=0.0002):
+    for data in datagrams:
+        tx.send(data)
+        time.sleep(gap)
+
+
+def test_relay_does_what_the_in_process_channel_does():
+    model = FaultModel(loss=0.3, duplicate=0.2, reorder=0.2, reorder_depth=3, corrupt=0.05, seed=7)
+    sent = [bytes([i % 256]) for i in range(1500)]
+    ch = FaultyChannel(model)
+    for i, data in enumerate(sent):
+        ch.push(float(i), data)
+    expected = [d.data for d in ch.flush()]
+    with UdpReceiver(LOOPBACK) as rx:
+        reader = Reader(rx)
+        relay = RelayThread(rx.address, model)
+        with UdpSender(relay.relay.address) as tx:
+            send_paced(tx, sent)
+        relay.close(len(sent))
+        got = reader.finish(len(expected))
+    assert relay.relay.stats == ch.stats
+    assert got == expected  # same losses, flips, copies and order, datagram for datagram
+
+
+def test_sealed_datagrams_pass_the_relay_and_faults_are_rejected_by_reason():
+    key = bytes(range(32))
+    sealer, opener = Sealer(key, first_sequence=1000), Opener(key)
+    model = FaultModel(loss=0.2, duplicate=0.2, reorder=0.2, reorder_depth=3, corrupt=0.1, seed=3)
+    sent = [sealer.seal(i % 256) for i in range(1500)]
+    with UdpReceiver(LOOPBACK) as rx:
+        reader = Reader(rx)
+        relay = RelayThread(rx.address, model)
+        with UdpSender(relay.relay.address) as tx:
+            send_paced(tx, sent)
+        relay.close(len(sent))
+        log = relay.relay.log
+        got = reader.finish(len(log))
+    assert len(got) == len(log) and all(len(d) == 17 for d in got)
+    verdicts = [opener.open(d) for d in got]
+    opened = [v for v in verdicts if isinstance(v, Opened)]
+    # Every flipped datagram is forged; every intact one opens exactly once; a second
+    # copy of an intact one is a replay (the relay passes datagrams as opaque bytes).
+    s = relay.relay.stats
+    intact = {d.index for d in log if not d.corrupted}
+    assert sum(v is Rejected.FORGED for v in verdicts) == sum(d.corrupted for d in log)
+    assert len(opened) == len(intact) == len({o.sequence for o in opened})
+    assert {o.sequence - 1000 for o in opened} == intact
+    assert all(o.byte == (o.sequence - 1000) % 256 for o in opened)
+    replays = sum(v is Rejected.REPLAYED for v in verdicts)
+    assert replays == sum(d.duplicate and not d.corrupted for d in log)
+    assert s.corrupted > 0 and replays > 0 and s.reordered > 0
+
+
+class Recorder:
+    def __init__(self):
+        self.targets = []  # (monotonic time, target)
+
+    def update(self, target, t):
+        self.targets.append((time.monotonic(), target))
+
+
+def master_process(slave, *extra):
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "handyman",
+            "master",
+            "--glove",
+            "sim://XT?mode=3",
+            "--slave",
+            format_address(slave),
+            *extra,
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+
+
+@pytest.mark.slow
+def test_master_killed_mid_manipulation_the_slave_holds_and_never_moves():
+    rx = UdpReceiver(LOOPBACK)
+    machine = SlaveMachine(SlaveConfig(watchdog=0.1), start=time.monotonic())
+    robot, stop = Recorder(), threading.Event()
+    thread = threading.Thread(
+        target=run_slave, args=(rx, machine), kwargs={"stop": stop, "robot": robot}, daemon=True
+    )
+    thread.start()
+    master = master_process(rx.address, "--speed", "4")
+    try:
+        deadline = time.monotonic() + WAIT
+        while not (machine.target.manipulation is Dof.XT and machine.target.task.XT != 0):
+            assert time.monotonic() < deadline and master.poll() is None
+            time.sleep(0.002)
+        time.sleep(0.05)  # the DoF is moving
+        master.send_signal(signal.SIGKILL)
+        killed = time.monotonic()
+        master.wait(WAIT)
+        time.sleep(0.6)
+    finally:
+        if master.poll() is None:
+            master.kill()
+            master.wait(WAIT)
+        stop.set()
+        thread.join(WAIT)
+        rx.close()
+    after = [(t, x) for t, x in robot.targets if t > killed + 0.02]  # last datagrams landed
+    assert after and after[-1][1].holding and after[-1][1].link_lost
+    assert {x.task for _, x in after} == {after[0][1].task}  # never moved after the kill
+    assert after[0][1].state is SlaveState.MANIPULATION and after[0][1].task.XT != 0
+    held = next(t for t, x in robot.targets if t > killed and x.holding)
+    assert held - killed < 0.1 + 0.1  # the watchdog, plus one poll and a busy machine
+    for _, x in robot.targets:  # only XT ever moved
+        assert x.task.moved() in ((), (Dof.XT,))
+
+
+class SlaveProcess:
+    def __init__(self, log, listen="udp://127.0.0.1:0", *extra):
+        self.proc = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "handyman",
+                "slave",
+                "--listen",
+                listen,
+                "--log",
+                str(log),
+                *extra,
+            ],
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        line = self.proc.stderr.readline()
+        assert "listening on udp://127.0.0.1:" in line, line
+        self.address = parse_address(line.rsplit(" ", 1)[1].strip())
+        self.log = log
+
+    def events(self):
+        return (
+            [json.loads(x) for x in self.log.read_text().splitlines()] if self.log.exists() else []
+        )
+
+    def reap(self):
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.proc.wait(WAIT)
+        self.proc.stderr.close()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("auth", [False, True], ids=["plain", "auth-state"])
+def test_slave_restarted_mid_session_resyncs(tmp_path, auth):
+    """Plain mode, and authenticated mode with ``--auth-state``: the restarted slave
+    rejoins the master that kept running (without the state file it could not)."""
+    key_args: tuple[str, ...] = ()
+    slave_args: tuple[str, ...] = ()
+    if auth:
+        write_key(str(tmp_path / "key"), generate_key())
+        key_args = ("--auth", str(tmp_path / "key"))
+        slave_args = (*key_args, "--auth-state", str(tmp_path / "replay"))
+    first = SlaveProcess(tmp_path / "s1.jsonl", "udp://127.0.0.1:0", *slave_args)
+    second = None
+    master = master_process(
+        first.address, "--speed", "8", "--tail", "81", "--log", str(tmp_path / "m.jsonl"),
+        *key_args,
+    )  # fmt: skip
+    try:
+        deadline = time.monotonic() + WAIT
+        while not any(e.get("state") == "manipulation" for e in first.events()):
+            assert time.monotonic() < deadline and master.poll() is None
+            time.sleep(0.01)
+        time.sleep(0.2)
+        os.kill(first.proc.pid, signal.SIGKILL)
+        first.reap()
+        second = SlaveProcess(
+            tmp_path / "s2.jsonl", format_address(first.address), "--idle-exit", "1", *slave_args
+        )
+        assert master.wait(WAIT * 2) == 0
+        assert second.proc.wait(WAIT) == 0
+        events = second.events()
+    finally:
+        for p in (first, second):
+            if p is not None:
+                p.reap()
+        if master.poll() is None:
+            master.kill()
+            master.wait(WAIT)
+    m_final = json.loads((tmp_path / "m.jsonl").read_text().splitlines()[-1])
+    final = events[-1]
+    assert final["event"] == "final" and final["stats"]["invalid"] == 0
+    assert (final["state"], final["task"]) == (
+        {"formation3": "release", "standby": "standby"}.get(m_final["state"], m_final["state"]),
+        m_final["task"],
+    )
+    states = [e for e in events if e["event"] == "state"]
+    assert states[0]["state"] == "standby"
+    resumed = next(e for e in states if e["state"] == "manipulation")
+    assert resumed["manipulation"] == "XT"
+    for e in states:  # only XT ever moved
+        assert all(v == 0.0 for k, v in e["task"].items() if k != "XT")
+    if auth:
+        counts = final["stats"]["auth"]
+        assert counts["accepted"] > 0 and counts["forged"] == counts["malformed"] == 0
+        # Datagrams the first run may have accepted are refused: at most one checkpoint.
+        assert counts["stale"] <= CHECKPOINT_EVERY
+
+
+@pytest.mark.slow
+def test_relay_verb_between_master_and_slave_processes(tmp_path):
+    slave = SlaveProcess(tmp_path / "s.jsonl", "udp://127.0.0.1:0", "--idle-exit", "2")
+    command = [sys.executable, "-m", "handyman", "link", "relay", "--listen", "udp://127.0.0.1:0"]
+    command += ["--to", format_address(slave.address), "--loss", "0.3", "--duplicate", "0.1"]
+    command += ["--reorder", "0.1", "--stop", "2117", "--seed", "4"]
+    relay = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
+    master = None
+    try:
+        line = relay.stderr.readline()
+        assert line.startswith("handyman: relay: listening on udp://127.0.0.1:"), line
+        address = parse_address(line.split()[4].rstrip(","))
+        # 2117 scenario frames through the faults, then the 81-frame tail runs clean.
+        master = master_process(address, "--speed", "8", "--log", str(tmp_path / "m.jsonl"))
+        assert master.wait(WAIT * 2) == 0
+        time.sleep(0.2)
+        relay.send_signal(signal.SIGTERM)  # it forwards what is in flight, then exits
+        assert relay.wait(WAIT) == 0
+        assert slave.proc.wait(WAIT) == 0
+        report = relay.stderr.read()
+    finally:
+        for p in (master, relay):
+            if p is not None and p.poll() is None:
+                p.kill()
+                p.wait(WAIT)
+        relay.stderr.close()
+        slave.reap()
+    m_final = json.loads((tmp_path / "m.jsonl").read_text().splitlines()[-1])
+    final = slave.events()[-1]
+    assert m_final["stats"]["sent"] == 2117 + 81
+    assert f"{2117 + 81} datagrams in" in report and "lost 0," not in report
+    assert final["task"] == m_final["task"]
+    assert final["state"] == {"formation3": "release"}.get(m_final["state"], m_final["state"])
