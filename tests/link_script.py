@@ -1,4 +1,5 @@
-"""Shared by the link tests: scripted operator sessions and a seeded lossy relay.
+"""Shared by the link tests: scripted operator sessions, a seeded lossy relay (in
+process) and the fault-injecting UDP relay in a thread.
 
 A script is a list of ``(gesture, raw)`` frames: the gesture the recognizer would report
 and the raw glove counts behind it, with the measured joint moving during manipulations.
@@ -7,12 +8,16 @@ and the raw glove counts behind it, with the measured joint moving during manipu
 from __future__ import annotations
 
 import random
+import threading
+import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from handyman.gestures import load_library
+from handyman.link.faults import FaultModel
+from handyman.link.relay import UdpRelay
 from handyman.link.runner import sensor_index_from_library
 from handyman.taskspace import Dof
 
@@ -129,3 +134,33 @@ class LossyRelay:
             return []
         out, self._held = [*copies, *self._held], []
         return out
+
+
+class RelayThread:
+    """The core's fault-injecting UDP relay on 127.0.0.1, run in a thread."""
+
+    WAIT = 15.0  # s: bounds every wait; the tests' datagrams arrive in milliseconds
+
+    def __init__(self, destination, model: FaultModel, *, record: bool = False) -> None:
+        self.relay = UdpRelay(("127.0.0.1", 0), destination, model, record=record)
+        self.stop = threading.Event()
+        self.thread = threading.Thread(target=self.relay.run, args=(self.stop,), daemon=True)
+        self.thread.start()
+
+    @property
+    def address(self):
+        return self.relay.address
+
+    @property
+    def passed(self) -> int:
+        return self.relay.forwarded
+
+    def close(self, expect_seen: int) -> None:
+        """Wait until the relay has seen ``expect_seen`` datagrams, then stop it."""
+        deadline = time.monotonic() + self.WAIT
+        while self.relay.stats.seen < expect_seen and time.monotonic() < deadline:
+            time.sleep(0.005)
+        self.stop.set()
+        self.thread.join(self.WAIT)
+        assert not self.thread.is_alive()
+        self.relay.close()

@@ -22,31 +22,14 @@ from handyman.link.auth import (
     write_key,
 )
 from handyman.link.faults import FaultModel, FaultyChannel
-from handyman.link.relay import UdpRelay
 from handyman.link.runner import run_slave
 from handyman.link.udp import UdpReceiver, UdpSender, format_address, parse_address
 from handyman.slave import SlaveConfig, SlaveMachine, SlaveState
 from handyman.taskspace import Dof
+from link_script import RelayThread
 
 LOOPBACK = ("127.0.0.1", 0)
 WAIT = 15.0
-
-
-class RelayThread:
-    def __init__(self, destination, model):
-        self.relay = UdpRelay(LOOPBACK, destination, model, record=True)
-        self.stop = threading.Event()
-        self.thread = threading.Thread(target=self.relay.run, args=(self.stop,), daemon=True)
-        self.thread.start()
-
-    def close(self, seen):
-        deadline = time.monotonic() + WAIT
-        while self.relay.stats.seen < seen and time.monotonic() < deadline:
-            time.sleep(0.005)
-        self.stop.set()
-        self.thread.join(WAIT)
-        assert not self.thread.is_alive()
-        self.relay.close()
 
 
 class Reader:
@@ -90,7 +73,7 @@ def test_relay_does_what_the_in_process_channel_does():
     expected = [d.data for d in ch.flush()]
     with UdpReceiver(LOOPBACK) as rx:
         reader = Reader(rx)
-        relay = RelayThread(rx.address, model)
+        relay = RelayThread(rx.address, model, record=True)
         with UdpSender(relay.relay.address) as tx:
             send_paced(tx, sent)
         relay.close(len(sent))
@@ -106,7 +89,7 @@ def test_sealed_datagrams_pass_the_relay_and_faults_are_rejected_by_reason():
     sent = [sealer.seal(i % 256) for i in range(1500)]
     with UdpReceiver(LOOPBACK) as rx:
         reader = Reader(rx)
-        relay = RelayThread(rx.address, model)
+        relay = RelayThread(rx.address, model, record=True)
         with UdpSender(relay.relay.address) as tx:
             send_paced(tx, sent)
         relay.close(len(sent))

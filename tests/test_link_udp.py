@@ -17,14 +17,13 @@ from handyman.errors import LinkError
 from handyman.glove.frame import GloveFrame
 from handyman.link.codec import ValueWord
 from handyman.link.faults import FaultModel
-from handyman.link.relay import UdpRelay
 from handyman.link.runner import JsonLog, MasterLoop, run_master, run_slave
 from handyman.link.session import LinkConfig, MasterSession
 from handyman.link.transport import Loopback
 from handyman.link.udp import UdpReceiver, UdpSender, format_address, parse_address
 from handyman.slave import SlaveConfig, SlaveMachine, SlaveState, TaskTarget
 from handyman.taskspace import Dof, Mode
-from link_script import INDEX, full_session, three_finger_manipulation
+from link_script import INDEX, RelayThread, full_session, three_finger_manipulation
 
 LOOPBACK = ("127.0.0.1", 0)
 BOUND = LinkConfig().resync_frames
@@ -90,33 +89,6 @@ class SlaveThread:
         self.log.close()
         self.receiver.close()
         return self.summary
-
-
-class Relay:
-    """The core's fault-injecting UDP relay on 127.0.0.1, run in a thread."""
-
-    def __init__(self, destination, model: FaultModel):
-        self.relay = UdpRelay(LOOPBACK, destination, model)
-        self.stop = threading.Event()
-        self.thread = threading.Thread(target=self.relay.run, args=(self.stop,), daemon=True)
-        self.thread.start()
-
-    @property
-    def address(self):
-        return self.relay.address
-
-    @property
-    def passed(self):
-        return self.relay.forwarded
-
-    def close(self, expect_seen: int):
-        deadline = time.monotonic() + WAIT
-        while self.relay.stats.seen < expect_seen and time.monotonic() < deadline:
-            time.sleep(0.005)
-        self.stop.set()
-        self.thread.join(WAIT)
-        assert not self.thread.is_alive()
-        self.relay.close()
 
 
 # -- addresses and sockets ---------------------------------------------------------------
@@ -230,7 +202,7 @@ def test_lossy_relay_over_udp(seed):
     script = three_finger_manipulation().frames
     # 20 % loss, 10 % duplicates, 10 % reordering; the tail runs clean.
     model = FaultModel(loss=0.2, duplicate=0.1, reorder=0.1, stop=len(script), seed=seed)
-    relay = Relay(slave.address, model)
+    relay = RelayThread(slave.address, model)
     sent_values = {d: {0.0} for d in Dof}
     master_moved = set()
     with UdpSender(relay.address) as tx:
