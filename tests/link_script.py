@@ -1,5 +1,5 @@
 """Shared by the link tests: scripted operator sessions, a seeded lossy relay (in
-process) and the fault-injecting UDP relay in a thread.
+process), the fault-injecting UDP relay in a thread and ``handyman slave`` as a process.
 
 A script is a list of ``(gesture, raw)`` frames: the gesture the recognizer would report
 and the raw glove counts behind it, with the measured joint moving during manipulations.
@@ -7,7 +7,10 @@ and the raw glove counts behind it, with the measured joint moving during manipu
 
 from __future__ import annotations
 
+import json
 import random
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Iterable
@@ -19,6 +22,7 @@ from handyman.gestures import load_library
 from handyman.link.faults import FaultModel
 from handyman.link.relay import UdpRelay
 from handyman.link.runner import sensor_index_from_library
+from handyman.link.udp import parse_address
 from handyman.taskspace import Dof
 
 #: Per DoF, the frame position of the joint the shipped library measures it on.
@@ -164,3 +168,48 @@ class RelayThread:
         self.thread.join(self.WAIT)
         assert not self.thread.is_alive()
         self.relay.close()
+
+
+class SlaveProcess:
+    """``handyman slave`` as a process (on 127.0.0.1:0 unless ``listen`` says otherwise),
+    logging to ``log``; as a context manager it is always reaped and its pipe closed."""
+
+    WAIT = 15.0  # s: bounds every wait for the process
+
+    def __init__(self, log, *extra: str, listen: str = "udp://127.0.0.1:0") -> None:
+        self.log = log
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "handyman", "slave", "--listen", listen, "--log", str(log),
+             *extra],
+            stderr=subprocess.PIPE,
+            text=True,
+        )  # fmt: skip
+        line = self.proc.stderr.readline()
+        assert line.startswith("handyman: slave: listening on udp://127.0.0.1:"), line
+        self.address = parse_address(line.rsplit(" ", 1)[1].strip())
+        self.stderr = ""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.reap()
+
+    def wait(self) -> int:
+        """Wait for the process to exit by itself; keeps what it wrote to stderr."""
+        code = self.proc.wait(self.WAIT)
+        self.stderr = self.proc.stderr.read()
+        return code
+
+    def reap(self) -> None:
+        """Kill the process if it still runs, and close its pipe."""
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.proc.wait(self.WAIT)
+        self.proc.stderr.close()
+
+    def events(self) -> list[dict]:
+        """The log's events so far ([] before the log exists)."""
+        if not self.log.exists():
+            return []
+        return [json.loads(x) for x in self.log.read_text().splitlines()]

@@ -26,7 +26,7 @@ from handyman.link.runner import run_slave
 from handyman.link.udp import UdpReceiver, UdpSender, format_address, parse_address
 from handyman.slave import SlaveConfig, SlaveMachine, SlaveState
 from handyman.taskspace import Dof
-from link_script import RelayThread
+from link_script import RelayThread, SlaveProcess
 
 LOOPBACK = ("127.0.0.1", 0)
 WAIT = 15.0
@@ -174,40 +174,6 @@ def test_master_killed_mid_manipulation_the_slave_holds_and_never_moves():
         assert x.task.moved() in ((), (Dof.XT,))
 
 
-class SlaveProcess:
-    def __init__(self, log, listen="udp://127.0.0.1:0", *extra):
-        self.proc = subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "handyman",
-                "slave",
-                "--listen",
-                listen,
-                "--log",
-                str(log),
-                *extra,
-            ],
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-        line = self.proc.stderr.readline()
-        assert "listening on udp://127.0.0.1:" in line, line
-        self.address = parse_address(line.rsplit(" ", 1)[1].strip())
-        self.log = log
-
-    def events(self):
-        return (
-            [json.loads(x) for x in self.log.read_text().splitlines()] if self.log.exists() else []
-        )
-
-    def reap(self):
-        if self.proc.poll() is None:
-            self.proc.kill()
-        self.proc.wait(WAIT)
-        self.proc.stderr.close()
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("auth", [False, True], ids=["plain", "auth-state"])
 def test_slave_restarted_mid_session_resyncs(tmp_path, auth):
@@ -219,7 +185,7 @@ def test_slave_restarted_mid_session_resyncs(tmp_path, auth):
         write_key(str(tmp_path / "key"), generate_key())
         key_args = ("--auth", str(tmp_path / "key"))
         slave_args = (*key_args, "--auth-state", str(tmp_path / "replay"))
-    first = SlaveProcess(tmp_path / "s1.jsonl", "udp://127.0.0.1:0", *slave_args)
+    first = SlaveProcess(tmp_path / "s1.jsonl", *slave_args)
     second = None
     master = master_process(
         first.address, "--speed", "8", "--tail", "81", "--log", str(tmp_path / "m.jsonl"),
@@ -234,7 +200,11 @@ def test_slave_restarted_mid_session_resyncs(tmp_path, auth):
         os.kill(first.proc.pid, signal.SIGKILL)
         first.reap()
         second = SlaveProcess(
-            tmp_path / "s2.jsonl", format_address(first.address), "--idle-exit", "1", *slave_args
+            tmp_path / "s2.jsonl",
+            "--idle-exit",
+            "1",
+            *slave_args,
+            listen=format_address(first.address),
         )
         assert master.wait(WAIT * 2) == 0
         assert second.proc.wait(WAIT) == 0
@@ -268,7 +238,7 @@ def test_slave_restarted_mid_session_resyncs(tmp_path, auth):
 
 @pytest.mark.slow
 def test_relay_verb_between_master_and_slave_processes(tmp_path):
-    slave = SlaveProcess(tmp_path / "s.jsonl", "udp://127.0.0.1:0", "--idle-exit", "2")
+    slave = SlaveProcess(tmp_path / "s.jsonl", "--idle-exit", "2")
     command = [sys.executable, "-m", "handyman", "link", "relay", "--listen", "udp://127.0.0.1:0"]
     command += ["--to", format_address(slave.address), "--loss", "0.3", "--duplicate", "0.1"]
     command += ["--reorder", "0.1", "--stop", "2117", "--seed", "4"]

@@ -23,7 +23,13 @@ from handyman.link.transport import Loopback
 from handyman.link.udp import UdpReceiver, UdpSender, format_address, parse_address
 from handyman.slave import SlaveConfig, SlaveMachine, SlaveState, TaskTarget
 from handyman.taskspace import Dof, Mode
-from link_script import INDEX, RelayThread, full_session, three_finger_manipulation
+from link_script import (
+    INDEX,
+    RelayThread,
+    SlaveProcess,
+    full_session,
+    three_finger_manipulation,
+)
 
 LOOPBACK = ("127.0.0.1", 0)
 BOUND = LinkConfig().resync_frames
@@ -277,52 +283,9 @@ def test_idle_exit_and_in_process_loopback(tmp_path):
 # -- the CLI verbs as processes ----------------------------------------------------------
 
 
-class SlaveProcess:
-    """``handyman slave`` as a process on 127.0.0.1:0; always reaped, pipe closed."""
-
-    def __init__(self, tmp_path, *extra):
-        self.log = tmp_path / "slave.jsonl"
-        self.proc = subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "handyman",
-                "slave",
-                "--listen",
-                "udp://127.0.0.1:0",
-                "--log",
-                str(self.log),
-                *extra,
-            ],
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-        line = self.proc.stderr.readline()
-        assert line.startswith("handyman: slave: listening on udp://127.0.0.1:"), line
-        self.address = parse_address(line.rsplit(" ", 1)[1].strip())
-        self.stderr = ""
-
-    def __enter__(self):
-        return self
-
-    def wait(self):
-        code = self.proc.wait(WAIT)
-        self.stderr = self.proc.stderr.read()
-        return code
-
-    def __exit__(self, *exc):
-        if self.proc.poll() is None:
-            self.proc.kill()
-            self.proc.wait(WAIT)
-        self.proc.stderr.close()
-
-    def events(self):
-        return [json.loads(x) for x in self.log.read_text().splitlines()]
-
-
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_slave_process_stops_cleanly_on_signals(tmp_path, sig):
-    with SlaveProcess(tmp_path) as slave:
+    with SlaveProcess(tmp_path / "slave.jsonl") as slave:
         with UdpSender(slave.address) as tx:
             for _ in range(3):
                 tx.send(b"\xe4")  # grasp3
@@ -339,7 +302,7 @@ def test_slave_process_stops_cleanly_on_signals(tmp_path, sig):
 
 
 def test_slave_process_idle_exit(tmp_path):
-    with SlaveProcess(tmp_path, "--idle-exit", "0.3") as slave:
+    with SlaveProcess(tmp_path / "slave.jsonl", "--idle-exit", "0.3") as slave:
         assert slave.wait() == 0
         assert "idle" in slave.stderr
         assert slave.events()[-1]["event"] == "final"
@@ -366,7 +329,7 @@ def test_slave_refuses_remote_listen_without_flag():
 
 
 def test_master_and_slave_processes_end_to_end(tmp_path):
-    with SlaveProcess(tmp_path, "--idle-exit", "30") as slave:
+    with SlaveProcess(tmp_path / "slave.jsonl", "--idle-exit", "30") as slave:
         out = subprocess.run(
             [
                 sys.executable,
@@ -416,7 +379,9 @@ def test_master_and_slave_processes_end_to_end(tmp_path):
 def test_slave_process_drives_the_simulated_hand(tmp_path):
     pytest.importorskip("mujoco", reason="--robot sim needs the sim extra (mujoco)")
     shots = tmp_path / "shots"
-    with SlaveProcess(tmp_path, "--robot", "sim", "--snapshots", str(shots)) as slave:
+    with SlaveProcess(
+        tmp_path / "slave.jsonl", "--robot", "sim", "--snapshots", str(shots)
+    ) as slave:
         with UdpSender(slave.address) as tx:
             for _ in range(30):  # grasp3 for a third of a second, then standby
                 tx.send(b"\xe4")

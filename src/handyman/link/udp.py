@@ -16,6 +16,7 @@ import select
 import socket
 from urllib.parse import urlsplit
 
+from .._closing import Closing
 from ..errors import LinkError
 from .transport import Address
 
@@ -76,7 +77,7 @@ def _is_loopback(host: str) -> bool:
         return False
 
 
-class UdpSender:
+class UdpSender(Closing):
     """Sends datagrams to ``destination``.
 
     Args:
@@ -125,14 +126,8 @@ class UdpSender:
         """Close the socket."""
         self._sock.close()
 
-    def __enter__(self) -> UdpSender:
-        return self
 
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-
-class UdpReceiver:
+class UdpReceiver(Closing):
     """Receives datagrams on ``address``.
 
     Args:
@@ -181,9 +176,3 @@ class UdpReceiver:
     def close(self) -> None:
         """Close the socket."""
         self._sock.close()
-
-    def __enter__(self) -> UdpReceiver:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
