@@ -459,3 +459,29 @@ def test_arbitrary_recordings_give_a_library_that_fits_and_stays_unique(base, da
     assert check_uniqueness(cal.library).ok
     assert set(cal.recall_after) == set(names)
     assert cal.accuracy_after >= cal.accuracy_before - 1e-12  # else the base is kept
+
+
+def test_a_pair_no_single_joint_can_part_keeps_the_base(base, monkeypatch):
+    """A base library whose rules tell a pair apart on no single joint (possible with
+    multi-label postures in a user's own library): if the fit makes that pair overlap,
+    calibration keeps the base and says so, rather than fail or write a non-unique
+    library. Simulated here: the fitted library reports a violation, no joint separates."""
+    import handyman.calibration as cal
+
+    real = cal.check_uniqueness
+
+    class Overlapping:
+        violations = (("XR", "ZR", 0.5),)
+
+        def max_shared(self):
+            return 0.5
+
+    monkeypatch.setattr(
+        cal, "check_uniqueness", lambda lib, t: real(lib, t) if lib is base else Overlapping()
+    )
+    monkeypatch.setattr(cal, "_separating_joints", lambda *a: [])
+    rec = _calibration_recording(1, 2.0)
+    result = calibrate(base, samples_from_recording(rec, plan(base), seconds=SECONDS))
+    assert result.kept_base and result.library is base
+    assert "could not keep XR/ZR apart by backing off one joint: base kept" in result.notes
+    assert result.overlap == (real(base, 0.15).max_shared(),) * 2

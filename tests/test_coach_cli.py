@@ -4,7 +4,9 @@ import argparse
 import csv
 import io
 import json
+import os
 import re
+import shutil
 
 import pytest
 
@@ -91,6 +93,25 @@ def test_a_terminal_is_redrawn_in_place(scenario):
     assert len(blocks) == 5  # 5 refreshes in 1 s; each after the first redraws the last
     assert ups == [b.count("\n") for b in blocks[:-1]]  # up by exactly the block's lines
     assert all(b.startswith("practising standby\n") for b in blocks)
+
+
+def test_a_narrow_terminal_gets_lines_that_fit(scenario, monkeypatch):
+    """The display's lines are wider than 80 columns; on a terminal they are cut to its
+    width, or they would wrap and the in-place redraw would move up too few rows."""
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    monkeypatch.setattr(shutil, "get_terminal_size", lambda *a: os.terminal_size((60, 24)))
+    args = argparse.Namespace(
+        glove=f"sim://{scenario}", gesture="XT", scenario=None, mode=3, state=None,
+        rate=5.0, duration=1.0, hold=0.5, step_time=15.0,
+    )  # fmt: skip
+    out = Terminal()
+    assert _coach(args, LIB, _tasks(args, LIB), out) == 0
+    live = re.sub(r"\x1b\[\d+F\x1b\[J", "\n", out.getvalue()[: out.getvalue().index("summary:")])
+    assert max(len(line) for line in live.splitlines()) == 59
 
 
 def test_unknown_gesture_and_missing_arguments(capsys):

@@ -562,7 +562,8 @@ def _rate_fit(
     )
     if noise > speeds[slowest] / SPEED_TO_FOOT:
         notes.append(
-            f"rates: the foot stays above the held hand's noise, less than 3 times below "
+            f"rates: the foot stays above the held hand's noise, less than "
+            f"{SPEED_TO_FOOT:g} times below "
             f"{slowest}'s speed: perform {slowest} faster to make it easier to recognise"
         )
     return scale, base_foot
@@ -675,7 +676,8 @@ def calibrate(
     levels = dict.fromkeys(joints, _LEVELS[0])
     backed: dict[str, list[str]] = {}
     # Pairs the base library itself lets overlap are not calibration's to fix.
-    known = {(a, b) for a, b, _ in check_uniqueness(base, threshold).violations}
+    base_report = check_uniqueness(base, threshold)
+    known = {(a, b) for a, b, _ in base_report.violations}
     if known:
         notes.append(
             "the base library fails its own uniqueness check for "
@@ -683,9 +685,8 @@ def calibrate(
         )
     while True:
         lib = _build(base, joints, levels, rate_scale, description)
-        violations = [
-            (a, b) for a, b, _ in check_uniqueness(lib, threshold).violations if (a, b) not in known
-        ]
+        report = check_uniqueness(lib, threshold)
+        violations = [(a, b) for a, b, _ in report.violations if (a, b) not in known]
         moved = False
         for a, b in violations:
             # Any one separating joint back under the threshold parts the pair: take
@@ -697,9 +698,9 @@ def calibrate(
                 backed.setdefault(j, []).append(f"{a}/{b}")
                 moved = True
         if not moved:
-            # A pair's separating joints at level 0 hold the base sets, whose overlap is
-            # under the threshold: only an empty list gets here.
-            assert not violations, violations
+            # With the shipped library only an empty list gets here: a pair's separating
+            # joints at level 0 hold the base sets, whose overlap is under the threshold.
+            # A base whose rules tell a pair apart on no single joint can leave some.
             break
     for j, pairs in backed.items():
         notes.append(
@@ -708,10 +709,19 @@ def calibrate(
         )
     before, counted = recall(base, frames)
     after, _ = recall(lib, frames, counted_by=base)
-    kept = _weighted(after, counted) < _weighted(before, counted)
-    if kept:
+    kept = True
+    if violations:
+        notes.append(
+            "could not keep "
+            + ", ".join(f"{a}/{b}" for a, b in violations)
+            + " apart by backing off one joint: base kept"
+        )
+    elif _weighted(after, counted) < _weighted(before, counted):
         notes.append("the fitted library recognised the recorded frames worse: base kept")
-        lib, after = base, before
+    else:
+        kept = False
+    if kept:
+        lib, after, report = base, before, base_report
     changes = tuple(
         SetChange(vb.name, mb.name, mb.params, mu.params)
         for vb, vu in zip(base.inputs, lib.inputs, strict=True)
@@ -734,10 +744,7 @@ def calibrate(
         changes=changes,
         notes=tuple(notes),
         kept_base=kept,
-        overlap=(
-            check_uniqueness(base, threshold).max_shared(),
-            check_uniqueness(lib, threshold).max_shared(),
-        ),
+        overlap=(base_report.max_shared(), report.max_shared()),
         threshold=threshold,
     )
 

@@ -27,14 +27,13 @@ taken when its "listening" line arrives, a few milliseconds after it).
 
 from __future__ import annotations
 
-import contextlib
 import importlib.util
 import json
+import os
 import queue
 import signal
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -203,9 +202,12 @@ def read_log(path: Path) -> list[dict[str, Any]]:
 class _Slave:
     """The slave subprocess: start, wait for its port, forward its stderr, stop."""
 
-    def __init__(self, args: list[str], progress: Progress) -> None:
+    def __init__(
+        self, args: list[str], progress: Progress, env: dict[str, str] | None = None
+    ) -> None:
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "handyman", "slave", *args],
+            env=None if env is None else {**os.environ, **env},
             stdin=subprocess.DEVNULL,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.PIPE,
@@ -353,11 +355,12 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
     Raises:
         HandymanError: the slave does not start or stop, or a log cannot be read.
     """
+    from .calibration import load_user_library
     from .features import FeatureExtractor
     from .gestures import load_library
     from .glove import open_glove
     from .glove.recording import Recording
-    from .link.auth import SealedSender, Sealer, generate_key, write_key
+    from .link.auth import KEY_ENV, SealedSender, Sealer, generate_key
     from .link.runner import JsonLog, recognize_with, run_master, sensor_index_from_library
     from .link.session import LinkConfig
     from .link.udp import UdpSender, parse_address
@@ -386,17 +389,22 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
     if config.robot == "sim":
         snapdir.mkdir(exist_ok=True)
         slave_args += ["--snapshots", str(snapdir)]
-    lib = load_library(config.library)  # a broken user library fails before anything starts
-    keys = contextlib.ExitStack()
+    # A broken user library, or one that does not fit the shipped gestures the virtual
+    # operator performs, fails before anything starts.
+    lib = (
+        load_library()
+        if config.library is None
+        else load_user_library(config.library, load_library())
+    )
     key: bytes | None = None
+    env: dict[str, str] | None = None
     if config.auth:
-        # A key for this run only, in a private temporary folder, gone when the run ends.
-        folder = Path(keys.enter_context(tempfile.TemporaryDirectory(prefix="handyman-")))
+        # A key for this run only, handed to the slave in its environment: never on disk.
         key = generate_key()
-        write_key(str(folder / "link.key"), key)
-        slave_args += ["--auth", str(folder / "link.key")]
+        env = {KEY_ENV: key.hex()}
+        slave_args += ["--auth", f"env:{KEY_ENV}"]
     progress(f"starting the slave: handyman slave {' '.join(slave_args)}")
-    slave = _Slave(slave_args, progress)
+    slave = _Slave(slave_args, progress, env)
     try:
         # The recogniser's engines are built while the slave starts up.
         recognizer = make_recognizer(config.engine, lib)
@@ -447,8 +455,6 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
     except BaseException:  # also Ctrl-C: never leave the slave behind
         slave.terminate()
         raise
-    finally:
-        keys.close()
     timings["live_s"] = time.monotonic() - t_start
 
     recording = Recording.from_frames(kept, rate=src.rate)

@@ -452,10 +452,11 @@ def run_experiments(
         progress: called after each recording with (done, total, what).
         library: the recognisers' gesture library (default: the shipped one), e.g. a
             user library from ``handyman calibrate``.
-        operator_library: the library whose postures the virtual operator performs
-            (default: ``library``). Give the shipped library here when ``library`` is a
-            calibrated one: a person does not change how they hold a gesture because the
-            recogniser was fitted to them.
+        operator_library: the library whose postures the virtual operator performs, and
+            whose motion thresholds decide which frames are scored (default:
+            ``library``). Give the shipped library here when ``library`` is a calibrated
+            one: a person does not change how they hold a gesture because the recogniser
+            was fitted to them, and both libraries must be scored on the same frames.
         example_subject: the subject whose first trial (three-finger mode when run)
             becomes the figures' example traces (default: the first subject).
     """
@@ -496,7 +497,7 @@ def run_experiments(
                             "trial": trial,
                             "seed": seed,
                             "engine": engine,
-                            "metrics": manipulation_metrics(trace, manipulation, lib),
+                            "metrics": manipulation_metrics(trace, manipulation, performed),
                         }
                     )
                     is_example = mode_name in (example_mode, PISTOL)
@@ -523,7 +524,7 @@ def run_experiments(
 
     if config.sessions:
         out.results["recognition"] = _sessions(
-            config, lib, recognizers, simulate, report, done, total
+            config, lib, performed, recognizers, simulate, report, done, total
         )
         done += n_sessions * len(config.subjects) * config.trials
     ninapro: list[dict[str, Any]] = []
@@ -543,6 +544,7 @@ def run_experiments(
 def _sessions(
     config: EvalConfig,
     lib: GestureLibrary,
+    performed: GestureLibrary,
     recognizers: dict[str, Recognizer],
     simulate: Callable[..., Recording],
     report: Progress,
@@ -565,7 +567,7 @@ def _sessions(
                     trace = trace_master(rec, recognizer, lib)
                     labels[engine].extend(trace.labels.tolist())
                     got[engine].extend(trace.gestures)
-                    counted[engine].extend(session_counted(trace, lib).tolist())
+                    counted[engine].extend(session_counted(trace, performed).tolist())
                 done += 1
                 report(done, total, f"session mode {mode} subject {subject} trial {trial}")
     return {

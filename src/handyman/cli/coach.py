@@ -15,6 +15,7 @@ one block per refresh otherwise (a pipe or a file). ``docs/coach.md`` explains i
 
 from __future__ import annotations
 
+import shutil
 import sys
 from typing import TYPE_CHECKING, Any, TextIO
 from urllib.parse import parse_qs, urlsplit
@@ -198,8 +199,12 @@ def _coach(args: argparse.Namespace, lib: GestureLibrary, tasks: list[Task], out
                         + "\n"
                         + render(practice.advise(x), t=frame.t - t0)
                     )
-                    if tty and drawn:
-                        out.write(f"\x1b[{drawn}F\x1b[J")  # up to the block's start, clear
+                    if tty:
+                        # Lines wider than the terminal would wrap and break the redraw.
+                        cols = shutil.get_terminal_size().columns
+                        block = "\n".join(line[: cols - 1] for line in block.split("\n"))
+                        if drawn:
+                            out.write(f"\x1b[{drawn}F\x1b[J")  # up to the block's start, clear
                     out.write(block + "\n" + ("" if tty else "\n"))
                     out.flush()
                     drawn = block.count("\n") + 1

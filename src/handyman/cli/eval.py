@@ -120,9 +120,13 @@ def _run(args: argparse.Namespace) -> int:
     new_figure(1, 1)  # fail now, not after the run, when matplotlib is missing
     library = operator = None
     if args.library:
+        from ..calibration import load_user_library
         from ..gestures import load_library
 
-        library, operator = load_library(args.library), load_library()
+        # Scored against the shipped gestures: a library that does not fit them is a
+        # file:line error now, not a KeyError after the run.
+        operator = load_library()
+        library = load_user_library(args.library, operator)
     config = EvalConfig(
         subjects=(args.subject,) if args.subject is not None else tuple(range(args.subjects)),
         trials=args.trials,
