@@ -60,7 +60,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .errors import LibraryError, RecordingError
-from .experiments import motion_threshold
+from .experiments import gesture_expected, motion_threshold
 from .features import ANGLE_INPUTS, FEATURE_NAMES, RATE_INPUTS, compute_features
 from .fuzzy.system import MembershipFunction, Variable
 from .gestures import (
@@ -341,19 +341,6 @@ def samples_from_recording(
 
 
 # ====================================================================== evaluation
-def _counted(lib: GestureLibrary, name: str, F: NDArray[np.float64]) -> NDArray[np.bool_]:
-    """Frames of gesture ``name`` on which it is the right answer: all of a static
-    gesture's, a manipulation's only while every tested joint moves at the motion
-    threshold (as :func:`handyman.experiments.session_counted` counts them)."""
-    motion = lib.gestures[name].motion
-    ok = np.ones(len(F), dtype=bool)
-    if motion is not None:
-        threshold = motion_threshold(lib)
-        for j in motion.rates:
-            ok &= np.abs(F[:, FEATURE_NAMES.index(f"D_{j}")]) >= threshold
-    return ok
-
-
 def recall(
     lib: GestureLibrary,
     samples: Mapping[str, ArrayLike],
@@ -384,7 +371,7 @@ def recall(
     counted = {}
     for name, F in samples.items():
         X = np.asarray(F, dtype=np.float64)
-        counted[name] = X[_counted(ref, name, X)]
+        counted[name] = X[gesture_expected(ref, name, X)]
     names = [n for n in counted if len(counted[n])]
     out: dict[str, float | None] = dict.fromkeys(counted)
     if names:

@@ -396,18 +396,12 @@ def expected_gesture(
     :func:`~handyman.experiments.motion_threshold`). While a manipulation's posture is
     held still no gesture is the right answer; the evaluation counts frames the same way.
     """
+    from .experiments import gesture_expected
+
     if label is None or label not in library.gestures:
         return None
-    motion = library.gestures[label].motion
-    if motion is None:
-        return label
-    if threshold is None:
-        from .experiments import motion_threshold
-
-        threshold = motion_threshold(library)
-    x = np.asarray(features, dtype=np.float64)
-    ok = all(abs(x[FEATURE_NAMES.index(f"D_{j}")]) >= threshold for j in motion.rates)
-    return label if ok else None
+    x = np.asarray(features, dtype=np.float64)[None]  # (1, 22)
+    return label if gesture_expected(library, label, x, threshold)[0] else None
 
 
 class Coach:

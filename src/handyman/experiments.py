@@ -56,6 +56,7 @@ __all__ = [
     "Progress",
     "Trace",
     "compare_with_thesis",
+    "gesture_expected",
     "manipulation_metrics",
     "motion_threshold",
     "ninapro_activations",
@@ -340,20 +341,33 @@ def _cells(config: EvalConfig) -> list[tuple[str, str, int]]:
     return cells
 
 
+def gesture_expected(
+    library: GestureLibrary,
+    name: str,
+    features: NDArray[np.float64],
+    threshold: float | None = None,
+) -> NDArray[np.bool_]:
+    """(n,) frames of gesture ``name`` on which it is the right answer: all of a static
+    gesture's; a manipulation's only while every tested joint moves at ``threshold``
+    counts/s or faster (default :func:`motion_threshold`), because while its posture is
+    held still no gesture is the right answer. ``features``: (n, 22)."""
+    ok = np.ones(len(features), dtype=bool)
+    motion = library.gestures[name].motion
+    if motion is not None:
+        t = motion_threshold(library) if threshold is None else threshold
+        for j in motion.rates:
+            ok &= np.abs(features[:, FEATURE_NAMES.index(f"D_{j}")]) >= t
+    return ok
+
+
 def session_counted(trace: Trace, library: GestureLibrary) -> NDArray[np.bool_]:
-    """Frames of a mixed session that count for recognition: labelled with a gesture, and
-    for a manipulation only while its tested joints move at the motion threshold (while
-    its posture is held still, no gesture is the right answer)."""
+    """Frames of a mixed session that count for recognition: labelled with a gesture,
+    and expected (:func:`gesture_expected`) there."""
     threshold = motion_threshold(library)
     counted = np.isin(trace.labels, library.names)
     for name in library.names:
-        motion = library.gestures[name].motion
-        if motion is None:
-            continue
         m = trace.labels == name
-        for j in motion.rates:
-            m &= np.abs(trace.features[:, FEATURE_NAMES.index(f"D_{j}")]) >= threshold
-        counted &= (trace.labels != name) | m
+        counted[m] &= gesture_expected(library, name, trace.features[m], threshold)
     return counted
 
 
