@@ -33,7 +33,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .errors import LibraryError
 from .features import ANGLE_INPUTS, FEATURE_NAMES
 from .fuzzy.system import FIS
 from .recognizer import FuzzyRecognizer
@@ -365,11 +364,7 @@ class GestureAdvice:
 
 def check_gesture(library: GestureLibrary, name: str) -> str:
     """``name`` if the library has it, else a :class:`LibraryError` listing the names."""
-    if name not in library.gestures:
-        raise LibraryError(
-            f"no gesture {name!r} (gestures: {', '.join(library.names)})", source=library.source
-        )
-    return name
+    return library.gesture(name).name
 
 
 def practice_state(library: GestureLibrary, name: str, mode: int = 3) -> str:
@@ -378,7 +373,7 @@ def practice_state(library: GestureLibrary, name: str, mode: int = 3) -> str:
     manipulation not used in that mode) in the first state that admits it (standby for
     the open hand, formations and the five-finger and pistol grasps; the formation for
     the two- and three-finger grasps)."""
-    g = library.gestures[check_gesture(library, name)]
+    g = library.gesture(name)
     if g.motion is not None and f"grasp{mode}" in g.admissible:
         return f"grasp{mode}"
     return g.admissible[0]
@@ -457,7 +452,7 @@ class Coach:
                 caller has it (else it is computed here).
         """
         lib = self.library
-        g = lib.gestures[check_gesture(lib, target)]
+        g = lib.gesture(target)
         x = np.asarray(features, dtype=np.float64)
         if x.shape != (len(FEATURE_NAMES),):
             raise ValueError(f"features must have shape ({len(FEATURE_NAMES)},), got {x.shape}")
@@ -608,7 +603,7 @@ def _labels_range(library: GestureLibrary, joint: str, labels: Sequence[str]) ->
 def describe_gesture(library: GestureLibrary, name: str) -> list[str]:
     """The gesture in words: a title line, then its posture (joint: labels and their
     range in counts) and, for a manipulation, its motion."""
-    g = library.gestures[check_gesture(library, name)]
+    g = library.gesture(name)
     title = f"{name} ({g.kind}{', drives ' + g.motion.dof if g.motion else ''})"
     lines = [f"{title}: {g.description}" if g.description else title]
     posture = [

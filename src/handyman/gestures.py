@@ -217,6 +217,18 @@ class GestureLibrary:
         lo, hi = self.output.range
         return (lo + hi) / 2.0
 
+    def gesture(self, name: str) -> Gesture:
+        """The gesture ``name``.
+
+        Raises:
+            LibraryError: the library has no such gesture; the message lists its names.
+        """
+        if name not in self.gestures:
+            raise LibraryError(
+                f"no gesture {name!r} (gestures: {', '.join(self.names)})", source=self.source
+            )
+        return self.gestures[name]
+
     def gesture_for_code(self, code: float) -> Gesture | None:
         """The gesture whose code is ``code`` (an integer value), or None."""
         for g in self.gestures.values():

@@ -223,13 +223,7 @@ def _list(args: argparse.Namespace) -> int:
 
 def _show(args: argparse.Namespace) -> int:
     lib = _library(args.library)
-    if args.name not in lib.gestures:
-        from ..errors import LibraryError
-
-        raise LibraryError(
-            f"no gesture {args.name!r} (gestures: {', '.join(lib.names)})", source=lib.source
-        )
-    g = lib.gestures[args.name]
+    g = lib.gesture(args.name)
     proto = lib.prototype(g.name)
     print(f"{g.name}: code {g.code}, {g.kind}")
     if g.description:
