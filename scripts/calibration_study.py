@@ -34,17 +34,20 @@ import numpy as np
 
 from handyman import evaluation as ev
 from handyman.calibration import calibrate, plan, samples_from_recording
-from handyman.experiments import SIX_DOF, manipulation_metrics, session_counted, trace_master
+from handyman.experiments import (
+    EvalConfig,
+    eval_cells,
+    manipulation_metrics,
+    session_counted,
+    trace_master,
+)
 from handyman.gestures import GestureLibrary, load_library
 from handyman.glove.operator import simulate
 from handyman.glove.scenarios import resolve_scenario
 from handyman.recognizer import FuzzyRecognizer
-from handyman.taskspace import MODE_DOFS, Dof, Mode
 
-# handyman eval's grid: every six-DoF type in every finger mode that has it, and the
-# pistol grip once (its scenario starts from standby, the finger mode does not matter).
-CELLS = [(m, mode) for mode in (2, 3, 5) for m in SIX_DOF if Dof(m) in MODE_DOFS[Mode(str(mode))]]
-CELLS.append(("PG", 5))
+# handyman eval's grid (manipulation, simulator mode).
+CELLS = [(m, sim_mode) for m, _, sim_mode in eval_cells(EvalConfig())]
 
 
 def _session_accuracy(

@@ -56,6 +56,7 @@ __all__ = [
     "Progress",
     "Trace",
     "compare_with_thesis",
+    "eval_cells",
     "gesture_expected",
     "manipulation_metrics",
     "motion_threshold",
@@ -329,8 +330,9 @@ class ExperimentResults:
     library: Any = None
 
 
-def _cells(config: EvalConfig) -> list[tuple[str, str, int]]:
-    """(manipulation, mode name, simulator mode) for every scenario to run."""
+def eval_cells(config: EvalConfig) -> list[tuple[str, str, int]]:
+    """(manipulation, mode name, simulator mode) for every scenario ``handyman eval``
+    runs: each six-DoF type in every finger mode that has it, and the pistol grip once."""
     cells = [
         (m, str(mode), mode)
         for mode in config.modes
@@ -485,7 +487,7 @@ def run_experiments(
         return simulate_(scenario, library=performed, fit=config.fit, **kw)
 
     recognizers = {e: make_recognizer(e, lib) for e in config.engines}
-    cells = _cells(config)
+    cells = eval_cells(config)
     example_mode = "3" if 3 in config.modes else str(config.modes[0]) if config.modes else None
     ex_subject = config.subjects[0] if example_subject is None else example_subject
     n_sessions = len(config.modes) if config.sessions else 0
