@@ -60,6 +60,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .errors import LibraryError, RecordingError
+from .evaluation import runs
 from .experiments import gesture_expected, motion_threshold
 from .features import ANGLE_INPUTS, FEATURE_NAMES, RATE_INPUTS, compute_features
 from .fuzzy.system import MembershipFunction, Variable
@@ -316,20 +317,19 @@ def samples_from_recording(
     drop = round(settle * recording.rate)
     out: dict[str, NDArray[np.float64]] = {}
     for name in names:
-        mask = recording.labels == name
-        if seconds is not None and mask.any():
-            first = int(np.argmax(mask))
-            end = first + int(np.argmin(mask[first:])) if not mask[first:].all() else len(mask)
-            inside = recording.t[first:end] < recording.t[first] + seconds - TIME_EPS
-            mask = np.zeros_like(mask)
-            mask[first : first + int(inside.sum())] = True  # t never decreases: a prefix
-        edges = np.diff(np.r_[0, mask.astype(np.int8)])
-        keep = mask.copy()
-        for start in np.flatnonzero(edges == 1):
-            keep[start : start + drop] = False
+        spans = runs(recording.labels == name)
+        if seconds is not None:
+            # Only the first run, its first `seconds` (t never decreases: a prefix).
+            spans = [
+                (a, a + int(np.sum(recording.t[a:b] < recording.t[a] + seconds - TIME_EPS)))
+                for a, b in spans[:1]
+            ]
+        keep = np.zeros(len(recording), dtype=bool)
+        for a, b in spans:
+            keep[a + drop : b] = True  # each run settles first
         n = int(keep.sum())
         if n < min_frames:
-            what = "no frames" if not mask.any() else f"only {n} frames after settling"
+            what = "no frames" if not spans else f"only {n} frames after settling"
             raise RecordingError(
                 f"{what} labelled {name!r}; calibration needs at least {min_frames} of every "
                 f"gesture it asks for ({', '.join(names)})",
