@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from handyman.errors import GloveError
 from handyman.glove.emulator import EmulatorCore, Faults
 from handyman.glove.frame import GloveFrame
 from handyman.glove.protocol import FrameLayout, FrameParser, Sample, SampleError
@@ -125,6 +126,36 @@ def test_unplug_mute_and_hangup_faults():
     assert muted.receive(b"?S") == b""
     hung = EmulatorCore(frames(), faults=Faults(hangup_after=0))
     assert hung.receive(b"G") == b"" and hung.state == "hangup"
+
+
+def test_unplugged_either_way_sends_the_same_e_g_reply():
+    """Pulled out from outside or by ``unplug_after``: the same reply, log entry and count
+    (from outside the source moves on; the fault takes no more frames from it)."""
+    replies = {}
+    for how in ("outside", "fault"):
+        src = iter(frames())
+        core = EmulatorCore(src, faults=Faults(unplug_after=2) if how == "fault" else None)
+        core.receive(b"GG")
+        core.unplugged = how == "outside"
+        assert core.receive(b"?G") == b"?G\x01\x00"
+        replies[how] = core.receive(b"G")
+        assert (core.sent, core.log) == (3, [(2, "unplug")])
+        assert len(list(src)) == N_FRAMES - (3 if how == "outside" else 2)
+    assert replies["outside"] == replies["fault"]
+    assert replies["fault"] == b"G" + frames()[1].values.astype(np.uint8).tobytes() + b"eg\x00"
+
+
+def test_rail_sensor_is_checked():
+    for bad in (22, 30, -1):
+        with pytest.raises(
+            ValueError, match=rf"rail_sensor is a wire position in 0\.\.21, got {bad}"
+        ):
+            Faults.parse(f"rail-after=0,rail-sensor={bad}")
+    core = EmulatorCore(frames(), faults=Faults.parse("rail-after=0,rail-sensor=21,rail-value=1"))
+    event = FrameParser(FrameLayout(22, "poll")).feed(core.receive(b"G"))[0]
+    assert event.values == bytes(frames()[0].values[:21].astype(np.uint8)) + b"\x01"
+    with pytest.raises(GloveError, match="rail-sensor=20 is past this glove's 18 sensors"):
+        EmulatorCore(frames(sensors=18), sensors=18, faults=Faults(rail_sensor=20))
 
 
 def test_fault_spec_parsing():

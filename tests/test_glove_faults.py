@@ -25,6 +25,7 @@ from hypothesis import strategies as st
 
 pytest.importorskip("serial", reason="the serial driver needs pyserial (extra 'serial')")
 
+from handyman.errors import GloveDisconnected
 from handyman.glove import open_glove
 from handyman.glove.emulator import Faults, GloveEmulator
 from handyman.glove.frame import GloveFrame
@@ -36,6 +37,7 @@ from handyman.glove.health import (
     HealthConfig,
 )
 from handyman.glove.sensors import RAW_MAX, RAW_MIN
+from handyman.glove.source import GloveSource
 from handyman.link.runner import JsonLog, MasterLoop, MasterSummary, run_master
 from handyman.link.session import MasterSession
 from handyman.slave import SlaveConfig, SlaveMachine, SlaveState
@@ -422,6 +424,85 @@ def test_monitor_rails_slow_and_sudden():
     assert [m.check(with_sensor(60)) is None for _ in range(6)] == [False] * 5 + [True]
 
 
+@pytest.mark.parametrize("frozen", [2, 3, 4, 5])
+def test_monitor_recovers_from_short_frozen_thresholds(frozen):
+    """The recovery bar (half the threshold) is at least 2 identical frames: with
+    frozen_frames of 2 or 3 it halved to 1, which every frame meets, so it never cleared."""
+    m = GloveMonitor(HealthConfig(frozen_frames=frozen, recover_frames=3))
+    rng = np.random.default_rng(frozen)
+    still = rng.integers(100, 150, 22).astype(np.uint8)
+    got = [m.check(still) for _ in range(frozen)]
+    assert got[:-1] == [None] * (frozen - 1) and got[-1].reason == "frozen"
+    clear = [m.check(rng.integers(100, 150, 22).astype(np.uint8)) is None for _ in range(3)]
+    assert clear == [False, False, True] and m.faults == 1
+
+
+class Dropping(GloveSource):
+    """``frames`` frames of jitter, then a disconnect."""
+
+    def __init__(self, frames=5, sensors=22, rate=90.0, seed=0):
+        super().__init__("test://", sensors, rate)
+        self.left = frames
+        self.rng = np.random.default_rng(seed)
+
+    def _read(self):
+        if self.left == 0:
+            raise GloveDisconnected("test://: no data for 0.3 s")
+        self.left -= 1
+        return GloveFrame(0.0, self.rng.integers(100, 150, self.sensors).astype(np.uint8))
+
+
+class Restarts(GloveMonitor):
+    def __init__(self):
+        self.restarts = 0
+        super().__init__(HealthConfig(recover_frames=2))
+
+    def restart(self):
+        self.restarts += 1
+        super().restart()
+
+
+def test_guard_tells_each_reopen_failure_once_and_restarts_the_monitor_once():
+    failures = iter(
+        [GloveDisconnected("port gone")] * 3
+        + [Dropping(sensors=18)] * 2
+        + [GloveDisconnected("port gone")]
+    )
+
+    def reopen():
+        item = next(failures, None)
+        if item is None:
+            return Dropping(frames=3, seed=1)
+        if isinstance(item, Exception):
+            raise item
+        return item
+
+    notices = []
+    monitor = Restarts()
+    with GuardedGlove(
+        Dropping(), reopen, monitor, backoff=(0.001, 0.002), notice=notices.append
+    ) as guard:
+        items = []
+        for item in guard:
+            items.append(item)
+            if isinstance(item, GloveFault) and guard.reopens == 1:
+                guard.stop.set()  # the second disconnect: enough
+    assert notices == [
+        "glove reopen failed, retrying: port gone",
+        "glove reopen failed, retrying: reopened glove has 18 sensors at 90 Hz, was 22 at 90 Hz",
+    ]
+    assert (guard.reopens, guard.attempts, guard.last_error) == (1, 6, "port gone")
+    kinds = [type(i).__name__ for i in items]
+    # two jittering frames clear the fault (recover_frames=2); the third frame, then the
+    # second disconnect
+    assert kinds == ["GloveFrame"] * 5 + ["GloveFault", "GloveRecovered"] + ["GloveFrame"] * 2 + [
+        "GloveFault"
+    ]
+    # once at construction, once per disconnect (in lost), not again on reopen
+    assert monitor.restarts == 1 + 2
+    assert guard.source.closed
+
+
 def test_guard_without_reopen_ends_after_a_disconnect(tmp_path):
     with GloveEmulator(script_frames(40), rate=RATE, faults=Faults(mute_after=30)) as emu:
         src = open_glove(f"serial://{emu.port}?rate={RATE:g}&timeout={TIMEOUT}")
@@ -437,7 +518,8 @@ def test_guard_without_reopen_ends_after_a_disconnect(tmp_path):
 
 
 def test_master_command_says_why_and_reconnects(tmp_path):
-    """``handyman master`` on a live glove: each fault and recovery is one stderr line."""
+    """``handyman master`` on a live glove: each fault and recovery is one stderr line, and
+    so is the first failure to reopen the port after the disconnect."""
     link = str(tmp_path / "glove")
     log = tmp_path / "master.jsonl"
     faults = Faults(freeze_after=F0, freeze_frames=F1 - F0)
@@ -449,10 +531,13 @@ def test_master_command_says_why_and_reconnects(tmp_path):
             stderr=subprocess.PIPE,
             text=True,
         )  # fmt: skip
+        received: list[str] = []
+        reader = threading.Thread(target=lambda: received.extend(proc.stderr), daemon=True)
+        reader.start()
         try:
             assert emu.wait(20.0)  # the source ended: the port closed
             deadline = time.monotonic() + 20.0
-            while '"disconnected"' not in (log.read_text() if log.exists() else ""):
+            while not any("glove reopen failed" in line for line in received):
                 assert time.monotonic() < deadline and proc.poll() is None
                 time.sleep(0.05)
             proc.send_signal(signal.SIGTERM)  # it would keep trying to reopen the port
@@ -461,8 +546,9 @@ def test_master_command_says_why_and_reconnects(tmp_path):
             if proc.poll() is None:
                 proc.kill()
                 proc.wait(5.0)
-            err = proc.stderr.read()
+            reader.join(5.0)
             proc.stderr.close()
+    err = "".join(received)
     lines = err.splitlines()
     assert code == 130, err
     assert lines[0] == (
@@ -471,7 +557,11 @@ def test_master_command_says_why_and_reconnects(tmp_path):
     )
     assert lines[1].startswith("handyman: master: glove healthy again after ")
     assert lines[1].endswith("(frozen): show standby to resume")
-    assert lines[-2].startswith("handyman: master: glove fault (disconnected): ")
+    lost = next(i for i, line in enumerate(lines) if "glove fault (disconnected): " in line)
+    # each distinct reopen error told once, however many attempts fail before the signal
+    retries = lines[lost + 1 : -1]
+    assert retries and len(set(retries)) == len(retries)
+    assert all(r.startswith("handyman: master: glove reopen failed, retrying: ") for r in retries)
     assert lines[-1].endswith("(interrupted), 2 glove faults")
     assert "Traceback" not in err
     final = json.loads(log.read_text().splitlines()[-1])

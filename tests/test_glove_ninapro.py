@@ -89,3 +89,22 @@ def test_not_a_mat_file(tmp_path):
     path.write_bytes(b"this is not MATLAB")
     with pytest.raises(RecordingError, match="not a readable MATLAB file"):
         load_ninapro(path)
+
+
+def test_sparse_and_non_ascii_variables_read(tmp_path):
+    """Extra variables scipy reads (a sparse matrix, text stored as UTF-8) do not stop
+    the import: the structural check leaves sparse arrays and UTF-8 text to scipy."""
+    sparse = pytest.importorskip("scipy.sparse")
+    path = tmp_path / "extra.mat"
+    glove, _ = write_mat(path, note="Proband Jürgen, Übung 1", mask=sparse.csc_matrix(np.eye(3)))
+    rec = load_ninapro(path)
+    rows = np.floor(rec.t * 100 + 1e-9).astype(int)
+    np.testing.assert_array_equal(rec.raw, glove[rows].astype(np.uint8))
+
+
+def test_v73_file_named_as_such(tmp_path):
+    path = tmp_path / "v73.mat"
+    header = b"MATLAB 7.3 MAT-file, Platform: GLNXA64, Created on: Mon Jan  1 00:00:00 2024 HDF5"
+    path.write_bytes(header.ljust(116, b" ") + bytes(8) + b"\x00\x02IM" + b"\x89HDF\r\n\x1a\n")
+    with pytest.raises(RecordingError, match=r"MATLAB v7\.3 \(HDF5\) file: save it with -v7"):
+        load_ninapro(path)

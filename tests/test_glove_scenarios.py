@@ -61,6 +61,13 @@ def test_mode_placeholders():
         ('[[steps]]\ngesture = "XT"\nrepetitions = true\n', 1, "repetitions", "integer >= 0"),
         ('[[steps]]\ngesture = "XT"\nhold = -1\n', 1, "hold", "'hold' must be >= 0"),
         ('[[steps]]\ngesture = "XT"\nhold = "long"\n', 1, "hold", "must be a number"),
+        ('[[steps]]\ngesture = "XT"\nhold = nan\n', 1, "hold", "finite number, got nan"),
+        (
+            '[[steps]]\ngesture = "XT"\nhold = 1' + "0" * 400 + "\n",
+            1,
+            "hold",
+            "'hold' must be a finite number, got an integer too large for a float",
+        ),
         ('[[steps]]\ngesture = "XT"\nspeed = 0\n', 1, "speed", "'speed' must be > 0"),
         ('[[steps]]\ngesture = "XT"\nmodes = [4]\n', 1, "modes", "finger modes"),
         ('modes = []\n[[steps]]\ngesture = "XT"\n', None, "modes", "non-empty list"),

@@ -98,6 +98,7 @@ def _run(args: argparse.Namespace) -> int:
     from ..gestures import load_library
     from ..glove import open_glove
     from ..glove.health import GuardedGlove
+    from ..glove.serial import SerialGlove
     from ..link.auth import SealedSender, Sealer, load_key
     from ..link.runner import (
         JsonLog,
@@ -117,19 +118,23 @@ def _run(args: argparse.Namespace) -> int:
     lib = load_library(args.library)
     recognizer = make_recognizer(args.engine, lib, debounce=args.debounce)
     stop = threading.Event()
+
+    def notice(text: str) -> None:
+        print(f"handyman: master: {text}", file=sys.stderr)
+
     with open_glove(args.glove, paced=False) as src:
         session = MasterSession(sensor_index_from_library(lib, src.sensors))
         recognize = recognize_with(recognizer, FeatureExtractor(src.rate, sensors=src.sensors))
-        # A live glove runs under the health monitor and is reopened when it disconnects.
-        live = args.glove.startswith("serial:")
+        # A live glove runs under the health monitor and is reopened when it disconnects
+        # (the guard closes the reopened source; closing src twice is harmless).
         frames = (
-            GuardedGlove(src, lambda: open_glove(args.glove, paced=False), stop=stop)
-            if live
+            GuardedGlove(src, lambda: open_glove(args.glove, paced=False), stop=stop, notice=notice)
+            if isinstance(src, SerialGlove)
             else src
         )
         log = JsonLog(args.log)
         try:
-            with UdpSender(destination, bind) as udp, handle_signals(stop):
+            with frames, UdpSender(destination, bind) as udp, handle_signals(stop):
                 sender = udp if key is None else SealedSender(udp, Sealer(key))
                 loop = MasterLoop(recognize, session, sender)
                 summary = run_master(
@@ -140,12 +145,10 @@ def _run(args: argparse.Namespace) -> int:
                     speed=args.speed,
                     rate=src.rate,
                     tail=args.tail,
-                    notice=lambda text: print(f"handyman: master: {text}", file=sys.stderr),
+                    notice=notice,
                 )
         finally:
             log.close()
-            if isinstance(frames, GuardedGlove):
-                frames.close()
     s = summary.status
     print(
         f"handyman: master: {summary.frames} frames, {summary.sent} "

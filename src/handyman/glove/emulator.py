@@ -35,6 +35,7 @@ from types import TracebackType
 
 import numpy as np
 
+from ..errors import GloveError
 from .frame import PLUGGED_BIT, GloveFrame
 from .protocol import (
     ERROR_GLOVE_UNPLUGGED,
@@ -45,7 +46,7 @@ from .protocol import (
     encode_frame,
     encode_sample_period,
 )
-from .sensors import RAW_MAX, RAW_MIN
+from .sensors import RAW_MAX, RAW_MIN, SENSORS_22
 
 __all__ = ["EmulatorCore", "Faults", "GloveEmulator"]
 
@@ -126,11 +127,15 @@ class Faults:
             "freeze_frames",
             "rail_after",
             "rail_frames",
-            "rail_sensor",
         ):
             n = getattr(self, name)
             if n is not None and n < 0:
                 raise ValueError(f"fault {name} is a frame count >= 0, got {n}")
+        if self.rail_sensor is not None and not 0 <= self.rail_sensor < len(SENSORS_22):
+            raise ValueError(
+                f"fault rail_sensor is a wire position in 0..{len(SENSORS_22) - 1}, "
+                f"got {self.rail_sensor}"
+            )
         if self.rail_value not in (RAW_MIN, RAW_MAX):
             raise ValueError(f"fault rail_value is {RAW_MIN} or {RAW_MAX}, got {self.rail_value}")
 
@@ -182,6 +187,9 @@ class EmulatorCore:
         rate: initial sampling rate in Hz (until a ``T`` command sets another).
         faults: faults to inject.
 
+    Raises:
+        GloveError: ``faults.rail_sensor`` is not one of the ``sensors``.
+
     Attributes:
         streaming: ``S`` was received and no ``^c`` since.
         period: sample period in seconds (0 = as fast as possible).
@@ -207,6 +215,12 @@ class EmulatorCore:
         self._frames: Iterator[GloveFrame] = iter(frames)
         self.fitted = sensors
         self.faults = faults or Faults()
+        if self.faults.rail_sensor is not None and self.faults.rail_sensor >= sensors:
+            # Faults checks 0..21 alone; the sensor count is only known here.
+            raise GloveError(
+                f"fault rail-sensor={self.faults.rail_sensor} is past this glove's "
+                f"{sensors} sensors"
+            )
         self._rng = np.random.default_rng(self.faults.seed)
         self._cmd = bytearray()
         self._default_period = 1.0 / rate
@@ -287,11 +301,15 @@ class EmulatorCore:
             return b""
         return c + b"\x00"
 
+    @property
+    def pulled_out(self) -> bool:
+        """The ``unplug_after`` fault has struck: the glove is out of its interface unit."""
+        after = self.faults.unplug_after
+        return after is not None and self.sent >= after
+
     def _query(self, args: bytes) -> bytes:
         x = args[:1]
-        plugged = not self.unplugged and (
-            self.faults.unplug_after is None or self.sent < self.faults.unplug_after
-        )
+        plugged = not (self.unplugged or self.pulled_out)
         value = {
             b"S": bytes([self.fitted]),
             b"N": bytes([self.sensors]),
@@ -302,6 +320,12 @@ class EmulatorCore:
             b"T": self._period_words,
         }.get(x)
         return b"" if value is None else b"?" + x + value + b"\x00"
+
+    def _unplugged_reply(self, layout: FrameLayout) -> bytes:
+        """The ``e g`` reply that takes the place of the next frame."""
+        self.log.append((self.sent, "unplug"))
+        self.sent += 1
+        return encode_frame(layout, self._last[: layout.sensors], errors=ERROR_GLOVE_UNPLUGGED)
 
     def sample(self, mode: Mode) -> bytes:
         """The next data frame as bytes, with faults applied ("" once muted or ended)."""
@@ -314,10 +338,8 @@ class EmulatorCore:
         if self.state != "ok":
             return b""
         layout = self.layout(mode)
-        if f.unplug_after is not None and k >= f.unplug_after:
-            self.sent += 1
-            self.log.append((k, "unplug"))
-            return encode_frame(layout, self._last[: layout.sensors], errors=ERROR_GLOVE_UNPLUGGED)
+        if self.pulled_out:
+            return self._unplugged_reply(layout)
         if self.muted:
             return b""  # switched off: no sample, and the source waits
         try:
@@ -326,9 +348,7 @@ class EmulatorCore:
             self.state = "ended"
             return b""
         if self.unplugged:
-            self.sent += 1
-            self.log.append((k, "unplug"))
-            return encode_frame(layout, self._last[: layout.sensors], errors=ERROR_GLOVE_UNPLUGGED)
+            return self._unplugged_reply(layout)
         values = np.clip(frame.values, RAW_MIN, RAW_MAX).astype(np.uint8).tobytes()
         if f.frozen(k):
             values = self._last

@@ -40,6 +40,7 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
+from .._closing import Closing
 from ..errors import GloveError
 from .frame import GloveFrame
 from .sensors import RAW_MAX, RAW_MIN, sensor_names
@@ -180,11 +181,15 @@ class GloveMonitor:
             self._broken_sum -= self._broken[0]
         self._broken.append(broken)
         self._broken_sum += broken
+        # Clean is half the thresholds; a run of identical frames counts its first frame,
+        # so at least 2 (frozen_frames of 2 or 3 would halve to 1, which every frame
+        # reaches: the fault would never clear).
+        half = (max(2, c.frozen_frames // 2), c.rail_frames // 2, c.corrupt_limit // 2)
         if self.fault is None:
             found = self._problem(c.frozen_frames, c.rail_frames, c.corrupt_limit, values)
             if found is not None:
                 self._declare(found)
-        elif self._problem(c.frozen_frames // 2, c.rail_frames // 2, c.corrupt_limit // 2) is None:
+        elif self._problem(*half) is None:
             self._clean += 1
             if self._clean >= c.recover_frames:
                 self.fault = None
@@ -222,7 +227,7 @@ class GloveMonitor:
         return None
 
 
-class GuardedGlove:
+class GuardedGlove(Closing):
     """A glove source under a :class:`GloveMonitor`, reopened when it disconnects.
 
     Iterating yields :class:`GloveFrame` while the glove is healthy, a :class:`GloveFault`
@@ -238,6 +243,8 @@ class GuardedGlove:
         monitor: the rules (default thresholds if None).
         backoff: (first, longest) wait in seconds between reopen attempts; it doubles.
         stop: set it to end the iteration (it also cuts a backoff wait short).
+        notice: called with a line of text on the first reopen failure of each distinct
+            error during one outage (None: silent), so a long outage says why it lasts.
 
     Attributes:
         source: the current source (it changes on reopen).
@@ -254,6 +261,7 @@ class GuardedGlove:
         *,
         backoff: tuple[float, float] = (0.1, 2.0),
         stop: threading.Event | None = None,
+        notice: Callable[[str], None] | None = None,
     ) -> None:
         if not 0 < backoff[0] <= backoff[1]:
             raise ValueError(
@@ -264,6 +272,7 @@ class GuardedGlove:
         self.monitor = monitor or GloveMonitor()
         self.backoff = backoff
         self.stop = stop or threading.Event()
+        self.notice = notice
         self.reopens = 0
         self.attempts = 0
         self.last_error = ""
@@ -315,32 +324,36 @@ class GuardedGlove:
         )
 
     def _reopen(self) -> bool:
-        """Close the source and open it again until it works or ``stop`` is set."""
+        """Close the source and open it again until it works or ``stop`` is set.
+
+        The monitor needs no restart here: :meth:`GloveMonitor.lost` did it, and no frame
+        reaches the monitor between that and the reopen."""
         assert self.reopen is not None
         self.source.close()
         delay = self.backoff[0]
+        seen: set[str] = set()  # errors already told in this outage
         while not self.stop.wait(delay):
             try:
                 source = self.reopen()
             except GloveError as exc:
-                self.attempts += 1
-                self.last_error = str(exc)
-                delay = min(2 * delay, self.backoff[1])
-                continue
-            if (source.sensors, source.rate) != (self.sensors, self.rate):
+                error = str(exc)
+            else:
+                if (source.sensors, source.rate) == (self.sensors, self.rate):
+                    self.source = source
+                    self.reopens += 1
+                    self._offset = time.monotonic() - self._epoch
+                    return True
                 source.close()  # another glove, or other settings: keep trying
-                self.last_error = (
+                error = (
                     f"reopened glove has {source.sensors} sensors at {source.rate:g} Hz, "
                     f"was {self.sensors} at {self.rate:g} Hz"
                 )
-                self.attempts += 1
-                delay = min(2 * delay, self.backoff[1])
-                continue
-            self.source = source
-            self.reopens += 1
-            self._offset = time.monotonic() - self._epoch
-            self.monitor.restart()
-            return True
+            self.attempts += 1
+            self.last_error = error
+            if self.notice is not None and error not in seen:
+                self.notice(f"glove reopen failed, retrying: {error}")
+            seen.add(error)
+            delay = min(2 * delay, self.backoff[1])
         return False
 
     def close(self) -> None:

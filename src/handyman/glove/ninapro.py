@@ -15,6 +15,7 @@ NinaPro's files are not part of this package; tests write small synthetic ones.
 
 from __future__ import annotations
 
+import io
 import math
 import struct
 import zlib
@@ -38,11 +39,15 @@ LABEL_KEYS = ("restimulus", "stimulus", "rerepetition", "repetition")
 # with a reserved code crashes the interpreter instead of raising.
 _MI_TYPES = frozenset({1, 2, 3, 4, 5, 6, 7, 9, 12, 13, 14, 15, 16, 17, 18})
 _MI_INT8, _MI_INT32, _MI_UINT32, _MI_MATRIX, _MI_COMPRESSED = 1, 5, 6, 14, 15
-_MX_STRUCT = 2
-# Bytes per element of the numeric types (UTF-8/16/32 text counts as its code unit).
-_MI_SIZES = {1: 1, 2: 1, 3: 2, 4: 2, 5: 4, 6: 4, 7: 4, 9: 8, 12: 8, 13: 8, 16: 1, 17: 2, 18: 4}
-_NUMERIC_CLASSES = frozenset(range(4, 16))  # char, then double .. uint64
+_MI_UTF = frozenset({16, 17, 18})  # UTF-8/16/32 text: bytes need not match characters
+_MX_STRUCT, _MX_CHAR = 2, 4
+# Bytes per element of the numeric types.
+_MI_SIZES = {1: 1, 2: 1, 3: 2, 4: 2, 5: 4, 6: 4, 7: 4, 9: 8, 12: 8, 13: 8}
+_NUMERIC_CLASSES = frozenset({_MX_CHAR, *range(6, 16)})  # char, double .. uint64
 _CONTAINER_CLASSES = frozenset({1, 2})  # cell, struct: their arrays are checked in turn
+# object, sparse, function, opaque: laid out otherwise; scipy checks their parts itself.
+_OTHER_CLASSES = frozenset({3, 5, 16, 17})
+_V5, _V73 = 0x0100, 0x0200  # the header's version word
 _MAX_ELEMENTS = 1 << 31  # elements in one array: far beyond any recording
 _MAX_INFLATED = 1 << 28  # bytes one compressed variable may inflate to (a bomb beyond)
 
@@ -53,6 +58,14 @@ def _check_mat5(data: bytes, path: str | PathLike[str]) -> None:
     if len(data) < 128 or data[126:128] not in (b"IM", b"MI"):
         return  # not v5 (v4, or not a MAT file): scipy's checks apply
     order = "<" if data[126:128] == b"IM" else ">"
+    version = struct.unpack_from(order + "H", data, 124)[0]
+    if version == _V73:
+        raise RecordingError(
+            "MATLAB v7.3 (HDF5) file: save it with -v7 (scipy reads MAT files up to v7)",
+            source=path,
+        )
+    if version != _V5:
+        return  # an unknown version: scipy names it
 
     def bad(problem: str) -> RecordingError:
         return RecordingError(f"not a readable MATLAB file ({problem})", source=path)
@@ -101,18 +114,22 @@ def _check_mat5(data: bytes, path: str | PathLike[str]) -> None:
         if len(parts) < 3 or parts[0][0] != _MI_UINT32 or parts[0][1] != 8:
             raise bad(f"array at byte {start} lacks its flags, dims or name")
         flags = struct.unpack_from(order + "I", buf, parts[0][2])[0]
+        cls = flags & 0xFF
+        if cls in _OTHER_CLASSES:
+            return  # their parts (and, for opaque, the lack of dims) are scipy's to check
         mdtype, nbytes, body = parts[1]
         if mdtype != _MI_INT32 or nbytes % 4 or nbytes < 8:
             raise bad(f"array dimensions at byte {body} are not int32")
         dims = struct.unpack_from(f"{order}{nbytes // 4}i", buf, body)
         if any(d < 0 for d in dims) or math.prod(dims) >= _MAX_ELEMENTS:
             raise bad(f"array dimensions {dims} at byte {body}")
-        cls = flags & 0xFF
         if cls in _NUMERIC_CLASSES:
             want = 5 if flags & 0x800 else 4  # the imaginary part follows the real one
             if len(parts) != want:
                 raise bad(f"array at byte {start} has {len(parts) - 3} data parts")
             for mdtype, nbytes, body in parts[3:]:
+                if cls == _MX_CHAR and mdtype in _MI_UTF:
+                    continue  # n characters take 1..4 code units each
                 item = _MI_SIZES.get(mdtype)
                 if item is None or nbytes != math.prod(dims) * item:
                     raise bad(f"array data at byte {body} does not fit dims {dims}")
@@ -144,8 +161,9 @@ def _loadmat(path: str | PathLike[str]) -> dict[str, Any]:
         raise HandymanError("ninapro:// needs scipy: pip install 'handyman[ninapro]'") from None
     try:
         with open(path, "rb") as f:
-            _check_mat5(f.read(), path)
-        return dict(loadmat(path))
+            data = f.read()
+        _check_mat5(data, path)
+        return dict(loadmat(io.BytesIO(data)))
     except (FileNotFoundError, RecordingError):
         raise
     except (MatReadError, OSError, NotImplementedError) as exc:

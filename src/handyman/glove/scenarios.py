@@ -139,19 +139,28 @@ def _number(
     *,
     positive: bool = False,
 ) -> float:
-    value = step.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+    raw = step.get(key, default)
+    if isinstance(raw, bool) or not isinstance(raw, int | float):
         raise ScenarioError(
-            f"'{key}' must be a number, got {value!r}", source=src, line=line, column=key
+            f"'{key}' must be a number, got {raw!r}", source=src, line=line, column=key
+        )
+    try:
+        value = float(raw)  # a TOML integer may be too large for a float
+    except OverflowError:
+        value = math.inf
+    if not math.isfinite(value):
+        shown = "an integer too large for a float" if isinstance(raw, int) else repr(raw)
+        raise ScenarioError(
+            f"'{key}' must be a finite number, got {shown}", source=src, line=line, column=key
         )
     if key != "amplitude" and (value <= 0 if positive else value < 0):
         raise ScenarioError(
-            f"'{key}' must be {'> 0' if positive else '>= 0'}, got {value!r}",
+            f"'{key}' must be {'> 0' if positive else '>= 0'}, got {raw!r}",
             source=src,
             line=line,
             column=key,
         )
-    return float(value)
+    return value
 
 
 def loads_scenario(text: str, *, name: str, source: str = "<string>") -> Scenario:
