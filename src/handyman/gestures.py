@@ -746,26 +746,10 @@ def _kind(obj: Any) -> str:
 
 
 # ====================================================================== uniqueness
-def _knots(mf: MembershipFunction) -> tuple[Array, Array]:
-    """Breakpoints (x, y) of a piecewise-linear MF on its closed support; 0 outside."""
-    p = mf.params
-    if mf.type == "trimf":
-        a, b, c = p
-        xs, ys = [a, b, c], [0.0, 1.0, 0.0]
-    else:
-        a, b, c, d = p
-        xs, ys = [a, b, c, d], [0.0, 1.0, 1.0, 0.0]
-    # Shoulders (a == b, c == d): MATLAB's set is 1 at the shoulder and 0 beyond it, so
-    # keep the inner knot only.
-    kx: list[float] = []
-    ky: list[float] = []
-    for x, y in zip(xs, ys, strict=True):
-        if kx and x == kx[-1]:
-            ky[-1] = max(ky[-1], y)
-            continue
-        kx.append(x)
-        ky.append(y)
-    return np.array(kx), np.array(ky)
+def _breakpoints(mf: MembershipFunction) -> Array:
+    """The sorted distinct breakpoints of a trimf/trapmf set (its support's ends among
+    them)."""
+    return np.unique(np.asarray(mf.params, dtype=np.float64))
 
 
 def set_overlap(a: MembershipFunction, b: MembershipFunction) -> float:
@@ -785,20 +769,17 @@ def overlap_point(a: MembershipFunction, b: MembershipFunction) -> tuple[float, 
     for mf in (a, b):
         if mf.type not in _PIECEWISE_LINEAR:
             raise ValueError(f"exact overlap needs trimf/trapmf, got {mf.type}")
-    ax, ay = _knots(a)
-    bx, by = _knots(b)
+    ax, bx = _breakpoints(a), _breakpoints(b)
     lo, hi = max(ax[0], bx[0]), min(ax[-1], bx[-1])
     if lo > hi:
         return float(lo), 0.0
 
-    def mu(kx: Array, ky: Array, x: Array) -> Array:
-        if len(kx) == 1:
-            return np.where(x == kx[0], ky[0], 0.0)
-        return np.interp(x, kx, ky)
-
+    # Degrees from the sets themselves (MATLAB's formulas, ratios of differences): an
+    # interpolation through the knots divides by the knots' spacing, which overflows when
+    # two knots are a subnormal distance apart.
     inner = [k[(k > lo) & (k < hi)] for k in (ax, bx)]
     pts = np.unique(np.concatenate([[lo, hi], *inner]))
-    d = mu(ax, ay, pts) - mu(bx, by, pts)
+    d = a(pts) - b(pts)
     cand = [pts]
     if len(pts) > 1:
         d0, d1 = d[:-1], d[1:]
@@ -806,7 +787,7 @@ def overlap_point(a: MembershipFunction, b: MembershipFunction) -> tuple[float, 
         t = d0[cross] / (d0[cross] - d1[cross])
         cand.append(pts[:-1][cross] + t * (pts[1:][cross] - pts[:-1][cross]))
     x = np.concatenate(cand)
-    both = np.minimum(mu(ax, ay, x), mu(bx, by, x))
+    both = np.minimum(a(x), b(x))
     k = int(np.argmax(both))
     return float(x[k]), float(both[k])
 
