@@ -10,6 +10,7 @@ import subprocess
 import sys
 import threading
 import time
+from dataclasses import replace
 
 import pytest
 from hypothesis import given, settings
@@ -38,7 +39,7 @@ from handyman.link.auth import (
 from handyman.link.runner import JsonLog, MasterLoop, run_master, run_slave
 from handyman.link.session import MasterSession
 from handyman.link.transport import Loopback
-from handyman.slave import SlaveConfig, SlaveMachine, SlaveState
+from handyman.slave import SlaveConfig, SlaveMachine, SlaveState, SlaveStats
 from link_script import INDEX, three_finger_manipulation
 
 KEY = bytes(range(32))
@@ -338,6 +339,66 @@ def test_rejected_datagrams_never_keep_a_lost_link_alive():
     assert summary.stats.link_losses == 1 and summary.stats.received == 3
     assert summary.auth.accepted == 3 and summary.auth.forged > 50
     assert summary.auth.forged <= sent
+
+
+MASTER = ("127.0.0.1", 40001)
+STRANGER = ("127.0.0.1", 40002)
+
+
+def test_a_copy_from_another_sender_is_not_opened():
+    """A sniffed datagram re-sent from elsewhere cannot use up the master's sequence number."""
+    link = Loopback(MASTER)
+    sealer = Sealer(KEY)
+    link.send_from(Sealer(OTHER_KEY).seal(0xE4), STRANGER)  # forged: opened, cannot pair
+    link.send_from(sealer.seal(0xE4)[:-1] + b"\x00", STRANGER)
+    for _ in range(2):
+        link.send(sealer.seal(0xE4))  # grasp3, confirmed: pairs the master
+    for _ in range(3):
+        copy = sealer.seal(0xE4)
+        link.send_from(copy, STRANGER)  # arrives first
+        link.send(copy)
+    machine = SlaveMachine(SlaveConfig(watchdog=WAIT), start=time.monotonic())
+    summary = run_slave(link, machine, idle_exit=0.1, opener=Opener(KEY))
+    assert summary.auth == AuthStats(accepted=5, forged=2)  # the copies were never opened
+    assert summary.stats == SlaveStats(received=5, unknown_peer=3)
+    assert machine.peer == MASTER and summary.target.state is SlaveState.GRASP
+
+
+class Recorder:
+    def __init__(self):
+        self.targets = []
+
+    def update(self, target, t):
+        self.targets.append(target)
+
+
+def test_a_failing_checkpoint_holds_the_robot_and_writes_the_final_line(tmp_path):
+    def checkpoint(seq: int) -> None:
+        if seq >= 2:
+            raise LinkError("disk full")
+
+    link = Loopback()
+    sealer = Sealer(KEY, first_sequence=0)
+    for _ in range(3):
+        link.send(sealer.seal(0xE4))  # grasp3, confirmed; the third needs a checkpoint
+    opener = Opener(KEY, checkpoint=checkpoint, checkpoint_every=2)
+    robot = Recorder()
+    log = JsonLog(str(tmp_path / "s.jsonl"))
+    machine = SlaveMachine(SlaveConfig(watchdog=WAIT), start=time.monotonic())
+    with pytest.raises(LinkError, match="disk full"):
+        run_slave(link, machine, log=log, idle_exit=WAIT, opener=opener, robot=robot)
+    log.close()
+    grasping = machine.target
+    assert grasping.state is SlaveState.GRASP and not grasping.holding
+    assert robot.targets[-2:] == [grasping, replace(grasping, holding=True)]
+    final = json.loads((tmp_path / "s.jsonl").read_text().splitlines()[-1])
+    assert final["event"] == "final" and final["state"] == "grasp"
+    assert final["stats"] == {
+        "received": 2,
+        "invalid": 0,
+        "unknown_peer": 0,
+        "auth": {"accepted": 2, "malformed": 0, "forged": 0, "replayed": 0, "stale": 0},
+    }
 
 
 def test_mismatched_modes_are_explained(tmp_path):

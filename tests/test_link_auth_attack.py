@@ -136,7 +136,10 @@ def session(key, old_path=None):
     port = receiver.address[1]
     start = time.monotonic()
     opener = Opener(key, floor=session_floor())
-    machine = SlaveMachine(SlaveConfig(watchdog=CALM), start=start)
+    # A host-only peer: the attacker's own port passes the address check, as a sender
+    # forging the master's source address would, so every attack datagram meets the
+    # opener (from an address the slave does not accept, it would not even be opened).
+    machine = SlaveMachine(SlaveConfig(watchdog=CALM, peer=("127.0.0.1", 0)), start=start)
     robot = Recorder()
     stop = threading.Event()
     result = {}

@@ -3,6 +3,9 @@ still refuses everything its previous run accepted."""
 
 from __future__ import annotations
 
+import os
+import stat
+
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -98,6 +101,19 @@ def test_save_is_atomic_and_unwritable_is_a_link_error(tmp_path):
     assert not (tmp_path / "replay.tmp").exists()
     with pytest.raises(LinkError, match="cannot save the replay state"):
         ReplayState(tmp_path / "missing-dir" / "replay").save(1)
+
+
+def test_save_fsyncs_the_file_and_then_its_directory(tmp_path, monkeypatch):
+    synced = []
+    fsync = os.fsync
+
+    def spy(fd: int) -> None:
+        synced.append(stat.S_ISDIR(os.fstat(fd).st_mode))
+        fsync(fd)
+
+    monkeypatch.setattr(os, "fsync", spy)
+    ReplayState(tmp_path / "replay").save(7)
+    assert synced == [False, True]  # the new file's data, then the rename in the directory
 
 
 def test_cli_checks_the_state_option(tmp_path, capsys):

@@ -17,6 +17,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from handyman.cli import main
 from handyman.experiments import trace_master
 from handyman.gestures import load_library
 from handyman.glove.operator import simulate
@@ -443,3 +444,8 @@ def test_the_checks_catch_the_previous_rule(session):
     assert r.over >= 4 and r.lone > 0 and r.invented > 0
     now = run_link(stream, sent, active, model)
     assert now.lone == 0 and now.over < r.over
+
+
+def test_relay_cli_rejects_stop_before_first(capsys):
+    assert main(["link", "relay", "--first", "5", "--stop", "3"]) == 1
+    assert capsys.readouterr().err == "handyman: error: --stop 3 is before --first 5\n"

@@ -221,6 +221,19 @@ def test_active_dof_follows_the_median_of_adjacent_values():
     assert f(vw(Dof.ZT, 5)).task.ZT == 5.0
 
 
+@pytest.mark.parametrize("between", [b"", b"\xe0\xe0", b"\x00"])
+def test_a_wrong_length_or_invalid_datagram_breaks_a_pair(between):
+    f = Feed()
+    manipulating(f, dof=Dof.ZT)
+    f(vw(Dof.ZT, 5))
+    f(between)
+    assert f(vw(Dof.ZT, 5)).task.ZT == 0.0  # the first value of a new run: no median yet
+    f(vw(Dof.YT, 2))  # a held DoF
+    f(between)
+    assert f(vw(Dof.YT, 2)).task == TaskPosition.ZERO
+    assert f.slave.stats == SlaveStats(received=10, invalid=2, gaps=2)  # around each invalid one
+
+
 def test_values_for_dofs_the_mode_lacks_are_ignored():
     f = Feed()
     manipulating(f, M.MANIPULATION2, Dof.XT)
@@ -299,6 +312,21 @@ def test_re_pairs_only_after_the_link_is_lost():
     f(sw(M.STANDBY), MASTER)
     assert f.slave.peer == STRANGER
     assert f.slave.stats.unknown_peer == 2
+
+
+def test_accepts_is_the_address_half_of_pairing():
+    f = Feed(watchdog=0.1)
+    assert f.slave.accepts(MASTER) and f.slave.accepts(STRANGER)  # unpaired: anyone may pair
+    f(vw(Dof.XR, 1), STRANGER)  # a value cannot pair, so accepts does not change
+    assert f.slave.peer is None and f.slave.accepts(MASTER)
+    f(sw(M.STANDBY), MASTER)
+    assert (f.slave.accepts(MASTER), f.slave.accepts(STRANGER)) == (True, False)
+    f.slave.tick(f.t + 0.2)  # link lost: a restarted master may pair again
+    assert (f.slave.accepts(MASTER), f.slave.accepts(STRANGER)) == (True, True)
+    g = Feed(peer=("127.0.0.1", 0))
+    assert g.slave.accepts(STRANGER) and not g.slave.accepts(("10.0.0.1", 40001))
+    g.slave.tick(1.0)
+    assert not g.slave.accepts(("10.0.0.1", 40001))  # a configured peer never changes
 
 
 @pytest.mark.parametrize(

@@ -20,7 +20,9 @@ Holding still when in doubt:
   stale, reordered or corrupted word never moves the robot.
 * A value for the active DoF moves it to the median of its current value, the value in
   the datagram just before (if it was a value of the same DoF) and this one, so it
-  follows the master one frame behind and no single corrupted byte can move it; a value
+  follows the master one frame behind. In step (standing at the value the master keeps
+  sending) one corrupted byte cannot move it; while it catches up with a moving master a
+  corrupted byte can move it only toward a value the master sent, never past it. A value
   for a held DoF (the master's periodic refresh pair) acts only when the datagram just
   before carried the same value.
 * Values count only in ``manipulation`` and only for the DoFs of the slave's mode.
@@ -271,6 +273,7 @@ class SlaveMachine:
         self._counts["received"] += 1
         if len(data) != 1:
             self._counts["invalid"] += 1
+            self._previous = None  # a pair must be two adjacent datagrams
             return self.target
         word = decode(data[0])
         if isinstance(word, InvalidWord):
@@ -289,19 +292,30 @@ class SlaveMachine:
             self._previous = word
         return self.target
 
-    # -- internals -----------------------------------------------------------------------
+    def accepts(self, source: Address) -> bool:
+        """Whether a datagram from ``source`` may be looked at now.
 
-    def _accept_from(self, data: bytes, source: Address) -> bool:
+        True for the configured peer; without one, for the paired master, and for any
+        sender while unpaired or while the link is lost (it then pairs only with a valid
+        state word). Any other datagram is counted :attr:`SlaveStats.unknown_peer`. The
+        authenticated runner asks this before opening a datagram, so one from another
+        sender cannot use up the master's sequence numbers.
+        """
         configured = self.config.peer
         if configured is not None:
             host, port = configured
             return source[0] == host and (port == 0 or source[1] == port)
-        if source == self._peer:
+        return source == self._peer or self._peer is None or self._link_lost
+
+    # -- internals -----------------------------------------------------------------------
+
+    def _accept_from(self, data: bytes, source: Address) -> bool:
+        if not self.accepts(source):
+            return False
+        if self.config.peer is not None or source == self._peer:
             return True
         # Unpaired, or the link was lost: a valid state word (re)pairs its sender.
-        if (self._peer is None or self._link_lost) and (
-            len(data) == 1 and isinstance(decode(data[0]), StateWord)
-        ):
+        if len(data) == 1 and isinstance(decode(data[0]), StateWord):
             self._peer = source
             return True
         return False
@@ -349,9 +363,10 @@ class SlaveMachine:
         if previous is None:
             return  # the first value of a run only sets up the median
         # The active DoF moves to the median of where it is, the previous value and this
-        # one: only as far as two adjacent values agree. One corrupted byte (any bit
-        # flipped, into any value of this DoF) cannot move it at all, and no value takes it
-        # past what the master sent; the price is one frame of lag.
+        # one: only as far as two adjacent values agree. The median lies between where it
+        # is and each of the two values, so a corrupted byte (either of them) cannot move
+        # it while it stands at the master's steady value, and otherwise moves it only
+        # toward the other, genuine value, never past it; the price is one frame of lag.
         x = self._task[word.dof]
         v = sorted((x, previous.value, word.value))[1]
         if v != x:

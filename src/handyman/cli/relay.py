@@ -118,16 +118,14 @@ def register(subparsers: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from ..errors import HandymanError
     from ..link.faults import FaultModel
     from ..link.relay import UdpRelay
     from ..link.runner import handle_signals
     from ..link.udp import format_address, parse_address
 
     if args.stop is not None and args.stop < args.first:
-        print(
-            f"handyman: error: --stop {args.stop} is before --first {args.first}", file=sys.stderr
-        )
-        return 1
+        raise HandymanError(f"--stop {args.stop} is before --first {args.first}")
     model = FaultModel(
         loss=args.loss,
         burst_enter=args.burst_enter,

@@ -42,7 +42,7 @@ import stat
 import time
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass, fields
+from dataclasses import asdict, dataclass
 from enum import Enum
 from pathlib import Path
 
@@ -190,7 +190,7 @@ class AuthStats:
 
     def as_dict(self) -> dict[str, int]:
         """The counters by name, for logs."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        return asdict(self)
 
 
 class Opener:
@@ -316,7 +316,8 @@ class ReplayState:
     restarted slave's floor is the saved number plus ``every``: above everything the
     previous run accepted (:class:`Opener` saves before it accepts), yet reached by the
     running master within ``every`` datagrams. The file holds one decimal number and is
-    replaced atomically (write, fsync, rename), so a crash leaves the old or the new value.
+    replaced atomically (write, fsync, rename, fsync the directory), so a crash or power
+    loss leaves the old or the new value, and the new one once :meth:`save` has returned.
 
     Use the same file for every run of one slave: a run without it does not advance it.
     """
@@ -369,6 +370,12 @@ class ReplayState:
                 f.flush()
                 os.fsync(f.fileno())
             os.replace(tmp, self.path)
+            # The rename is durable only once the directory entry is on disk.
+            directory = os.open(self.path.parent, os.O_RDONLY)
+            try:
+                os.fsync(directory)
+            finally:
+                os.close(directory)
         except OSError as exc:
             raise LinkError(f"{self.path}: cannot save the replay state: {exc.strerror}") from None
 

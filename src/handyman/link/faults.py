@@ -36,7 +36,7 @@ import heapq
 import math
 import random
 from collections.abc import Sequence
-from dataclasses import dataclass, fields, replace
+from dataclasses import asdict, dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -158,7 +158,7 @@ class FaultStats:
 
     def as_dict(self) -> dict[str, int]:
         """The counters by name."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        return asdict(self)
 
 
 class FaultyChannel:
@@ -250,7 +250,11 @@ class FaultyChannel:
         return out
 
     def flush(self) -> list[Delivery]:
-        """Everything still in flight, held datagrams last (the stream has ended)."""
+        """Everything still in flight, in arrival order (the stream has ended).
+
+        Held (reordered) datagrams are released at their own arrival times, so they come
+        out among the others by time, not necessarily last.
+        """
         for _, d in self._held:
             self._schedule(d)
         self._held = []

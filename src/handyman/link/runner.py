@@ -21,7 +21,7 @@ import sys
 import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from types import FrameType
 from typing import IO, TYPE_CHECKING, Any, Protocol
 
@@ -517,10 +517,18 @@ def run_slave(
         stats_period: seconds between ``stats`` events.
         opener: authenticated mode (:mod:`handyman.link.auth`): every datagram must open,
             and only its command byte reaches ``machine``; a rejected one never does (so
-            it cannot feed the watchdog) and is counted by reason.
+            it cannot feed the watchdog) and is counted by reason. A datagram from a
+            sender the machine does not accept (:meth:`SlaveMachine.accepts`) is not
+            opened, so it cannot use up a sequence number; the machine counts it as from
+            an unknown peer.
         notice: called with a one-line explanation the first time a datagram is
             rejected for each reason, or (plain mode) when one looks sealed: a master
             and slave that disagree on ``--auth`` or the key say so at once.
+
+    Raises:
+        LinkError: the opener's checkpoint (:class:`~handyman.link.auth.ReplayState`)
+            could not be saved; ``robot`` was first told to hold, and the final line is
+            written.
     """
     log = log or JsonLog(None)
     stop = stop or threading.Event()
@@ -549,6 +557,11 @@ def run_slave(
             if len(data) == DATAGRAM_SIZE and None not in noticed:
                 tell(now, None, data, source)
             return got
+        machine.tick(now)  # so that a link that just expired lets a new master pair
+        if not machine.accepts(source):
+            # Unopened: a copy re-sent from elsewhere must not use up the master's
+            # sequence number; the machine counts it as from an unknown peer.
+            return got
         verdict = opener.open(data)
         if isinstance(verdict, Opened):
             return bytes((verdict.byte,)), source
@@ -576,40 +589,47 @@ def run_slave(
             **({} if opener is None else {"auth": opener.stats.as_dict()}),
         }
 
-    while not stop.is_set():
-        now = clock()
-        quiet_since = machine.last_valid if machine.last_valid is not None else t0
-        if idle_exit is not None and now - quiet_since > idle_exit:
-            reason = "idle"
-            break
-        got = receiver.receive(poll)
-        now = clock()
-        if got is not None:
-            got = unseal(got, now)
-        target = machine.receive(got[0], got[1], now) if got else machine.tick(now)
-        if target.status != last_status:
-            log.write(_slave_state_event(now - t0, target))
-            last_status = target.status
+    try:
+        while not stop.is_set():
+            now = clock()
+            quiet_since = machine.last_valid if machine.last_valid is not None else t0
+            if idle_exit is not None and now - quiet_since > idle_exit:
+                reason = "idle"
+                break
+            got = receiver.receive(poll)
+            now = clock()
+            if got is not None:
+                got = unseal(got, now)
+            target = machine.receive(got[0], got[1], now) if got else machine.tick(now)
+            if target.status != last_status:
+                log.write(_slave_state_event(now - t0, target))
+                last_status = target.status
+            if robot is not None:
+                robot.update(target, now - t0)
+            if now >= next_stats:
+                log.write(stats_event(now))
+                next_stats = now + stats_period
+    except LinkError:
+        # The replay state could not be saved: stop, and the robot holds still.
         if robot is not None:
-            robot.update(target, now - t0)
-        if now >= next_stats:
-            log.write(stats_event(now))
-            next_stats = now + stats_period
-    target = machine.target
-    s = machine.stats
-    log.write(
-        {
-            "event": "final",
-            "state": target.state.value,
-            "mode": _mode(target.mode),
-            "manipulation": _dof(target.manipulation),
-            "task": _task(target.task),
-            "stats": {
-                "received": s.received,
-                "invalid": s.invalid,
-                "unknown_peer": s.unknown_peer,
-                **({} if opener is None else {"auth": opener.stats.as_dict()}),
-            },
-        }
-    )
+            robot.update(replace(machine.target, holding=True), clock() - t0)
+        raise
+    finally:
+        target = machine.target
+        s = machine.stats
+        log.write(
+            {
+                "event": "final",
+                "state": target.state.value,
+                "mode": _mode(target.mode),
+                "manipulation": _dof(target.manipulation),
+                "task": _task(target.task),
+                "stats": {
+                    "received": s.received,
+                    "invalid": s.invalid,
+                    "unknown_peer": s.unknown_peer,
+                    **({} if opener is None else {"auth": opener.stats.as_dict()}),
+                },
+            }
+        )
     return SlaveSummary(target, s, reason, None if opener is None else opener.stats)
