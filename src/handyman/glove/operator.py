@@ -46,7 +46,7 @@ and offset 0, so its glove fits at any ``fit``.
 from __future__ import annotations
 
 import zlib
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -61,19 +61,27 @@ if TYPE_CHECKING:
     from numpy.typing import NDArray
 
 __all__ = [
+    "DESIGN_SUBJECTS",
+    "HELD_OUT_SUBJECTS",
     "JOINTS",
     "MAX_FIT",
     "N_SUBJECTS",
     "TRANSITION",
     "WRIST_NEUTRAL",
     "Subject",
+    "Truth",
     "enslaving_matrix",
     "get_subject",
     "minimum_jerk",
     "simulate",
+    "simulate_with_truth",
 ]
 
 N_SUBJECTS = 12
+#: Subjects anything may be tuned on (thresholds, sets, windows, scenario speeds).
+DESIGN_SUBJECTS: tuple[int, ...] = tuple(range(N_SUBJECTS))
+#: Subjects only ``handyman eval`` and the published figures use.
+HELD_OUT_SUBJECTS: tuple[int, ...] = ()
 #: Largest glove misfit factor: at 3 the lowest built-in gain (0.75) becomes 0.25.
 MAX_FIT = 3.0
 TRANSITION = "transition"  # label of frames moving between postures
@@ -269,11 +277,25 @@ class _Timeline:
     m0: list[NDArray[np.float64]]
     m1: list[NDArray[np.float64]]
     label: list[str]
+    phase: list[int] = field(default_factory=list)  # _HOLD, _MOVE, _OUT or _BACK
+    stroke: list[int] = field(default_factory=list)  # stroke number, -1 outside strokes
     end: float = 0.0
 
-    def add(self, dur: float, p0: Any, p1: Any, m0: Any, m1: Any, label: str) -> None:
+    def add(
+        self,
+        dur: float,
+        p0: Any,
+        p1: Any,
+        m0: Any,
+        m1: Any,
+        label: str,
+        phase: int = 0,
+        stroke: int = -1,
+    ) -> None:
         if dur <= 0:
             return
+        self.phase.append(phase)
+        self.stroke.append(stroke)
         self.t0.append(self.end)
         self.dur.append(dur)
         self.p0.append(np.asarray(p0, dtype=np.float64))
@@ -297,8 +319,17 @@ def _library_speed(lib: Any) -> float:
     return SPEED_FRACTION * max(abs(float(lo)), abs(float(hi)))
 
 
+_HOLD, _MOVE, _OUT, _BACK = 0, 1, 2, 3  # timeline phases: held, transition, stroke out/back
+
+
 def _timeline(
-    scenario: Scenario, subject: Subject, mode: int, lib: Any, rng: np.random.Generator
+    scenario: Scenario,
+    subject: Subject,
+    mode: int,
+    lib: Any,
+    rng: np.random.Generator,
+    stroke_speed: float | None = None,
+    amplitude: float | None = None,
 ) -> _Timeline:
     zero = np.zeros(len(JOINTS))
     tl = _Timeline([], [], [], [], [], [], [])
@@ -337,7 +368,7 @@ def _timeline(
                         (0.25 + distance / 300.0) / subject.speed * rng.uniform(0.9, 1.1), 0.3, 0.8
                     )
                 )
-                tl.add(dur, q, target, zero, zero, TRANSITION)
+                tl.add(dur, q, target, zero, zero, TRANSITION, _MOVE)
                 q = target
             current = name
         tl.add(step.hold * rng.uniform(0.9, 1.1), q, q, zero, zero, name)
@@ -346,21 +377,61 @@ def _timeline(
         direction = np.zeros(len(JOINTS))
         for joint, sign in gesture.motion.joints:
             direction[_J[joint]] = float(sign)
-        peak = (step.speed or default_speed) * subject.speed
+        # A minimum-jerk stroke's peak speed is 1.875 times its mean speed.
+        if stroke_speed is not None:
+            peak = 1.875 * stroke_speed
+        else:
+            peak = (step.speed or default_speed) * subject.speed
+        nominal = step.amplitude if amplitude is None else np.copysign(amplitude, step.amplitude)
         for _ in range(step.repetitions):
-            amp = step.amplitude * rng.uniform(0.85, 1.15)
+            amp = nominal * rng.uniform(0.85, 1.15)
             stroke = 1.875 * abs(amp) / (peak * rng.uniform(0.9, 1.1))
             out = direction * amp
-            tl.add(stroke, q, q, zero, out, name)
+            number = max(tl.stroke, default=-1) + 1
+            tl.add(stroke, q, q, zero, out, name, _OUT, number)
             tl.add(step.pause * rng.uniform(0.8, 1.2), q, q, out, out, name)
-            tl.add(stroke, q, q, out, zero, name)
+            tl.add(stroke, q, q, out, zero, name, _BACK, number + 1)
             tl.add(step.pause * rng.uniform(0.8, 1.2), q, q, zero, zero, name)
     if not current:
         raise ScenarioError(f"no step is performed in {mode}-finger mode", source=scenario.source)
     return tl
 
 
-def simulate(
+@dataclass(frozen=True, eq=False)
+class Truth:
+    """What the virtual operator intended on every frame (ground truth for evaluation).
+
+    Attributes:
+        phase: (n,) int8: 0 a posture held (or a pause between strokes), 1 a transition
+            between postures, 2 a stroke outward, 3 a stroke back.
+        stroke: (n,) int: the stroke's number within the recording (out and back are two
+            strokes), -1 outside strokes.
+        speed: (n,) float64: intended speed of the fastest moving manipulation joint,
+            counts/s (0 outside strokes).
+        joints: (n, 12) float64: the intended joint positions (:data:`JOINTS`, counts),
+            before the glove's gain, offset and noise.
+    """
+
+    phase: NDArray[np.int8]
+    stroke: NDArray[np.int64]
+    speed: NDArray[np.float64]
+    joints: NDArray[np.float64]
+
+    @property
+    def moving(self) -> NDArray[np.bool_]:
+        """(n,) frames inside a stroke (out or back)."""
+        return np.asarray(self.phase >= _OUT)
+
+
+def simulate(scenario: Scenario, **kwargs: Any) -> Recording:
+    """Generate the glove frames of a subject performing ``scenario``.
+
+    Keyword arguments as :func:`simulate_with_truth`; returns only the recording.
+    """
+    return simulate_with_truth(scenario, **kwargs)[0]
+
+
+def simulate_with_truth(
     scenario: Scenario,
     *,
     subject: int = 0,
@@ -370,8 +441,10 @@ def simulate(
     library: Any = None,
     url: str | None = None,
     fit: float = 1.0,
-) -> Recording:
-    """Generate the glove frames of ``subject`` performing ``scenario``.
+    stroke_speed: float | None = None,
+    amplitude: float | None = None,
+) -> tuple[Recording, Truth]:
+    """Generate the glove frames of ``subject`` performing ``scenario``, with the truth.
 
     Args:
         scenario: what to perform (:func:`~handyman.glove.scenarios.resolve_scenario`).
@@ -383,14 +456,19 @@ def simulate(
         url: recorded in the result's metadata.
         fit: glove misfit factor (module docstring, "Glove fit"); 1 is the subject as
             built in.
+        stroke_speed: mean stroke speed, counts/s, for every stroke (overrides the
+            scenario's and the subject's speed; each stroke still varies by ±10 %).
+        amplitude: stroke amplitude, counts, for every manipulation step (overrides the
+            scenario's; each stroke still varies by ±15 %).
 
     Returns:
-        A labelled 22-sensor :class:`~handyman.glove.recording.Recording`.
+        A labelled 22-sensor :class:`~handyman.glove.recording.Recording` and the
+        operator's :class:`Truth`.
 
     Raises:
         ScenarioError: the scenario names an unknown gesture, gives a static gesture a
             motion, or does not support ``mode``.
-        ValueError: subject, mode or rate out of range.
+        ValueError: subject, mode, rate, stroke speed or amplitude out of range.
     """
     if mode not in MODES:
         raise ValueError(f"mode must be one of {MODES}, got {mode}")
@@ -403,19 +481,25 @@ def simulate(
         )
     if not rate > 0:
         raise ValueError(f"rate must be positive, got {rate}")
+    if stroke_speed is not None and not stroke_speed > 0:
+        raise ValueError(f"stroke_speed must be positive, got {stroke_speed}")
+    if amplitude is not None and not amplitude > 0:
+        raise ValueError(f"amplitude must be positive, got {amplitude}")
     subj = get_subject(subject, fit=fit)
     if library is None:
         from ..gestures import load_library
 
         library = load_library()
     rng = np.random.default_rng([seed, subject, mode])
-    tl = _timeline(scenario, subj, mode, library, rng)
+    tl = _timeline(scenario, subj, mode, library, rng, stroke_speed, amplitude)
 
     n = int(np.floor(tl.end * rate + 1e-9))
     t = np.arange(n) / rate  # (n,)
     t0 = np.array(tl.t0)
     seg = np.clip(np.searchsorted(t0, t, side="right") - 1, 0, len(t0) - 1)  # (n,)
-    s = minimum_jerk((t - t0[seg]) / np.array(tl.dur)[seg])[:, None]  # (n, 1)
+    dur = np.array(tl.dur)[seg]  # (n,)
+    tau = (t - t0[seg]) / dur  # (n,)
+    s = minimum_jerk(tau)[:, None]  # (n, 1)
     p0, p1 = np.array(tl.p0)[seg], np.array(tl.p1)[seg]  # (n, 12)
     m0, m1 = np.array(tl.m0)[seg], np.array(tl.m1)[seg]
     e = enslaving_matrix(subj.enslaving, subj.crosstalk)
@@ -453,4 +537,9 @@ def simulate(
         meta["fit"] = f"{fit:g}"
     if url:
         meta["source"] = url
-    return Recording(t, counts, rate, labels, None, meta, url)
+    phase = np.array(tl.phase, dtype=np.int8)[seg]  # (n,)
+    tc = np.clip(tau, 0.0, 1.0)
+    ds = 30.0 * tc * tc * (1.0 - tc) * (1.0 - tc) / dur  # (n,) minimum-jerk ds/dt, 1/s
+    speed = np.where(phase >= _OUT, ds * np.max(np.abs(m1 - m0), axis=1), 0.0)
+    truth = Truth(phase, np.array(tl.stroke, dtype=np.int64)[seg], speed, q)
+    return Recording(t, counts, rate, labels, None, meta, url), truth
