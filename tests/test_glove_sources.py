@@ -97,6 +97,7 @@ def test_builtin_scenarios_are_the_documented_ones():
     assert set(builtin_scenarios()) == {
         "session",
         "calibration",
+        "everyday",
         "XR",
         "XT",
         "YR",
@@ -128,7 +129,7 @@ def test_builtin_scenarios_are_the_documented_ones():
         ("replay://x.csv?speed=inf", "not a finite number"),
         ("ninapro://x.mat?label=emg", "label='emg'"),
         ("sim://session?mode=4", "mode='4'"),
-        ("sim://session?subject=99", "subject=99: the built-in subjects are 0..11"),
+        ("sim://session?subject=99", "subject=99: the built-in subjects are 0..23"),
         ("sim://session?seed=1.5", "seed='1.5': not an integer"),
         ("sim://nosuch", "unknown scenario 'nosuch'"),
         ("sim://session#frag", "unexpected fragment"),

@@ -14,6 +14,7 @@ from handyman.glove.operator import (
     get_subject,
     minimum_jerk,
     simulate,
+    tremor,
 )
 from handyman.glove.scenarios import loads_scenario, resolve_scenario
 from handyman.glove.sensors import SENSORS_22, THESIS_SENSORS, sensor_index
@@ -116,8 +117,7 @@ def test_other_subjects_hold_their_own_version_of_the_prototypes(session, lib):
     standby = np.array([lib.prototype("standby")[j] for j in ANGLE_INPUTS])
     gain, offset = subj.gain[ANGLE_COLS], subj.offset[ANGLE_COLS]
     for g in STATIC:
-        nominal = np.array([lib.prototype(g)[j] for j in ANGLE_INPUTS])
-        nominal += subj.posture_bias(g)[: len(ANGLE_INPUTS)]
+        nominal = subj.posture(lib, g)[: len(ANGLE_INPUTS)]
         expected = standby + gain * (nominal - standby) + offset
         mean = rec.raw[held(rec, g)][:, ANGLE_COLS].mean(axis=0)
         assert np.max(np.abs(mean - expected)) < POSTURE_TOL, g
@@ -142,22 +142,18 @@ def test_a_held_posture_is_never_still():
     assert all(len(np.unique(rec.raw[:, i])) >= 3 for i in range(22))
 
 
-def test_tremor_peak_in_the_physiological_band():
-    rec = simulate(hold_scenario(seconds=30.0), subject=0, seed=3)
-    fingers = [
-        SENSORS_22.index(s)
-        for s in ("IndexMCP", "IndexPIP", "MiddleMCP", "MiddlePIP", "RingMCP", "RingPIP")
-    ]
-    x = rec.raw[:, fingers].astype(float)
-    x -= x.mean(axis=0)
-    psd = np.mean(np.abs(np.fft.rfft(x, axis=0)) ** 2, axis=1)
+@pytest.mark.parametrize(("hz", "rms"), [(6.5, 0.1), (10.0, 0.25), (11.5, 0.4)])
+def test_tremor_is_a_narrow_band_of_the_given_rms(hz, rms):
+    x = tremor(np.random.default_rng(3), 30 * 90, RATE, hz, rms)  # (n, 22)
+    finger = [SENSORS_22.index(s) for s in ("IndexMCP", "IndexPIP", "MiddleMCP", "RingPIP")]
+    np.testing.assert_allclose(np.sqrt(np.mean(x[:, finger] ** 2, axis=0)), rms, rtol=0.1)
+    psd = np.mean(np.abs(np.fft.rfft(x[:, finger], axis=0)) ** 2, axis=1)
     f = np.fft.rfftfreq(len(x), 1 / RATE)
     band = lambda lo, hi: psd[(f >= lo) & (f < hi)].mean()  # noqa: E731
-    assert band(8, 12) > 3 * band(14, 30)
-    assert band(8, 12) > 3 * band(4, 7)
+    assert band(hz - 1.5, hz + 1.5) > 20 * band(hz + 4, hz + 20)
+    assert band(hz - 1.5, hz + 1.5) > 20 * band(0.1, hz - 4)
     smooth = np.convolve(psd, np.ones(31) / 31, mode="same")
-    peak = f[(f > 2) & (f < 40)][np.argmax(smooth[(f > 2) & (f < 40)])]
-    assert 8.0 <= peak <= 12.0
+    assert f[np.argmax(smooth)] == pytest.approx(hz, abs=0.5)
 
 
 def displacement_ratio(rec, label, moving, other):
@@ -232,10 +228,12 @@ def test_minimum_jerk_profile():
 def test_subject_zero_is_nominal_and_others_are_not():
     s0 = get_subject(0)
     assert np.all(s0.gain == 1.0) and np.all(s0.offset == 0.0) and s0.style == 0.0
-    assert np.all(s0.posture_bias("XT") == 0.0)
+    lib = load_library()
+    for g in lib.gestures:
+        np.testing.assert_array_equal(s0.posture(lib, g)[:10], list(lib.prototype(g).values()))
     s1 = get_subject(1)
     assert np.std(s1.gain) > 0.03 and np.std(s1.offset) > 2.0
-    assert 8.0 <= s1.tremor_hz <= 12.0
+    assert 6.0 <= s1.tremor_hz <= 12.0
     with pytest.raises(ValueError, match="subject must be in"):
         get_subject(N_SUBJECTS)
 

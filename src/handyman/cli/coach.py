@@ -149,8 +149,8 @@ def _tasks(args: argparse.Namespace, lib: GestureLibrary) -> list[Task]:
     scenario = resolve_scenario(args.scenario)
     tasks = []
     for step in scenario.steps:
-        if args.mode not in step.modes:
-            continue
+        if args.mode not in step.modes or step.activity is not None:
+            continue  # an activity (everyday movement) is nothing to practise
         name = resolve_gesture(step.gesture, args.mode)
         if name not in lib.gestures:
             raise ScenarioError(

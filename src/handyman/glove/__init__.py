@@ -7,7 +7,8 @@ manager and iterator of :class:`GloveFrame`, with ``sensors``, ``rate``, ``stats
     serial:///dev/ttyUSB0?baud=115200&sensors=22&mode=stream&rate=90&status=0&timeout=1
     replay://FILE.csv?speed=1.0
     ninapro://FILE.mat?speed=1.0&rate=90&label=restimulus
-    sim://SCENARIO?seed=0&subject=0&mode=3&speed=0&fit=1
+    sim://SCENARIO?seed=0&subject=0&mode=3&speed=0&fit=1&button=0
+        (also stroke_speed=COUNTS/S, amplitude=COUNTS, minutes=M)
 
 A relative path follows ``://`` directly (``replay://rec.csv``), an absolute one takes a
 third slash (``replay:///tmp/rec.csv``). Optional packages (pyserial, scipy) are imported
@@ -200,6 +201,10 @@ def open_glove(url: str, *, clock: Clock | None = None, paced: bool = True) -> G
             "speed": _SPEED,
             "rate": _RATE,
             "fit": _number(float, 0.0),
+            "stroke_speed": _RATE,
+            "amplitude": _RATE,
+            "button": _flag,
+            "minutes": _RATE,
         },
     )
     from .operator import MAX_FIT, N_SUBJECTS, simulate
@@ -222,9 +227,17 @@ def open_glove(url: str, *, clock: Clock | None = None, paced: bool = True) -> G
         rate=_float(p, "rate", 90.0),
         url=url,
         fit=fit,
+        stroke_speed=_optional(p, "stroke_speed"),
+        amplitude=_optional(p, "amplitude"),
+        button=bool(p.get("button", False)),
+        minutes=_optional(p, "minutes"),
     )
     return ArraySource(url, recording, speed=_float(p, "speed", 0.0), clock=pacing)
 
 
 def _float(params: dict[str, object], key: str, default: float) -> float:
     return float(cast(float, params.get(key, default)))  # _params converted it
+
+
+def _optional(params: dict[str, object], key: str) -> float | None:
+    return None if key not in params else _float(params, key, 0.0)

@@ -20,6 +20,16 @@ strokes of its moving joints::
     pause = 0.25                   # s held at each end of a stroke
     modes = [3, 5]                 # optional: the step is skipped in other modes
 
+    [[steps]]
+    activity = "everyday"          # instead of a gesture: unscripted hand movement
+    duration = 300.0               # s (``minutes=`` of ``sim://`` overrides it)
+
+An activity step performs movements that are no library gesture; its frames are labelled
+with the activity's name. The one activity is ``everyday``: individual finger flexions
+and extensions, fist, point, pinch, wrist flexion and deviation, glove adjustments and
+rest poses in random order and speed (:mod:`handyman.glove.operator`). It takes only
+``duration`` and ``modes``.
+
 Built-in scenarios live in ``handyman/data/scenarios/`` and are opened by name
 (``sim://XT``); any other ``.toml`` path works in their place. Problems raise
 :class:`~handyman.errors.ScenarioError` with the file, the step's line and the key.
@@ -38,6 +48,8 @@ from typing import Any
 from ..errors import ScenarioError, SourceURLError
 
 __all__ = [
+    "ACTIVITIES",
+    "EVERYDAY",
     "MODES",
     "Scenario",
     "Step",
@@ -49,16 +61,11 @@ __all__ = [
 ]
 
 MODES = (2, 3, 5)
-_STEP_KEYS = {
-    "gesture",
-    "hold",
-    "amplitude",
-    "speed",
-    "repetitions",
-    "pause",
-    "modes",
-    "transition",
-}
+EVERYDAY = "everyday"  # the everyday-movement activity, also its frames' label
+ACTIVITIES = (EVERYDAY,)
+_GESTURE_KEYS = {"gesture", "hold", "amplitude", "speed", "repetitions", "pause", "transition"}
+_ACTIVITY_KEYS = {"activity", "duration"}
+_STEP_KEYS = _GESTURE_KEYS | _ACTIVITY_KEYS | {"modes"}
 _TOP_KEYS = {"description", "modes", "steps"}
 _FORMATION = {2: "formation2", 3: "formation3", 5: "standby"}  # standby doubles as 5-finger
 _GRASP = {2: "grasp2", 3: "grasp3", 5: "grasp5"}
@@ -69,7 +76,8 @@ class Step:
     """One step of a scenario (see the module docstring for the keys).
 
     Attributes:
-        gesture: a gesture name, ``"@formation"`` or ``"@grasp"``.
+        gesture: a gesture name, ``"@formation"`` or ``"@grasp"``; ``""`` for an
+            activity step.
         hold: seconds the posture is held (before the strokes, for a manipulation).
         amplitude: counts the moving joints travel per stroke (0 for static gestures).
         speed: peak counts/s of a stroke, or None for the library-derived default.
@@ -78,6 +86,8 @@ class Step:
         modes: finger modes the step is performed in.
         transition: seconds to reach the posture, or None for the operator's own timing.
         line: line of the step in its file (for messages), or None.
+        activity: an activity from :data:`ACTIVITIES` instead of a gesture, or None.
+        duration: seconds an activity lasts (0 for a gesture step).
     """
 
     gesture: str
@@ -89,6 +99,8 @@ class Step:
     modes: tuple[int, ...] = MODES
     transition: float | None = None
     line: int | None = None
+    activity: str | None = None
+    duration: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -207,6 +219,16 @@ def loads_scenario(text: str, *, name: str, source: str = "<string>") -> Scenari
                 line=line,
                 column=bad[0],
             )
+        if "activity" in raw:
+            steps.append(_activity_step(raw, i, modes, source, line))
+            continue
+        if "duration" in raw:
+            raise ScenarioError(
+                f"step {i + 1}: 'duration' belongs to an activity step (activity = ...)",
+                source=source,
+                line=line,
+                column="duration",
+            )
         gesture = raw.get("gesture")
         if not isinstance(gesture, str) or not gesture:
             raise ScenarioError(
@@ -246,6 +268,42 @@ def loads_scenario(text: str, *, name: str, source: str = "<string>") -> Scenari
     if not isinstance(description, str):
         raise ScenarioError("'description' must be text", source=source, column="description")
     return Scenario(name, description, modes, tuple(steps), source)
+
+
+def _activity_step(
+    raw: dict[str, Any], i: int, modes: tuple[int, ...], source: str, line: int | None
+) -> Step:
+    activity = raw["activity"]
+    if activity not in ACTIVITIES:
+        raise ScenarioError(
+            f"step {i + 1}: unknown activity {activity!r} (known: {', '.join(ACTIVITIES)})",
+            source=source,
+            line=line,
+            column="activity",
+        )
+    other = sorted(set(raw) & _GESTURE_KEYS)
+    if other:
+        raise ScenarioError(
+            f"step {i + 1}: an activity step takes no {other[0]!r} (only duration, modes)",
+            source=source,
+            line=line,
+            column=other[0],
+        )
+    if "duration" not in raw:
+        raise ScenarioError(
+            f"step {i + 1}: an activity step needs a 'duration' (seconds)",
+            source=source,
+            line=line,
+            column="duration",
+        )
+    return Step(
+        gesture="",
+        hold=0.0,
+        modes=_modes(raw.get("modes", list(modes)), source, line, "modes"),
+        line=line,
+        activity=str(activity),
+        duration=_number(raw, "duration", 0.0, source, line, positive=True),
+    )
 
 
 def load_scenario(path: str | Path) -> Scenario:
