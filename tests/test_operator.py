@@ -1,23 +1,40 @@
 """The virtual operator: determinism, labels, subjects, postures, physiology in the data."""
 
+import itertools
+
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from handyman.errors import ScenarioError
 from handyman.features import ANGLE_INPUTS, compute_features
 from handyman.gestures import load_library
 from handyman.glove.operator import (
+    AB_TO_FLEX,
+    DESIGN_SUBJECTS,
+    EVERYDAY,
+    FLEX_TO_AB,
+    HELD_OUT_SUBJECTS,
     JOINTS,
+    MAX_FIT,
+    MAX_OVERSHOOT,
     N_SUBJECTS,
     TRANSITION,
+    crosstalk,
     enslaving_matrix,
     get_subject,
+    glove_slip,
+    label_region,
     minimum_jerk,
+    readout,
     simulate,
+    simulate_with_truth,
+    spikes,
     tremor,
 )
 from handyman.glove.scenarios import loads_scenario, resolve_scenario
-from handyman.glove.sensors import SENSORS_22, THESIS_SENSORS, sensor_index
+from handyman.glove.sensors import RAW_MAX, RAW_MIN, SENSORS_22, THESIS_SENSORS, sensor_index
 
 RATE = 90.0
 SETTLE = 10  # frames after a label change before a posture counts as held (filter + transient)
@@ -254,3 +271,253 @@ def test_scenario_gesture_errors_name_the_step(lib):
     )
     with pytest.raises(ScenarioError, match="static gesture"):
         simulate(sc, library=lib)
+
+
+# ---------------------------------------------------------------- sensor and person model
+
+
+def backlash_reference(x, width):
+    """Frame-by-frame play operator, the definition ``readout`` vectorises."""
+    b = x[0].copy()
+    out = [b.copy()]
+    for row in x[1:]:
+        b = np.clip(b, row - width / 2, row + width / 2)
+        out.append(b.copy())
+    return np.array(out)
+
+
+@pytest.mark.parametrize("width", [0.0, 0.5, 0.75, 1.0])
+def test_readout_is_a_backlash_then_rounding(width):
+    rng = np.random.default_rng(7)
+    x = 128 + np.cumsum(rng.normal(0, 0.4, (1000, 5)), axis=0)  # (n, 5) wandering bend
+    x[::97] += 300.0  # out of range on some frames: clipped to 1..254
+    expected = np.clip(np.rint(backlash_reference(x, width)), RAW_MIN, RAW_MAX)
+    np.testing.assert_array_equal(readout(x, width), expected.astype(np.uint8))
+    if width == 0.0:
+        np.testing.assert_array_equal(readout(x, 0.0), np.clip(np.rint(x), 1, 254))
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    start=st.floats(2.0, 250.0),
+    width=st.floats(0.5, 1.0),
+    path=st.lists(st.floats(0.0, 1.0), min_size=2, max_size=60),
+    fraction=st.floats(0.0, 0.999),
+)
+def test_hysteresis_never_flickers_on_sub_threshold_motion(start, width, path, fraction):
+    # a bend that wanders inside a window narrower than the hysteresis changes the count
+    # at most once, and never back
+    x = start + fraction * width * np.array(path)[:, None]  # (n, 1)
+    counts = readout(x, width)[:, 0].astype(int)
+    assert np.count_nonzero(np.diff(counts)) <= 1
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    start=st.floats(2.0, 250.0),
+    width=st.floats(0.5, 1.0),
+    steps=st.lists(st.floats(-1.5, 1.5), min_size=2, max_size=80),
+)
+def test_a_count_reverses_only_after_the_bend_moved_the_hysteresis_back(start, width, steps):
+    x = start + np.cumsum(steps)
+    counts = readout(x[:, None], width)[:, 0].astype(int)
+    change = np.flatnonzero(np.diff(counts)) + 1  # frames where the count changed
+    for a, b in itertools.pairwise(change):
+        up_then_down = counts[a] > counts[a - 1] and counts[b] < counts[b - 1]
+        down_then_up = counts[a] < counts[a - 1] and counts[b] > counts[b - 1]
+        if up_then_down:
+            assert x[a:b].max() - x[b] >= width - 1e-9
+        if down_then_up:
+            assert x[b] - x[a:b].min() >= width - 1e-9
+
+
+def test_spikes_are_rare_single_frames_of_tens_of_counts():
+    counts = np.full((60 * 90 * 10, 22), 128, dtype=np.uint8)  # 10 minutes
+    counts[:, 0] = 1  # a sensor at the bottom of the range spikes upwards
+    out = spikes(np.random.default_rng(1), counts, RATE, per_minute=1.0)
+    hit = out != counts
+    size = np.abs(out.astype(int) - counts)[hit]
+    assert size.min() >= 15 and size.max() <= 60
+    assert not np.any(hit[1:] & hit[:-1])  # never two frames in a row on a sensor
+    assert np.all(out[hit[:, 0], 0] > 1)
+    per_sensor = hit.sum(axis=0)  # expected 10 per sensor (Poisson)
+    assert 150 <= per_sensor.sum() <= 290 and per_sensor.max() <= 25
+
+
+def test_crosstalk_between_abduction_and_neighbouring_flex_sensors():
+    base = np.full(22, 100.0)
+    ab, flex = sensor_index("MiddleIndexAb"), [sensor_index("IBase"), sensor_index("MBase")]
+    little, little_ab = sensor_index("PBase"), sensor_index("PinkieRingAb")  # one neighbour
+    x = np.tile(base, (3, 1))
+    x[1, ab] += 20.0  # the abduction sensor alone changes
+    x[2, little] += 40.0  # the little finger's flex sensor alone changes
+    out = crosstalk(x, base, scale=1.5)
+    expected = x.copy()
+    expected[1, flex] += 1.5 * AB_TO_FLEX * 20.0
+    expected[2, little_ab] += 1.5 * FLEX_TO_AB * 40.0 * 40.0 / 128.0
+    np.testing.assert_allclose(out, expected)  # every other sensor is untouched
+    twice = crosstalk(np.vstack([x[2], base + 2 * (x[2] - base)]), base)
+    assert twice[1, little_ab] - 100.0 == pytest.approx(4 * (twice[0, little_ab] - 100.0))
+    np.testing.assert_array_equal(crosstalk(x, base, scale=0.0), x)
+
+
+def test_glove_slip_drifts_a_few_counts_over_minutes():
+    t = np.arange(0, 300.0 * RATE) / RATE
+    walks = np.array([glove_slip(np.random.default_rng(s), t, 2.0) for s in range(40)])
+    assert np.all(walks[:, 0] == 0.0)
+    assert np.sqrt(np.mean(walks[:, -1] ** 2)) == pytest.approx(2.0, rel=0.15)
+    assert np.abs(np.diff(walks, axis=1)).max() < 0.05  # slow: no frame-to-frame motion
+
+
+def test_postures_are_placed_inside_the_required_labels_region(lib):
+    sets = {v.name: {mf.name: mf for mf in v.mfs} for v in lib.inputs[:10]}
+    placed = {}
+    for k in range(1, N_SUBJECTS):
+        subj = get_subject(k)
+        for name, g in lib.gestures.items():
+            q = subj.posture(lib, name)
+            np.testing.assert_array_equal(q, subj.posture(lib, name))  # fixed per subject
+            for i, joint in enumerate(ANGLE_INPUTS):
+                if joint in g.posture:
+                    lo, hi = label_region(sets[joint][g.posture[joint][0]])
+                    assert lo <= q[i] <= hi, (k, name, joint)
+                    placed.setdefault((name, joint), []).append((q[i] - lo) / (hi - lo))
+    # spread over the whole region, not at the peak
+    fractions = np.concatenate(list(placed.values()))
+    assert fractions.min() < 0.05 and fractions.max() > 0.95
+    assert 0.4 < fractions.mean() < 0.6
+
+
+def test_label_region_is_where_membership_reaches_one_half(lib):
+    for var in lib.inputs[:10]:
+        for mf in var.mfs:
+            lo, hi = label_region(mf)
+            mu = mf(np.array([lo, hi, (lo + hi) / 2]))
+            np.testing.assert_allclose(mu[:2], 0.5, atol=1e-9)
+            assert mu[2] >= 0.5
+
+
+def test_transitions_start_joints_apart_and_overshoot_then_settle(lib):
+    _rec, truth = simulate_with_truth(resolve_scenario("session"), subject=5, seed=3)
+    subj = get_subject(5)
+    edges = np.flatnonzero(np.diff(np.r_[0, (truth.phase == 1).astype(int), 0]))
+    spreads, overshoots = [], []
+    for a, b in zip(edges[::2], edges[1::2], strict=True):
+        q = truth.joints[a - 1 : b + int(subj.settle * RATE) + 3]  # (m, 12) from before to settled
+        travel = q[-1] - q[0]
+        big = np.abs(travel) > 20
+        onset = np.argmax(np.abs(q - q[0]) > 0.2, axis=0)[big]  # first frame each joint moved
+        spreads.append((onset.max() - onset.min()) / RATE)
+        beyond = np.where(travel > 0, q.max(0) - q[-1], q[-1] - q.min(0))[big]
+        overshoots.append(beyond.max())
+        np.testing.assert_allclose(q[-1], truth.joints[b + int(subj.settle * RATE) + 5], atol=1e-9)
+    assert max(spreads) <= subj.onset + 2 / RATE and max(spreads) > 0.03
+    assert 0.5 < max(overshoots) <= MAX_OVERSHOOT + 3  # plus the neighbours' transient
+
+
+@pytest.mark.parametrize("k", [0, 3, 9, 16, 21])
+def test_strokes_have_the_subjects_speed_and_amplitude(k):
+    subj = get_subject(k)
+    for speed, amp in ((None, None), (25.0, 15.0), (300.0, 60.0)):
+        _rec, truth = simulate_with_truth(
+            resolve_scenario("XR"), subject=k, seed=1, stroke_speed=speed, amplitude=amp
+        )  # XR: only TProx moves, so its excursion is the stroke's amplitude
+        x = truth.joints[:, JOINTS.index("TProx")]
+        for number in np.unique(truth.stroke[truth.stroke >= 0]):
+            frames = np.flatnonzero(truth.stroke == number)
+            excursion = abs(x[frames[-1] + 1] - x[frames[0] - 1])
+            mean_speed = excursion / (len(frames) / RATE)
+            want_amp = amp or subj.amplitude
+            assert 0.85 * want_amp - 1 <= excursion <= 1.15 * want_amp + 1
+            assert 0.85 * (speed or subj.stroke_speed) <= mean_speed
+            assert mean_speed <= 1.2 * (speed or subj.stroke_speed)
+            np.testing.assert_allclose(  # Truth.speed is the joint's speed
+                truth.speed[frames[2:-2]],
+                np.abs(np.gradient(x, 1 / RATE))[frames[2:-2]],
+                rtol=0.1,
+                atol=2.0,
+            )
+
+
+@pytest.mark.parametrize("name", ["session", "everyday", "calibration"])
+def test_truth_is_consistent_with_the_labels(name, lib):
+    rec, truth = simulate_with_truth(resolve_scenario(name), subject=14, seed=2, minutes=1)
+    n = len(rec)
+    assert truth.phase.shape == truth.stroke.shape == truth.speed.shape == (n,)
+    assert truth.joints.shape == (n, len(JOINTS))
+    manipulation = np.isin(rec.labels, [g for g, x in lib.gestures.items() if x.motion])
+    assert np.all(manipulation[truth.moving])
+    assert np.all((truth.stroke >= 0) == truth.moving)
+    assert np.all((truth.speed > 0) <= truth.moving)
+    assert np.all((truth.phase == 1) <= np.isin(rec.labels, [TRANSITION, EVERYDAY]))
+    strokes = np.unique(truth.stroke[truth.moving])
+    np.testing.assert_array_equal(strokes, np.arange(len(strokes)))
+    if name == "everyday":
+        assert not truth.moving.any()
+
+
+def test_wrist_button_is_held_around_each_manipulation_steps_strokes():
+    sc = resolve_scenario("session")
+    rec, truth = simulate_with_truth(sc, subject=8, seed=4, button=True)
+    plain = simulate(sc, subject=8, seed=4)
+    np.testing.assert_array_equal(rec.raw, plain.raw)  # the button changes no sensor value
+    assert plain.button is None and rec.button.dtype == bool
+    edges = np.flatnonzero(np.diff(np.r_[0, rec.button.astype(int), 0]))
+    presses = list(zip(edges[::2], edges[1::2], strict=True))
+    assert len(presses) == 7  # XR XT YR YT ZR ZT PG in three-finger mode
+    for a, b in presses:
+        moving = np.flatnonzero(truth.moving[a:b]) + a
+        assert len(set(rec.labels[moving])) == 1  # one manipulation step per press
+        lead, lag = (moving[0] - a) / RATE, (b - 1 - moving[-1]) / RATE
+        assert 0.15 - 1 / RATE <= lead <= 0.25 + 1 / RATE
+        assert 0.15 - 1 / RATE <= lag <= 0.25 + 1 / RATE
+    pressed = np.zeros(len(rec), dtype=bool)
+    for a, b in presses:
+        pressed[a:b] = True
+    assert np.all(pressed[truth.moving])  # every stroke frame is inside a press
+
+
+def test_subject_sets():
+    assert N_SUBJECTS == 24
+    assert tuple(range(12)) == DESIGN_SUBJECTS
+    assert tuple(range(12, 24)) == HELD_OUT_SUBJECTS
+    design = [get_subject(k) for k in DESIGN_SUBJECTS[1:]]
+    held = [get_subject(k) for k in HELD_OUT_SUBJECTS]
+    assert not any(s.held_out for s in design) and all(s.held_out for s in held)
+    for subjects, speed, amp in ((design, (25, 250), (18, 50)), (held, (20, 300), (15, 60))):
+        speeds = np.array([s.stroke_speed for s in subjects])
+        amps = np.array([s.amplitude for s in subjects])
+        assert speed[0] <= speeds.min() and speeds.max() <= speed[1]
+        assert amp[0] <= amps.min() and amps.max() <= amp[1]
+        assert speeds.max() / speeds.min() > 3  # wide, not clustered at a default
+        for s in subjects:
+            assert 0.5 <= s.hysteresis <= 1.0 and 6.0 <= s.tremor_hz <= 12.0
+            assert 0.1 <= s.tremor <= 0.4 and s.onset <= 0.15
+    gains = np.concatenate([s.gain for s in held])
+    assert gains.min() >= 0.7 and gains.max() <= 1.4
+    for k in range(N_SUBJECTS):
+        assert get_subject(k, fit=MAX_FIT).gain.min() > 0
+    with pytest.raises(ValueError, match=r"subject must be in 0\.\.23"):
+        get_subject(24)
+
+
+def test_everyday_movement(lib):
+    sc = resolve_scenario("everyday")
+    rec, truth = simulate_with_truth(sc, subject=2, seed=5, minutes=2)
+    runs = np.flatnonzero(np.r_[True, rec.labels[1:] != rec.labels[:-1]])
+    assert [str(rec.labels[i]) for i in runs] == ["standby", EVERYDAY, TRANSITION, "standby"]
+    assert rec.t[runs[1]] == pytest.approx(2.0, abs=0.25)  # 2 s of standby first
+    minutes = np.sum(rec.labels == EVERYDAY) / RATE / 60
+    assert 2.0 <= minutes <= 2.3
+    q = truth.joints[rec.labels == EVERYDAY]
+    home = get_subject(2).posture(lib, "standby")
+    for f in "TIMRP":  # every finger flexes at some point, and the wrist moves both ways
+        assert (q[:, JOINTS.index(f"{f}Prox")] - home[JOINTS.index(f"{f}Prox")]).max() > 20
+    for j in ("P2", "P3"):
+        assert np.ptp(q[:, JOINTS.index(j)]) > 30
+    assert 0.2 < np.mean(truth.phase[rec.labels == EVERYDAY] == 1) < 0.7  # moves and holds
+    a = simulate_with_truth(sc, subject=2, seed=5, minutes=2)
+    np.testing.assert_array_equal(a[0].raw, rec.raw)
+    np.testing.assert_array_equal(a[1].joints, truth.joints)
+    other = simulate(sc, subject=2, seed=6, minutes=2)
+    assert not np.array_equal(other.raw[:1000], rec.raw[:1000])

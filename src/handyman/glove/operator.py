@@ -28,11 +28,12 @@ that are functions of their own are public and tested one by one):
 4. **Everyday movement** (a scenario step ``activity = "everyday"``, frames labelled
    :data:`EVERYDAY`): individual finger flexions and extensions (1–4 in a row), fist,
    point, pinch, wrist flexion/extension and radial/ulnar deviation, glove adjustments
-   and rest poses, in random order (seeded), each reached in 0.15–2.5 s and held
-   0.2–2.5 s, then back to the open hand or into a relaxed rest pose (1–5 s). These are
-   no library gestures: the postures are built from the library's open hand and its most
-   flexed sets. A glove adjustment is a quick tug (0.2–0.4 s) that bends 2–5 sensors by
-   5–20 counts for its duration and leaves their offsets shifted by 2–6 counts.
+   and rest poses, in random order (seeded; each movement once in every block of 13),
+   each reached in 0.2–2.5 s and held 0.2–2.5 s, then back to the open hand or into a
+   relaxed rest pose (1–5 s). These are no library gestures: the postures are built from
+   the library's open hand and its most flexed sets. A glove adjustment is a quick tug
+   (0.2–0.4 s) that bends 2–5 sensors by 5–20 counts for its duration and leaves their
+   offsets shifted by 2–6 counts.
 5. **Enslaving**: moving one finger moves its neighbours by a fraction (ring and middle
    the most, the thumb hardly); wrist abduction and flexion drag each other along (20 %,
    the thesis's Y/Z-translation overlap); wrist motion disturbs the finger base sensors a
@@ -748,9 +749,12 @@ def _timeline(
     return tl
 
 
-_EVERYDAY_KINDS = ("finger", "extend", "fist", "point", "pinch", "wrist", "deviate", "tug", "rest")
-_EVERYDAY_WEIGHTS = np.array([5.0, 1.0, 1.5, 1.5, 1.5, 1.5, 1.5, 1.0, 1.5])
-_EVERYDAY_P = _EVERYDAY_WEIGHTS / _EVERYDAY_WEIGHTS.sum()
+# One block of everyday movements, performed in a random order, block after block (as a
+# NinaPro exercise goes through all its movements): each finger on its own, then the rest.
+_EVERYDAY_BLOCK = (
+    *(f"finger {f}" for f in "TIMRP"),
+    *("extend", "fist", "point", "pinch", "wrist", "deviate", "tug", "rest"),
+)
 
 
 def _everyday(
@@ -779,8 +783,8 @@ def _everyday(
 
     def go(target: NDArray[np.float64], hold: float) -> None:
         nonlocal q
-        dur = float(np.clip(np.exp(rng.uniform(np.log(0.15), np.log(2.5))) / subject.speed,
-                            0.15, 2.5))  # fmt: skip
+        dur = float(np.clip(np.exp(rng.uniform(np.log(0.2), np.log(2.5))) / subject.speed,
+                            0.2, 2.5))  # fmt: skip
         tl.move(dur, q, target, EVERYDAY, subject, rng)
         q = target
         tl.add(hold, q, q, zero, zero, EVERYDAY)
@@ -792,11 +796,14 @@ def _everyday(
         intent[-2:] += rng.normal(0.0, 5.0, 2)
         return pose(intent)
 
+    block: list[str] = []
     while tl.end < end:
-        kind = _EVERYDAY_KINDS[rng.choice(len(_EVERYDAY_KINDS), p=_EVERYDAY_P)]
+        if not block:
+            block = [_EVERYDAY_BLOCK[i] for i in rng.permutation(len(_EVERYDAY_BLOCK))]
+        kind = block.pop()
         intent = home.copy()
-        if kind == "finger":  # one finger flexes and extends, 1-4 times
-            joints = finger[str(rng.choice(list("TIMRP")))]
+        if kind.startswith("finger"):  # one finger flexes and extends, 1-4 times
+            joints = finger[kind[-1]]
             for _ in range(int(rng.integers(1, 5))):
                 flexed = home.copy()
                 flexed[joints] += rng.uniform(0.3, 1.0) * span[joints]
