@@ -6,6 +6,7 @@ from handyman.errors import ScenarioError, SourceURLError
 from handyman.gestures import load_library
 from handyman.glove.operator import simulate
 from handyman.glove.scenarios import (
+    EVERYDAY,
     MODES,
     Step,
     builtin_scenarios,
@@ -27,6 +28,17 @@ def test_steps_and_defaults():
     assert sc.description == "d" and sc.modes == MODES
     assert sc.steps[0] == Step("standby", line=3)
     assert sc.steps[1] == Step("XT", 0.5, -20.0, 120.0, 4, 0.1, (3,), 0.4, line=6)
+
+
+def test_activity_steps():
+    sc = loads_scenario(
+        '[[steps]]\ngesture = "standby"\n\n[[steps]]\nactivity = "everyday"\n'
+        "duration = 90\nmodes = [2, 3]\n",
+        name="s",
+        source="s.toml",
+    )
+    assert sc.steps[1] == Step("", 0.0, modes=(2, 3), line=4, activity=EVERYDAY, duration=90.0)
+    assert sc.steps[0].activity is None and sc.steps[0].duration == 0.0
 
 
 def test_mode_placeholders():
@@ -72,6 +84,32 @@ def test_mode_placeholders():
         ('[[steps]]\ngesture = "XT"\nmodes = [4]\n', 1, "modes", "finger modes"),
         ('modes = []\n[[steps]]\ngesture = "XT"\n', None, "modes", "non-empty list"),
         ('description = 3\n[[steps]]\ngesture = "XT"\n', None, "description", "must be text"),
+        ('[[steps]]\nactivity = "walk"\nduration = 1\n', 1, "activity", "unknown activity"),
+        ('[[steps]]\nactivity = "everyday"\n', 1, "duration", "needs a 'duration'"),
+        (
+            '[[steps]]\nactivity = "everyday"\nduration = 0\n',
+            1,
+            "duration",
+            "'duration' must be > 0",
+        ),
+        (
+            '[[steps]]\nactivity = "everyday"\nduration = 5\nhold = 1\n',
+            1,
+            "hold",
+            "an activity step takes no 'hold'",
+        ),
+        (
+            '[[steps]]\nactivity = "everyday"\nduration = 5\ngesture = "XT"\n',
+            1,
+            "gesture",
+            "takes no 'gesture'",
+        ),
+        (
+            '[[steps]]\ngesture = "XT"\nduration = 5\n',
+            1,
+            "duration",
+            "'duration' belongs to an activity step",
+        ),
     ],
 )
 def test_bad_scenarios_name_line_and_key(text, line, column, problem):
@@ -104,3 +142,12 @@ def test_every_builtin_runs_in_every_mode_it_supports(name):
     for mode in sc.modes:
         rec = simulate(sc, mode=mode, library=lib)
         assert set(rec.labels.tolist()) - {"transition"} <= set(lib.gestures)
+
+
+def test_everyday_builtin_runs_in_every_mode():
+    sc = resolve_scenario("everyday")
+    assert sc.description and set(sc.modes) == set(MODES)
+    assert [s.activity for s in sc.steps] == [None, EVERYDAY, None]
+    for mode in MODES:
+        rec = simulate(sc, mode=mode, minutes=0.5)
+        assert set(rec.labels.tolist()) == {"standby", "transition", EVERYDAY}

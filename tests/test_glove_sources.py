@@ -93,6 +93,25 @@ def test_sim_source_is_deterministic_and_takes_a_scenario_file(tmp_path):
     assert a == b and 81 <= len(a) <= 99  # 1 s held, ±10 % human variation
 
 
+def test_sim_source_takes_the_operators_knobs():
+    from handyman.glove.operator import simulate_with_truth
+    from handyman.glove.scenarios import resolve_scenario
+
+    url = "sim://XT?subject=20&seed=2&button=1&stroke_speed=40&amplitude=25"
+    with open_glove(url) as src:
+        frames = list(src)
+    rec, _truth = simulate_with_truth(
+        resolve_scenario("XT"), subject=20, seed=2, button=True, stroke_speed=40.0, amplitude=25.0
+    )
+    np.testing.assert_array_equal(np.array([f.values for f in frames]), rec.raw)
+    assert [f.button for f in frames] == rec.button.tolist()
+    assert any(f.button for f in frames) and not all(f.button for f in frames)
+    assert all(f.button is None for f in open_glove("sim://XT?subject=20"))
+    with open_glove("sim://everyday?minutes=0.5&subject=23") as src:
+        labels = [f.label for f in src]
+    assert 30.0 <= labels.count("everyday") / 90.0 <= 33.0
+
+
 def test_builtin_scenarios_are_the_documented_ones():
     assert set(builtin_scenarios()) == {
         "session",
@@ -131,6 +150,10 @@ def test_builtin_scenarios_are_the_documented_ones():
         ("sim://session?mode=4", "mode='4'"),
         ("sim://session?subject=99", "subject=99: the built-in subjects are 0..23"),
         ("sim://session?seed=1.5", "seed='1.5': not an integer"),
+        ("sim://XT?stroke_speed=0", "stroke_speed='0': must be > 0"),
+        ("sim://XT?amplitude=big", "amplitude='big': not a number"),
+        ("sim://XT?button=yes", "button='yes': must be 0 or 1"),
+        ("sim://everyday?minutes=-2", "minutes='-2': must be > 0"),
         ("sim://nosuch", "unknown scenario 'nosuch'"),
         ("sim://session#frag", "unexpected fragment"),
     ],

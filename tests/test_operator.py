@@ -508,7 +508,7 @@ def test_everyday_movement(lib):
     assert [str(rec.labels[i]) for i in runs] == ["standby", EVERYDAY, TRANSITION, "standby"]
     assert rec.t[runs[1]] == pytest.approx(2.0, abs=0.25)  # 2 s of standby first
     minutes = np.sum(rec.labels == EVERYDAY) / RATE / 60
-    assert 2.0 <= minutes <= 2.3
+    assert 2.0 <= minutes <= 2.05  # the last move may end a little after the two minutes
     q = truth.joints[rec.labels == EVERYDAY]
     home = get_subject(2).posture(lib, "standby")
     for f in "TIMRP":  # every finger flexes at some point, and the wrist moves both ways

@@ -782,12 +782,15 @@ def _everyday(
         return np.asarray(np.minimum(home + e @ (intent - home), np.maximum(full, intent)))
 
     def go(target: NDArray[np.float64], hold: float) -> None:
+        # move to target and hold it; the activity ends with the first move past its end
         nonlocal q
+        if tl.end >= end:
+            return
         dur = float(np.clip(np.exp(rng.uniform(np.log(0.2), np.log(2.5))) / subject.speed,
                             0.2, 2.5))  # fmt: skip
         tl.move(dur, q, target, EVERYDAY, subject, rng)
         q = target
-        tl.add(hold, q, q, zero, zero, EVERYDAY)
+        tl.add(min(hold, max(end - tl.end, 0.2)), q, q, zero, zero, EVERYDAY)
 
     def rest_pose() -> NDArray[np.float64]:
         intent = home.copy()
