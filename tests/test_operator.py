@@ -497,6 +497,8 @@ def test_subject_sets():
     assert gains.min() >= 0.7 and gains.max() <= 1.4
     for k in range(N_SUBJECTS):
         assert get_subject(k, fit=MAX_FIT).gain.min() > 0
+    loose = simulate(resolve_scenario("XT"), subject=23, fit=MAX_FIT)
+    assert loose.meta["fit"] == "3" and loose.raw.min() >= 1 and loose.raw.max() <= 254
     with pytest.raises(ValueError, match=r"subject must be in 0\.\.23"):
         get_subject(24)
 
