@@ -15,7 +15,7 @@ strokes of its moving joints::
     gesture = "XT"
     hold = 0.5
     amplitude = 30.0               # counts the moving joints travel (sign: direction)
-    speed = 150.0                  # peak counts/s of a stroke (default: from the library)
+    speed = 150.0                  # peak counts/s of a stroke (default: the subject's own)
     repetitions = 10               # out-and-back strokes
     pause = 0.25                   # s held at each end of a stroke
     modes = [3, 5]                 # optional: the step is skipped in other modes
@@ -23,6 +23,9 @@ strokes of its moving joints::
     [[steps]]
     activity = "everyday"          # instead of a gesture: unscripted hand movement
     duration = 300.0               # s (``minutes=`` of ``sim://`` overrides it)
+
+Each subject of the virtual operator performs a step's ``amplitude`` and ``speed`` its own
+way, scaled by its habitual amplitude and stroke speed (:mod:`handyman.glove.operator`).
 
 An activity step performs movements that are no library gesture; its frames are labelled
 with the activity's name. The one activity is ``everyday``: individual finger flexions
@@ -80,7 +83,7 @@ class Step:
             activity step.
         hold: seconds the posture is held (before the strokes, for a manipulation).
         amplitude: counts the moving joints travel per stroke (0 for static gestures).
-        speed: peak counts/s of a stroke, or None for the library-derived default.
+        speed: peak counts/s of a stroke, or None for the subject's own stroke speed.
         repetitions: out-and-back strokes (0 for static gestures).
         pause: seconds held at each end of a stroke.
         modes: finger modes the step is performed in.
