@@ -370,7 +370,9 @@ def test_glove_slip_drifts_a_few_counts_over_minutes():
 
 
 def test_postures_are_placed_inside_the_required_labels_region(lib):
+    """What the subject's own glove (fit 1) reads lies in the label's mu >= 0.5 region."""
     sets = {v.name: {mf.name: mf for mf in v.mfs} for v in lib.inputs[:10]}
+    rest = lib.prototype("standby")
     placed = {}
     for k in range(1, N_SUBJECTS):
         subj = get_subject(k)
@@ -379,9 +381,11 @@ def test_postures_are_placed_inside_the_required_labels_region(lib):
             np.testing.assert_array_equal(q, subj.posture(lib, name))  # fixed per subject
             for i, joint in enumerate(ANGLE_INPUTS):
                 if joint in g.posture:
+                    s = SENSORS_22.index(THESIS_SENSORS[joint])
+                    read = rest[joint] + subj.gain[s] * (q[i] - rest[joint]) + subj.offset[s]
                     lo, hi = label_region(sets[joint][g.posture[joint][0]])
-                    assert lo <= q[i] <= hi, (k, name, joint)
-                    placed.setdefault((name, joint), []).append((q[i] - lo) / (hi - lo))
+                    assert lo - 1e-9 <= read <= hi + 1e-9, (k, name, joint)
+                    placed.setdefault((name, joint), []).append((read - lo) / (hi - lo))
     # spread over the whole region, not at the peak
     fractions = np.concatenate(list(placed.values()))
     assert fractions.min() < 0.05 and fractions.max() > 0.95

@@ -5,9 +5,10 @@ that are functions of their own are public and tested one by one):
 
 1. **Postures** come from the gesture library (:func:`handyman.gestures.load_library`).
    Each subject holds each gesture at a fixed **placement** of its own
-   (:meth:`Subject.posture`): every joint the gesture constrains sits at a point drawn
-   uniformly inside the region where the label the posture requires (its first accepted
-   label) has membership >= 0.5 (:func:`label_region`), not at the set's peak; a
+   (:meth:`Subject.posture`): every joint the gesture constrains is held where the
+   subject's own glove (as built in, ``fit=1``) reads a point drawn uniformly inside the
+   region where the label the posture requires (its first accepted label) has membership
+   >= 0.5 (:func:`label_region`), not at the set's peak; a
    don't-care joint sits at the library's prototype value plus a per-subject bias (σ
    ``style``); the wrist (P2 = WristPitch, P3 = WristYaw) at :data:`WRIST_NEUTRAL` plus
    half that bias. Each repetition adds a small jitter (σ :data:`TRIAL_SIGMA`).
@@ -313,11 +314,18 @@ class Subject:
         bias[-2:] *= 0.5  # the wrist is held more consistently than finger postures
         posture = lib.gestures[gesture].posture
         sets = {v.name: {mf.name: mf for mf in v.mfs} for v in lib.inputs[: len(ANGLE_INPUTS)]}
+        # The placement is where this person's own glove (as built in, fit 1) reads the
+        # joint: they hold the posture the way the library describes it, as their glove
+        # shows it. A misfit beyond their own (fit != 1) moves the reading off it.
+        own = _builtin_subject(self.index)
+        rest = _prototype(lib, "standby")
         for k, joint in enumerate(ANGLE_INPUTS):
             labels = posture.get(joint)
             if labels:
                 lo, hi = label_region(sets[joint][labels[0]])
-                q[k] = lo + u[k] * (hi - lo)
+                sensor = _S[THESIS_SENSORS[joint]]
+                reading = lo + u[k] * (hi - lo)
+                q[k] = rest[k] + (reading - rest[k] - own.offset[sensor]) / own.gain[sensor]
             else:
                 q[k] += bias[k]
         q[-2:] += bias[-2:]
