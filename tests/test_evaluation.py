@@ -184,3 +184,147 @@ def test_results_are_json_ready():
     d = ev.drift(task(YR=[0, 1]), "XT").as_dict()
     r = ev.range_of_motion(np.array([0.0, 1.0]), [(0, 2)], 2.0).as_dict()
     json.dumps([d, r, ev.repeatability([[1.0, 2.0]]).as_dict(), ev.latency([1e-6]).as_dict()])
+
+
+# -- against the operator's ground truth -------------------------------------------------
+
+OUT, BACK = ev.PHASE_OUT, ev.PHASE_BACK
+
+
+def test_moving_recall_per_direction():
+    # an out stroke fully recognised, a back stroke not at all: "one direction only"
+    labels = ["XT"] * 10
+    phase = [0, OUT, OUT, OUT, OUT, 0, BACK, BACK, BACK, BACK]
+    gestures = [None, "XT", "XT", "XT", "XT", None, None, "grasp3", None, None]
+    r = ev.moving_recall(gestures, labels, phase, "XT")
+    assert (r.frames, r.hits, r.frames_out, r.hits_out, r.frames_back, r.hits_back) == (
+        8, 4, 4, 4, 4, 0,
+    )  # fmt: skip
+    assert r.recall == 0.5 and r.recall_out == 1.0 and r.recall_back == 0.0
+    # frames of another label, or held frames, are not counted; sums pool frames
+    r2 = ev.moving_recall(["XT", "XT"], ["YR", "XT"], [OUT, BACK], "XT")
+    assert (r2.frames, r2.hits, r2.recall_out, r2.recall_back) == (1, 1, None, 1.0)
+    total = r + r2
+    assert total.frames == 9 and total.hits == 5 and total.as_dict()["recall"] == 5 / 9
+    with pytest.raises(ValueError, match="must all be"):
+        ev.moving_recall(["XT"], ["XT", "XT"], [OUT, OUT], "XT")
+
+
+def _stroke_pair(amplitude, follow_out, follow_back, gain=0.5):
+    """Held 3, out 4 frames, held 3, back 4 frames, held 3; the command follows each
+    stroke by the given share of gain × the joint's change."""
+    counts = np.r_[[100] * 3, np.linspace(100, 100 + amplitude, 4), [100 + amplitude] * 3,
+                   np.linspace(100 + amplitude, 100, 4), [100] * 3]  # fmt: skip
+    top = gain * amplitude * follow_out
+    bottom = top - gain * amplitude * follow_back
+    values = np.r_[[0] * 3, np.linspace(0, top, 4), [top] * 3, np.linspace(top, bottom, 4),
+                   [bottom] * 3]  # fmt: skip
+    stroke = np.r_[[-1] * 3, [0] * 4, [-1] * 3, [1] * 4, [-1] * 3]
+    phase = np.r_[[0] * 3, [OUT] * 4, [0] * 3, [BACK] * 4, [0] * 3]
+    return values, counts, stroke, phase
+
+
+def test_follow_per_stroke_and_direction():
+    values, counts, stroke, phase = _stroke_pair(20.0, 1.0, 0.5)
+    f = ev.follow(values, counts, stroke, phase, gain=0.5, lower=-15, upper=15, settle=3,
+                  min_change=1.0)  # fmt: skip
+    assert f.direction == (1, -1)
+    assert f.ideal == pytest.approx((10.0, -10.0), abs=EXACT)
+    assert f.commanded == pytest.approx((10.0, -5.0), abs=EXACT)
+    assert f.follow == pytest.approx((1.0, 0.5), abs=EXACT)
+    assert (f.measured, f.followed, f.fraction, f.fraction_out, f.fraction_back) == (
+        2, 1, 0.5, 1.0, 0.0,
+    )  # fmt: skip
+    assert f.saturated == 0 and not f.saturated_first and f.median == pytest.approx(0.75)
+    d = f.as_dict()
+    assert d["strokes"] == 2 and d["target"] == ev.FOLLOW_TARGET
+
+
+def test_follow_waits_for_a_lagging_command_within_the_settle_window():
+    values, counts, stroke, phase = _stroke_pair(20.0, 1.0, 1.0)
+    lagged = np.r_[[0.0], values[:-1]]  # one frame late
+    f = ev.follow(lagged, counts, stroke, phase, gain=0.5, lower=-15, upper=15, settle=3,
+                  min_change=1.0)  # fmt: skip
+    assert f.follow == pytest.approx((1.0, 1.0), abs=EXACT)
+    # with no settle window the late frame is missed
+    f0 = ev.follow(lagged, counts, stroke, phase, gain=0.5, lower=-15, upper=15, settle=0,
+                   min_change=1.0)  # fmt: skip
+    assert f0.follow[0] < 1.0
+
+
+def test_follow_saturated_before_the_first_stroke():
+    # a trigger already at its 15 mm limit: the pull has nothing to do, the release
+    # commands nothing
+    counts = np.r_[[100] * 3, np.linspace(100, 130, 4), [130] * 3, np.linspace(130, 100, 4),
+                   [100] * 3]  # fmt: skip
+    values = np.full(len(counts), 15.0)
+    stroke = np.r_[[-1] * 3, [0] * 4, [-1] * 3, [1] * 4, [-1] * 3]
+    phase = np.r_[[0] * 3, [OUT] * 4, [0] * 3, [BACK] * 4, [0] * 3]
+    f = ev.follow(values, counts, stroke, phase, gain=0.5, lower=0, upper=15, settle=3,
+                  min_change=1.0)  # fmt: skip
+    assert f.follow == (None, 0.0)
+    assert f.saturated == 1 and f.saturated_first
+    assert f.fraction == 0.0 and f.fraction_out is None
+
+
+def test_follow_splits_strokes_back_to_back_and_rejects_bad_shapes():
+    counts = np.r_[[0] * 2, np.linspace(0, 10, 3), np.linspace(10, 0, 3), [0] * 2]
+    values = counts * 1.0
+    stroke = np.r_[[-1] * 2, [0] * 3, [1] * 3, [-1] * 2]
+    phase = np.r_[[0] * 2, [OUT] * 3, [BACK] * 3, [0] * 2]
+    f = ev.follow(values, counts, stroke, phase, gain=1.0, lower=-30, upper=30, settle=2,
+                  min_change=2.0)  # fmt: skip
+    assert f.direction == (1, -1) and len(f.follow) == 2
+    assert f.follow == pytest.approx((1.0, 1.0), abs=EXACT)
+    with pytest.raises(ValueError, match="must all be"):
+        ev.follow(values[:-1], counts, stroke, phase, gain=1.0, lower=-1, upper=1, settle=0,
+                  min_change=1.0)  # fmt: skip
+
+
+def test_entry_offset_in_steps():
+    values = [0, 0, 2, 4, 4, 10, 0]  # the first stroke starts on frame 5
+    assert ev.entry_offset(values, 5, 2.0) == 2.0
+    assert ev.entry_offset(values, 2, 2.0) == 0.0
+    assert ev.entry_offset(values, 0, 1.0) == 0.0
+    assert ev.entry_offset([-3, 0], 2, 1.0) == 3.0
+    with pytest.raises(ValueError, match="step"):
+        ev.entry_offset(values, 5, 0.0)
+
+
+def test_false_onsets():
+    n = 12
+    states = ["standby"] * 2 + ["grasp3"] * 2 + ["manipulation3"] * 4 + ["grasp3"] * 2 + [
+        "manipulation3"] * 2  # fmt: skip
+    manip = [None] * 4 + ["XT"] * 2 + ["YR"] * 2 + [None] * 2 + ["XT"] * 2
+    t = task(
+        XT=[0, 0, 0, 0, 1, 2, 2, 2, 0, 0, 0, 0],
+        YR=[0, 0, 0, 0, 0, 0, 0, 2, 0, 0, 0, 0],
+        ZT=[0, 0, 0, 0, 0, 1, 1, 1, 0, 0, 0, 0],
+    )
+    labels = ["everyday"] * n
+    o = ev.false_onsets(states, manip, t, labels, 60.0)
+    # XT run: entry (counts its own XT changes too) + ZT change; YR run: entry; XT again:
+    # entry. The return to zero at frame 8 (grasp3) is no command.
+    assert (o.entries, o.changes, o.onsets) == (3, 1, 4)
+    assert o.frames == (4, 5, 6, 10)
+    assert o.minutes == pytest.approx(12 / 60 / 60) and o.per_minute == pytest.approx(4 / o.minutes)
+    # performed as labelled: entering XT on an XT frame and moving XT is no onset; ZT is
+    labels2 = ["g"] * 4 + ["XT"] * 2 + ["YR"] * 2 + ["g"] * 2 + ["XT"] * 2
+    o2 = ev.false_onsets(states, manip, t, labels2, 60.0)
+    assert (o2.entries, o2.changes, o2.frames) == (0, 1, (5,))
+    assert ev.false_onsets(["standby"] * 3, [None] * 3, np.zeros((3, 7)), ["x"] * 3, 90).onsets == 0
+    with pytest.raises(ValueError, match="disagree"):
+        ev.false_onsets(states, manip, t[:-1], labels, 60.0)
+
+
+def test_longest_unrecognised_hold():
+    states = ["standby"] * 3 + ["grasp3"] * 5 + ["manipulation3"] * 3 + ["grasp3"] * 2
+    gestures = [None] * 3 + [None, None, None, "grasp3", None] + [None] * 3 + [None, None]
+    h = ev.longest_unrecognised_hold(states, gestures, 10.0)
+    # standby never counts; grasp3 idle runs: 3 and 1 frames; manipulation3 3; last 2
+    assert h.seconds == pytest.approx(0.3) and h.state == "grasp3" and h.start == 3
+    h2 = ev.longest_unrecognised_hold(["grasp3"] * 4, [None] * 4, 2.0)
+    assert h2.as_dict() == {"seconds": 2.0, "state": "grasp3", "start": 0}
+    assert ev.longest_unrecognised_hold(["standby"] * 4, [None] * 4, 2.0).seconds == 0.0
+    with pytest.raises(ValueError):
+        ev.longest_unrecognised_hold(["standby"], [], 2.0)

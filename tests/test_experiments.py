@@ -9,6 +9,7 @@ differs from the thesis the report says so (``compare_with_thesis``):
 """
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,20 +19,35 @@ from handyman.experiments import (
     MANIPULATIONS,
     PISTOL,
     SIX_DOF,
+    SPEED_TARGETS,
+    SWEEPS,
     EvalConfig,
+    check_targets,
     compare_with_thesis,
     ninapro_activations,
     run_experiments,
+    select_subjects,
     session_counted,
+    speed_target,
     trace_master,
 )
 from handyman.gestures import load_library
-from handyman.glove.operator import simulate
+from handyman.glove import operator
+from handyman.glove.operator import DESIGN_SUBJECTS, simulate, simulate_with_truth
 from handyman.glove.scenarios import loads_scenario, resolve_scenario
 from handyman.recognizer import make_recognizer
 
 STROKES = 10  # every built-in single-manipulation scenario performs ten strokes
-CONFIG = EvalConfig(subjects=(0, 1), trials=1, modes=(3,), seed=7, sessions=False)
+CONFIG = EvalConfig(
+    subjects=(0, 1), trials=1, modes=(3,), seed=7, sessions=False, sweep="off", everyday=None
+)
+#: A tiny run of the ground-truth side: one subject, the quick sweep, sessions, a short
+#: everyday-movement scenario of our own.
+EVERYDAY = str(Path(__file__).parent / "data" / "scenarios" / "everyday-small.toml")
+TINY = EvalConfig(
+    subjects=(1,), trials=1, modes=(3,), seed=7, sweep="quick", everyday=EVERYDAY,
+    everyday_minutes=0.25,
+)  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -162,3 +178,182 @@ def test_ninapro_false_activations(tmp_path, lib):
         assert b[e]["per_minute"]["total"] == pytest.approx(
             b[e]["total"] / b[e]["minutes"], rel=1e-12
         )
+        # the everyday-movement metrics: standing still commands nothing, holds nothing
+        assert q[e]["onsets"]["onsets"] == 0 and q[e]["longest_hold"]["seconds"] == 0.0
+        # a session's manipulations are not labelled in a NinaPro file: all are false
+        assert b[e]["onsets"]["entries"] >= b[e]["counts"]["manipulation"] > 0
+
+
+# -- subjects --------------------------------------------------------------------------
+
+
+def test_select_subjects(monkeypatch):
+    monkeypatch.setattr(operator, "HELD_OUT_SUBJECTS", ())
+    empty = select_subjects("held-out")
+    assert empty.subjects == tuple(DESIGN_SUBJECTS) and empty.name == "design"
+    assert "HELD_OUT_SUBJECTS is empty" in empty.note
+    assert EvalConfig().subjects == empty.subjects and EvalConfig().subject_note == empty.note
+    monkeypatch.setattr(operator, "HELD_OUT_SUBJECTS", (10, 11))
+    monkeypatch.setattr(operator, "DESIGN_SUBJECTS", tuple(range(10)))
+    assert select_subjects("held-out") == select_subjects("10,11")
+    assert select_subjects("held-out").name == "held-out" and not select_subjects("held-out").note
+    assert select_subjects("design").subjects == tuple(range(10))
+    assert select_subjects("all").subjects == tuple(range(12))
+    assert select_subjects("0, 1,1").subjects == (0, 1) and select_subjects("0,1").name == "design"
+    assert select_subjects("0,11").name == "list"
+    assert EvalConfig(subjects=(10,)).subject_set == "held-out"
+    with pytest.raises(ValueError, match="not built in"):
+        select_subjects("12")
+    with pytest.raises(ValueError, match="held-out, design, all"):
+        select_subjects("some")
+
+
+def test_speed_targets():
+    assert speed_target(20) == 0.75 and speed_target(39.9) == 0.75
+    assert speed_target(40) == 0.90 and speed_target(300) == 0.90
+    assert speed_target(10) is None and speed_target(301) is None
+    assert SPEED_TARGETS[0][0] == min(SWEEPS["full"].speeds)
+    assert SPEED_TARGETS[-1][1] == max(SWEEPS["full"].speeds)
+
+
+# -- the ground-truth side on a tiny run -------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def tiny(lib):
+    results = run_experiments(TINY, library=lib).results
+    return {"config": TINY.as_dict(), **results}
+
+
+def test_tiny_run_records_its_subject_set(tiny):
+    assert tiny["config"]["subjects"] == [1]
+    assert tiny["config"]["subject_set"] in ("design", "held-out", "list")
+    assert tiny["config"]["sweep"] == "quick"
+
+
+def test_sweep_covers_every_type_speed_and_engine_on_the_same_frames(tiny):
+    sweep = tiny["sweep"]
+    preset = SWEEPS["quick"]
+    assert sweep["speeds"] == list(preset.speeds) and sweep["modes"] == ["3", PISTOL]
+    rows = sweep["rows"]
+    assert len(rows) == len(MANIPULATIONS) * len(preset.speeds) * len(preset.amplitudes)
+    assert {(r["type"], r["speed"]) for r in rows} == {
+        (m, v) for m in MANIPULATIONS for v in preset.speeds
+    }
+    for r in rows:
+        f, c = r["fuzzy"], r["command"]
+        assert f["frames"] == c["frames"] > 0, r  # the same stroke frames for both
+        assert f["frames"] == f["frames_out"] + f["frames_back"]
+        assert 0.0 <= f["recall"] <= 1.0 and r["target"] == speed_target(r["speed"])
+        assert f["recall"] == pytest.approx(f["hits"] / f["frames"], rel=1e-12)
+    # by_speed pools the rows; the verdict counts the cells where a direction misses
+    for e in ("fuzzy", "command"):
+        xt = [r for r in rows if r["type"] == "XT"]
+        assert sweep["by_speed"]["XT"][e]["recall"] == [r[e]["recall"] for r in xt]
+        below = sum(min(r[e]["recall_out"], r[e]["recall_back"]) < r["target"] for r in rows)
+        assert sweep["verdict"][e]["below_target"] == below
+        assert sweep["verdict"][e]["rows"] == len(rows)
+    # slower strokes are harder: 20 counts/s is recognised less than 150 counts/s
+    by = sweep["by_speed"]
+    assert np.mean([by[m]["fuzzy"]["recall"][0] for m in by]) < np.mean(
+        [by[m]["fuzzy"]["recall"][3] for m in by]
+    )
+
+
+def test_following_and_entry_against_the_truth(tiny, lib):
+    for per_type in tiny["manipulation"]["summary"].values():
+        for m, per in per_type.items():
+            for e, c in per.items():
+                assert c["strokes_measured"] + c["strokes_saturated"] <= 2 * STROKES, (m, e)
+                assert c["entry_offset_steps_max"] >= c["entry_offset_steps"] >= 0.0
+                assert 0.0 <= c["moving_recall"] <= 1.0
+    # recompute one trial's entry offset and first stroke's follow from its trace by hand
+    rec, truth = simulate_with_truth(resolve_scenario("XR"), subject=1, seed=7, mode=3,
+                                     library=lib)  # fmt: skip
+    trace = trace_master(rec, make_recognizer("fuzzy", lib), lib)
+    k = ev.DOF_NAMES.index("XR")
+    first = int(np.flatnonzero((truth.stroke >= 0) & (trace.labels == "XR"))[0])
+    t0 = next(t for t in tiny["manipulation"]["trials"]
+          if t["manipulation"] == "XR" and t["engine"] == "fuzzy")  # fmt: skip
+    assert t0["metrics"]["entry_offset_steps"] == np.abs(trace.sent[:first, k]).max() / 2.0
+    f = t0["metrics"]["follow"]
+    assert len(f["follow"]) == 2 * STROKES and f["direction"] == [1, -1] * STROKES
+    stop = first + int(np.sum(truth.stroke == truth.stroke[first]))
+    joint = trace.measured[:, k]  # XR: gain 1 deg per count, limits ±30 deg
+    change = joint[stop : stop + 3].mean() - joint[first - 3 : first].mean()
+    ideal = float(np.clip(trace.sent[first - 1, k] + change, -30, 30) - trace.sent[first - 1, k])
+    assert f["ideal"][0] == pytest.approx(ideal, abs=1e-9)
+
+
+def test_mixed_sessions_and_everyday(tiny, lib):
+    s = tiny["sessions"]
+    assert [x["mode"] for x in s["sessions"]] == ["3"]
+    for e in ("fuzzy", "command"):
+        one = s["sessions"][0][e]
+        assert set(one["performed"]) == {*SIX_DOF, "PG"}
+        assert one["reaches_all"] == (one["missing"] == [])
+        assert one["frames"] == one["static_frames"] + one["moving_frames"]
+        assert s["summary"][e]["all"]["reaching_all"] == int(one["reaches_all"])
+    ed = tiny["everyday"]
+    assert ed["scenario"] == "everyday-small" and ed["minutes"] >= TINY.everyday_minutes
+    assert ed["subjects"] == [1]
+    for e in ("fuzzy", "command"):
+        x = ed["summary"][e]
+        assert x["onsets"] == sum(r[e]["onsets"]["onsets"] for r in ed["recordings"])
+        assert x["per_minute"] == pytest.approx(x["onsets"] / ed["minutes"])
+        assert x["longest_hold_s"] == max(r[e]["longest_hold"]["seconds"] for r in ed["recordings"])
+
+
+def test_everyday_is_skipped_with_a_reason(lib):
+    config = EvalConfig(subjects=(0,), trials=1, modes=(), sessions=False, sweep="off",
+                        everyday="no-such-scenario")  # fmt: skip
+    got = run_experiments(config, library=lib).results
+    assert "no-such-scenario" in got["everyday"]["skipped"]
+    targets = check_targets({"config": config.as_dict(), **got})
+    assert {t["id"]: t["verdict"] for t in targets}["everyday"] == "not run"
+    assert {t["id"]: t["verdict"] for t in targets}["speed-sweep"] == "not run"
+
+
+def test_a_feature_that_does_not_work_never_agrees(tiny):
+    claims = {c["id"]: c for c in compare_with_thesis(tiny)}
+    pg = tiny["manipulation"]["summary"][PISTOL]["PG"]["fuzzy"]
+    broken = (pg["follow_fraction"] or 0.0) < 0.8 or pg["trials_saturated_before_first"] > 0
+    assert (claims["pistol-grip"]["verdict"] != "agrees") or not broken
+    # make the trigger follow nothing and sit at its limit: the claim differs
+    bad = json.loads(json.dumps(tiny))
+    cell = bad["manipulation"]["summary"][PISTOL]["PG"]["fuzzy"]
+    cell.update(follow_fraction=0.0, trials_saturated_before_first=1)
+    got = {c["id"]: c for c in compare_with_thesis(bad)}["pistol-grip"]
+    assert got["verdict"] == "differs" and got["note"].startswith("Not '")
+    # every stroke followed, no saturation, no sweep miss: the claim keeps its own verdict
+    good = json.loads(json.dumps(tiny))
+    for per in good["manipulation"]["summary"].values():
+        for c in per.values():
+            c["fuzzy"].update(follow_fraction=1.0, trials_saturated_before_first=0,
+                              entry_offset_steps_max=0.0)  # fmt: skip
+    good["sweep"]["verdict"]["fuzzy"]["below_target"] = 0
+    fine = {c["id"]: c for c in compare_with_thesis(good)}
+    assert not any(c["note"].startswith("Not '") for c in fine.values())
+    targets = {t["id"]: t for t in check_targets(good)}
+    assert targets["speed-sweep"]["verdict"] == "met"
+    assert targets["entry-offset"]["verdict"] == "met" and targets["follow"]["verdict"] == "met"
+
+
+def test_targets_follow_the_numbers(tiny):
+    targets = {t["id"]: t for t in check_targets(tiny)}
+    assert {"speed-sweep", "no-drift-while-performing", "entry-offset", "follow", "pg-follow",
+            "sessions", "everyday"} <= set(targets)  # fmt: skip
+    assert {t["verdict"] for t in targets.values()} <= {"met", "not met", "not run"}
+    v = tiny["sweep"]["verdict"]["fuzzy"]
+    assert targets["speed-sweep"]["verdict"] == ("met" if v["below_target"] == 0 else "not met")
+    largest = max(
+        c["fuzzy"]["entry_offset_steps_max"]
+        for per in tiny["manipulation"]["summary"].values()
+        for c in per.values()
+    )
+    assert targets["entry-offset"]["verdict"] == ("met" if largest <= 1 else "not met")
+    # only 0.25 minutes of everyday movement: never "met"
+    assert targets["everyday"]["verdict"] == "not met"
+    if tiny["config"]["subject_set"] != "held-out":
+        assert "not held-out" in targets["speed-sweep"]["note"]
+    json.dumps(targets, allow_nan=False)

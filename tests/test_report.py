@@ -9,7 +9,14 @@ import pytest
 
 pytest.importorskip("matplotlib", reason="reports need matplotlib (extra 'plots')")
 
-from handyman.experiments import EvalConfig, compare_with_thesis, run_experiments
+from handyman import experiments
+from handyman.experiments import (
+    EvalConfig,
+    Sweep,
+    check_targets,
+    compare_with_thesis,
+    run_experiments,
+)
 from handyman.report import Page, format_value, lookup, provenance, write_eval_report
 
 
@@ -88,11 +95,21 @@ def test_provenance_records_the_command_and_versions():
     assert {"handyman", "python", "numpy"} <= set(p["versions"])
 
 
-def test_eval_report(tmp_path):
-    config = EvalConfig(subjects=(0,), trials=1, modes=(3,), seed=7)
+EVERYDAY = str(Path(__file__).parent / "data" / "scenarios" / "everyday-small.toml")
+
+
+def test_eval_report(tmp_path, monkeypatch):
+    # a sweep of two speeds keeps the report's test small; the sections are the same
+    monkeypatch.setitem(
+        experiments.SWEEPS, "quick", Sweep((30.0, 150.0), (30.0,), all_modes=False, repetitions=2)
+    )
+    config = EvalConfig(
+        subjects=(0,), trials=1, modes=(3,), seed=7, everyday=EVERYDAY, everyday_minutes=0.2
+    )
     experiment = run_experiments(config)
     results = {"provenance": provenance(["eval"]), "config": config.as_dict(), **experiment.results}
     results["claims"] = compare_with_thesis(results)
+    results["targets"] = check_targets(results)
     experiment.results = results
     index = write_eval_report(tmp_path, experiment)
     assert index == tmp_path / "index.html"
@@ -107,3 +124,28 @@ def test_eval_report(tmp_path):
     html = index.read_text()
     for claim in got["claims"]:
         assert f'class="{claim["verdict"]}"' in html
+    # the ground-truth sections, with the subject set named
+    for anchor in ("targets", "following", "sweep", "sessions", "everyday"):
+        assert f'id="{anchor}"' in html, anchor
+    assert (tmp_path / "sweep.png").stat().st_size > 10_000
+    assert f"{got['config']['subject_set']} subjects 0" in html
+    assert 'data-key="sweep.by_speed.XT.fuzzy.recall.1"' in html
+    assert 'data-key="targets.0.verdict"' in html
+    summary = (tmp_path / "summary.md").read_text()
+    for text in ("Speed sweep (quick", "strokes followed", "reaching every manipulation",
+                 "Everyday movement (`everyday-small`", "| target |"):  # fmt: skip
+        assert text in summary, text
+
+
+def test_eval_report_says_when_everyday_movement_was_not_run(tmp_path):
+    config = EvalConfig(subjects=(0,), trials=1, modes=(), sessions=False, sweep="off",
+                        everyday="no-such-scenario")  # fmt: skip
+    experiment = run_experiments(config)
+    results = {"provenance": provenance(["eval"]), "config": config.as_dict(), **experiment.results}
+    results["claims"] = compare_with_thesis(results)
+    results["targets"] = check_targets(results)
+    experiment.results = results
+    html = write_eval_report(tmp_path, experiment).read_text()
+    check_report(tmp_path)
+    assert "Not run: no everyday-movement scenario" in html
+    assert "Everyday movement: not run" in (tmp_path / "summary.md").read_text()

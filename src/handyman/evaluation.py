@@ -28,12 +28,31 @@ Definitions (units: task values in deg or mm, as on the link; time from the fram
 * **Activations**: commands the master issued (entering a formation, a grasp, a
   manipulation, or changing the manipulation type), per minute.
 * **Link**: payload and on-the-wire bit rates of one-byte datagrams; latency percentiles.
+
+Against the operator's ground truth (``handyman.glove.operator.Truth``: phase and stroke
+number per frame), not against the recognisers' own rate features:
+
+* **Moving recall**: share of the frames on which the operator performs a stroke of the
+  manipulation (labelled with it, phase out or back) that are recognised as it, in total
+  and per direction, so a recogniser that sees one direction only shows as such.
+* **Follow**: per stroke, the change of the command over the stroke (and the held frames
+  after it, while the command settles) over the change a perfect follower would send:
+  ``gain ×`` the measured joint's change in glove counts, clipped at the DoF's limits.
+  A stroke whose perfect change is clipped to (almost) nothing is *saturated*.
+* **Entry offset**: the intended DoF's command before the first stroke, in link
+  quantizer steps.
+* **False onsets**: a run of the master in one manipulation state that commands what the
+  operator did not intend: entering it on a frame not labelled with its type, or any
+  other DoF's command changing on frames not labelled with that DoF; per minute.
+* **Longest unrecognised hold**: the longest time the master stayed in one state other
+  than standby while no gesture was recognised.
 """
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, astuple, dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -44,15 +63,22 @@ if TYPE_CHECKING:
 __all__ = [
     "ACTIVATION_KINDS",
     "DOF_NAMES",
+    "FOLLOW_TARGET",
     "MIN_RUN_FRAMES",
     "NONE",
+    "PHASE_BACK",
+    "PHASE_OUT",
     "UDP_IPV4_OVERHEAD",
     "Activations",
     "Bandwidth",
     "Drift",
     "Flicker",
+    "Follow",
+    "Hold",
     "Jitter",
     "Latency",
+    "MovingRecall",
+    "Onsets",
     "Range",
     "Recognition",
     "Repeatability",
@@ -60,9 +86,14 @@ __all__ = [
     "bandwidth",
     "confusion",
     "drift",
+    "entry_offset",
+    "false_onsets",
     "flicker",
+    "follow",
     "jitter",
     "latency",
+    "longest_unrecognised_hold",
+    "moving_recall",
     "range_of_motion",
     "repeatability",
     "runs",
@@ -82,6 +113,10 @@ NONE = "none"
 UDP_IPV4_OVERHEAD = 28
 #: Master state kinds whose entry counts as a command (standby is the safe return).
 ACTIVATION_KINDS: tuple[str, ...] = ("formation", "grasp", "manipulation")
+#: Ground-truth phases of a stroke (``handyman.glove.operator.Truth.phase``).
+PHASE_OUT, PHASE_BACK = 2, 3
+#: A stroke is followed when the command moved at least this share of what it should.
+FOLLOW_TARGET = 0.8
 
 
 def _rounded(d: dict[str, Any]) -> dict[str, Any]:
@@ -668,3 +703,415 @@ def latency(seconds: ArrayLike) -> Latency:
         raise ValueError("no latency samples")
     p50, p99 = np.percentile(x, [50, 99])
     return Latency(int(x.size), float(p50), float(p99), float(x.max()))
+
+
+# -- against the operator's ground truth -------------------------------------------------
+
+
+def _ratio(hits: int, frames: int) -> float | None:
+    return hits / frames if frames else None
+
+
+@dataclass(frozen=True)
+class MovingRecall:
+    """Recognition on the frames where the operator performs strokes of a manipulation.
+
+    Attributes:
+        frames, hits: stroke frames labelled with the manipulation, and those of them
+            recognised as it; ``*_out`` / ``*_back`` the same per direction.
+        recall, recall_out, recall_back: ``hits / frames`` (None without frames).
+    """
+
+    frames: int
+    hits: int
+    frames_out: int
+    hits_out: int
+    frames_back: int
+    hits_back: int
+
+    @property
+    def recall(self) -> float | None:
+        """Share of all stroke frames recognised."""
+        return _ratio(self.hits, self.frames)
+
+    @property
+    def recall_out(self) -> float | None:
+        """Share of the outward strokes' frames recognised."""
+        return _ratio(self.hits_out, self.frames_out)
+
+    @property
+    def recall_back(self) -> float | None:
+        """Share of the return strokes' frames recognised."""
+        return _ratio(self.hits_back, self.frames_back)
+
+    def __add__(self, other: MovingRecall) -> MovingRecall:
+        return MovingRecall(*(a + b for a, b in zip(astuple(self), astuple(other), strict=True)))
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return {
+            **asdict(self),
+            "recall": self.recall,
+            "recall_out": self.recall_out,
+            "recall_back": self.recall_back,
+        }
+
+
+def moving_recall(
+    gestures: Sequence[str | None],
+    labels: Sequence[str] | NDArray[np.str_],
+    phase: ArrayLike,
+    intended: str,
+) -> MovingRecall:
+    """Recall of ``intended`` on its stroke frames.
+
+    Args:
+        gestures: (n,) recognised gesture per frame, None for none.
+        labels: (n,) ground-truth label per frame.
+        phase: (n,) ground-truth phase (:data:`PHASE_OUT`, :data:`PHASE_BACK`, else not a
+            stroke).
+        intended: the manipulation performed.
+    """
+    ph = np.asarray(phase)
+    lab = np.asarray(labels)
+    hit = np.fromiter((g == intended for g in gestures), dtype=bool, count=len(gestures))
+    if not (ph.shape == lab.shape == hit.shape) or ph.ndim != 1:
+        raise ValueError(
+            f"gestures, labels and phase must all be (n,), got {hit.shape}, {lab.shape}, {ph.shape}"
+        )
+    mine = lab == intended
+    out, back = mine & (ph == PHASE_OUT), mine & (ph == PHASE_BACK)
+    no, nb = int(out.sum()), int(back.sum())
+    ho, hb = int((hit & out).sum()), int((hit & back).sum())
+    return MovingRecall(no + nb, ho + hb, no, ho, nb, hb)
+
+
+@dataclass(frozen=True)
+class Follow:
+    """How the command followed each stroke (see the module docstring).
+
+    Attributes:
+        follow: per stroke, commanded change / perfect change; None when the perfect
+            change is below the smallest measurable change (a saturated or tiny stroke).
+        direction: per stroke, +1 outward, -1 back.
+        commanded: per stroke, the command's change (task units).
+        ideal: per stroke, the perfect follower's change (task units).
+        saturated: strokes whose perfect change the DoF's limit clipped to almost nothing.
+        saturated_first: the command sat at the limit the first stroke moves towards
+            before that stroke began (a trigger already fully pulled before the first
+            pull).
+        target: the follow a stroke needs to count as followed.
+    """
+
+    follow: tuple[float | None, ...]
+    direction: tuple[int, ...]
+    commanded: tuple[float, ...]
+    ideal: tuple[float, ...]
+    saturated: int
+    saturated_first: bool
+    target: float = FOLLOW_TARGET
+
+    def _share(self, direction: int | None) -> tuple[int, int]:
+        vals = [
+            f
+            for f, d in zip(self.follow, self.direction, strict=True)
+            if f is not None and (direction is None or d == direction)
+        ]
+        return sum(f >= self.target for f in vals), len(vals)
+
+    @property
+    def measured(self) -> int:
+        """Strokes with a follow value."""
+        return self._share(None)[1]
+
+    @property
+    def followed(self) -> int:
+        """Strokes followed at least :attr:`target`."""
+        return self._share(None)[0]
+
+    @property
+    def fraction(self) -> float | None:
+        """Share of the measured strokes followed (None without any)."""
+        return _ratio(*self._share(None))
+
+    @property
+    def fraction_out(self) -> float | None:
+        """Share of the measured outward strokes followed."""
+        return _ratio(*self._share(1))
+
+    @property
+    def fraction_back(self) -> float | None:
+        """Share of the measured return strokes followed."""
+        return _ratio(*self._share(-1))
+
+    @property
+    def median(self) -> float | None:
+        """Median follow over the measured strokes."""
+        vals = [f for f in self.follow if f is not None]
+        return float(np.median(vals)) if vals else None
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return {
+            "follow": list(self.follow),
+            "direction": list(self.direction),
+            "commanded": list(self.commanded),
+            "ideal": list(self.ideal),
+            "strokes": len(self.follow),
+            "measured": self.measured,
+            "followed": self.followed,
+            "fraction": self.fraction,
+            "fraction_out": self.fraction_out,
+            "fraction_back": self.fraction_back,
+            "median": self.median,
+            "saturated": self.saturated,
+            "saturated_first": self.saturated_first,
+            "target": self.target,
+        }
+
+
+def follow(
+    values: ArrayLike,
+    counts: ArrayLike,
+    stroke: ArrayLike,
+    phase: ArrayLike,
+    *,
+    gain: float,
+    lower: float,
+    upper: float,
+    settle: int,
+    min_change: float,
+    edge: int = 3,
+    target: float = FOLLOW_TARGET,
+) -> Follow:
+    """Follow of every stroke of one DoF.
+
+    A stroke is the run of frames with one ``stroke`` number (>= 0). The command's change
+    runs from the frame before the stroke to the last frame of the stroke's *settling
+    window*: the stroke and up to ``settle`` held frames after it (phase 0, before any
+    transition or next stroke), because the command lags the hand by the rate
+    estimator's window. The measured joint's change is the mean of up to ``edge`` held
+    frames after the stroke minus the mean of up to ``edge`` held frames before it (the
+    stroke's own end frames when none are held), which keeps one frame of glove noise out
+    of the reference.
+
+    Args:
+        values: (n,) the DoF's command (task units), as sent.
+        counts: (n,) the measured joint's raw glove count.
+        stroke: (n,) ground-truth stroke number per frame, -1 outside strokes.
+        phase: (n,) ground-truth phase (0 held, 1 transition, :data:`PHASE_OUT`,
+            :data:`PHASE_BACK`).
+        gain: the DoF's task units per count (signed).
+        lower, upper: the DoF's saturation (task units).
+        settle: held frames after a stroke in which the command may still catch up.
+        min_change: the smallest perfect change that is scored (task units, e.g. one
+            link quantizer step); smaller ones are not scored.
+        edge: frames averaged at each end for the joint's change.
+        target: the follow that counts as followed.
+    """
+    v = np.asarray(values, dtype=np.float64)
+    c = np.asarray(counts, dtype=np.float64)
+    s = np.asarray(stroke)
+    ph = np.asarray(phase)
+    n = len(v)
+    if not (v.shape == c.shape == s.shape == ph.shape == (n,)):
+        raise ValueError(
+            f"values, counts, stroke and phase must all be (n,), got {v.shape}, {c.shape}, "
+            f"{s.shape}, {ph.shape}"
+        )
+    held = (s < 0) & (ph == 0)  # (n,)
+    spans = [(a, b) for a, b in runs(s >= 0)]
+    # one run may hold two strokes back to back (no pause): split where the number changes
+    split: list[tuple[int, int]] = []
+    for a, b in spans:
+        cuts = [a, *(a + 1 + np.flatnonzero(np.diff(s[a:b]) != 0)).tolist(), b]
+        split += [(int(x), int(y)) for x, y in itertools.pairwise(cuts)]
+    fol: list[float | None] = []
+    dirs: list[int] = []
+    cmd: list[float] = []
+    ideal: list[float] = []
+    saturated = 0
+    saturated_first = False
+    for i, (a, b) in enumerate(split):
+        nxt = split[i + 1][0] if i + 1 < len(split) else n
+        before = [k for k in range(max(a - edge, 0), a) if held[k]]
+        e = b
+        while e < min(nxt, b + settle) and held[e]:
+            e += 1
+        after = list(range(b, min(e, b + edge)))
+        c0 = float(c[before].mean()) if before else float(c[a])
+        c1 = float(c[after].mean()) if after else float(c[b - 1])
+        v0 = float(v[a - 1]) if a > 0 else float(v[a])
+        want = gain * (c1 - c0)
+        best = float(np.clip(v0 + want, lower, upper)) - v0
+        got = float(v[e - 1]) - v0
+        dirs.append(1 if int(ph[a]) == PHASE_OUT else -1)
+        cmd.append(got)
+        ideal.append(best)
+        if abs(best) < min_change:
+            fol.append(None)
+            if abs(want) >= min_change:
+                saturated += 1
+                saturated_first = saturated_first or i == 0
+        else:
+            fol.append(got / best)
+    return Follow(
+        tuple(fol), tuple(dirs), tuple(cmd), tuple(ideal), saturated, saturated_first, target
+    )
+
+
+def entry_offset(values: ArrayLike, first_stroke: int, step: float) -> float:
+    """The largest ``|command|`` before frame ``first_stroke``, in link quantizer steps.
+
+    Args:
+        values: (n,) the intended DoF's command (task units).
+        first_stroke: the frame the operator's first stroke starts on.
+        step: the link's quantizer step for the DoF (task units, > 0).
+    """
+    if not step > 0:
+        raise ValueError(f"step must be positive, got {step}")
+    v = np.asarray(values, dtype=np.float64)[: max(first_stroke, 0)]
+    return float(np.abs(v).max() / step) if v.size else 0.0
+
+
+@dataclass(frozen=True)
+class Onsets:
+    """Manipulation commands nobody intended.
+
+    Attributes:
+        entries: entries into a manipulation state on a frame not labelled with its type.
+        changes: (run, DoF) pairs in which a DoF's command changed on frames not labelled
+            with it, other than a counted entry's own DoF.
+        frames: per onset, the frame it happened on.
+        minutes: duration.
+    """
+
+    entries: int
+    changes: int
+    frames: tuple[int, ...]
+    minutes: float
+
+    @property
+    def onsets(self) -> int:
+        """All false onsets."""
+        return self.entries + self.changes
+
+    @property
+    def per_minute(self) -> float:
+        """Onsets per minute (0 over no time)."""
+        return self.onsets / self.minutes if self.minutes > 0 else 0.0
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return {
+            "onsets": self.onsets,
+            "entries": self.entries,
+            "changes": self.changes,
+            "frames": list(self.frames),
+            "minutes": self.minutes,
+            "per_minute": self.per_minute,
+        }
+
+
+def false_onsets(
+    states: Sequence[str],
+    manipulation: Sequence[str | None],
+    task: ArrayLike,
+    labels: Sequence[str] | NDArray[np.str_],
+    rate_hz: float,
+    *,
+    dofs: Sequence[str] = DOF_NAMES,
+) -> Onsets:
+    """Count false manipulation onsets (see :class:`Onsets`).
+
+    Every run of frames with one manipulation state and type is looked at once: entering
+    it on a frame not labelled with its type is one onset; a DoF whose command changes
+    inside the run on a frame not labelled with that DoF is one more (per DoF, and not
+    again for the entry's own DoF). Changes outside manipulation states (the return to
+    zero on a release) are not commands to move.
+
+    Args:
+        states: (n,) master state name per frame.
+        manipulation: (n,) manipulation type per frame, None outside manipulation.
+        task: (n, len(dofs)) the command as sent.
+        labels: (n,) ground-truth label per frame.
+        rate_hz: frame rate.
+        dofs: column names of ``task`` (manipulation types are DoF names).
+    """
+    v = np.asarray(task, dtype=np.float64)
+    lab = np.asarray(labels)
+    n = len(states)
+    if len(manipulation) != n or v.shape != (n, len(dofs)) or lab.shape != (n,):
+        raise ValueError(
+            f"states ({n}), manipulation ({len(manipulation)}), task {v.shape} and labels "
+            f"{lab.shape} disagree"
+        )
+    moved = np.vstack([np.zeros((min(n, 1), len(dofs)), bool), v[1:] != v[:-1]])  # (n, 7)
+    in_manip = np.array([state_kind(x) == "manipulation" for x in states], dtype=bool)
+    key = [(s, m) if k else None for s, m, k in zip(states, manipulation, in_manip, strict=True)]
+    entries = changes = 0
+    frames: list[int] = []
+    a = 0
+    while a < n:
+        b = a + 1
+        while b < n and key[b] == key[a]:
+            b += 1
+        run = key[a]
+        if run is not None:
+            m = run[1]
+            counted: set[str] = set()
+            if lab[a] != m:
+                entries += 1
+                frames.append(a)
+                if m is not None:
+                    counted.add(m)
+            for j, d in enumerate(dofs):
+                if d in counted:
+                    continue
+                bad = np.flatnonzero(moved[a:b, j] & (lab[a:b] != d))
+                if bad.size:
+                    changes += 1
+                    frames.append(a + int(bad[0]))
+        a = b
+    return Onsets(entries, changes, tuple(sorted(frames)), n / rate_hz / 60.0)
+
+
+@dataclass(frozen=True)
+class Hold:
+    """The longest time one state other than standby was held with nothing recognised.
+
+    Attributes:
+        seconds: its duration (0 when there was none).
+        state: the state, or None.
+        start: its first frame, or None.
+    """
+
+    seconds: float
+    state: str | None
+    start: int | None
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return _rounded(asdict(self))
+
+
+def longest_unrecognised_hold(
+    states: Sequence[str], gestures: Sequence[str | None], rate_hz: float, *, rest: str = "standby"
+) -> Hold:
+    """The longest run of frames in one state other than ``rest`` with no gesture
+    recognised (a run ends when a gesture is recognised or the state changes)."""
+    if len(states) != len(gestures):
+        raise ValueError(f"{len(states)} states for {len(gestures)} gestures")
+    best: tuple[int, str | None, int | None] = (0, None, None)
+    start: int | None = None
+    for i, (s, g) in enumerate(zip(states, gestures, strict=True)):
+        idle = s != rest and g is None
+        if start is not None and (not idle or states[start] != s):
+            if i - start > best[0]:
+                best = (i - start, states[start], start)
+            start = None
+        if idle and start is None:
+            start = i
+    if start is not None and len(states) - start > best[0]:
+        best = (len(states) - start, states[start], start)
+    return Hold(best[0] / rate_hz, best[1], best[2])

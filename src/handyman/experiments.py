@@ -13,9 +13,23 @@ the master sends, per frame.
 * The pistol grip is a mode of its own: its grasp starts from standby (thesis 2.1, the
   master's table), and its scenario has no formation step, so it runs once whatever finger
   modes are requested.
-* Mixed sessions (``sim://session``) give the recognition confusion matrix.
-* NinaPro recordings (everyday finger movements, no task gestures) give false activations.
+* A speed sweep: each type again at fixed mean stroke speeds and amplitudes
+  (``simulate_with_truth(..., stroke_speed=, amplitude=)``), scored on the frames the
+  operator's ground truth says the manipulating joint moves, per direction.
+* Following and entry, against the ground truth: per stroke, the command's change over
+  gain × the measured joint's change in glove counts; the command before the first
+  stroke in link quantizer steps.
+* Mixed sessions (``sim://session``) give the recognition confusion matrix, whether each
+  session reaches every manipulation of its mode, and recall pooled over static frames
+  and stroke frames.
+* Everyday movement (the ``everyday`` scenario, and NinaPro recordings of real everyday
+  finger movements): no task gesture is intended, so every manipulation onset is false;
+  also the longest state held with nothing recognised.
 * Latency: the master's per-frame path with a real UDP send on 127.0.0.1.
+
+Subjects: :data:`handyman.glove.operator.HELD_OUT_SUBJECTS` by default (nothing is
+tuned on them); while that set is empty the design subjects stand in, and the results
+say so (:func:`select_subjects`).
 
 Seeds: trial ``k`` of every scenario uses ``seed + k``; the operator also seeds by
 subject and mode, so every (scenario, subject, trial, mode) is a different, reproducible
@@ -24,14 +38,17 @@ recording.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from . import evaluation as ev
+from .errors import HandymanError
 from .features import ANGLE_INPUTS, FEATURE_NAMES, FeatureExtractor, compute_features
 from .link.runner import MasterLoop, recognize_with, sensor_index_from_library
 from .link.session import MasterSession
@@ -42,6 +59,7 @@ if TYPE_CHECKING:
     from numpy.typing import NDArray
 
     from .gestures import GestureLibrary
+    from .glove.operator import Truth
     from .glove.recording import Recording
     from .glove.scenarios import Scenario
     from .link.transport import Sender
@@ -51,19 +69,31 @@ __all__ = [
     "MANIPULATIONS",
     "PISTOL",
     "SIX_DOF",
+    "SPEED_TARGETS",
+    "SUBJECT_SETS",
+    "SWEEPS",
     "EvalConfig",
     "ExperimentResults",
     "Progress",
+    "SubjectSet",
+    "Sweep",
     "Trace",
+    "check_targets",
     "compare_with_thesis",
     "eval_cells",
+    "everyday_metrics",
     "gesture_expected",
     "manipulation_metrics",
     "motion_threshold",
     "ninapro_activations",
     "run_experiments",
+    "select_subjects",
     "session_counted",
+    "session_metrics",
+    "speed_target",
+    "sweep_tables",
     "trace_master",
+    "truth_metrics",
 ]
 
 SIX_DOF: tuple[str, ...] = ("XR", "XT", "YR", "YT", "ZR", "ZT")
@@ -74,6 +104,125 @@ _PISTOL_SIM_MODE = 5  # the PG scenario has no formation step: any finger mode g
 
 #: ``progress(done, total, message)``: called after each unit of work.
 Progress = Callable[[int, int, str], None]
+
+#: The named subject sets of ``handyman eval --subjects``.
+SUBJECT_SETS: tuple[str, ...] = ("held-out", "design", "all")
+#: Recall a manipulation needs on its stroke frames, by mean stroke speed (issue 13):
+#: (from, to, recall), counts/s, ``from <= v < to`` (the last band includes ``to``).
+SPEED_TARGETS: tuple[tuple[float, float, float], ...] = ((20.0, 40.0, 0.75), (40.0, 300.0, 0.90))
+#: A command that moved a DoF before the first stroke by more than this many link
+#: quantizer steps entered with an offset.
+ENTRY_TARGET_STEPS = 1.0
+#: False manipulation onsets per minute of everyday movement a user tolerates.
+ONSETS_TARGET_PER_MINUTE = 0.1
+#: Longest state held with nothing recognised a user tolerates, s.
+HOLD_TARGET_S = 10.0
+#: Mixed sessions: recall pooled over static and stroke frames needed.
+SESSION_RECALL_TARGET = 0.95
+#: Held frames after a stroke in which the command may still catch up, s.
+SETTLE_S = 0.3
+#: A claim resting on following (:func:`compare_with_thesis`) needs at least this share
+#: of strokes followed; the target (:func:`check_targets`) is every stroke.
+FOLLOW_SHARE_GATE = 0.8
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """One speed sweep preset: every type at each mean stroke speed and amplitude.
+
+    Attributes:
+        speeds: mean stroke speeds, counts/s.
+        amplitudes: stroke amplitudes, counts.
+        all_modes: run in every requested finger mode (else only the example mode, three
+            fingers when requested).
+        repetitions: out-and-back strokes per recording.
+    """
+
+    speeds: tuple[float, ...]
+    amplitudes: tuple[float, ...]
+    all_modes: bool
+    repetitions: int = 3
+
+
+#: ``handyman eval --sweep quick|full`` (``off`` runs none).
+SWEEPS: dict[str, Sweep] = {
+    "quick": Sweep((20.0, 30.0, 60.0, 150.0, 300.0), (30.0,), all_modes=False),
+    "full": Sweep(
+        (20.0, 25.0, 30.0, 40.0, 60.0, 100.0, 150.0, 200.0, 300.0),
+        (15.0, 30.0, 60.0),
+        all_modes=True,
+    ),
+}
+
+
+def speed_target(speed: float) -> float | None:
+    """The recall :data:`SPEED_TARGETS` asks for at mean stroke speed ``speed`` (counts/s),
+    None outside the bands."""
+    for lo, hi, recall in SPEED_TARGETS:
+        if lo <= speed < hi or (speed == hi and hi == SPEED_TARGETS[-1][1]):
+            return recall
+    return None
+
+
+@dataclass(frozen=True)
+class SubjectSet:
+    """The simulated subjects a run scores.
+
+    Attributes:
+        subjects: built-in subject indices.
+        name: ``held-out``, ``design``, ``all`` or ``list`` (given by number).
+        note: why the set is not what was asked for (empty when it is).
+    """
+
+    subjects: tuple[int, ...]
+    name: str
+    note: str = ""
+
+
+def select_subjects(spec: str) -> SubjectSet:
+    """The subjects of ``--subjects SPEC``: ``held-out`` (the default: subjects nothing is
+    tuned on), ``design``, ``all``, or a comma-separated list of indices.
+
+    While :data:`~handyman.glove.operator.HELD_OUT_SUBJECTS` is empty, ``held-out`` falls
+    back to the design subjects and says so in :attr:`SubjectSet.note`.
+
+    Raises:
+        ValueError: an unknown name, or an index outside the built-in subjects.
+    """
+    from .glove.operator import DESIGN_SUBJECTS, HELD_OUT_SUBJECTS, N_SUBJECTS
+
+    spec = spec.strip()
+    if spec == "held-out":
+        if HELD_OUT_SUBJECTS:
+            return SubjectSet(tuple(HELD_OUT_SUBJECTS), "held-out")
+        return SubjectSet(
+            tuple(DESIGN_SUBJECTS),
+            "design",
+            "no held-out subjects are defined yet (HELD_OUT_SUBJECTS is empty): scored on "
+            "the design subjects, which the recogniser may have been tuned on",
+        )
+    if spec == "design":
+        return SubjectSet(tuple(DESIGN_SUBJECTS), "design")
+    if spec == "all":
+        return SubjectSet(tuple(range(N_SUBJECTS)), "all")
+    try:
+        subjects = tuple(dict.fromkeys(int(x) for x in spec.split(",")))
+    except ValueError:
+        raise ValueError(
+            f"subjects must be {', '.join(SUBJECT_SETS)} or indices like 0,1,5; got {spec!r}"
+        ) from None
+    bad = [k for k in subjects if not 0 <= k < N_SUBJECTS]
+    if bad:
+        raise ValueError(f"subject {bad[0]} is not built in (0..{N_SUBJECTS - 1})")
+    held = set(HELD_OUT_SUBJECTS)
+    name = (
+        "held-out"
+        if held and set(subjects) <= held
+        else "design"
+        if not set(subjects) & held and set(subjects) <= set(DESIGN_SUBJECTS)
+        else "list"
+    )
+    return SubjectSet(subjects, name)
 
 
 def motion_threshold(library: GestureLibrary) -> float:
@@ -111,6 +260,8 @@ class Trace:
         bytes: (n,) the byte sent for each frame.
         features: (n, 22) the frames' features.
         latency: (n,) seconds spent in the master's per-frame path, or None.
+        measured: (n, 7) raw glove count of the joint each DoF is measured on (the
+            displacement processor's input), or None.
     """
 
     t: NDArray[np.float64]
@@ -124,6 +275,7 @@ class Trace:
     bytes: NDArray[np.uint8]
     features: NDArray[np.float64]
     latency: NDArray[np.float64] | None = None
+    measured: NDArray[np.float64] | None = None
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -147,7 +299,8 @@ def trace_master(
         timed: measure each frame's time in the path (recognise, step, send).
     """
     recognizer.reset()
-    session = MasterSession(sensor_index_from_library(library, recording.sensors))
+    index = sensor_index_from_library(library, recording.sensors)
+    session = MasterSession(index)
     extractor = FeatureExtractor(recording.rate, sensors=recording.sensors)
     loop = MasterLoop(recognize_with(recognizer, extractor), session, sender or _NullSender())
     n = len(recording)
@@ -188,6 +341,9 @@ def trace_master(
         bytes=out_bytes,
         features=compute_features(recording.raw, recording.rate),
         latency=lat,
+        measured=np.stack(
+            [recording.raw[:, index[d]] if d in index else np.zeros(n) for d in dofs], axis=1
+        ).astype(np.float64),
     )
 
 
@@ -204,13 +360,55 @@ def _direction_and_limit(dof: Dof, outward: int) -> tuple[int, float]:
     return direction, (s.upper if direction > 0 else -s.lower)
 
 
+def truth_metrics(trace: Trace, truth: Truth, manipulation: str) -> dict[str, Any]:
+    """The metrics of one trial of ``manipulation`` that need the operator's ground truth:
+    recall on its stroke frames (per direction), follow per stroke, and the entry offset
+    in link quantizer steps (:mod:`handyman.evaluation`).
+
+    Gains and limits are :data:`handyman.displacement.DEFAULT_DOF_SETTINGS` (what the
+    master runs with), the measured joint the library's (``trace.measured``).
+    """
+    from .displacement import DEFAULT_DOF_SETTINGS
+    from .link.codec import STEP
+
+    if trace.measured is None:
+        raise ValueError("the trace has no measured joint counts")
+    dof = Dof(manipulation)
+    k = ev.DOF_NAMES.index(manipulation)
+    s = DEFAULT_DOF_SETTINGS[dof]
+    mine = (truth.stroke >= 0) & (trace.labels == manipulation)  # (n,)
+    stroke = np.where(mine, truth.stroke, -1)
+    first = np.flatnonzero(mine)
+    fol = ev.follow(
+        trace.sent[:, k],
+        trace.measured[:, k],
+        stroke,
+        truth.phase,
+        gain=s.gain,
+        lower=s.lower,
+        upper=s.upper,
+        settle=round(SETTLE_S * trace.rate),
+        min_change=STEP[dof],
+    )
+    return {
+        "moving_recall": ev.moving_recall(
+            trace.gestures, trace.labels, truth.phase, manipulation
+        ).as_dict(),
+        "follow": fol.as_dict(),
+        "entry_offset_steps": ev.entry_offset(
+            trace.sent[:, k], int(first[0]) if len(first) else len(trace), STEP[dof]
+        ),
+    }
+
+
 def manipulation_metrics(
-    trace: Trace, manipulation: str, library: GestureLibrary
+    trace: Trace, manipulation: str, library: GestureLibrary, truth: Truth | None = None
 ) -> dict[str, Any]:
     """Every metric of one trial in which the operator performs ``manipulation``.
 
     The frames labelled ``manipulation`` are the ones the operator performs it on; steady
-    motion is taken on the rate of the joint the DoF is measured on.
+    motion is taken on the rate of the joint the DoF is measured on. With the operator's
+    ``truth``, also :func:`truth_metrics`.
     """
     motion = library.gestures[manipulation].motion
     if motion is None:
@@ -267,6 +465,7 @@ def manipulation_metrics(
         ).as_dict(),
         "range": ev.range_of_motion(values, spans, limit, direction).as_dict(),
         "onset_offset": float(np.abs(values[before]).max()) if before.any() else 0.0,
+        **({} if truth is None else truth_metrics(trace, truth, manipulation)),
     }
 
 
@@ -278,7 +477,8 @@ class EvalConfig:
     """What ``handyman eval`` runs.
 
     Attributes:
-        subjects: built-in subject indices.
+        subjects: built-in subject indices; empty (the default) for
+            :func:`select_subjects` of ``held-out``.
         trials: trials per subject and scenario.
         modes: finger modes for the six-DoF types (2, 3, 5).
         seed: base seed; trial k uses ``seed + k``.
@@ -288,9 +488,17 @@ class EvalConfig:
         fit: the simulated gloves' misfit factor (``sim://...&fit=``; 1 = as built in).
         library: where the recognisers' library came from (recorded; the library itself
             is :func:`run_experiments`'s ``library``), None for the shipped one.
+        subject_set: which set ``subjects`` is (:attr:`SubjectSet.name`); empty (the
+            default) to work it out from ``subjects``.
+        subject_note: why the set is not the one asked for, or "".
+        sweep: the speed sweep preset (:data:`SWEEPS`) or ``"off"``.
+        everyday: the everyday-movement scenario (a built-in name or a ``.toml`` path),
+            or None for none.
+        everyday_minutes: how much everyday movement to run, minutes, over the subjects
+            in turn.
     """
 
-    subjects: tuple[int, ...] = (0, 1, 2, 3)
+    subjects: tuple[int, ...] = ()
     trials: int = 2
     modes: tuple[int, ...] = (2, 3, 5)
     seed: int = 7
@@ -299,11 +507,32 @@ class EvalConfig:
     sessions: bool = True
     fit: float = 1.0
     library: str | None = None
+    subject_set: str = ""
+    subject_note: str = ""
+    sweep: str = "quick"
+    everyday: str | None = "everyday"
+    everyday_minutes: float = 20.0
+
+    def __post_init__(self) -> None:
+        if not self.subjects:
+            chosen = select_subjects("held-out")
+            object.__setattr__(self, "subjects", chosen.subjects)
+            object.__setattr__(self, "subject_set", self.subject_set or chosen.name)
+            object.__setattr__(self, "subject_note", self.subject_note or chosen.note)
+        elif not self.subject_set:
+            spec = ",".join(map(str, self.subjects))
+            object.__setattr__(self, "subject_set", select_subjects(spec).name)
+        if self.sweep != "off" and self.sweep not in SWEEPS:
+            raise ValueError(f"sweep must be off, {', '.join(SWEEPS)}; got {self.sweep!r}")
+        if not self.everyday_minutes >= 0:
+            raise ValueError(f"everyday_minutes must be >= 0, got {self.everyday_minutes}")
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready form."""
         return {
             "subjects": list(self.subjects),
+            "subject_set": self.subject_set,
+            "subject_note": self.subject_note,
             "trials": self.trials,
             "modes": list(self.modes),
             "seed": self.seed,
@@ -312,6 +541,9 @@ class EvalConfig:
             "sessions": self.sessions,
             "fit": self.fit,
             "library": self.library,
+            "sweep": self.sweep,
+            "everyday": self.everyday,
+            "everyday_minutes": self.everyday_minutes,
         }
 
 
@@ -376,6 +608,7 @@ def session_counted(trace: Trace, library: GestureLibrary) -> NDArray[np.bool_]:
 def _summarise(trials: list[dict[str, Any]]) -> dict[str, Any]:
     """Aggregate the trials of one (mode, manipulation, engine) cell."""
     drift = [t["metrics"]["drift"] for t in trials]
+    sample = trials[0]["metrics"]
     dofs = list(drift[0]["total"])
     by_subject: dict[int, list[list[float]]] = {}
     for t in trials:
@@ -435,7 +668,47 @@ def _summarise(trials: list[dict[str, Any]]) -> dict[str, Any]:
         "strokes": float(np.mean([t["metrics"]["range"]["strokes"] for t in trials])),
         "stroke_sd": float(np.mean(stroke_sd)) if stroke_sd else None,
         "trial_sd": float(np.mean(trial_sd)) if trial_sd else None,
+        **(_summarise_truth([t["metrics"] for t in trials]) if "follow" in sample else {}),
     }
+
+
+def _pooled_follow(follows: list[dict[str, Any]], direction: int | None = None) -> float | None:
+    """Share of the measured strokes followed, pooled over trials."""
+    got = [
+        f >= x["target"]
+        for x in follows
+        for f, d in zip(x["follow"], x["direction"], strict=True)
+        if f is not None and (direction is None or d == direction)
+    ]
+    return float(np.mean(got)) if got else None
+
+
+def _summarise_truth(metrics: list[dict[str, Any]]) -> dict[str, Any]:
+    """Aggregate :func:`truth_metrics` over the trials of one cell (strokes and frames
+    pooled)."""
+    follows = [m["follow"] for m in metrics]
+    rec = sum(
+        (ev.MovingRecall(*(m["moving_recall"][k] for k in _RECALL_FIELDS)) for m in metrics),
+        ev.MovingRecall(0, 0, 0, 0, 0, 0),
+    )
+    medians = [f for x in follows for f in x["follow"] if f is not None]
+    return {
+        "moving_recall": rec.recall,
+        "moving_recall_out": rec.recall_out,
+        "moving_recall_back": rec.recall_back,
+        "follow_fraction": _pooled_follow(follows),
+        "follow_fraction_out": _pooled_follow(follows, 1),
+        "follow_fraction_back": _pooled_follow(follows, -1),
+        "follow_median": float(np.median(medians)) if medians else None,
+        "strokes_measured": int(sum(x["measured"] for x in follows)),
+        "strokes_saturated": int(sum(x["saturated"] for x in follows)),
+        "trials_saturated_before_first": int(sum(x["saturated_first"] for x in follows)),
+        "entry_offset_steps": float(np.mean([m["entry_offset_steps"] for m in metrics])),
+        "entry_offset_steps_max": float(max(m["entry_offset_steps"] for m in metrics)),
+    }
+
+
+_RECALL_FIELDS = ("frames", "hits", "frames_out", "hits_out", "frames_back", "hits_back")
 
 
 def _latency(library: GestureLibrary, recording: Recording, engine: str) -> dict[str, Any]:
@@ -477,23 +750,30 @@ def run_experiments(
             becomes the figures' example traces (default: the first subject).
     """
     from .gestures import load_library
-    from .glove.operator import simulate as simulate_
+    from .glove.operator import simulate_with_truth
     from .glove.scenarios import resolve_scenario
 
     lib = library if library is not None else load_library()
     performed = operator_library if operator_library is not None else lib
 
-    def simulate(scenario: Scenario, **kw: Any) -> Recording:
-        return simulate_(scenario, library=performed, fit=config.fit, **kw)
+    def simulate(scenario: Scenario, **kw: Any) -> tuple[Recording, Truth]:
+        return simulate_with_truth(scenario, library=performed, fit=config.fit, **kw)
 
     recognizers = {e: make_recognizer(e, lib) for e in config.engines}
     cells = eval_cells(config)
     example_mode = "3" if 3 in config.modes else str(config.modes[0]) if config.modes else None
     ex_subject = config.subjects[0] if example_subject is None else example_subject
     n_sessions = len(config.modes) if config.sessions else 0
-    total = (len(cells) + n_sessions) * len(config.subjects) * config.trials + len(config.ninapro)
-    done = 0
-    report = progress or (lambda d, t, m: None)
+    sweep_cells = _sweep_cells(config)
+    everyday, everyday_plan, everyday_reason = _everyday_plan(config, simulate)
+    n_subjects, n_trials = len(config.subjects), config.trials
+    total = (
+        (len(cells) + n_sessions) * n_subjects * n_trials
+        + len(sweep_cells) * n_subjects
+        + len(everyday_plan)
+        + len(config.ninapro)
+    )
+    progress_state = _Counter(progress, total)
     out = ExperimentResults(results={}, library=lib)
     trials: list[dict[str, Any]] = []
     started = time.perf_counter()
@@ -502,7 +782,7 @@ def run_experiments(
         for subject in config.subjects:
             for trial in range(config.trials):
                 seed = config.seed + trial
-                rec = simulate(scenario, subject=subject, seed=seed, mode=sim_mode)
+                rec, truth = simulate(scenario, subject=subject, seed=seed, mode=sim_mode)
                 for engine, recognizer in recognizers.items():
                     trace = trace_master(rec, recognizer, lib)
                     trials.append(
@@ -513,15 +793,14 @@ def run_experiments(
                             "trial": trial,
                             "seed": seed,
                             "engine": engine,
-                            "metrics": manipulation_metrics(trace, manipulation, performed),
+                            "metrics": manipulation_metrics(trace, manipulation, performed, truth),
                         }
                     )
                     is_example = mode_name in (example_mode, PISTOL)
                     if is_example and subject == ex_subject and trial == 0:
                         out.examples[(manipulation, engine)] = trace
-                done += 1
-                report(
-                    done, total, f"{manipulation} mode {mode_name} subject {subject} trial {trial}"
+                progress_state.step(
+                    f"{manipulation} mode {mode_name} subject {subject} trial {trial}"
                 )
     summary: dict[str, dict[str, dict[str, Any]]] = {}
     for manipulation, mode_name, _ in cells:
@@ -538,23 +817,236 @@ def run_experiments(
             )
     out.results["manipulation"] = {"summary": summary, "trials": trials}
 
-    if config.sessions:
-        out.results["recognition"] = _sessions(
-            config, lib, performed, recognizers, simulate, report, done, total
+    if sweep_cells:
+        out.results["sweep"] = _run_sweep(
+            config, sweep_cells, lib, recognizers, simulate, progress_state
         )
-        done += n_sessions * len(config.subjects) * config.trials
+    if config.sessions:
+        out.results["recognition"], out.results["sessions"] = _sessions(
+            config, lib, performed, recognizers, simulate, progress_state
+        )
+    if everyday is not None:
+        out.results["everyday"] = _everyday(
+            everyday, everyday_plan, lib, recognizers, simulate, progress_state
+        )
+    else:
+        out.results["everyday"] = {"skipped": everyday_reason}
     ninapro: list[dict[str, Any]] = []
     for path in config.ninapro:
         ninapro.append(ninapro_activations(path, lib, recognizers))
-        done += 1
-        report(done, total, f"NinaPro {path}")
+        progress_state.step(f"NinaPro {path}")
     out.results["ninapro"] = ninapro
 
-    session = simulate(resolve_scenario("session"), subject=ex_subject, seed=config.seed, mode=3)
+    session, _ = simulate(resolve_scenario("session"), subject=ex_subject, seed=config.seed, mode=3)
     out.results["latency"] = {e: _latency(lib, session, e) for e in config.engines}
     out.results["link"] = _link(session, lib, recognizers)
     out.results["elapsed_s"] = time.perf_counter() - started
     return out
+
+
+class _Counter:
+    """Counts finished units of work and reports each to a :data:`Progress` callback."""
+
+    def __init__(self, progress: Progress | None, total: int) -> None:
+        self.progress = progress
+        self.total = total
+        self.done = 0
+
+    def step(self, what: str) -> None:
+        self.done += 1
+        if self.progress is not None:
+            self.progress(self.done, self.total, what)
+
+
+# -- the speed sweep ---------------------------------------------------------------------
+
+
+def _sweep_cells(config: EvalConfig) -> list[tuple[str, str, int, float, float]]:
+    """(manipulation, mode name, simulator mode, amplitude, speed) of every sweep
+    recording per subject."""
+    if config.sweep == "off":
+        return []
+    preset = SWEEPS[config.sweep]
+    modes = config.modes
+    if not preset.all_modes and modes:
+        modes = (3,) if 3 in modes else modes[:1]
+    types = eval_cells(replace(config, modes=modes))
+    return [
+        (m, mode_name, sim_mode, amp, v)
+        for m, mode_name, sim_mode in types
+        for amp in preset.amplitudes
+        for v in preset.speeds
+    ]
+
+
+def _sweep_scenario(manipulation: str, repetitions: int) -> Scenario:
+    """The built-in scenario of ``manipulation`` with ``repetitions`` strokes."""
+    from .glove.scenarios import resolve_scenario
+
+    sc = resolve_scenario(manipulation)
+    steps = tuple(
+        replace(st, repetitions=repetitions) if st.repetitions > 0 else st for st in sc.steps
+    )
+    return replace(sc, steps=steps)
+
+
+def _run_sweep(
+    config: EvalConfig,
+    cells: list[tuple[str, str, int, float, float]],
+    lib: GestureLibrary,
+    recognizers: dict[str, Recognizer],
+    simulate: Callable[..., tuple[Recording, Truth]],
+    progress: _Counter,
+) -> dict[str, Any]:
+    """Recall on stroke frames and follow, per (mode, type, amplitude, speed), every
+    subject pooled; see :func:`sweep_tables` for the tables."""
+    preset = SWEEPS[config.sweep]
+    scenarios = {m: _sweep_scenario(m, preset.repetitions) for m, *_ in cells}
+    rows: list[dict[str, Any]] = []
+    for m, mode_name, sim_mode, amp, v in cells:
+        row: dict[str, Any] = {"mode": mode_name, "type": m, "amplitude": amp, "speed": v}
+        recall = {e: ev.MovingRecall(0, 0, 0, 0, 0, 0) for e in recognizers}
+        follows: dict[str, list[dict[str, Any]]] = {e: [] for e in recognizers}
+        for subject in config.subjects:
+            rec, truth = simulate(
+                scenarios[m],
+                subject=subject,
+                seed=config.seed,
+                mode=sim_mode,
+                stroke_speed=v,
+                amplitude=amp,
+            )
+            for e, recognizer in recognizers.items():
+                got = truth_metrics(trace_master(rec, recognizer, lib), truth, m)
+                recall[e] += ev.MovingRecall(*(got["moving_recall"][k] for k in _RECALL_FIELDS))
+                follows[e].append(got["follow"])
+            progress.step(f"sweep {m} mode {mode_name} {amp:g} counts at {v:g}/s subject {subject}")
+        for e in recognizers:
+            row[e] = {
+                "recall": recall[e].recall,
+                "recall_out": recall[e].recall_out,
+                "recall_back": recall[e].recall_back,
+                "frames": recall[e].frames,
+                "hits": recall[e].hits,
+                "frames_out": recall[e].frames_out,
+                "hits_out": recall[e].hits_out,
+                "frames_back": recall[e].frames_back,
+                "hits_back": recall[e].hits_back,
+                "follow_fraction": _pooled_follow(follows[e]),
+                "strokes_saturated": int(sum(f["saturated"] for f in follows[e])),
+            }
+        row["target"] = speed_target(v)
+        rows.append(row)
+    result = {
+        "preset": config.sweep,
+        "speeds": list(preset.speeds),
+        "amplitudes": list(preset.amplitudes),
+        "modes": sorted({r["mode"] for r in rows}, key=lambda x: (x == PISTOL, x)),
+        "repetitions": preset.repetitions,
+        "subjects": list(config.subjects),
+        "targets": [{"from": lo, "to": hi, "recall": r} for lo, hi, r in SPEED_TARGETS],
+        "rows": rows,
+    }
+    result.update(sweep_tables(rows, list(recognizers), list(preset.speeds)))
+    return result
+
+
+def sweep_tables(
+    rows: list[dict[str, Any]], engines: list[str], speeds: list[float]
+) -> dict[str, Any]:
+    """The sweep pooled over modes and amplitudes, per type and engine, one value per
+    speed (``by_speed``), and per engine the rows below target (``verdict``)."""
+    by_speed: dict[str, dict[str, dict[str, list[float | None]]]] = {}
+    for m in dict.fromkeys(r["type"] for r in rows):
+        by_speed[m] = {}
+        for e in engines:
+            cols: dict[str, list[float | None]] = {
+                "recall": [],
+                "recall_out": [],
+                "recall_back": [],
+                "recall_worse_direction": [],
+            }
+            for v in speeds:
+                sel = [r[e] for r in rows if r["type"] == m and r["speed"] == v]
+                pooled = ev.MovingRecall(*(sum(x[k] for x in sel) for k in _RECALL_FIELDS))
+                cols["recall"].append(pooled.recall)
+                cols["recall_out"].append(pooled.recall_out)
+                cols["recall_back"].append(pooled.recall_back)
+                dirs = [x for x in (pooled.recall_out, pooled.recall_back) if x is not None]
+                cols["recall_worse_direction"].append(min(dirs) if dirs else None)
+            by_speed[m][e] = cols
+    verdict: dict[str, dict[str, Any]] = {}
+    for e in engines:
+        scored = [r for r in rows if r["target"] is not None and r[e]["recall"] is not None]
+        below = [
+            r
+            for r in scored
+            if min(x for x in (r[e]["recall_out"], r[e]["recall_back"]) if x is not None)
+            < r["target"]
+        ]
+        worst = min(
+            scored,
+            key=lambda r: (
+                min(x for x in (r[e]["recall_out"], r[e]["recall_back"]) if x is not None)
+                - r["target"]
+            ),
+            default=None,
+        )
+        verdict[e] = {
+            "rows": len(scored),
+            "below_target": len(below),
+            "worst": None
+            if worst is None
+            else {
+                "mode": worst["mode"],
+                "type": worst["type"],
+                "amplitude": worst["amplitude"],
+                "speed": worst["speed"],
+                "recall_out": worst[e]["recall_out"],
+                "recall_back": worst[e]["recall_back"],
+                "target": worst["target"],
+            },
+        }
+    return {"by_speed": by_speed, "verdict": verdict}
+
+
+# -- mixed sessions ----------------------------------------------------------------------
+
+
+def session_metrics(trace: Trace, truth: Truth, library: GestureLibrary) -> dict[str, Any]:
+    """One mixed session against the operator's truth: which of the manipulations it
+    performs the master reached (in a manipulation state with that type), and recall
+    pooled over the frames of static gestures and the stroke frames of manipulations."""
+    labels = trace.labels
+    manips = [n for n in library.names if library.gestures[n].motion is not None]
+    statics = [n for n in library.names if library.gestures[n].motion is None]
+    performed = [m for m in manips if np.any(labels == m)]
+    reached = {
+        m
+        for s, m in zip(trace.states, trace.manipulation, strict=True)
+        if m is not None and ev.state_kind(s) == "manipulation"
+    }
+    static = np.isin(labels, statics)  # (n,)
+    moving = np.isin(labels, manips) & truth.moving
+    hit = np.fromiter(
+        (g == lab for g, lab in zip(trace.gestures, labels, strict=True)),
+        dtype=bool,
+        count=len(trace),
+    )
+    counted = static | moving
+    return {
+        "performed": performed,
+        "reached": [m for m in performed if m in reached],
+        "missing": [m for m in performed if m not in reached],
+        "reaches_all": all(m in reached for m in performed),
+        "frames": int(counted.sum()),
+        "hits": int((hit & counted).sum()),
+        "recall": float((hit & counted).sum() / counted.sum()) if counted.any() else None,
+        "static_frames": int(static.sum()),
+        "static_recall": float((hit & static).sum() / static.sum()) if static.any() else None,
+        "moving_frames": int(moving.sum()),
+        "moving_recall": float((hit & moving).sum() / moving.sum()) if moving.any() else None,
+    }
 
 
 def _sessions(
@@ -562,36 +1054,140 @@ def _sessions(
     lib: GestureLibrary,
     performed: GestureLibrary,
     recognizers: dict[str, Recognizer],
-    simulate: Callable[..., Recording],
-    report: Progress,
-    done: int,
-    total: int,
-) -> dict[str, Any]:
+    simulate: Callable[..., tuple[Recording, Truth]],
+    progress: _Counter,
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The confusion matrix over every mixed session, and the sessions one by one
+    (:func:`session_metrics`) with their summary per engine."""
     from .glove.scenarios import resolve_scenario
 
     scenario = resolve_scenario("session")
     labels: dict[str, list[str]] = {e: [] for e in recognizers}
     got: dict[str, list[str | None]] = {e: [] for e in recognizers}
     counted: dict[str, list[bool]] = {e: [] for e in recognizers}
+    per_session: list[dict[str, Any]] = []
     frames = 0
     for mode in config.modes:
         for subject in config.subjects:
             for trial in range(config.trials):
-                rec = simulate(scenario, subject=subject, seed=config.seed + trial, mode=mode)
+                rec, truth = simulate(
+                    scenario, subject=subject, seed=config.seed + trial, mode=mode
+                )
                 frames += len(rec)
+                item: dict[str, Any] = {"mode": str(mode), "subject": subject, "trial": trial}
                 for engine, recognizer in recognizers.items():
                     trace = trace_master(rec, recognizer, lib)
                     labels[engine].extend(trace.labels.tolist())
                     got[engine].extend(trace.gestures)
                     counted[engine].extend(session_counted(trace, performed).tolist())
-                done += 1
-                report(done, total, f"session mode {mode} subject {subject} trial {trial}")
-    return {
+                    item[engine] = session_metrics(trace, truth, performed)
+                per_session.append(item)
+                progress.step(f"session mode {mode} subject {subject} trial {trial}")
+    recognition = {
         "frames": frames,
         "engines": {
             e: ev.confusion(labels[e], got[e], lib.names, counted=counted[e]).as_dict()
             for e in recognizers
         },
+    }
+    summary: dict[str, Any] = {}
+    for e in recognizers:
+        summary[e] = {}
+        for key in [*map(str, config.modes), "all"]:
+            sel = [s[e] for s in per_session if key in ("all", s["mode"])]
+            n, hits = sum(x["frames"] for x in sel), sum(x["hits"] for x in sel)
+            summary[e][key] = {
+                "sessions": len(sel),
+                "reaching_all": sum(x["reaches_all"] for x in sel),
+                "recall": hits / n if n else None,
+                "frames": n,
+            }
+    return recognition, {"summary": summary, "sessions": per_session}
+
+
+# -- everyday movement -------------------------------------------------------------------
+
+
+def everyday_metrics(trace: Trace) -> dict[str, Any]:
+    """False manipulation onsets (:func:`handyman.evaluation.false_onsets`), the longest
+    state held with nothing recognised, and every command issued, over one trace in which
+    the operator intends no manipulation."""
+    onsets = ev.false_onsets(trace.states, trace.manipulation, trace.sent, trace.labels, trace.rate)
+    hold = ev.longest_unrecognised_hold(trace.states, trace.gestures, trace.rate)
+    act = ev.activations(trace.states, trace.manipulation, trace.rate)
+    return {
+        "onsets": onsets.as_dict(),
+        "longest_hold": hold.as_dict(),
+        "activations": act.as_dict(),
+        "frames_with_gesture": sum(g is not None for g in trace.gestures),
+        "moved_dofs": [d for i, d in enumerate(ev.DOF_NAMES) if np.any(trace.sent[:, i])],
+    }
+
+
+def _everyday_plan(
+    config: EvalConfig, simulate: Callable[..., tuple[Recording, Truth]]
+) -> tuple[Scenario | None, list[tuple[int, int, int]], str]:
+    """The everyday scenario, the (subject, seed, mode) recordings that make up
+    ``config.everyday_minutes`` (subjects in turn, seeds counting up), and why it is
+    skipped when it is."""
+    from .glove.scenarios import resolve_scenario
+
+    if config.everyday is None or config.everyday_minutes == 0 or not config.subjects:
+        return None, [], "not asked for"
+    try:
+        scenario = resolve_scenario(config.everyday)
+    except (HandymanError, OSError) as exc:
+        return None, [], f"no everyday-movement scenario {config.everyday!r}: {exc}"
+    mode = 3 if 3 in scenario.modes else scenario.modes[0]
+    first, _ = simulate(scenario, subject=config.subjects[0], seed=config.seed, mode=mode)
+    seconds = len(first) / first.rate
+    if seconds <= 0:
+        return None, [], f"the everyday scenario {scenario.name!r} has no frames"
+    count = math.ceil(config.everyday_minutes * 60.0 / seconds)
+    n = len(config.subjects)
+    plan = [(config.subjects[k % n], config.seed + k // n, mode) for k in range(count)]
+    return scenario, plan, ""
+
+
+def _everyday(
+    scenario: Scenario,
+    plan: list[tuple[int, int, int]],
+    lib: GestureLibrary,
+    recognizers: dict[str, Recognizer],
+    simulate: Callable[..., tuple[Recording, Truth]],
+    progress: _Counter,
+) -> dict[str, Any]:
+    recordings: list[dict[str, Any]] = []
+    for subject, seed, mode in plan:
+        rec, _ = simulate(scenario, subject=subject, seed=seed, mode=mode)
+        item: dict[str, Any] = {
+            "subject": subject,
+            "seed": seed,
+            "mode": mode,
+            "seconds": len(rec) / rec.rate,
+        }
+        for e, recognizer in recognizers.items():
+            item[e] = everyday_metrics(trace_master(rec, recognizer, lib))
+        recordings.append(item)
+        progress.step(f"everyday subject {subject} seed {seed}")
+    minutes = sum(r["seconds"] for r in recordings) / 60.0
+    summary = {}
+    for e in recognizers:
+        onsets = sum(r[e]["onsets"]["onsets"] for r in recordings)
+        longest = max(recordings, key=lambda r: r[e]["longest_hold"]["seconds"])
+        summary[e] = {
+            "onsets": onsets,
+            "per_minute": onsets / minutes if minutes > 0 else 0.0,
+            "longest_hold_s": longest[e]["longest_hold"]["seconds"],
+            "longest_hold_state": longest[e]["longest_hold"]["state"],
+            "commands": sum(r[e]["activations"]["total"] for r in recordings),
+        }
+    return {
+        "scenario": scenario.name,
+        "minutes": minutes,
+        "subjects": sorted({r["subject"] for r in recordings}),
+        "summary": summary,
+        "recordings": recordings,
     }
 
 
@@ -600,19 +1196,21 @@ def ninapro_activations(
 ) -> dict[str, Any]:
     """Replay a NinaPro recording through the master with each recogniser and count the
     commands it issued (:func:`handyman.evaluation.activations`): none are intended, so
-    every one is a false activation."""
+    every one is a false activation; also the false manipulation onsets and the longest
+    state held with nothing recognised (:func:`everyday_metrics`)."""
     from .glove.ninapro import load_ninapro
 
     rec = load_ninapro(path)
     result: dict[str, Any] = {"file": path, "frames": len(rec), "seconds": len(rec) / rec.rate}
     for engine, recognizer in recognizers.items():
         trace = trace_master(rec, recognizer, lib)
-        act = ev.activations(trace.states, trace.manipulation, trace.rate)
-        with_gesture = sum(g is not None for g in trace.gestures)
+        got = everyday_metrics(trace)
         result[engine] = {
-            **act.as_dict(),
-            "frames_with_gesture": with_gesture,
-            "moved_dofs": [d for i, d in enumerate(ev.DOF_NAMES) if np.any(trace.sent[:, i])],
+            **got["activations"],
+            "frames_with_gesture": got["frames_with_gesture"],
+            "moved_dofs": got["moved_dofs"],
+            "onsets": got["onsets"],
+            "longest_hold": got["longest_hold"],
         }
     return result
 
@@ -708,7 +1306,83 @@ def compare_with_thesis(results: dict[str, Any]) -> list[dict[str, str]]:
                 "datagram the 28 header bytes dominate (docs/thesis-notes.md, Bandwidth).",
             )
         )
-    return claims
+    return [_gate(c, results) for c in claims]
+
+
+#: Which features each claim rests on (:func:`_broken`): a claim is never "agrees" while
+#: one of them does not work, whatever its own numbers say.
+_CLAIM_FEATURES: dict[str, tuple[str, ...]] = {
+    "fuzzy-no-drift": ("recall",),
+    "jitter-at-start": ("entry",),
+    "range-of-motion": ("follow",),
+    "pistol-grip": ("pg",),
+    "same-gestures-all-modes": ("follow", "recall"),
+}
+
+
+def _broken(results: dict[str, Any], feature: str) -> tuple[list[str], bool]:
+    """What does not work of ``feature`` with the fuzzy engine (plain phrases), and
+    whether it fails outright (nothing followed, a limit reached before the first
+    stroke)."""
+    summary = results["manipulation"]["summary"]
+    six = [(mode, m, cells[m]["fuzzy"]) for mode, cells in summary.items() if mode != PISTOL
+           for m in cells if "fuzzy" in cells[m]]  # fmt: skip
+    out: list[str] = []
+    severe = False
+    if feature == "follow":
+        for mode, m, c in six:
+            f = c.get("follow_fraction")
+            if f is not None and f < FOLLOW_SHARE_GATE:
+                out.append(f"{m} mode {mode} follows {_pct(f)} of strokes")
+                severe = severe or f == 0.0
+    elif feature == "entry":
+        for mode, m, c in six:
+            if c.get("entry_offset_steps_max", 0.0) > ENTRY_TARGET_STEPS:
+                out.append(f"{m} mode {mode} enters {c['entry_offset_steps_max']:g} steps off")
+    elif feature == "recall":
+        sweep = results.get("sweep")
+        if sweep and sweep["verdict"]["fuzzy"]["below_target"]:
+            v = sweep["verdict"]["fuzzy"]
+            w = v["worst"]
+            out.append(
+                f"{v['below_target']} of {v['rows']} speed-sweep cells miss their recall "
+                f"target (worst {w['type']} at {w['speed']:g} counts/s)"
+            )
+    elif feature == "pg":
+        pg = summary.get(PISTOL, {}).get("PG", {}).get("fuzzy")
+        if pg is not None and "follow_fraction" in pg:
+            f = pg["follow_fraction"]
+            if f is None or f < FOLLOW_SHARE_GATE:
+                out.append(f"the trigger follows {_pct(f or 0.0)} of pulls and releases")
+                severe = severe or not f
+            if pg["trials_saturated_before_first"]:
+                out.append(
+                    f"it sits at its limit before the first pull in "
+                    f"{pg['trials_saturated_before_first']} of {pg['trials']} trials"
+                )
+                severe = True
+    return out, severe
+
+
+def _gate(claim: dict[str, str], results: dict[str, Any]) -> dict[str, str]:
+    """Cap ``claim``'s verdict while a feature it rests on does not work."""
+    reasons: list[str] = []
+    severe = False
+    for feature in _CLAIM_FEATURES.get(claim["id"], ()):
+        r, s = _broken(results, feature)
+        reasons += r
+        severe = severe or s
+    if not reasons:
+        return claim
+    verdict = claim["verdict"]
+    if severe:
+        verdict = "differs"
+    elif verdict == "agrees":
+        verdict = "partly"
+    if verdict == claim["verdict"]:
+        return claim
+    note = f"Not '{claim['verdict']}': " + "; ".join(reasons) + "."
+    return {**claim, "verdict": verdict, "note": (note + " " + claim["note"]).strip()}
 
 
 def _six_dof_claims(cells: dict[str, Any], mode: str) -> list[dict[str, str]]:
@@ -885,3 +1559,247 @@ def _pistol_claim(pg: dict[str, Any]) -> dict[str, str]:
             else ""
         ),
     )
+
+
+# -- the targets a user needs (issue 13), beside what we measure --------------------------
+
+
+def _target(
+    tid: str, target: str, measured: str, met: bool | None, note: str = ""
+) -> dict[str, Any]:
+    verdict = "not run" if met is None else "met" if met else "not met"
+    return {"id": tid, "target": target, "measured": measured, "verdict": verdict, "note": note}
+
+
+def _fmt(x: float | None, digits: int = 2) -> str:
+    return "–" if x is None else f"{x:.{digits}f}"
+
+
+def check_targets(results: dict[str, Any]) -> list[dict[str, Any]]:
+    """What a user needs (issue 13's table), each with the fuzzy engine's measured value
+    (the command algorithm's beside it) and ``met``, ``not met`` or ``not run``.
+
+    Works on the ``results`` of :func:`run_experiments` plus ``config``. The note says
+    when the subjects were not the held-out ones.
+    """
+    cfg = results["config"]
+    engines = cfg["engines"]
+    held = cfg.get("subject_set") == "held-out"
+    where = (
+        ""
+        if held
+        else (
+            f"Scored on the {cfg.get('subject_set', 'given')} subjects, not held-out ones"
+            + (f" ({cfg['subject_note']})" if cfg.get("subject_note") else "")
+            + ": not evidence for operators nothing was tuned to."
+        )
+    )
+    out: list[dict[str, Any]] = []
+    if "fuzzy" not in engines:
+        return out
+    summary = results["manipulation"]["summary"]
+    bands = ", ".join(f">= {r:.2f} at {lo:g}-{hi:g} counts/s" for lo, hi, r in SPEED_TARGETS)
+
+    sweep = results.get("sweep")
+    if sweep:
+
+        def sweep_text(e: str) -> str:
+            v = sweep["verdict"][e]
+            w = v["worst"]
+            worst = (
+                ""
+                if w is None
+                else f"; worst {w['type']} mode {w['mode']}, {w['amplitude']:g} counts at "
+                f"{w['speed']:g} counts/s: out {_fmt(w['recall_out'])}, back "
+                f"{_fmt(w['recall_back'])} (target {w['target']:.2f})"
+            )
+            return f"{e}: {v['below_target']} of {v['rows']} cells below target{worst}"
+
+        out.append(
+            _target(
+                "speed-sweep",
+                f"Recall on stroke frames, each direction, every type and amplitude: {bands}.",
+                "; ".join(sweep_text(e) for e in engines) + f" (sweep {sweep['preset']}).",
+                sweep["verdict"]["fuzzy"]["below_target"] == 0,
+                where,
+            )
+        )
+    else:
+        out.append(_target("speed-sweep", f"Recall on stroke frames: {bands}.", "not run", None))
+
+    six = [(mode, m, cells[m]) for mode, cells in summary.items() if mode != PISTOL
+           for m in cells]  # fmt: skip
+    if six:
+        perf = {e: sum(c[e]["trials_with_performing_drift"] for _, _, c in six) for e in engines}
+        n = sum(c["fuzzy"]["trials"] for _, _, c in six)
+        out.append(
+            _target(
+                "no-drift-while-performing",
+                "No unintended DoF moves while a manipulation is performed, in every trial.",
+                "; ".join(f"{e}: {perf[e]} of {n} trials" for e in engines) + ".",
+                perf["fuzzy"] == 0,
+                where,
+            )
+        )
+    cells = [(mode, m, c) for mode, per in summary.items() for m, c in per.items()]
+    if cells and "entry_offset_steps_max" in cells[0][2]["fuzzy"]:
+        worst = {e: max(cells, key=lambda x: x[2][e]["entry_offset_steps_max"]) for e in engines}
+        bad = [f"{m} mode {mode}" for mode, m, c in cells
+               if c["fuzzy"]["entry_offset_steps_max"] > ENTRY_TARGET_STEPS]  # fmt: skip
+        out.append(
+            _target(
+                "entry-offset",
+                f"The move into the manipulation posture commands at most "
+                f"{ENTRY_TARGET_STEPS:g} link quantizer step, every type.",
+                "; ".join(
+                    f"{e}: largest {worst[e][2][e]['entry_offset_steps_max']:g} steps "
+                    f"({worst[e][1]} mode {worst[e][0]})"
+                    for e in engines
+                )
+                + (f"; fuzzy over the limit: {', '.join(bad)}." if bad else "."),
+                not bad,
+                where,
+            )
+        )
+        follow_bad = [
+            f"{m} mode {mode} ({_pct(c['fuzzy']['follow_fraction'] or 0.0)})"
+            for mode, m, c in cells
+            if m != "PG" and (c["fuzzy"]["follow_fraction"] or 0.0) < 1.0
+        ]
+        six_cells = [x for x in cells if x[1] != "PG"]
+        if six_cells:
+            out.append(
+                _target(
+                    "follow",
+                    f"Every stroke, both directions, followed: commanded change >= "
+                    f"{_pct(ev.FOLLOW_TARGET)} of gain × the measured joint's change "
+                    "(six-DoF types).",
+                    "; ".join(
+                        f"{e}: strokes followed "
+                        + _pct(
+                            float(
+                                np.mean([c[e]["follow_fraction"] or 0.0 for _, _, c in six_cells])
+                            )
+                        )
+                        + " on average over the cells"
+                        for e in engines
+                    )
+                    + (
+                        f"; fuzzy short of every stroke: {', '.join(follow_bad)}."
+                        if follow_bad
+                        else "."
+                    ),
+                    not follow_bad,
+                    where,
+                )
+            )
+    pg = summary.get(PISTOL, {}).get("PG")
+    if pg and "follow_fraction" in pg["fuzzy"]:
+
+        def pg_text(e: str) -> str:
+            c = pg[e]
+            return (
+                f"{e}: {_pct(c['follow_fraction'] or 0.0)} of strokes followed (pulls "
+                f"{_pct(c['follow_fraction_out'] or 0.0)}, releases "
+                f"{_pct(c['follow_fraction_back'] or 0.0)}), median follow "
+                f"{_fmt(c['follow_median'])}, at the limit before the first pull in "
+                f"{c['trials_saturated_before_first']} of {c['trials']} trials"
+            )
+
+        f = pg["fuzzy"]
+        out.append(
+            _target(
+                "pg-follow",
+                f"The trigger follows each pull and release (>= {_pct(ev.FOLLOW_TARGET)} of "
+                "gain × the index finger's change) and is not at its limit before the first "
+                "pull.",
+                "; ".join(pg_text(e) for e in engines) + ".",
+                f["follow_fraction"] == 1.0 and f["trials_saturated_before_first"] == 0,
+                where,
+            )
+        )
+    sessions = results.get("sessions")
+    if sessions:
+
+        def session_text(e: str) -> str:
+            a = sessions["summary"][e]["all"]
+            return (
+                f"{e}: {a['reaching_all']} of {a['sessions']} sessions reach every "
+                f"manipulation, pooled recall {_fmt(a['recall'], 3)}"
+            )
+
+        a = sessions["summary"]["fuzzy"]["all"]
+        out.append(
+            _target(
+                "sessions",
+                f"Mixed sessions in modes {', '.join(map(str, cfg['modes']))}: every session "
+                f"reaches every manipulation of its mode; recall over static frames and stroke "
+                f"frames >= {SESSION_RECALL_TARGET:.2f}.",
+                "; ".join(session_text(e) for e in engines) + ".",
+                a["reaching_all"] == a["sessions"]
+                and a["recall"] is not None
+                and a["recall"] >= SESSION_RECALL_TARGET,
+                where,
+            )
+        )
+    everyday = results.get("everyday") or {}
+    target_text = (
+        f"Everyday movement: <= {ONSETS_TARGET_PER_MINUTE:g} false manipulation onsets per "
+        f"minute over >= 20 minutes, no state held > {HOLD_TARGET_S:g} s with nothing "
+        "recognised."
+    )
+    if "summary" in everyday:
+
+        def everyday_text(e: str) -> str:
+            x = everyday["summary"][e]
+            return (
+                f"{e}: {x['onsets']} onsets ({x['per_minute']:.2f}/min), longest hold "
+                f"{x['longest_hold_s']:.1f} s"
+            )
+
+        x = everyday["summary"]["fuzzy"]
+        out.append(
+            _target(
+                "everyday",
+                target_text,
+                f"{everyday['minutes']:.1f} min of {everyday['scenario']!r}: "
+                + "; ".join(everyday_text(e) for e in engines)
+                + ".",
+                x["per_minute"] <= ONSETS_TARGET_PER_MINUTE
+                and x["longest_hold_s"] <= HOLD_TARGET_S
+                and everyday["minutes"] >= 20.0,
+                " ".join(
+                    p
+                    for p in (
+                        where,
+                        ""
+                        if everyday["minutes"] >= 20.0
+                        else f"Only {everyday['minutes']:.1f} min were run: not met by rule.",
+                    )
+                    if p
+                ),
+            )
+        )
+    else:
+        out.append(_target("everyday", target_text, everyday.get("skipped", "not run"), None))
+    for item in results.get("ninapro", []):
+        f = item["fuzzy"]
+        out.append(
+            _target(
+                "ninapro",
+                f"A real CyberGlove recording of everyday movement: <= "
+                f"{ONSETS_TARGET_PER_MINUTE:g} false manipulation onsets per minute, no state "
+                f"held > {HOLD_TARGET_S:g} s with nothing recognised.",
+                f"{Path(item['file']).name} ({item['seconds'] / 60:.1f} min): "
+                + "; ".join(
+                    f"{e}: {item[e]['onsets']['onsets']} onsets "
+                    f"({item[e]['onsets']['per_minute']:.2f}/min), longest hold "
+                    f"{item[e]['longest_hold']['seconds']:.1f} s"
+                    for e in engines
+                )
+                + ".",
+                f["onsets"]["per_minute"] <= ONSETS_TARGET_PER_MINUTE
+                and f["longest_hold"]["seconds"] <= HOLD_TARGET_S,
+            )
+        )
+    return out

@@ -382,6 +382,53 @@ def _confusion_figure(path: Path, recognition: Mapping[str, Any]) -> str:
     return save_figure(fig, path)
 
 
+def _sweep_figure(path: Path, sweep: Mapping[str, Any], engines: Sequence[str]) -> str:
+    """Recall on stroke frames against mean stroke speed, one panel per type: each
+    engine pooled (solid) and its worse direction (dotted), the target band shaded."""
+    speeds = np.asarray(sweep["speeds"], dtype=float)
+    types = list(sweep["by_speed"])
+    cols = min(4, len(types))
+    rows = -(-len(types) // cols)
+    fig = new_figure(3.3 * cols, 2.7 * rows + 0.6)
+    axes = fig.subplots(rows, cols, squeeze=False, sharex=True, sharey=True)
+    colors = ("#1f4e79", "#e07b00")
+    for i, m in enumerate(types):
+        ax = axes[i // cols, i % cols]
+        for lo, hi, r in ((t["from"], t["to"], t["recall"]) for t in sweep["targets"]):
+            ax.fill_between([lo, hi], 0, r, color="#cf222e", alpha=0.10, lw=0, label="below target")
+            ax.hlines(r, lo, hi, color="#cf222e", lw=1.0, ls="--")
+        for j, e in enumerate(engines):
+            cols_e = sweep["by_speed"][m][e]
+            y = np.array([np.nan if v is None else v for v in cols_e["recall"]])
+            w = np.array([np.nan if v is None else v for v in cols_e["recall_worse_direction"]])
+            c = colors[j % 2]
+            ax.plot(speeds, y, "o-", color=c, lw=1.8, ms=3.5, label=_ENGINE_LABEL.get(e, e))
+            ax.plot(
+                speeds, w, ":", color=c, lw=1.2, label=f"{_ENGINE_LABEL.get(e, e)}, worse direction"
+            )
+        ax.set_xscale("log")
+        ax.set_xticks(speeds, [f"{v:g}" for v in speeds], rotation=60, fontsize="x-small")
+        ax.minorticks_off()
+        ax.set_ylim(-0.02, 1.02)
+        ax.set_title(m, fontsize="medium")
+        ax.grid(alpha=0.3, which="both")
+    for k in range(len(types), rows * cols):
+        axes[k // cols, k % cols].set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel("mean stroke speed (counts/s)")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("recall on stroke frames")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    seen = dict(zip(labels, handles, strict=True))
+    fig.legend(seen.values(), seen.keys(), loc="outside lower center", ncol=3, fontsize="small")
+    fig.suptitle(
+        "Recall on the frames where the manipulating joint moves, by mean stroke speed: "
+        "a line inside the shaded band misses the target",
+        fontsize="medium",
+    )
+    return save_figure(fig, path)
+
+
 # -- the eval report ---------------------------------------------------------------------
 
 
@@ -423,14 +470,32 @@ def write_eval_report(out: Path, experiment: ExperimentResults) -> Path:
     page = Page("handyman eval: the thesis's chapter 4 experiments, measured", results)
     cfg = results["config"]
     page.para(
-        f"Virtual operator: subjects {', '.join(map(str, cfg['subjects']))}, "
+        f"Virtual operator: {_subject_phrase(cfg)}, "
         f"{cfg['trials']} trial(s) each, seeds {cfg['seed']}..{cfg['seed'] + cfg['trials'] - 1}, "
         f"finger modes {', '.join(map(str, cfg['modes']))} and the pistol grip; recognisers "
         f"{', '.join(engines)} on the same recordings. Every number on this page is in "
         "results.json.",
         cls="meta",
     )
+    if cfg.get("subject_note"):
+        page.para(f"Note: {cfg['subject_note']}.", cls="differs")
     page.code(_regenerate(results))
+
+    if results.get("targets"):
+        page.heading("What a user needs, measured", anchor="targets")
+        page.table(
+            ["#", "target", "measured here", "verdict", "note"],
+            [
+                [
+                    str(i + 1),
+                    page.cell(f"targets.{i}.target"),
+                    page.cell(f"targets.{i}.measured"),
+                    page.cell(f"targets.{i}.verdict", cls=_TARGET_CLASS[t["verdict"]]),
+                    page.cell(f"targets.{i}.note"),
+                ]
+                for i, t in enumerate(results["targets"])
+            ],
+        )
 
     page.heading("The thesis's claims beside our measurements", anchor="claims")
     rows = []
@@ -529,7 +594,12 @@ def write_eval_report(out: Path, experiment: ExperimentResults) -> Path:
         "(across trials, per subject). All means are over trials."
     )
 
+    _following_section(page, summary, engines)
+    if results.get("sweep"):
+        _sweep_section(page, out, results["sweep"], engines)
     rec = results.get("recognition")
+    if results.get("sessions"):
+        _sessions_section(page, results["sessions"], engines)
     if rec:
         page.heading("Recognition over mixed sessions", anchor="recognition")
         page.para(
@@ -567,6 +637,7 @@ def write_eval_report(out: Path, experiment: ExperimentResults) -> Path:
         page.table(header, rows)
         page.figure(_confusion_figure(out / "confusion.png", rec), "Confusion matrices")
 
+    _everyday_section(page, results.get("everyday") or {}, engines)
     page.heading("Everyday movements (NinaPro): false activations", anchor="ninapro")
     if results["ninapro"]:
         header = [
@@ -575,7 +646,14 @@ def write_eval_report(out: Path, experiment: ExperimentResults) -> Path:
             *[
                 f"{e} {k}"
                 for e in engines
-                for k in ("formation", "grasp", "manipulation", "per minute")
+                for k in (
+                    "formations",
+                    "grasps",
+                    "manipulations",
+                    "commands /min",
+                    "false onsets /min",
+                    "longest unrecognised hold (s)",
+                )
             ],
         ]
         rows = []
@@ -585,13 +663,15 @@ def write_eval_report(out: Path, experiment: ExperimentResults) -> Path:
                     Path(item["file"]).name,
                     page.cell(f"ninapro.{i}.{engines[0]}.minutes", 2),
                     *[
-                        page.cell(f"ninapro.{i}.{e}.{k}", 2 if k == "per_minute.total" else 0)
+                        page.cell(f"ninapro.{i}.{e}.{k}", d)
                         for e in engines
-                        for k in (
-                            "counts.formation",
-                            "counts.grasp",
-                            "counts.manipulation",
-                            "per_minute.total",
+                        for k, d in (
+                            ("counts.formation", 0),
+                            ("counts.grasp", 0),
+                            ("counts.manipulation", 0),
+                            ("per_minute.total", 2),
+                            ("onsets.per_minute", 2),
+                            ("longest_hold.seconds", 1),
                         )
                     ],
                 ]
@@ -650,6 +730,210 @@ def write_eval_report(out: Path, experiment: ExperimentResults) -> Path:
     index = out / "index.html"
     index.write_text(page.render(), encoding="utf-8")
     return index
+
+
+_TARGET_CLASS = {"met": "agrees", "not met": "differs", "not run": "partly"}
+
+
+def _subject_phrase(cfg: Mapping[str, Any]) -> str:
+    """``held-out subjects 4, 5`` (the set's name and its members)."""
+    name = cfg.get("subject_set") or "given"
+    return f"{name} subjects {', '.join(map(str, cfg['subjects']))}"
+
+
+def _following_section(page: Page, summary: Mapping[str, Any], engines: Sequence[str]) -> None:
+    """Follow per stroke and the entry offset, per mode, type and engine."""
+    first = next(iter(next(iter(summary.values())).values()))
+    if "follow_fraction" not in first[engines[0]]:
+        return
+    page.heading("Following each stroke, and the entry", anchor="following")
+    page.para(
+        "Against the operator's ground truth. Follow: per stroke, the change of the command "
+        "sent (through the stroke and up to 0.3 s of hold after it) over gain × the change "
+        "of the measured joint's glove count, clipped at the DoF's limits; a stroke is "
+        "followed at >= 0.80. Saturated: strokes the limit left nothing to follow. Entry "
+        "offset: the largest command of the intended DoF before the first stroke, in link "
+        "quantizer steps (2 deg, 1 mm); at most 1 is clean. Recall on stroke frames: share "
+        "of the frames the operator moves the joint that are recognised as the manipulation."
+    )
+    columns = [
+        ("follow_fraction", 2),
+        ("follow_fraction_out", 2),
+        ("follow_fraction_back", 2),
+        ("follow_median", 2),
+        ("strokes_measured", 0),
+        ("strokes_saturated", 0),
+        ("trials_saturated_before_first", 0),
+        ("entry_offset_steps", 1),
+        ("entry_offset_steps_max", 1),
+        ("moving_recall", 2),
+        ("moving_recall_out", 2),
+        ("moving_recall_back", 2),
+    ]
+    rows = []
+    for mode, per_type in summary.items():
+        for m, per in per_type.items():
+            for e in per:
+                k = f"manipulation.summary.{mode}.{m}.{e}"
+                rows.append(
+                    [f"{m} mode {mode} {e}", *[page.cell(f"{k}.{c}", d) for c, d in columns]]
+                )
+    page.table(
+        [
+            "type / engine",
+            "strokes followed",
+            "out",
+            "back",
+            "median follow",
+            "strokes scored",
+            "saturated",
+            "trials at the limit before the first stroke",
+            "entry offset (steps)",
+            "largest",
+            "recall on stroke frames",
+            "out",
+            "back",
+        ],
+        rows,
+    )
+
+
+def _sweep_section(page: Page, out: Path, sweep: Mapping[str, Any], engines: Sequence[str]) -> None:
+    page.heading("Speed sweep: recall against mean stroke speed", anchor="sweep")
+    targets = "; ".join(
+        f">= {t['recall']:.2f} from {t['from']:g} to {t['to']:g} counts/s" for t in sweep["targets"]
+    )
+    page.para(
+        f"Sweep {sweep['preset']}: every type at mean stroke speeds "
+        f"{', '.join(f'{v:g}' for v in sweep['speeds'])} counts/s and amplitudes "
+        f"{', '.join(f'{a:g}' for a in sweep['amplitudes'])} counts, "
+        f"{sweep['repetitions']} out-and-back strokes per recording, finger modes "
+        f"{', '.join(sweep['modes'])}, subjects {', '.join(map(str, sweep['subjects']))}, "
+        "both recognisers on the same frames through the master's per-frame path. Recall is "
+        "taken on the frames the operator's ground truth says the joint moves (labelled "
+        f"with the manipulation, stroke out or back). Target: {targets}, in each direction. "
+        "At the glove's 0.6-1.6 deg per count, 20 counts/s is about 12-32 deg/s."
+    )
+    src = _sweep_figure(out / "sweep.png", sweep, engines)
+    page.figure(src, "Recall on stroke frames against mean stroke speed, per type")
+    header = ["type / engine", *[f"{v:g} counts/s" for v in sweep["speeds"]]]
+    rows = []
+    for m in sweep["by_speed"]:
+        for e in engines:
+            for key, label in (("recall", ""), ("recall_worse_direction", ", worse direction")):
+                rows.append(
+                    [
+                        f"{m} {e}{label}",
+                        *[
+                            page.cell(f"sweep.by_speed.{m}.{e}.{key}.{i}", 2)
+                            for i in range(len(sweep["speeds"]))
+                        ],
+                    ]
+                )
+    page.table(header, rows)
+    page.table(
+        ["engine", "cells scored", "below target", "worst type", "mode", "amplitude (counts)",
+         "speed (counts/s)", "recall out", "recall back", "target"],
+        [
+            [
+                e,
+                page.cell(f"sweep.verdict.{e}.rows"),
+                page.cell(f"sweep.verdict.{e}.below_target"),
+                *(
+                    [
+                        page.cell(f"sweep.verdict.{e}.worst.{k}", d)
+                        for k, d in (("type", 0), ("mode", 0), ("amplitude", 0), ("speed", 0),
+                                     ("recall_out", 2), ("recall_back", 2), ("target", 2))
+                    ]
+                    if sweep["verdict"][e]["worst"] is not None
+                    else []
+                ),
+            ]
+            for e in engines
+        ],
+    )  # fmt: skip
+    page.para(
+        "Every (mode, type, amplitude, speed) cell, pooled over subjects, with follow per "
+        "cell, is in results.json (sweep.rows)."
+    )
+
+
+def _sessions_section(page: Page, sessions: Mapping[str, Any], engines: Sequence[str]) -> None:
+    page.heading("Mixed sessions: does every manipulation work?", anchor="sessions")
+    page.para(
+        "The session scenario per finger mode: whether the master reached every "
+        "manipulation the session performs (in a manipulation state with that type), and "
+        "recall pooled over the frames of static gestures and the frames on which the "
+        "operator's ground truth says a manipulation's joint moves."
+    )
+    modes = list(sessions["summary"][engines[0]])
+    page.table(
+        ["mode", *[f"{e} {w}" for e in engines for w in ("sessions", "reaching all", "recall")]],
+        [
+            [
+                m,
+                *[
+                    page.cell(f"sessions.summary.{e}.{m}.{k}", d)
+                    for e in engines
+                    for k, d in (("sessions", 0), ("reaching_all", 0), ("recall", 3))
+                ],
+            ]
+            for m in modes
+        ],
+    )
+    missing = [
+        (i, e)
+        for i, s in enumerate(sessions["sessions"])
+        for e in engines
+        if not s[e]["reaches_all"]
+    ]
+    if missing:
+        page.table(
+            ["session", "mode", "subject", "trial", "engine", "manipulations never reached"],
+            [
+                [
+                    f"{i + 1}",
+                    page.cell(f"sessions.sessions.{i}.mode"),
+                    page.cell(f"sessions.sessions.{i}.subject"),
+                    page.cell(f"sessions.sessions.{i}.trial"),
+                    f'<td class="text">{html.escape(e)}</td>',
+                    f'<td class="text">'
+                    f"{html.escape(', '.join(sessions['sessions'][i][e]['missing']))}</td>",
+                ]
+                for i, e in missing
+            ],
+        )
+
+
+def _everyday_section(page: Page, everyday: Mapping[str, Any], engines: Sequence[str]) -> None:
+    page.heading("Everyday movement: commands nobody intended", anchor="everyday")
+    if "summary" not in everyday:
+        page.para(f"Not run: {everyday.get('skipped', 'not asked for')}.")
+        return
+    page.para(
+        f"Scenario {everyday['scenario']!r}, subjects "
+        f"{', '.join(map(str, everyday['subjects']))} in turn. No manipulation is intended: "
+        "a false onset is the master entering a manipulation state on a frame not labelled "
+        "with it, or a DoF's command changing there (once per manipulation run and DoF). "
+        "Longest unrecognised hold: the longest time one state other than standby was held "
+        "while no gesture was recognised."
+    )
+    page.table(
+        ["engine", "minutes", "false onsets", "per minute", "longest unrecognised hold (s)",
+         "in state", "commands issued"],
+        [
+            [
+                e,
+                page.cell("everyday.minutes", 1),
+                page.cell(f"everyday.summary.{e}.onsets"),
+                page.cell(f"everyday.summary.{e}.per_minute", 2),
+                page.cell(f"everyday.summary.{e}.longest_hold_s", 1),
+                page.cell(f"everyday.summary.{e}.longest_hold_state"),
+                page.cell(f"everyday.summary.{e}.commands"),
+            ]
+            for e in engines
+        ],
+    )  # fmt: skip
 
 
 # -- the demo report ---------------------------------------------------------------------
@@ -989,11 +1273,20 @@ def markdown_summary(results: Mapping[str, Any]) -> str:
     """The eval's main tables as Markdown (``summary.md`` in the report folder, and what
     ``docs/results.md`` shows), numbers formatted as on the page."""
     f = format_value
+    cfg = results["config"]
     lines = [
         f"Measured with `{results['provenance']['command']}` "
-        f"({results['provenance']['created']}, {results['elapsed_s']:.0f} s).",
+        f"({results['provenance']['created']}, {results['elapsed_s']:.0f} s) on the "
+        f"{_subject_phrase(cfg)}.",
         "",
     ]
+    if cfg.get("subject_note"):
+        lines += [f"**Note:** {cfg['subject_note']}.", ""]
+    if results.get("targets"):
+        lines += ["| # | target | measured here | verdict |", "|---|---|---|---|"]
+        for i, t in enumerate(results["targets"], start=1):
+            lines.append(f"| {i} | {t['target']} | {t['measured']} | {t['verdict']} |")
+        lines.append("")
     lines += ["| # | thesis | measured here | verdict |", "|---|---|---|---|"]
     for i, c in enumerate(results["claims"], start=1):
         lines.append(f"| {i} | {c['thesis']} | {c['measured']} | {c['verdict']} |")
@@ -1038,6 +1331,7 @@ def markdown_summary(results: Mapping[str, Any]) -> str:
                 lines.append(
                     f"| {mode} | {m} | {e} | {cell['trials']} | " + " | ".join(vals) + " |"
                 )
+    lines += _markdown_truth(results)
     rec = results.get("recognition")
     if rec:
         lines += ["", "| engine | frames counted | accuracy |", "|---|---|---|"]
@@ -1062,7 +1356,98 @@ def markdown_summary(results: Mapping[str, Any]) -> str:
             f"NinaPro `{Path(item['file']).name}` ({f(item['seconds'], 1)} s): "
             + "; ".join(
                 f"{e}: {item[e]['total']} commands ({f(item[e]['per_minute']['total'], 2)}/min)"
+                + (
+                    f", {item[e]['onsets']['onsets']} false manipulation onsets "
+                    f"({f(item[e]['onsets']['per_minute'], 2)}/min), longest unrecognised "
+                    f"hold {f(item[e]['longest_hold']['seconds'], 1)} s"
+                    if "onsets" in item[e]
+                    else ""
+                )
                 for e in results["config"]["engines"]
             )
         )
     return "\n".join(lines) + "\n"
+
+
+def _markdown_truth(results: Mapping[str, Any]) -> list[str]:
+    """The sweep, following/entry, mixed-session and everyday tables as Markdown."""
+    f = format_value
+    engines = list(results["config"]["engines"])
+    lines: list[str] = []
+    sweep = results.get("sweep")
+    if sweep:
+        speeds = sweep["speeds"]
+        lines += [
+            "",
+            f"Speed sweep ({sweep['preset']}; amplitudes "
+            f"{', '.join(f'{a:g}' for a in sweep['amplitudes'])} counts; modes "
+            f"{', '.join(sweep['modes'])}): recall on stroke frames (worse direction in "
+            "brackets) by mean stroke speed, counts/s.",
+            "",
+            "| type | engine | " + " | ".join(f"{v:g}" for v in speeds) + " |",
+            "|---|---|" + "---|" * len(speeds),
+        ]
+        for m, per in sweep["by_speed"].items():
+            for e in engines:
+                c = per[e]
+                vals = [
+                    f"{f(r, 2)} ({f(w, 2)})"
+                    for r, w in zip(c["recall"], c["recall_worse_direction"], strict=True)
+                ]
+                lines.append(f"| {m} | {e} | " + " | ".join(vals) + " |")
+    summary = results["manipulation"]["summary"]
+    first = next(iter(next(iter(summary.values())).values()))
+    if "follow_fraction" in first[engines[0]]:
+        cols = [
+            ("follow_fraction", 2),
+            ("follow_fraction_out", 2),
+            ("follow_fraction_back", 2),
+            ("follow_median", 2),
+            ("strokes_saturated", 0),
+            ("trials_saturated_before_first", 0),
+            ("entry_offset_steps_max", 1),
+            ("moving_recall_out", 2),
+            ("moving_recall_back", 2),
+        ]
+        lines += [
+            "",
+            "| mode | type | engine | strokes followed | out | back | median follow | "
+            "saturated strokes | trials at the limit before the first stroke | "
+            "entry offset (steps, largest) | recall on stroke frames, out | back |",
+            "|" + "---|" * 12,
+        ]
+        for mode, per_type in summary.items():
+            for m, per in per_type.items():
+                for e, cell in per.items():
+                    vals = [f(cell[k], d) for k, d in cols]
+                    lines.append(f"| {mode} | {m} | {e} | " + " | ".join(vals) + " |")
+    sessions = results.get("sessions")
+    if sessions:
+        lines += [
+            "",
+            "| mode | engine | sessions | reaching every manipulation | pooled recall |",
+            "|---|---|---|---|---|",
+        ]
+        for e in engines:
+            for mode, x in sessions["summary"][e].items():
+                lines.append(
+                    f"| {mode} | {e} | {x['sessions']} | {x['reaching_all']} | "
+                    f"{f(x['recall'], 3)} |"
+                )
+    everyday = results.get("everyday") or {}
+    if "summary" in everyday:
+        lines += [
+            "",
+            f"Everyday movement (`{everyday['scenario']}`, {f(everyday['minutes'], 1)} min):",
+            "",
+            "| engine | false onsets | per minute | longest unrecognised hold (s) |",
+            "|---|---|---|---|",
+        ]
+        for e in engines:
+            x = everyday["summary"][e]
+            lines.append(
+                f"| {e} | {x['onsets']} | {f(x['per_minute'], 2)} | {f(x['longest_hold_s'], 1)} |"
+            )
+    elif everyday:
+        lines += ["", f"Everyday movement: not run ({everyday['skipped']})."]
+    return lines

@@ -1,7 +1,13 @@
 """``handyman eval``: the thesis's chapter 4 experiments, fuzzy against the command algorithm.
 
-``handyman eval [--out DIR] [--subjects N | --subject K] [--trials N] [--modes 2 3 5]
-[--seed S] [--fit F] [--library USER.toml] [--ninapro FILE.mat ...] [--no-sessions]``
+``handyman eval [--out DIR] [--subjects held-out|design|all|LIST | --subject K]
+[--trials N] [--modes 2 3 5] [--seed S] [--fit F] [--library USER.toml]
+[--sweep quick|full|off] [--everyday SCENARIO] [--everyday-minutes M]
+[--ninapro FILE.mat ...] [--no-sessions]``
+
+Subjects: the held-out set by default (``HELD_OUT_SUBJECTS``: nothing is tuned on
+them); while it is empty the design subjects stand in, and stderr, ``results.json`` and
+the report say so. ``LIST`` is comma-separated subject numbers (``0,1,5``).
 
 ``--library`` evaluates a user library (``handyman calibrate``) in place of the shipped
 one; the virtual operator still performs the shipped gestures, as a person would, so
@@ -22,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from ..glove.operator import N_SUBJECTS
-from ._types import add_virtual_operator_options, integer
+from ._types import add_virtual_operator_options, integer, number
 
 __all__ = ["DEFAULT_OUT", "register"]
 
@@ -48,10 +54,11 @@ def register(subparsers: Any) -> None:
     who = p.add_mutually_exclusive_group()
     who.add_argument(
         "--subjects",
-        type=integer(1, N_SUBJECTS),
-        default=4,
-        metavar="N",
-        help="simulated subjects 0..N-1 (1..12, default 4)",
+        type=_subjects,
+        default=None,
+        metavar="SET",
+        help="simulated subjects: held-out (default), design, all, or numbers like 0,1,5 "
+        f"(0..{N_SUBJECTS - 1})",
     )
     who.add_argument(
         "--subject",
@@ -88,11 +95,42 @@ def register(subparsers: Any) -> None:
         help="NinaPro recordings to replay for false activations",
     )
     p.add_argument(
+        "--sweep",
+        choices=("quick", "full", "off"),
+        default="quick",
+        help="speed sweep: recall on stroke frames against mean stroke speed per type "
+        "(quick: 5 speeds, 30 counts, one finger mode; full: 9 speeds x 3 amplitudes, every "
+        "mode; default quick)",
+    )
+    p.add_argument(
+        "--everyday",
+        default="everyday",
+        metavar="SCENARIO",
+        help="everyday-movement scenario for false onsets (built-in name or .toml path; "
+        "default everyday, skipped with a reason when it does not exist)",
+    )
+    p.add_argument(
+        "--everyday-minutes",
+        type=number(0.0),
+        default=20.0,
+        metavar="M",
+        help="minutes of everyday movement, over the subjects in turn (default 20; 0: off)",
+    )
+    p.add_argument(
         "--no-sessions",
         action="store_true",
         help="skip the mixed sessions (recognition confusion matrix)",
     )
     p.set_defaults(func=_run)
+
+
+def _subjects(text: str) -> Any:
+    from ..experiments import select_subjects
+
+    try:
+        return select_subjects(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 class _Progress:
@@ -111,7 +149,7 @@ class _Progress:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..experiments import EvalConfig, compare_with_thesis, run_experiments
+    from ..experiments import EvalConfig, check_targets, compare_with_thesis, run_experiments
     from ..report import new_figure, provenance, write_eval_report
 
     for path in args.ninapro:
@@ -127,8 +165,22 @@ def _run(args: argparse.Namespace) -> int:
         # file:line error now, not a KeyError after the run.
         operator = load_library()
         library = load_user_library(args.library, operator)
+    from ..experiments import SubjectSet, select_subjects
+
+    chosen: SubjectSet = (
+        select_subjects(str(args.subject))
+        if args.subject is not None
+        else args.subjects or select_subjects("held-out")
+    )
+    if chosen.note:
+        print(f"handyman: eval: {chosen.note}", file=sys.stderr)
     config = EvalConfig(
-        subjects=(args.subject,) if args.subject is not None else tuple(range(args.subjects)),
+        subjects=chosen.subjects,
+        subject_set=chosen.name,
+        subject_note=chosen.note,
+        sweep=args.sweep,
+        everyday=args.everyday or None,
+        everyday_minutes=args.everyday_minutes,
         trials=args.trials,
         modes=tuple(dict.fromkeys(args.modes)),
         seed=args.seed,
@@ -142,6 +194,10 @@ def _run(args: argparse.Namespace) -> int:
     )
     results = {"provenance": provenance(), "config": config.as_dict(), **experiment.results}
     results["claims"] = compare_with_thesis(results)
+    results["targets"] = check_targets(results)
+    skipped = results.get("everyday", {}).get("skipped")
+    if skipped and skipped != "not asked for":
+        print(f"handyman: eval: everyday movement skipped: {skipped}", file=sys.stderr)
     experiment.results = results
     index = write_eval_report(Path(args.out), experiment)
     print(f"handyman: eval: report written to {index}", file=sys.stderr)
