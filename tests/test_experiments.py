@@ -333,7 +333,7 @@ def test_a_feature_that_does_not_work_never_agrees(tiny):
                               entry_offset_steps_max=0.0)  # fmt: skip
     good["sweep"]["verdict"]["fuzzy"]["below_target"] = 0
     fine = {c["id"]: c for c in compare_with_thesis(good)}
-    assert not any(c["note"].startswith("Not '") for c in fine.values())
+    assert not any(c["note"].startswith(("Not '", "What does not work")) for c in fine.values())
     targets = {t["id"]: t for t in check_targets(good)}
     assert targets["speed-sweep"]["verdict"] == "met"
     assert targets["entry-offset"]["verdict"] == "met" and targets["follow"]["verdict"] == "met"

@@ -362,8 +362,9 @@ def _direction_and_limit(dof: Dof, outward: int) -> tuple[int, float]:
 
 def truth_metrics(trace: Trace, truth: Truth, manipulation: str) -> dict[str, Any]:
     """The metrics of one trial of ``manipulation`` that need the operator's ground truth:
-    recall on its stroke frames (per direction), follow per stroke, and the entry offset
-    in link quantizer steps (:mod:`handyman.evaluation`).
+    recall on its stroke frames (per direction; a frame is recognised when its gesture is
+    the manipulation and the master runs that manipulation), follow per stroke, and the
+    entry offset in link quantizer steps (:mod:`handyman.evaluation`).
 
     Gains and limits are :data:`handyman.displacement.DEFAULT_DOF_SETTINGS` (what the
     master runs with), the measured joint the library's (``trace.measured``).
@@ -390,9 +391,14 @@ def truth_metrics(trace: Trace, truth: Truth, manipulation: str) -> dict[str, An
         settle=round(SETTLE_S * trace.rate),
         min_change=STEP[dof],
     )
+    # a frame counts as recognised when the master also runs the manipulation on it: a
+    # gesture reported but not (yet) committed to, by a dwell say, commands nothing
+    committed = [
+        g if g == t else None for g, t in zip(trace.gestures, trace.manipulation, strict=True)
+    ]
     return {
         "moving_recall": ev.moving_recall(
-            trace.gestures, trace.labels, truth.phase, manipulation
+            committed, trace.labels, truth.phase, manipulation
         ).as_dict(),
         "follow": fol.as_dict(),
         "entry_offset_steps": ev.entry_offset(
@@ -827,7 +833,13 @@ def run_experiments(
         )
     if everyday is not None:
         out.results["everyday"] = _everyday(
-            everyday, everyday_plan, lib, recognizers, simulate, progress_state
+            everyday,
+            everyday_plan,
+            config.everyday_minutes,
+            lib,
+            recognizers,
+            simulate,
+            progress_state,
         )
     else:
         out.results["everyday"] = {"skipped": everyday_reason}
@@ -1152,13 +1164,17 @@ def _everyday_plan(
 def _everyday(
     scenario: Scenario,
     plan: list[tuple[int, int, int]],
+    minutes_wanted: float,
     lib: GestureLibrary,
     recognizers: dict[str, Recognizer],
     simulate: Callable[..., tuple[Recording, Truth]],
     progress: _Counter,
 ) -> dict[str, Any]:
     recordings: list[dict[str, Any]] = []
-    for subject, seed, mode in plan:
+    subjects = list(dict.fromkeys(s for s, _, _ in plan))
+    todo = list(plan)
+    while todo:
+        subject, seed, mode = todo.pop(0)
         rec, _ = simulate(scenario, subject=subject, seed=seed, mode=mode)
         item: dict[str, Any] = {
             "subject": subject,
@@ -1170,6 +1186,11 @@ def _everyday(
             item[e] = everyday_metrics(trace_master(rec, recognizer, lib))
         recordings.append(item)
         progress.step(f"everyday subject {subject} seed {seed}")
+        if not todo and sum(r["seconds"] for r in recordings) < minutes_wanted * 60.0:
+            # the plan was sized on the first recording; later ones may run shorter
+            k = len(recordings)
+            todo.append((subjects[k % len(subjects)], plan[0][1] + k // len(subjects), mode))
+            progress.total += 1
     minutes = sum(r["seconds"] for r in recordings) / 60.0
     summary = {}
     for e in recognizers:
@@ -1379,9 +1400,8 @@ def _gate(claim: dict[str, str], results: dict[str, Any]) -> dict[str, str]:
         verdict = "differs"
     elif verdict == "agrees":
         verdict = "partly"
-    if verdict == claim["verdict"]:
-        return claim
-    note = f"Not '{claim['verdict']}': " + "; ".join(reasons) + "."
+    head = f"Not '{claim['verdict']}'" if verdict != claim["verdict"] else "What does not work"
+    note = f"{head}: " + "; ".join(reasons) + "."
     return {**claim, "verdict": verdict, "note": (note + " " + claim["note"]).strip()}
 
 

@@ -811,7 +811,8 @@ def _sweep_section(page: Page, out: Path, sweep: Mapping[str, Any], engines: Seq
         f"{', '.join(sweep['modes'])}, subjects {', '.join(map(str, sweep['subjects']))}, "
         "both recognisers on the same frames through the master's per-frame path. Recall is "
         "taken on the frames the operator's ground truth says the joint moves (labelled "
-        f"with the manipulation, stroke out or back). Target: {targets}, in each direction. "
+        "with the manipulation, stroke out or back): recognised as the manipulation while "
+        f"the master runs it. Target: {targets}, in each direction. "
         "At the glove's 0.6-1.6 deg per count, 20 counts/s is about 12-32 deg/s."
     )
     src = _sweep_figure(out / "sweep.png", sweep, engines)

@@ -1,0 +1,81 @@
+"""``handyman eval``'s options: the subject set, the sweep, the everyday scenario.
+
+The experiments themselves are tested in test_experiments.py; here the run is replaced by
+one that records the configuration it was given and stops."""
+
+import pytest
+
+from handyman import experiments
+from handyman.cli import main
+from handyman.glove import operator
+
+
+class Stop(Exception):
+    pass
+
+
+@pytest.fixture
+def seen(monkeypatch):
+    configs = []
+
+    def fake(config, **kwargs):
+        configs.append(config)
+        raise Stop
+
+    monkeypatch.setattr(experiments, "run_experiments", fake)
+    return configs
+
+
+def test_default_is_held_out_and_says_when_it_falls_back(monkeypatch, seen, capsys, tmp_path):
+    monkeypatch.setattr(operator, "HELD_OUT_SUBJECTS", ())
+    with pytest.raises(Stop):
+        main(["eval", "--out", str(tmp_path)])
+    (config,) = seen
+    assert config.subjects == tuple(operator.DESIGN_SUBJECTS)
+    assert config.subject_set == "design" and "HELD_OUT_SUBJECTS is empty" in config.subject_note
+    assert "HELD_OUT_SUBJECTS is empty" in capsys.readouterr().err
+    assert config.sweep == "quick" and config.everyday == "everyday"
+    assert config.everyday_minutes == 20.0
+
+
+def test_held_out_when_defined(monkeypatch, seen, capsys, tmp_path):
+    monkeypatch.setattr(operator, "HELD_OUT_SUBJECTS", (9, 10, 11))
+    monkeypatch.setattr(operator, "DESIGN_SUBJECTS", tuple(range(9)))
+    with pytest.raises(Stop):
+        main(["eval", "--out", str(tmp_path), "--sweep", "full", "--everyday-minutes", "0"])
+    (config,) = seen
+    assert config.subjects == (9, 10, 11) and config.subject_set == "held-out"
+    assert config.subject_note == "" and capsys.readouterr().err == ""
+    assert config.sweep == "full" and config.everyday_minutes == 0.0
+
+
+@pytest.mark.parametrize(
+    ("args", "subjects", "name"),
+    [
+        (["--subjects", "design"], tuple(range(12)), "design"),
+        (["--subjects", "all"], tuple(range(12)), "all"),
+        (["--subjects", "0,1"], (0, 1), "design"),
+        (["--subject", "4"], (4,), "design"),
+    ],
+)
+def test_subject_sets(seen, args, subjects, name, tmp_path):
+    with pytest.raises(Stop):
+        main(["eval", "--out", str(tmp_path), *args])
+    assert seen[0].subjects == subjects and seen[0].subject_set == name
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--subjects", "some"], "held-out, design, all"),
+        (["--subjects", "0,12"], "subject 12 is not built in"),
+        (["--sweep", "slow"], "invalid choice"),
+        (["--everyday-minutes", "-1"], "must be"),
+    ],
+)
+def test_bad_options_are_usage_errors(seen, capsys, args, message):
+    with pytest.raises(SystemExit) as exc:
+        main(["eval", *args])
+    assert exc.value.code == 2
+    assert message in capsys.readouterr().err
+    assert seen == []
