@@ -325,6 +325,12 @@ def test_a_feature_that_does_not_work_never_agrees(tiny):
     cell.update(follow_fraction=0.0, trials_saturated_before_first=1)
     got = {c["id"]: c for c in compare_with_thesis(bad)}["pistol-grip"]
     assert got["verdict"] == "differs" and got["note"].startswith("Not '")
+    # a six-DoF type whose reach is the limit it entered at: range of motion never agrees
+    bad["manipulation"]["summary"]["3"]["XT"]["fuzzy"].update(
+        follow_fraction=1.0, trials_saturated_before_first=1
+    )
+    rom = {c["id"]: c for c in compare_with_thesis(bad)}["range-of-motion"]
+    assert rom["verdict"] != "agrees" and "XT mode 3 sits at its limit" in rom["note"]
     # every stroke followed, no saturation, no sweep miss: the claim keeps its own verdict
     good = json.loads(json.dumps(tiny))
     for per in good["manipulation"]["summary"].values():

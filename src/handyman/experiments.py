@@ -892,12 +892,15 @@ def _sweep_cells(config: EvalConfig) -> list[tuple[str, str, int, float, float]]
 
 
 def _sweep_scenario(manipulation: str, repetitions: int) -> Scenario:
-    """The built-in scenario of ``manipulation`` with ``repetitions`` strokes."""
+    """The built-in scenario of ``manipulation`` with ``repetitions`` strokes, up to its
+    last stroke and pause (the release after it scores nothing in the sweep)."""
     from .glove.scenarios import resolve_scenario
 
     sc = resolve_scenario(manipulation)
+    last = max(i for i, st in enumerate(sc.steps) if st.repetitions > 0)
     steps = tuple(
-        replace(st, repetitions=repetitions) if st.repetitions > 0 else st for st in sc.steps
+        replace(st, repetitions=repetitions) if st.repetitions > 0 else st
+        for st in sc.steps[: last + 1]
     )
     return replace(sc, steps=steps)
 
@@ -1356,6 +1359,12 @@ def _broken(results: dict[str, Any], feature: str) -> tuple[list[str], bool]:
             if f is not None and f < FOLLOW_SHARE_GATE:
                 out.append(f"{m} mode {mode} follows {_pct(f)} of strokes")
                 severe = severe or f == 0.0
+            if c.get("trials_saturated_before_first"):
+                # its reach is the limit it entered at, not strokes followed
+                out.append(
+                    f"{m} mode {mode} sits at its limit before the first stroke in "
+                    f"{c['trials_saturated_before_first']} of {c['trials']} trials"
+                )
     elif feature == "entry":
         for mode, m, c in six:
             if c.get("entry_offset_steps_max", 0.0) > ENTRY_TARGET_STEPS:

@@ -457,8 +457,10 @@ def _provenance_table(page: Page, *extra: list[str]) -> None:
 def write_eval_report(out: Path, experiment: ExperimentResults) -> Path:
     """Write ``index.html``, the figures and ``results.json`` of ``handyman eval``.
 
-    ``experiment.results`` must carry ``provenance``, ``config`` and ``claims``.
-    Returns the path of ``index.html``.
+    ``experiment.results`` must carry ``provenance``, ``config`` and ``claims``, and may
+    carry ``targets`` (:func:`handyman.experiments.check_targets`). The page names the
+    subject set; the sweep, following/entry, mixed-session and everyday-movement sections
+    appear when their results are there. Returns the path of ``index.html``.
     """
     out.mkdir(parents=True, exist_ok=True)
     results = experiment.results
