@@ -65,6 +65,29 @@ class PreviousRule(SlaveMachine):
             self._task = self._task.with_value(word.dof, word.value)
 
 
+class MedianRule(SlaveMachine):
+    """The slave's value rule before the no-overshoot invariant, for comparison: the active
+    DoF went to the median of its value, the previous datagram's value of that DoF and
+    this one; a held DoF's value acted on any adjacent pair."""
+
+    def _end_run(self, after: StateWord | ValueWord | None) -> None:
+        return  # held values act at once below, not when their run ends
+
+    def _on_value(self, word: ValueWord) -> None:
+        if not self._applies(word):
+            self._counts["ignored"] += 1
+            return
+        before = self._run if self._run_length >= 2 else self._before_run
+        previous = before if isinstance(before, ValueWord) and before.dof is word.dof else None
+        if word.dof is not self._status.manipulation:
+            if previous == word:
+                self._task = self._task.with_value(word.dof, word.value)
+            return
+        if previous is not None:
+            x = self._task[word.dof]
+            self._task = self._task.with_value(word.dof, sorted((x, previous.value, word.value))[1])
+
+
 # (fault, parameters, model without window and seed, test that checks it)
 FAULTS: list[tuple[str, str, FaultModel, str]] = [
     *(

@@ -8,6 +8,7 @@ measurements over more runs.
 """
 
 import itertools
+import random
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -24,14 +25,16 @@ from handyman.glove.operator import simulate
 from handyman.glove.scenarios import resolve_scenario
 from handyman.link.codec import InvalidWord, StateWord, ValueWord, decode, encode
 from handyman.link.faults import FaultModel, FaultyChannel, run_link
-from handyman.link.session import LinkConfig
+from handyman.link.session import LinkConfig, MasterSession
 from handyman.master import MasterState, MasterStatus
 from handyman.recognizer import make_recognizer
 from handyman.slave import SlaveMachine, SlaveState
 from handyman.taskspace import MODE_DOFS, Dof, Mode
 
 sys.path.insert(0, str(Path(__file__).parent.parent / "scripts"))
-from link_faults import PreviousRule  # the comparison rule, kept with the script
+from link_faults import MedianRule, PreviousRule  # the comparison rules, with the script
+
+from link_script import INDEX, full_session
 
 BOUND = LinkConfig().resync_frames
 MASTER = ("127.0.0.1", 40001)
@@ -233,10 +236,12 @@ def test_what_a_flipped_bit_does_to_each_of_the_256_bytes():
 
 
 def _contexts(byte):
-    """Slave histories in which the master sends ``byte`` over and over, and that byte."""
+    """Slave histories that leave it in step at ``byte``: (history, the byte, what follows
+    a repeat of it in the master's schedule)."""
     word = decode(byte)
     if isinstance(word, StateWord):
-        yield [byte] * 6, byte  # repeated until the slave is there (grasp, then manipulate)
+        # repeated until the slave is there (grasp, then manipulate)
+        yield [byte] * 6, byte, byte
         return
     assert isinstance(word, ValueWord)
     for mode, dofs in MODE_DOFS.items():
@@ -246,8 +251,11 @@ def _contexts(byte):
             kind = {Mode.TWO: 2, Mode.THREE: 3, Mode.FIVE: 5, Mode.PISTOL: "_pistol"}[mode]
             manip = encode(StateWord(MasterStatus(MasterState(f"manipulation{kind}"), active)))
             grasp = encode(StateWord(MasterStatus(MasterState(f"grasp{kind}"))))
-            # grasp, manipulate, then the value twice (a pair or a run): in step at it.
-            yield [grasp, grasp, manip, manip, byte, byte], byte
+            if active is word.dof:  # grasp, manipulate, then the value three times
+                yield [grasp, grasp, manip, manip, byte, byte, byte], byte, manip
+            else:  # joined a manipulation under way, then a refresh pair of the held DoF
+                a0 = encode(ValueWord(active, 0))
+                yield [manip, manip, manip, a0, a0, a0, byte, byte, manip], byte, manip
 
 
 def test_no_single_bit_flip_of_any_byte_moves_the_slave_or_changes_its_state():
@@ -255,11 +263,12 @@ def test_no_single_bit_flip_of_any_byte_moves_the_slave_or_changes_its_state():
     for byte in range(256):
         if isinstance(decode(byte), InvalidWord):
             continue  # the master never sends these
-        for history, repeat in _contexts(byte):
+        for history, repeat, after in _contexts(byte):
             for bit in range(8):
                 flipped = byte ^ (1 << bit)
-                # The flip first, in the middle, and last of what the master repeats.
-                for seq in ([flipped, repeat, repeat], [repeat, flipped, repeat]):
+                # The flip first or in the middle of what the master repeats, then what
+                # follows it in the schedule (which ends a held DoF's pair).
+                for seq in ([flipped, repeat, repeat, after], [repeat, flipped, repeat, after]):
                     slave = SlaveMachine(start=0.0)
                     t = 0.0
                     for b in history:
@@ -279,11 +288,12 @@ def test_no_single_bit_flip_of_any_byte_moves_the_slave_or_changes_its_state():
     assert checked == 2 * 8 * (25 + 5 * 31 * 11 + 31 * 6 + 16)
 
 
-def test_a_flip_while_the_active_dof_catches_up_never_overshoots():
+def test_a_flip_while_the_active_dof_catches_up_never_moves_it_elsewhere():
     # The slave is at level L and the master has jumped to M (3 levels away, e.g. after a
-    # loss): with any bit of the first or second M flipped, every value the slave takes
-    # lies between L and M, and it reaches M.
-    checked = 0
+    # loss): with any bit of the first or second M flipped, and with the flipped datagram
+    # duplicated where it is a value word, the slave is only ever at L or at M, and it
+    # reaches M. (A duplicated flip that is a state word is a confirmed state word.)
+    checked = duplicated = 0
     for dof in Dof:
         lo, hi = (0, 15) if dof is Dof.PG else (-15, 15)
         mode, kind = (Mode.PISTOL, "_pistol") if dof is Dof.PG else (Mode.THREE, 3)
@@ -292,30 +302,46 @@ def test_a_flip_while_the_active_dof_catches_up_never_overshoots():
         for m in range(lo, hi + 1):
             start = m - 3 if m - 3 >= lo else m + 3
             a, b = encode(ValueWord(dof, start)), encode(ValueWord(dof, m))
-            lo_v, hi_v = sorted((ValueWord(dof, start).value, ValueWord(dof, m).value))
+            allowed = (ValueWord(dof, start).value, ValueWord(dof, m).value)
             for bit in range(8):
-                for seq in ([b ^ (1 << bit), b, b, b], [b, b ^ (1 << bit), b, b]):
+                f = b ^ (1 << bit)
+                seqs = [[f, b, b, b], [b, f, b, b, b]]
+                if isinstance(decode(f), ValueWord):
+                    seqs.append([b, f, f, b, b, b])
+                    duplicated += 1
+                for seq in seqs:
                     slave = SlaveMachine(start=0.0)
-                    for i, byte in enumerate([grasp, grasp, manip, manip, a, a, *seq]):
+                    for i, byte in enumerate([grasp, grasp, manip, manip, a, a, a, *seq]):
                         now = slave.receive(bytes([byte]), MASTER, (i + 1) * DT)
                         if i >= 6:
-                            assert lo_v <= now.task[dof] <= hi_v, (dof, m, bit, seq)
+                            assert now.task[dof] in allowed, (dof, m, bit, seq)
                             assert now.status.manipulation is dof and mode is now.mode
                     assert now.task[dof] == ValueWord(dof, m).value
                     checked += 1
-    assert checked == 2 * 8 * (6 * 31 + 16)
+    # Every value byte's 8 flips, and the 964 + 498 of them that give a value word.
+    assert (checked, duplicated) == (2 * 8 * (6 * 31 + 16) + 1462, 1462)
 
 
-def test_two_adjacent_identical_flips_are_beyond_one_byte():
-    # The documented limit: the same flip on two adjacent copies of a byte is a pair
-    # like any other; only the authenticated mode detects it.
-    slave = SlaveMachine(start=0.0)
-    xt = MasterStatus(MasterState.MANIPULATION3, Dof.XT)
-    seq = [encode(StateWord(MasterStatus(MasterState.GRASP3)))] * 2 + [encode(StateWord(xt))] * 2
-    seq += [encode(ValueWord(Dof.XT, 3))] * 2 + [encode(ValueWord(Dof.XT, 3)) ^ 0x08] * 2
-    for i, b in enumerate(seq):
-        slave.receive(bytes([b]), MASTER, (i + 1) * DT)
-    assert slave.target.task.XT == 11.0  # 3 mm sent, 11 mm after two flips of bit 3
+def test_what_two_adjacent_identical_flips_can_and_cannot_do():
+    xt = encode(StateWord(MasterStatus(MasterState.MANIPULATION3, Dof.XT)))
+    grasp = encode(StateWord(MasterStatus(MasterState.GRASP3)))
+    x3, y2 = encode(ValueWord(Dof.XT, 3)), encode(ValueWord(Dof.YT, 2))
+
+    def play(seq):
+        slave = SlaveMachine(start=0.0)
+        for i, b in enumerate(seq):
+            slave.receive(bytes([b]), MASTER, (i + 1) * DT)
+        return slave.target.task
+
+    # The active DoF: a flipped datagram the network duplicated is two, never three.
+    assert play([grasp, grasp, xt, xt, x3, x3, x3, x3 ^ 0x08, x3 ^ 0x08, x3]).XT == 3.0
+    # The documented limit: a slave that joined a manipulation under way (it knows no
+    # value yet) believes a refresh pair where the schedule puts one, and a flipped
+    # refresh the network duplicated, its genuine partner lost, is such a pair (YT 2 mm
+    # sent, 6 mm after bit 2).
+    assert play([xt, xt, xt, x3, x3, x3, y2 ^ 0x04, y2 ^ 0x04, xt]).YT == 6.0
+    # A slave that followed YT from the grasp pose doubts it: it never heard 6 mm for YT.
+    assert play([grasp, grasp, xt, xt, x3, x3, x3, y2 ^ 0x04, y2 ^ 0x04, xt]).YT == 0.0
 
 
 # -- sessions under faults ---------------------------------------------------------------
@@ -449,3 +475,69 @@ def test_the_checks_catch_the_previous_rule(session):
 def test_relay_cli_rejects_stop_before_first(capsys):
     assert main(["link", "relay", "--first", "5", "--stop", "3"]) == 1
     assert capsys.readouterr().err == "handyman: error: --stop 3 is before --first 5\n"
+
+
+# -- the no-overshoot invariant over seeded fault schedules ------------------------------
+
+
+@pytest.fixture(scope="module")
+def scripted():
+    """A scripted master (every mode, changes of type) twice over: bytes, sent task, type."""
+    session = MasterSession(INDEX)
+    stream, sent, active = [], [], []
+    for gesture, raw in full_session().frames * 2:
+        out = session.step(gesture, raw)
+        stream.append(out.byte)
+        sent.append([out.task[d] for d in Dof])
+        active.append(session.status.manipulation)
+    return stream, np.array(sent), active
+
+
+def schedule(seed, n):
+    """Seeded faults in the first ``n - 2 * BOUND`` datagrams: loss 0-50 %, a burst of up to
+    2 s, duplication, reordering, bit flips and jitter, each drawn at random."""
+    rng = random.Random(seed)
+    stop = n - 2 * BOUND
+    burst = rng.randint(0, 180)
+    return FaultModel(
+        loss=rng.uniform(0.0, 0.5),
+        outages=((rng.randrange(stop - burst), burst),) if burst else (),
+        burst_enter=rng.choice((0.0, 0.02)),
+        burst_exit=0.1,
+        duplicate=rng.uniform(0.0, 0.3),
+        reorder=rng.uniform(0.0, 0.3),
+        reorder_depth=rng.randint(1, 4),
+        corrupt=rng.uniform(0.0, 0.05),
+        jitter=rng.choice((0.0, rng.uniform(0.0, 0.03))),
+        stop=stop,
+        seed=seed,
+    )
+
+
+SCHEDULES = 240
+
+
+def test_the_slave_commands_only_values_the_master_sent_under_any_faults(scripted):
+    stream, sent, active = scripted
+    worst, flipped = 0.0, 0
+    for seed in range(SCHEDULES):
+        r = run_link(stream, sent, active, schedule(seed, len(stream)))
+        # Whole run: every value the slave commanded for a DoF in a manipulation is one the
+        # master sent for it in that manipulation (so never beyond their range), no DoF the
+        # master left alone moved, and the slave ends in step.
+        assert (r.unsent, r.outside, r.unintended) == (0, 0.0, 0), (seed, r.violations)
+        assert r.in_step[-1], seed
+        worst = max(worst, r.outside)
+        flipped += r.faults.corrupted
+    assert worst == 0.0 and flipped > 1000  # the schedules did flip bits
+
+
+def test_the_invariant_check_catches_the_median_rule(scripted):
+    """The check can fail: the rule before it (median of three, any adjacent pair for a
+    held DoF) commands values the master never sent under the same schedules."""
+    stream, sent, active = scripted
+    runs = [
+        run_link(stream, sent, active, schedule(seed, len(stream)), slave_type=MedianRule)
+        for seed in range(20)
+    ]
+    assert sum(r.unsent for r in runs) > 0 and max(r.outside for r in runs) > 0

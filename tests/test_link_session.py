@@ -317,4 +317,9 @@ def test_resync_bound_holds_for_every_phase_of_the_schedule(history):
             if now != expected:
                 last_wrong = n
         worst = max(worst, last_wrong + 1)
-    assert worst <= BOUND, f"{history}: needed {worst} frames, bound {BOUND}"
+    # A slave that kept the link and its state but missed every copy of the held DoFs'
+    # last values knows those DoFs, so it believes a contradicting refresh only when the
+    # next round agrees (docs/protocol.md, "Resync bound"): two rounds of the rotation,
+    # 2·H·K, and the datagram after the pair, on which it acts.
+    bound = 2 * cycle + 2 if history == "lost values" else BOUND
+    assert worst <= bound, f"{history}: needed {worst} frames, bound {bound}"

@@ -118,15 +118,20 @@ def test_full_session_whole_state_after_every_word():
         (vw(Dof.XR, 3), target(T.GRASP, three)),  # values need manipulation
         (sw(M.MANIPULATION3, Dof.XR), target(T.GRASP, three)),
         (sw(M.MANIPULATION3, Dof.XR), target(T.MANIPULATION, three, Dof.XR)),
-        (vw(Dof.XR, 1), target(T.MANIPULATION, three, Dof.XR)),  # first of a run: waits
-        (vw(Dof.XR, 2), target(T.MANIPULATION, three, Dof.XR, TaskPosition(XR=2.0))),  # median
-        (vw(Dof.XR, 2), target(T.MANIPULATION, three, Dof.XR, TaskPosition(XR=4.0))),
+        (vw(Dof.XR, 1), target(T.MANIPULATION, three, Dof.XR)),  # a run of one: waits
+        (vw(Dof.XR, 2), target(T.MANIPULATION, three, Dof.XR)),
+        (vw(Dof.XR, 2), target(T.MANIPULATION, three, Dof.XR)),  # two: waits
+        (vw(Dof.XR, 2), target(T.MANIPULATION, three, Dof.XR, TaskPosition(XR=4.0))),  # three
         (sw(M.MANIPULATION3, Dof.XT), target(T.MANIPULATION, three, Dof.XR, TaskPosition(XR=4.0))),
         (sw(M.MANIPULATION3, Dof.XT), target(T.MANIPULATION, three, Dof.XT, TaskPosition(XR=4.0))),
-        (vw(Dof.XT, -3), target(T.MANIPULATION, three, Dof.XT, TaskPosition(XR=4.0))),
-        (vw(Dof.XT, -3), target(T.MANIPULATION, three, Dof.XT, TaskPosition(XR=4.0, XT=-3.0))),
-        (vw(Dof.XR, 2), target(T.MANIPULATION, three, Dof.XT, TaskPosition(XR=4.0, XT=-3.0))),
-        (sw(M.FORMATION3), target(T.MANIPULATION, three, Dof.XT, TaskPosition(XR=4.0, XT=-3.0))),
+        # The previous type's final value after the change: acts when the pair has ended.
+        (vw(Dof.XR, 3), target(T.MANIPULATION, three, Dof.XT, TaskPosition(XR=4.0))),
+        (vw(Dof.XR, 3), target(T.MANIPULATION, three, Dof.XT, TaskPosition(XR=4.0))),
+        (vw(Dof.XT, -3), target(T.MANIPULATION, three, Dof.XT, TaskPosition(XR=6.0))),
+        (vw(Dof.XT, -3), target(T.MANIPULATION, three, Dof.XT, TaskPosition(XR=6.0))),
+        (vw(Dof.XT, -3), target(T.MANIPULATION, three, Dof.XT, TaskPosition(XR=6.0, XT=-3.0))),
+        (vw(Dof.XR, 2), target(T.MANIPULATION, three, Dof.XT, TaskPosition(XR=6.0, XT=-3.0))),
+        (sw(M.FORMATION3), target(T.MANIPULATION, three, Dof.XT, TaskPosition(XR=6.0, XT=-3.0))),
         (sw(M.FORMATION3), target(T.RELEASE, three)),
         (sw(M.FORMATION3), target(T.RELEASE, three)),
         (sw(M.STANDBY), target(T.RELEASE, three)),
@@ -161,7 +166,7 @@ def test_manipulation_word_with_nothing_held_grasps_first():
 
 def test_other_mode_lets_go_before_grasping_again():
     f = Feed()
-    for data in (sw(M.GRASP2),) * 2 + (sw(M.MANIPULATION2, Dof.YT),) * 2 + (vw(Dof.YT, 4),) * 2:
+    for data in (sw(M.GRASP2),) * 2 + (sw(M.MANIPULATION2, Dof.YT),) * 2 + (vw(Dof.YT, 4),) * 3:
         f(data)
     assert f.slave.target == target(T.MANIPULATION, Mode.TWO, Dof.YT, TaskPosition(YT=4.0))
     f(sw(M.MANIPULATION3, Dof.XR))
@@ -192,46 +197,93 @@ def manipulating(f: Feed, state=M.MANIPULATION3, dof=Dof.XR):
         f(data)
 
 
-def test_held_dof_values_need_an_adjacent_pair():
+def joined(f: Feed, state=M.MANIPULATION3, dof=Dof.XT):
+    """A slave that joins a manipulation under way: it knows none of the values yet."""
+    for _ in range(3):
+        f(sw(state, dof))  # standby -> grasp -> manipulation, without a grasp word
+    assert f.slave.status == SlaveStatus(T.MANIPULATION, state.mode, dof)
+
+
+def test_held_dof_refresh_acts_only_where_the_schedule_puts_it():
     f = Feed()
-    manipulating(f, dof=Dof.XT)
-    f(vw(Dof.XT, 5))
-    assert f(vw(Dof.XT, 5)).task == TaskPosition(XT=5.0)
-    assert f(vw(Dof.YR, 3)).task == TaskPosition(XT=5.0)  # a held DoF: pending
-    assert f(vw(Dof.YR, 4)).task == TaskPosition(XT=5.0)  # differs: still pending
-    assert f(vw(Dof.YR, 4)).task == TaskPosition(XT=5.0, YR=8.0)  # confirmed
-    # Equal values with anything between them are not a pair (two corrupted bytes
-    # rarely land next to each other).
-    for between in (vw(Dof.XT, 5), sw(M.MANIPULATION3, Dof.XT), b"\x00"):
-        f(between)
-        f(vw(Dof.YT, 2))
-        f(between)
-        assert f(vw(Dof.YT, 2)).task == TaskPosition(XT=5.0, YR=8.0), between
-    assert f.slave.stats == SlaveStats(received=21, invalid=2, gaps=2)  # around each 0x00
+    joined(f, dof=Dof.XT)
+    steady = sw(M.MANIPULATION3, Dof.XT)
+    for _ in range(3):
+        f(vw(Dof.XT, 5))
+    assert f.slave.target.task == TaskPosition(XT=5.0)
+    # The steady cycle's "A R R S": the pair acts on the state word after it.
+    assert f(vw(Dof.YR, 4)).task == TaskPosition(XT=5.0)
+    assert f(vw(Dof.YR, 4)).task == TaskPosition(XT=5.0)
+    assert f(steady).task == TaskPosition(XT=5.0, YR=8.0)
+    # Anywhere else a pair does nothing: between two active values (a corrupted datagram
+    # the network duplicated), next to the genuine pair's other half (A R R' R' S and
+    # A R' R' R S), after a lone state word, or with anything but a valid byte next to it.
+    for seq in (
+        [vw(Dof.XT, 5), vw(Dof.YT, 2), vw(Dof.YT, 2), vw(Dof.XT, 5)],
+        [vw(Dof.XT, 5), vw(Dof.YT, 1), vw(Dof.YT, 2), vw(Dof.YT, 2), steady],
+        [vw(Dof.XT, 5), vw(Dof.YT, 2), vw(Dof.YT, 2), vw(Dof.YT, 1), steady],
+        [steady, vw(Dof.YT, 2), vw(Dof.YT, 2), vw(Dof.XT, 5)],
+        [vw(Dof.XT, 5), vw(Dof.YT, 2), vw(Dof.YT, 2), b"\x00", steady],
+        [b"\x00", vw(Dof.YT, 2), vw(Dof.YT, 2), steady],
+    ):
+        for data in seq:
+            assert f(data).task == TaskPosition(XT=5.0, YR=8.0), seq
+    # A duplicated genuine refresh is a run of three: it still acts.
+    for data in (vw(Dof.XT, 5), vw(Dof.YT, 2), vw(Dof.YT, 2), vw(Dof.YT, 2), steady):
+        now = f(data)
+    assert now.task == TaskPosition(XT=5.0, YR=8.0, YT=2.0)
 
 
-def test_active_dof_follows_the_median_of_adjacent_values():
+def test_a_known_dof_believes_a_surprising_refresh_only_when_the_next_one_agrees():
+    f = Feed()
+    manipulating(f, dof=Dof.XT)  # from a grasp it saw: every DoF is known to be 0
+    steady = sw(M.MANIPULATION3, Dof.XT)
+    refresh = [vw(Dof.XT, 0), vw(Dof.YR, 3), vw(Dof.YR, 3), steady]
+    for data in [vw(Dof.XT, 0), vw(Dof.YR, 4), vw(Dof.YR, 4), steady]:
+        assert f(data).task == TaskPosition.ZERO  # YR was never active: never heard 8 deg
+    for data in refresh:  # the next refresh disagrees
+        assert f(data).task == TaskPosition.ZERO
+    for data in refresh[:-1]:
+        assert f(data).task == TaskPosition.ZERO
+    assert f(steady).task == TaskPosition(YR=6.0)  # two refreshes in a row agree
+    # A value the slave heard for the DoF while it was active is believed at once.
+    for data in [sw(M.MANIPULATION3, Dof.ZT)] * 2 + [vw(Dof.ZT, 3)] * 3 + [vw(Dof.ZT, 2)]:
+        f(data)
+    assert f.slave.target.task == TaskPosition(YR=6.0, ZT=3.0)
+    for data in [sw(M.MANIPULATION3, Dof.XT)] * 2 + [vw(Dof.ZT, 2)] * 2 + [vw(Dof.XT, 0)]:
+        f(data)  # after the change, the pair of the previous type's final value: believed
+    assert f.slave.target.task == TaskPosition(YR=6.0, ZT=2.0)
+    for data in [vw(Dof.XT, 0), vw(Dof.ZT, 3), vw(Dof.ZT, 3), sw(M.MANIPULATION3, Dof.XT)]:
+        f(data)
+    assert f.slave.target.task == TaskPosition(YR=6.0, ZT=3.0)  # heard while active
+
+
+def test_active_dof_goes_only_to_a_value_heard_three_times_in_a_row():
     f = Feed()
     manipulating(f, dof=Dof.ZT)
-    got = [f(vw(Dof.ZT, q)).task.ZT for q in (1, 2, 3, 4, 4, 9, 4, 4, 3, 0, 3, 2)]
-    # One frame behind while moving; a lone outlier (9, 0) never moves it.
-    assert got == [0.0, 1.0, 2.0, 3.0, 4.0, 4.0, 4.0, 4.0, 4.0, 3.0, 3.0, 3.0]
+    got = [f(vw(Dof.ZT, q)).task.ZT for q in (1, 2, 3, 4, 4, 4, 9, 9, 4, 4, 4, 3, 3, 3)]
+    # It never passes through a value it did not hear three times: a moving master is
+    # followed where it rests, and a duplicated corrupted byte (9, 9) never acts.
+    assert got == [0.0, 0.0, 0.0, 0.0, 0.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0, 3.0]
     f(sw(M.MANIPULATION3, Dof.ZT))  # a state word ends the run: the next value waits
+    assert f(vw(Dof.ZT, 5)).task.ZT == 3.0
     assert f(vw(Dof.ZT, 5)).task.ZT == 3.0
     assert f(vw(Dof.ZT, 5)).task.ZT == 5.0
 
 
 @pytest.mark.parametrize("between", [b"", b"\xe0\xe0", b"\x00"])
-def test_a_wrong_length_or_invalid_datagram_breaks_a_pair(between):
+def test_a_wrong_length_or_invalid_datagram_breaks_a_run(between):
     f = Feed()
-    manipulating(f, dof=Dof.ZT)
+    joined(f, dof=Dof.ZT)
+    f(vw(Dof.ZT, 5))
     f(vw(Dof.ZT, 5))
     f(between)
-    assert f(vw(Dof.ZT, 5)).task.ZT == 0.0  # the first value of a new run: no median yet
+    assert f(vw(Dof.ZT, 5)).task.ZT == 0.0  # a run of one again, not three
     f(vw(Dof.YT, 2))  # a held DoF
     f(between)
-    assert f(vw(Dof.YT, 2)).task == TaskPosition.ZERO
-    assert f.slave.stats == SlaveStats(received=10, invalid=2, gaps=2)  # around each invalid one
+    f(vw(Dof.YT, 2))
+    assert f(sw(M.MANIPULATION3, Dof.ZT)).task == TaskPosition.ZERO
+    assert f.slave.stats == SlaveStats(received=11, invalid=2, gaps=2)  # around each invalid one
 
 
 def test_values_for_dofs_the_mode_lacks_are_ignored():
@@ -241,6 +293,7 @@ def test_values_for_dofs_the_mode_lacks_are_ignored():
         assert f(vw(Dof.ZR, 5)).task == TaskPosition.ZERO
     manipulating(g := Feed(), M.MANIPULATION_PISTOL, Dof.PG)
     assert g(vw(Dof.XR, 1)).task == TaskPosition.ZERO
+    g(vw(Dof.PG, 7))
     g(vw(Dof.PG, 7))
     assert g(vw(Dof.PG, 7)).task == TaskPosition(PG=7.0)
     assert (f.slave.stats.ignored, g.slave.stats.ignored) == (3, 1)
@@ -252,8 +305,8 @@ def test_values_for_dofs_the_mode_lacks_are_ignored():
 def test_watchdog_holds_and_resumes_on_a_confirmed_word():
     f = Feed(watchdog=0.1)
     manipulating(f, dof=Dof.YT)
-    f(vw(Dof.YT, 6))
-    f(vw(Dof.YT, 6))
+    for _ in range(3):
+        f(vw(Dof.YT, 6))
     moving = target(T.MANIPULATION, Mode.THREE, Dof.YT, TaskPosition(YT=6.0))
     assert f.slave.tick(f.t + 0.0999) == moving  # not yet: strictly more than 0.1 s
     lost = target(
@@ -268,8 +321,9 @@ def test_watchdog_holds_and_resumes_on_a_confirmed_word():
     f(sw(M.MANIPULATION3, Dof.YT))
     assert f(sw(M.MANIPULATION3, Dof.YT)) == moving
     f(vw(Dof.YT, 9))
+    f(vw(Dof.YT, 9))
     assert f(vw(Dof.YT, 9)).task == TaskPosition(YT=9.0)
-    assert f.slave.stats == SlaveStats(received=11, ignored=1, gaps=1, link_losses=1)
+    assert f.slave.stats == SlaveStats(received=13, ignored=1, gaps=1, link_losses=1)
 
 
 def test_a_late_datagram_first_registers_the_loss():

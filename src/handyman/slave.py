@@ -18,13 +18,15 @@ Holding still when in doubt:
 * A state word acts only when it equals the state word received before it (the master
   sends every change twice, then repeats the state at least every ``K`` frames), so one
   stale, reordered or corrupted word never moves the robot.
-* A value for the active DoF moves it to the median of its current value, the value in
-  the datagram just before (if it was a value of the same DoF) and this one, so it
-  follows the master one frame behind. In step (standing at the value the master keeps
-  sending) one corrupted byte cannot move it; while it catches up with a moving master a
-  corrupted byte can move it only toward a value the master sent, never past it. A value
-  for a held DoF (the master's periodic refresh pair) acts only when the datagram just
-  before carried the same value.
+* The slave commands a DoF only to a value it has received *confirmed*, never to one in
+  between or beyond (``docs/protocol.md``, "The no-overshoot invariant"). A run is a
+  stretch of adjacent, identical datagrams. A value of the active DoF acts once its run
+  is three long (the master sends it six times in a row): one corrupted datagram, even
+  duplicated by the network, is at most two. A value of a held DoF acts when its run of
+  at least two (the master's refresh pair) sits where the master's schedule puts a
+  refresh: after a value of the active DoF and before the current state word, or, right
+  after a change of type, after the state word and before a value of the active DoF. It
+  therefore acts one datagram late, when the run has ended.
 * Values count only in ``manipulation`` and only for the DoFs of the slave's mode.
 * Watchdog: with no valid byte for ``watchdog`` seconds the slave reports the link lost
   and holds its pose (:attr:`TaskTarget.holding`); when bytes return it resumes at the
@@ -211,7 +213,21 @@ class SlaveMachine:
         self._peer: Address | None = self.config.peer
         self._last_valid: float | None = None
         self._last_state: StateWord | None = None
-        self._previous: ValueWord | None = None  # the last datagram, if a value word
+        # The current run of adjacent identical datagrams (None: an invalid one, or none
+        # yet), its length, and the datagram just before it.
+        self._run: StateWord | ValueWord | None = None
+        self._run_length = 0
+        self._before_run: StateWord | ValueWord | None = None
+        self._before_length = 0  # the length of the run before the current one
+        # Per DoF, in this manipulation: whether the slave knows the master's value (it
+        # has followed the DoF since the grasp pose, or confirmed it since it last lost
+        # track), the values it heard for it while it was active, and a refresh value it
+        # did not believe the first time.
+        self._known: set[Dof] = set()
+        self._heard: dict[Dof, set[float]] = {}
+        self._doubted: dict[Dof, float] = {}
+        self._previous_type: Dof | None = None  # the type before the last change of type
+        self._clean_grasp = False  # in grasp on a confirmed grasp word, link up since
         self._silent_since = start
         self._counts = dict.fromkeys(SlaveStats.__dataclass_fields__, 0)
 
@@ -260,7 +276,9 @@ class SlaveMachine:
             self._link_lost = True
             self._synced = False
             self._last_state = None
-            self._previous = None
+            self._break_run()
+            self._known.clear()  # the master may have moved anything meanwhile
+            self._clean_grasp = False
             self._counts["link_losses"] += 1
         return self.target
 
@@ -271,25 +289,26 @@ class SlaveMachine:
             self._counts["unknown_peer"] += 1
             return self.target
         self._counts["received"] += 1
-        if len(data) != 1:
+        word = decode(data[0]) if len(data) == 1 else None
+        if word is None or isinstance(word, InvalidWord):
             self._counts["invalid"] += 1
-            self._previous = None  # a pair must be two adjacent datagrams
-            return self.target
-        word = decode(data[0])
-        if isinstance(word, InvalidWord):
-            self._counts["invalid"] += 1
-            self._previous = None  # a pair must be two adjacent datagrams
+            self._end_run(None)  # a run is adjacent datagrams: this one breaks it
+            self._break_run()
             return self.target
         if self._last_valid is not None and t - self._last_valid > self.config.gap:
             self._counts["gaps"] += 1
         self._last_valid = t
         self._link_lost = False
+        if word == self._run:
+            self._run_length += 1
+        else:
+            self._end_run(word)
+            self._before_run, self._before_length = self._run, self._run_length
+            self._run, self._run_length = word, 1
         if isinstance(word, StateWord):
             self._on_state(word)
-            self._previous = None
         else:
             self._on_value(word)
-            self._previous = word
         return self.target
 
     def accepts(self, source: Address) -> bool:
@@ -340,34 +359,93 @@ class SlaveMachine:
             new = SlaveStatus(new_state, master.mode, master.manipulation)
         if new.state is not SlaveState.MANIPULATION or s.state is not SlaveState.MANIPULATION:
             self._task = TaskPosition.ZERO  # left, or entered afresh: the grasp pose
+            self._heard, self._doubted, self._previous_type = {}, {}, None
+            # From a grasp it saw, the slave knows the master starts at the grasp pose
+            # too; otherwise (it joined a manipulation under way) it knows nothing yet.
+            fresh = new.state is SlaveState.MANIPULATION and self._clean_grasp
+            self._known = set(Dof) if fresh else set()
+        elif new.manipulation is not s.manipulation:
+            self._previous_type = s.manipulation
+        self._clean_grasp = new.state is SlaveState.GRASP and kind == "grasp"
         self._status = new
         self._synced = True
 
-    def _on_value(self, word: ValueWord) -> None:
+    def _break_run(self) -> None:
+        self._run, self._run_length, self._before_run, self._before_length = None, 0, None, 0
+
+    def _applies(self, word: ValueWord) -> bool:
+        """Whether a value word may act now: in step, manipulating, a DoF of the mode."""
         s = self._status
+        return (
+            self._synced
+            and s.state is SlaveState.MANIPULATION
+            and s.mode is not None
+            and word.dof in MODE_DOFS[s.mode]
+        )
+
+    def _is_current_state(self, word: StateWord | ValueWord | None) -> bool:
+        s = self._status
+        return (
+            isinstance(word, StateWord)
+            and word.status.kind == "manipulation"
+            and word.status.mode == s.mode
+            and word.status.manipulation == s.manipulation
+        )
+
+    def _is_active_value(self, word: StateWord | ValueWord | None) -> bool:
+        return isinstance(word, ValueWord) and word.dof is self._status.manipulation
+
+    def _end_run(self, after: StateWord | ValueWord | None) -> None:
+        """The current run ends with ``after`` next: a held DoF's refresh acts here."""
+        run = self._run
         if (
-            not self._synced
-            or s.state is not SlaveState.MANIPULATION
-            or s.mode is None
-            or word.dof not in MODE_DOFS[s.mode]
+            not isinstance(run, ValueWord)
+            or self._run_length < 2
+            or run.dof is self._status.manipulation
+            or not self._applies(run)
         ):
+            return
+        # Where the master's schedule puts a refresh pair: "A R R S" in the steady cycle,
+        # "S R R A" right after a change of type (the previous type's final value). A
+        # corrupted datagram the network duplicated is a run of two too, but it lands
+        # next to the genuine pair's other half, which is neither A nor S, unless that was
+        # lost as well.
+        # After a change the pair is the previous type's DoF, after the change's two state
+        # words.
+        before = self._before_run
+        steady = self._is_active_value(before) and self._is_current_state(after)
+        change = (
+            self._is_current_state(before)
+            and self._before_length >= 2
+            and run.dof is self._previous_type
+            and self._is_active_value(after)
+        )
+        if not (steady or change):
+            return
+        # A held DoF keeps the value it had when it was last active. Where the slave
+        # knows the DoF, a steady refresh may set it only to a value heard for it while
+        # it was active, or to a value two refreshes agree on (the slave missed the last
+        # values). The pair after a change is the one place the master sends a final
+        # value it may never have sent as active, so it is believed.
+        dof, value = run.dof, run.value
+        believed = not steady or dof not in self._known or value in self._heard.get(dof, ())
+        if not believed and self._doubted.get(dof) != value:
+            self._doubted[dof] = value
+            return
+        self._doubted.pop(dof, None)
+        self._known.add(dof)
+        self._heard.setdefault(dof, set()).add(value)
+        self._task = self._task.with_value(dof, value)
+
+    def _on_value(self, word: ValueWord) -> None:
+        if not self._applies(word):
             self._counts["ignored"] += 1
             return
-        # Pairs are two adjacent datagrams, so two corrupted bytes can only act together
-        # when nothing came between them.
-        previous = self._previous if (self._previous and self._previous.dof is word.dof) else None
-        if word.dof is not s.manipulation:
-            if previous == word:  # a held DoF: the refresh pair confirms it
+        # The active DoF goes to a value received three times in a row, and only then:
+        # while the master moves faster than that, the slave waits for it (it never
+        # interpolates), then goes straight to where the master stopped.
+        if word.dof is self._status.manipulation:
+            self._heard.setdefault(word.dof, set()).add(word.value)
+            if self._run_length >= 3:
                 self._task = self._task.with_value(word.dof, word.value)
-            return
-        if previous is None:
-            return  # the first value of a run only sets up the median
-        # The active DoF moves to the median of where it is, the previous value and this
-        # one: only as far as two adjacent values agree. The median lies between where it
-        # is and each of the two values, so a corrupted byte (either of them) cannot move
-        # it while it stands at the master's steady value, and otherwise moves it only
-        # toward the other, genuine value, never past it; the price is one frame of lag.
-        x = self._task[word.dof]
-        v = sorted((x, previous.value, word.value))[1]
-        if v != x:
-            self._task = self._task.with_value(word.dof, v)
+                self._known.add(word.dof)

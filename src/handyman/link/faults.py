@@ -27,7 +27,9 @@ held datagram is still released by the ones after the window).
 :func:`run_link` plays a master's byte stream through a channel into a
 :class:`~handyman.slave.SlaveMachine`, next to a reference slave that hears every byte,
 and measures what the faults did: frames the slave held or was out of step, the resync
-time after the last fault, and every move that went beyond what the master commanded.
+time after the last fault, every move that went beyond what the master commanded, and
+every value outside what the master sent in that manipulation (the no-overshoot
+invariant of ``docs/protocol.md``).
 """
 
 from __future__ import annotations
@@ -41,9 +43,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..slave import SlaveConfig, SlaveMachine, SlaveStats, TaskTarget
+from ..slave import SlaveConfig, SlaveMachine, SlaveState, SlaveStats, TaskTarget
 from ..taskspace import Dof
-from .codec import STEP
+from .codec import STEP, ValueWord, decode
 from .session import LinkConfig
 
 if TYPE_CHECKING:
@@ -316,9 +318,18 @@ class LinkRun:
             that frame, in steps.
         lone: actions (state changes, or invented values) on a corrupted datagram that
             did not directly follow another corrupted one: what one flipped bit did.
+        outside: the no-overshoot invariant: the largest distance, in steps, of a value
+            the slave commanded for a DoF in manipulation from the range of values the
+            master sent for it in that manipulation (the grasp pose, 0, included), 0 if
+            it held. "That manipulation" runs from the start of the master's manipulation
+            in which the slave's began (a slave that lost the link across a release and
+            a new grasp is still in its first one) to the frame of the datagram.
+        unsent: values the slave commanded for a DoF in manipulation that the master did
+            not send for it in that manipulation (within the range or not).
         faults: the channel's counters.
         slave: the slave's counters.
-        violations: the first few moves counted in ``unintended`` or ``over``, described.
+        violations: the first few moves counted in ``unintended``, ``over`` or ``unsent``,
+            described.
     """
 
     frames: int
@@ -335,6 +346,8 @@ class LinkRun:
     invented: int
     invented_error: float
     lone: int
+    outside: float
+    unsent: int
     faults: FaultStats
     slave: SlaveStats
     violations: tuple[str, ...]
@@ -384,6 +397,12 @@ def run_link(
     holding = np.zeros(n, dtype=bool)
     # Per frame and DoF: whether the master commanded the DoF (it was the active one).
     commanding = np.array([[a is d for d in _DOFS] for a in active], dtype=bool)  # (n, 7)
+    # The value word each frame's datagram carried (None: a state word).
+    decoded = [decode(b) for b in stream]
+    sent = [x if isinstance(x, ValueWord) else None for x in decoded]
+    episode = 0  # the first frame of the master's latest manipulation
+    since: dict[Dof, set[float]] = {d: {0.0} for d in _DOFS}  # sent since the slave's start
+    outside, unsent = 0.0, 0
     fault_start, fault_end = n, 0
     unintended = corrupted_state = corrupted_value = invented = lone = 0
     over, over_dof, invented_error = 0.0, None, 0.0
@@ -391,6 +410,10 @@ def run_link(
     violations: list[str] = []
     for i in range(n):
         t = (i + 1) / rate
+        if active[i] is not None and (i == 0 or active[i - 1] is None):
+            episode = i
+        if (word := sent[i]) is not None:
+            since[word.dof].add(word.value)
         data = bytes((stream[i],))
         ref.receive(data, _SOURCE, t)
         if restart is not None and i == restart:
@@ -406,6 +429,25 @@ def run_link(
             before = machine.target
             after = machine.receive(d.data, _SOURCE, d.t)
             alone, prev_corrupted = d.corrupted and not prev_corrupted, d.corrupted
+            if after.state is SlaveState.MANIPULATION:
+                begins = before.state is not SlaveState.MANIPULATION
+                if begins:
+                    since = {dof: {0.0} for dof in _DOFS}
+                    for earlier in sent[episode : i + 1]:
+                        if earlier is not None:
+                            since[earlier.dof].add(earlier.value)
+                for dof in _DOFS:
+                    v, values = after.task[dof], since[dof]
+                    if (begins or v != before.task[dof]) and v not in values:
+                        unsent += 1
+                        gap = max(v - max(values), min(values) - v, 0.0) / STEP[dof]
+                        outside = max(outside, gap)
+                        if len(violations) < 10:
+                            violations.append(
+                                f"frame {i}: {dof.value} = {v:g} {dof.unit}, not sent in this "
+                                f"manipulation ({min(values):g}..{max(values):g})"
+                                f"{' on a corrupted datagram' if d.corrupted else ''}"
+                            )
             if before.status != after.status:
                 corrupted_state += d.corrupted
                 lone += alone
@@ -460,6 +502,8 @@ def run_link(
         invented=invented,
         invented_error=invented_error,
         lone=lone,
+        outside=outside,
+        unsent=unsent,
         faults=channel.stats,
         slave=machine.stats,
         violations=tuple(violations),
