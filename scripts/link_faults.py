@@ -160,6 +160,12 @@ FAULTS: list[tuple[str, str, FaultModel, str]] = [
         "test_link_faults.py::test_everything_at_once",
     ),
     (
+        "relay of the issue",
+        "20 % loss, a 1 s burst mid-manipulation, 10 % dup, 10 % reorder d3, 1 % flips",
+        FaultModel(loss=0.2, duplicate=0.1, reorder=0.1, reorder_depth=3, corrupt=0.01),
+        "test_link_faults.py::test_the_slave_commands_only_values_the_master_sent_under_any_faults",
+    ),
+    (
         "all at once, with flips",
         "as above + 1 % flips",
         FaultModel(
@@ -208,6 +214,8 @@ def summarise(runs: list[LinkRun]) -> dict[str, object]:
         "invented": sum(r.invented for r in runs),
         "invented_error": max(r.invented_error for r in runs),
         "lone": sum(r.lone for r in runs),
+        "outside": max(r.outside for r in runs),
+        "unsent": sum(r.unsent for r in runs),
         "corrupted_state": sum(r.corrupted_state for r in runs),
         "corrupted": sum(r.faults.corrupted for r in runs),
     }
@@ -223,6 +231,8 @@ def measure(mode: int, nruns: int) -> list[tuple[str, str, str, dict[str, object
         for seed, end in enumerate(ends):
             if name == "burst loss, fixed":
                 m = replace(model, outages=((end - 90, 90),), seed=seed)
+            elif name == "relay of the issue":  # the burst ends where the faults end
+                m = replace(model, outages=((end - 90, 90),), stop=end, seed=seed)
             else:
                 m = replace(model, stop=end, seed=seed)
             runs.append(run_link(stream, sent, active, m))
@@ -246,6 +256,24 @@ def measure(mode: int, nruns: int) -> list[tuple[str, str, str, dict[str, object
                 f"{p:.0%}",
                 "test_link_faults.py::test_the_checks_catch_the_previous_rule",
                 summarise(old[i * len(ends) : (i + 1) * len(ends)]),
+            )
+        )
+    # The faults with flips against the median rule the invariant replaced.
+    for name, params, model, _ in FAULTS:
+        if name not in ("relay of the issue", "all at once, with flips"):
+            continue
+        runs = []
+        for seed, end in enumerate(ends):
+            m = replace(model, stop=end, seed=seed)
+            if name == "relay of the issue":
+                m = replace(m, outages=((end - 90, 90),))
+            runs.append(run_link(stream, sent, active, m, slave_type=MedianRule))
+        rows.append(
+            (
+                f"{name}, median rule",
+                params,
+                "test_link_faults.py::test_the_invariant_check_catches_the_median_rule",
+                summarise(runs),
             )
         )
     # The master dies: nothing arrives from the kill on.
@@ -293,10 +321,11 @@ def main() -> None:
     print(
         "| fault | parameters | slave from the fault until resync: held / in step | resync frames "
         "median / max | unintended-DoF moves | max over-displacement (steps) | "
-        "invented values (max error, steps) | state changes on a flipped datagram | "
+        "invented values (max error, steps) | values not sent in the manipulation "
+        "(max steps outside their range) | state changes on a flipped datagram | "
         "acted on one flipped bit | test |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for name, params, test, s in rows:
         if "to_hold" in s:
             hold = s["to_hold"]
@@ -311,6 +340,7 @@ def main() -> None:
         print(
             f"| {name} | {params} | {did} | {resync} | {s['unintended']} | "
             f"{_fmt(s['over'])} | {s['invented']} ({_fmt(s['invented_error'])}) | "
+            f"{s['unsent']} ({_fmt(s['outside'])}) | "
             f"{s['corrupted_state']} of {s['corrupted']} flipped | {s['lone']} | `{test}` |"
         )
     print(f"\n({time.perf_counter() - t0:.1f} s)")

@@ -238,12 +238,102 @@ def test_convert_old_layout_to_version_2(capsys, tmp_path):
     assert out == TIPPER.read_text()
 
 
-def test_convert_refuses_unwritable_names(capsys, tmp_path):
+def test_convert_writes_names_with_blanks_and_warns_that_octave_cannot_read_them(capsys, tmp_path):
+    # MATLAB's readfis reads names with blanks; Octave's does not: a warning, not a refusal.
     path = tmp_path / "blank.fis"
     path.write_text(TIPPER.read_text().replace("'poor'", "'very poor'"))
+    out_path = tmp_path / "out.fis"
+    code, out, err = run(capsys, "fis", "convert", str(path), "--out", str(out_path))
+    assert (code, out) == (0, "")
+    assert err == (
+        f"handyman: warning: {out_path}:18: MF label 'very poor' of input 'service' contains "
+        "a blank: MATLAB's readfis reads it, GNU Octave's readfis cannot (it splits names on "
+        "blanks)\n"
+    )
+    assert out_path.read_text() == TIPPER.read_text().replace("'poor'", "'very poor'")
+
+
+def test_convert_refuses_names_matlab_cannot_read(capsys, tmp_path):
+    path = tmp_path / "colon.fis"
+    path.write_text(TIPPER.read_text().replace("Name='service'", "Name='a:b'"))
     code, _, err = run(capsys, "fis", "convert", str(path), "--out", "-")
     assert code == 1
-    assert_one_line_error(err, f"{path}: cannot write MF label 'very poor' of input 'service'")
+    assert_one_line_error(err, f"{path}: cannot write input name 'a:b'")
+
+
+MATLAB = DATA / "matlab"
+
+
+@pytest.mark.parametrize("header", ["User,score", " user , score", "USER,Score", "User ,score"])
+def test_eval_matches_headers_as_a_user_types_them(capsys, tmp_path, header):
+    # The file names its first input 'User ' (a trailing blank, as MATLAB wrote it).
+    inputs = tmp_path / "in.csv"
+    inputs.write_text(f"{header}\n2,0.3\n7,0.9\n")
+    fis = MATLAB / "trailing_blank.fis"
+    code, out, err = run(capsys, "fis", "eval", str(fis), "--inputs", str(inputs), "--out", "-")
+    assert (code, err) == (0, "")
+    names, Y = read_csv(out)
+    assert names == ["rank"]
+    np.testing.assert_array_equal(Y, load_fis(fis).evaluate([[2, 0.3], [7, 0.9]]))
+
+
+def test_eval_refuses_a_header_that_could_name_two_inputs(capsys, tmp_path):
+    fis_path = tmp_path / "two.fis"
+    text = (MATLAB / "trailing_blank.fis").read_text().replace("Name='score'", "Name='user'")
+    fis_path.write_text(text)  # inputs 'User ' and 'user'
+    inputs = write_csv(tmp_path / "in.csv", [["USER", "user"], [1, 0.5]])
+    code, _, err = run(capsys, "fis", "eval", str(fis_path), "--inputs", str(inputs), "--out", "-")
+    assert code == 1
+    assert_one_line_error(
+        err,
+        f"{inputs}:1: column 'USER' could be any of the inputs ['User ', 'user'], which differ "
+        "only in blanks or letter case; write the name exactly as in the FIS",
+    )
+    # Written exactly, each names its own input.
+    inputs.write_text("User ,user\n1,0.5\n")
+    code, out, _ = run(capsys, "fis", "eval", str(fis_path), "--inputs", str(inputs), "--out", "-")
+    assert code == 0 and out.startswith("rank\n")
+
+
+def test_eval_two_columns_for_one_input_are_duplicates(capsys, tmp_path):
+    inputs = write_csv(tmp_path / "in.csv", [["service", "Service", "food"], [1, 2, 3]])
+    code, _, err = run(capsys, "fis", "eval", str(TIPPER), "--inputs", str(inputs), "--out", "-")
+    assert code == 1
+    assert_one_line_error(
+        err, f"{inputs}:1: duplicate columns ['Service', 'service'] (both name the input 'service')"
+    )
+
+
+def test_eval_same_name_input_and_output(capsys, tmp_path):
+    inputs = write_csv(tmp_path / "in.csv", [["power", "error"], [20, -5], [80, 3]])
+    fis = MATLAB / "same_name.fis"
+    code, out, err = run(capsys, "fis", "eval", str(fis), "--inputs", str(inputs), "--out", "-")
+    assert (code, err) == (0, "")
+    names, Y = read_csv(out)
+    assert names == ["power"]
+    np.testing.assert_array_equal(Y, load_fis(fis).evaluate([[-5, 20], [3, 80]]))
+
+
+@pytest.mark.parametrize(
+    ("name", "warning"),
+    [
+        ("latin1.fis", ":3: not UTF-8 (byte 0xf6); read as Windows-1252"),
+        ("repeated_mf_key.fis", ":20: [Input1]: MF2 is MF line 3; read as MF3, by position"),
+    ],
+)
+def test_check_prints_reader_warnings_one_line_each(capsys, name, warning):
+    code, out, err = run(capsys, "fis", "check", str(MATLAB / name))
+    assert code == 0 and "valid mamdani FIS" in out
+    lines = err.splitlines()
+    assert lines[0].startswith(f"handyman: warning: {MATLAB / name}{warning}")
+    assert all(line.startswith("handyman: warning: ") for line in lines)
+
+
+def test_check_reports_the_type_before_a_later_mf_problem(capsys):
+    path = MATLAB / "fundamental_first.fis"
+    code, _, err = run(capsys, "fis", "check", str(path))
+    assert code == 1
+    assert_one_line_error(err, f"{path}:5: Type must be 'mamdani' or 'sugeno', got 'tsukamoto'")
 
 
 # ---------------------------------------------------------------------- help

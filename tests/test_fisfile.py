@@ -172,7 +172,7 @@ ERROR_CASES = [
     ("NumInputs=2", "NumInputs=1", 22, "[Input2] found but NumInputs=1 (line 5)"),
     ("NumOutputs=1", "NumOutputs=0", 29, "[Output1] found but NumOutputs=0"),
     ("NumMFs=2", "NumMFs=3", 25, "[Input2]: NumMFs=3 but there is no MF3= line"),
-    ("NumMFs=2", "NumMFs=1", 27, "MF2 found but NumMFs=1 (line 25)"),
+    ("NumMFs=2", "NumMFs=1", 27, "[Input2]: MF2 is MF line 2 but NumMFs=1 (line 25)"),
     ("NumMFs=3", "NumMFs=x", 17, "NumMFs must be a non-negative integer, got 'x'"),
     ("Range=[0 10]", "Range=[10 0]", 16, "range must be [lo hi] with lo < hi"),
     ("Range=[0 10]", "Range=[5 5]", 16, "range must be [lo hi]"),
@@ -188,9 +188,8 @@ ERROR_CASES = [
     ("OrMethod='max'", "OrMethod='maximum'", 9, "OrMethod 'maximum' is not supported"),
     ("OrMethod='max'", "OrMethod=''", 9, "OrMethod '' is not supported"),
     ("DefuzzMethod='centroid'", "DefuzzMethod='wtaver'", 12, "'wtaver' is not valid for a"),
-    ("Name='food'", "Name='service'", 23, "duplicate variable names ['service']"),
+    ("Name='food'", "Name='service'", 23, "duplicate input names ['service']: two inputs"),
     ("MF3='generous'", "MF3='cheap'", 35, "output 'tip': duplicate MF name 'cheap'"),
-    ("MF3='generous'", "MF2='generous'", 35, "[Output1]: duplicate key 'MF2' (first at line 34)"),
     ("NumMFs=3\n", "NumMFs=3\nNumMFs=3\n", 18, "duplicate key 'NumMFs' (first at line 17)"),
     ("1 1, 1 (1) : 2", "1.2 1, 1 (1) : 2", 38, "hedges (.05 somewhat, .2 very, ...) are not"),
     ("1 1, 1 (1) : 2", "1 1, 1 (1) : 3", 38, "connection must be 1 (AND) or 2 (OR), got 3"),
@@ -290,7 +289,7 @@ def test_writer_uses_repr_for_non_integral_floats():
     assert loads_fis(text) == fis
 
 
-@pytest.mark.parametrize("bad", ["very good", "it's", 'say"hi"', "50%", "a=b", "x:y", "p,q", "[a]"])
+@pytest.mark.parametrize("bad", ["it's", 'say"hi"', "50%", "a=b", "x:y", "p,q", "[a]", "a\tb"])
 def test_writer_refuses_names_readers_cannot_read(bad):
     base = dataclasses.replace(tipper(), rules=())
     service = base.inputs[0]
@@ -300,11 +299,12 @@ def test_writer_refuses_names_readers_cannot_read(bad):
     bad_input = dataclasses.replace(service, name=bad)
     with pytest.raises(FisFormatError, match="cannot write input name"):
         dumps_fis(dataclasses.replace(base, inputs=(bad_input, base.inputs[1])))
-    with pytest.raises(FisFormatError, match="cannot write FIS name"):
-        dumps_fis(dataclasses.replace(base, name=bad))
+    if bad:  # the FIS name may be empty
+        with pytest.raises(FisFormatError, match="cannot write FIS name"):
+            dumps_fis(dataclasses.replace(base, name=bad))
 
 
-def test_reader_accepts_labels_with_blanks_that_the_writer_refuses():
+def test_reader_accepts_labels_with_blanks():
     fis = loads_fis(tipper_text("'poor'", "'very poor'"))
     assert fis.inputs[0].mfs[0].name == "very poor"
 
@@ -477,3 +477,128 @@ def test_random_bytes_only_raise_format_error(tmp_path_factory, blob):
             load_fis(path)
         except FisFormatError as exc:
             assert exc.source == str(path)
+
+
+# ---------------------------------------------------------------------- what MATLAB accepts
+# One file per case under tests/data/fis/matlab/, written for it; the live Octave
+# cross-checks of the ones Octave can read are in tests/test_octave_golden.py.
+MATLAB = DATA / "matlab"
+
+
+def test_an_input_and_an_output_may_share_a_name():
+    fis = load_fis(MATLAB / "same_name.fis")  # input 2 and output 1 are both 'power'
+    assert (fis.input_names, fis.output_names) == (("error", "power"), ("power",))
+    assert loads_fis(dumps_fis(fis)) == fis
+    # Two inputs (or two outputs) with one name are still refused, and the message says
+    # which kind clashes.
+    text = (MATLAB / "same_name.fis").read_text().replace("Name='error'", "Name='power'")
+    with pytest.raises(FisFormatError) as info:
+        loads_fis(text, source="x.fis")
+    assert (info.value.line, info.value.problem) == (
+        24,
+        "duplicate input names ['power']: two inputs cannot share a name "
+        "(an input and an output can)",
+    )
+
+
+def test_mf_lines_are_read_by_position_with_a_warning_where_the_key_disagrees():
+    path = MATLAB / "repeated_mf_key.fis"  # MF1= MF2= MF2= in both variables
+    with pytest.warns(FisFormatWarning) as record:
+        fis = load_fis(path)
+    assert [str(w.message) for w in record] == [
+        f"{path}:20: [Input1]: MF2 is MF line 3; read as MF3, by position, as MATLAB does",
+        f"{path}:28: [Output1]: MF2 is MF line 3; read as MF3, by position, as MATLAB does",
+    ]
+    assert [m.name for m in fis.inputs[0].mfs] == ["left", "center", "right"]
+    assert [m.name for m in fis.outputs[0].mfs] == ["push", "none", "pull"]
+    # Out of order is the same: by position, not by the number.
+    poor, good = "MF1='poor':'gaussmf',[1.5 0]", "MF2='good':'gaussmf',[1.5 5]"
+    swapped = TIPPER_TEXT.replace(f"{poor}\n{good}", f"{good}\n{poor}")
+    with pytest.warns(FisFormatWarning) as record:
+        fis = loads_fis(swapped, source="t.fis")
+    assert [str(w.message)[:40] for w in record] == [
+        "t.fis:18: [Input1]: MF2 is MF line 1; re",
+        "t.fis:19: [Input1]: MF1 is MF line 2; re",
+    ]
+    assert [m.name for m in fis.inputs[0].mfs] == ["good", "poor", "excellent"]
+
+
+def test_names_with_trailing_blanks_are_kept():
+    fis = load_fis(MATLAB / "trailing_blank.fis")
+    assert fis.input_names == ("User ", "score")
+    with pytest.warns(FisFormatWarning, match="<string>:15: input name 'User ' contains a blank"):
+        assert loads_fis(dumps_fis(fis)) == fis
+
+
+def test_windows_1252_labels_are_read_with_a_warning():
+    path = MATLAB / "latin1.fis"
+    assert b"k\xfchl" in path.read_bytes()  # Windows-1252, not UTF-8
+    with pytest.warns(FisFormatWarning) as record:
+        fis = load_fis(path)
+    assert [str(w.message) for w in record] == [
+        f"{path}:3: not UTF-8 (byte 0xf6); read as Windows-1252 (Latin-1), as MATLAB on "
+        "Windows writes it"
+    ]
+    assert (fis.name, fis.inputs[0].mfs[0].name, fis.output_names) == (
+        "Grösse",
+        "kühl",
+        ("Lüfter",),
+    )
+
+
+def test_bytes_that_are_neither_utf8_nor_windows_1252_are_an_error(tmp_path):
+    path = tmp_path / "x.fis"
+    path.write_bytes(TIPPER_TEXT.replace("'tip'", "'t\x81p'").encode("latin-1"))
+    with pytest.raises(FisFormatError) as info:
+        load_fis(path)
+    assert (info.value.line, info.value.problem) == (
+        30,
+        "not UTF-8 text (byte 0x81), nor Windows-1252 text: not a .fis file, or one saved "
+        "in another encoding (re-save it as UTF-8)",
+    )
+
+
+def test_names_with_blanks_are_written_with_a_warning_that_octave_cannot_read_them():
+    fis = load_fis(MATLAB / "blank_names.fis")
+    with pytest.warns(FisFormatWarning) as record:
+        text = dumps_fis(fis, target="out.fis")
+    octave = "MATLAB's readfis reads it, GNU Octave's readfis cannot (it splits names on blanks)"
+    assert [str(w.message) for w in record] == [
+        f"out.fis:2: FIS name 'room climate' contains a blank: {octave}",
+        f"out.fis:15: input name 'room temperature' contains a blank: {octave}",
+        f"out.fis:18: MF label 'too cold' of input 'room temperature' contains a blank: {octave}",
+        f"out.fis:19: MF label 'just right' of input 'room temperature' contains a blank: {octave}",
+        f"out.fis:22: output name 'heater power' contains a blank: {octave}",
+        f"out.fis:26: MF label 'full on' of output 'heater power' contains a blank: {octave}",
+    ]
+    lines = text.splitlines()
+    assert (lines[1], lines[14], lines[17]) == (
+        "Name='room climate'",
+        "Name='room temperature'",
+        "MF1='too cold':'trapmf',[-1 0 15 25]",
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FisFormatWarning)
+        assert loads_fis(text) == fis
+
+
+def test_the_most_fundamental_problem_is_reported_first():
+    # Type='tsukamoto' on line 5 and an unknown MF type on line 28: the Type first.
+    path = MATLAB / "fundamental_first.fis"
+    with pytest.raises(FisFormatError) as info:
+        load_fis(path)
+    assert (info.value.line, info.value.problem) == (
+        5,
+        "Type must be 'mamdani' or 'sugeno', got 'tsukamoto'",
+    )
+    fixed = path.read_text().replace("'tsukamoto'", "'mamdani'")
+    with pytest.raises(FisFormatError, match="unknown membership function type 'foomf'") as info:
+        loads_fis(fixed)
+    assert info.value.line == 28
+    # So is an unknown method, before any variable.
+    with pytest.raises(FisFormatError) as info:
+        loads_fis(fixed.replace("OrMethod='max'", "OrMethod='maximum'"))
+    assert (info.value.line, info.value.problem) == (
+        8,
+        "OrMethod 'maximum' is not supported (valid: max, probor)",
+    )

@@ -17,13 +17,14 @@ import importlib.util
 import json
 import shutil
 import subprocess
+import warnings
 from pathlib import Path
 from types import ModuleType
 
 import numpy as np
 import pytest
 
-from handyman.errors import NoRuleFiredWarning
+from handyman.errors import FisFormatWarning, NoRuleFiredWarning
 from handyman.fuzzy import FIS, load_fis
 from handyman.fuzzy.fisfile import dumps_fis
 
@@ -179,3 +180,47 @@ def test_live_octave_writefis_output_loads_in_our_reader(octave, tmp_path):
         assert [r.weight for r in theirs.rules] == pytest.approx(
             [r.weight for r in ours.rules], abs=0.5e-4
         )
+
+
+# The files of what MATLAB accepts (tests/data/fis/matlab/) that Octave can read: Octave's
+# readfis + evalfis on them against our reading. Octave refuses a repeated MF key, so it
+# reads a copy renumbered by position, which is how MATLAB (and we) read the original.
+QUIRKS = Path(__file__).parent / "data" / "fis" / "matlab"
+QUIRK_FRAMES = {
+    "same_name": [[-5.0, 20.0], [3.0, 80.0], [9.0, 50.0]],  # input 'power', output 'power'
+    "trailing_blank": [[2.0, 0.3], [7.0, 0.9], [5.0, 0.5]],  # input 'User '
+    "latin1": [[5.0], [20.0], [35.0]],  # Windows-1252 labels
+    "repeated_mf_key": [[-0.7], [0.1], [0.6]],  # MF1= MF2= MF2=
+}
+
+
+def test_live_octave_evaluates_the_matlab_quirk_files_as_we_do(octave, tmp_path):
+    for name, X in QUIRK_FRAMES.items():
+        data = (QUIRKS / f"{name}.fis").read_bytes()
+        if name == "repeated_mf_key":
+            for label in (b"'right'", b"'pull'"):
+                data = data.replace(b"MF2=" + label, b"MF3=" + label)
+        (tmp_path / f"{name}.fis").write_bytes(data)
+        (tmp_path / f"{name}_inputs.csv").write_text(
+            "header\n" + "".join(",".join(repr(v) for v in row) + "\n" for row in X)
+        )
+    _script("generate").run_octave(tmp_path, list(QUIRK_FRAMES))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FisFormatWarning)  # the quirks' own warnings
+        for name, X in QUIRK_FRAMES.items():
+            Y = np.loadtxt(tmp_path / f"{name}_octave.csv", delimiter=",", skiprows=1,
+                           ndmin=2, encoding="latin-1")  # fmt: skip
+            ours = load_fis(QUIRKS / f"{name}.fis").evaluate(X)
+            np.testing.assert_allclose(ours, Y, rtol=0, atol=ATOL, err_msg=name)
+
+
+def test_live_octave_cannot_read_names_with_blanks(octave, tmp_path):
+    # Why `fis convert` warns about blanks (MATLAB's readfis reads them).
+    shutil.copy(QUIRKS / "blank_names.fis", tmp_path)
+    script = (
+        "pkg load fuzzy-logic-toolkit; "
+        "try, readfis('blank_names.fis'); disp('read'); catch, disp('refused'); end"
+    )
+    res = subprocess.run(["octave", "--no-gui", "--quiet", "--eval", script],
+                         cwd=tmp_path, capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert res.stdout.strip() == "refused"

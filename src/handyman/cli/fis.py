@@ -7,9 +7,11 @@ Sub-commands:
 - ``plot FILE.fis --out DIR``: one PNG of membership functions per variable.
 - ``convert IN.fis --out OUT.fis``: rewrite any accepted layout as ``Version=2.0``.
 
-The input CSV has a header row of input names (any order, matched by name) and one frame
-per row; the output CSV has a header row of output names and one row per input row, each
-value written with ``repr`` so it reads back to the same float.
+The input CSV has a header row of input names (any order, matched by name the way a user
+types them: blanks around and repeated inside a name, and letter case, do not matter
+unless two inputs differ only in them) and one frame per row; the output CSV has a header
+row of output names and one row per input row, each value written with ``repr`` so it
+reads back to the same float.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import csv
 import math
 import re
 import sys
+import unicodedata
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
@@ -178,12 +181,10 @@ def read_inputs(path: str, names: Sequence[str]) -> NDArray[np.float64]:
         header = next(reader, None)
         if header is None:
             raise DataFileError("empty file: expected a header row of input names", source=path)
+        columns = _match_columns(header, names, path)  # {input index: column}
         header = [h.strip() for h in header]
-        dup = sorted({h for h in header if header.count(h) > 1})
-        if dup:
-            raise DataFileError(f"duplicate columns {dup}", source=path, line=1)
-        missing = [n for n in names if n not in header]
-        unknown = [h for h in header if h not in names]
+        missing = [n for i, n in enumerate(names) if i not in columns]
+        unknown = [h for j, h in enumerate(header) if j not in columns.values()]
         if missing or unknown:
             parts = []
             if missing:
@@ -193,7 +194,7 @@ def read_inputs(path: str, names: Sequence[str]) -> NDArray[np.float64]:
             raise DataFileError(
                 "; ".join(parts) + f" (the FIS inputs are {list(names)})", source=path, line=1
             )
-        order = [header.index(n) for n in names]
+        order = [columns[i] for i in range(len(names))]
         rows: list[list[float]] = []
         for row in reader:
             if not row or (len(row) == 1 and not row[0].strip()):
@@ -205,6 +206,47 @@ def read_inputs(path: str, names: Sequence[str]) -> NDArray[np.float64]:
                 )
             rows.append([_cell(row[j], path, line, header[j]) for j in order])
     return np.array(rows, dtype=np.float64).reshape(len(rows), len(names))
+
+
+def _typed(name: str) -> str:
+    """A name as a user would type it: no blanks around, single blanks inside, any case."""
+    return " ".join(unicodedata.normalize("NFC", name).split()).casefold()
+
+
+def _match_columns(header: Sequence[str], names: Sequence[str], path: str) -> dict[int, int]:
+    """{input index: header column} for the header cells that name an input.
+
+    A cell names the input it equals exactly, or else the one input it equals as typed
+    (:func:`_typed`); so ``User`` supplies an input a MATLAB file names ``'User '``. Where
+    two inputs differ only in blanks or case, only the exact name is taken.
+
+    Raises:
+        DataFileError: two cells name the same input, or a cell names several inputs.
+    """
+    typed: dict[str, list[int]] = {}
+    for i, name in enumerate(names):
+        typed.setdefault(_typed(name), []).append(i)
+    columns: dict[int, int] = {}
+    for j, cell in enumerate(header):
+        exact = [i for i, name in enumerate(names) if name == cell or name == cell.strip()]
+        candidates = exact or typed.get(_typed(cell), [])
+        if len(candidates) > 1:
+            alike = [names[i] for i in candidates]
+            raise DataFileError(
+                f"column {cell.strip()!r} could be any of the inputs {alike}, which differ "
+                "only in blanks or letter case; write the name exactly as in the FIS",
+                source=path,
+                line=1,
+            )
+        if not candidates:
+            continue
+        i = candidates[0]
+        if i in columns:
+            cells = sorted({header[columns[i]].strip(), cell.strip()})
+            both = "" if len(cells) == 1 else f" (both name the input {names[i]!r})"
+            raise DataFileError(f"duplicate columns {cells}{both}", source=path, line=1)
+        columns[i] = j
+    return columns
 
 
 def _cell(text: str, path: str, line: int, column: str) -> float:
@@ -290,7 +332,7 @@ def _plot(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------------- convert
 def _convert(args: argparse.Namespace) -> int:
     try:
-        text = dumps_fis(load_fis(args.file))
+        text = dumps_fis(load_fis(args.file), target="<stdout>" if args.out == "-" else args.out)
     except FisFormatError as exc:
         if exc.source is not None:
             raise

@@ -6,7 +6,15 @@ found in real files and other readers (``docs/fis-format.md``): parameters padde
 numbers, ``%`` comments (whole-line and trailing) and ``#`` comment lines, blanks around
 ``=`` and before the rule comma, empty method names, numbers with few decimals, rule codes
 written as floats (``1.000``), and the stale ``Enabled``/``LockRange``/``LockValid`` keys of
-old fuzzylite exports (skipped with a :class:`~handyman.errors.FisFormatWarning`).
+old fuzzylite exports (skipped with a :class:`~handyman.errors.FisFormatWarning`). Where
+MATLAB accepts what a strict reading would not, so does the reader, with a warning when
+the file relies on it: a variable's MF lines are read by position, as MATLAB does, so a
+repeated or misnumbered ``MFk=`` key is only a warning; a file that is not UTF-8 is read
+as Windows-1252 (what MATLAB on Windows writes), with a warning; an input and an output
+may share a name (rules refer to variables by index).
+
+Warnings are :class:`~handyman.errors.FisFormatWarning`, issued through :mod:`warnings`
+with the text ``FILE:LINE: ...``; the command line prints each as one line on stderr.
 
 Every problem raises :class:`~handyman.errors.FisFormatError` naming the source, the line
 and what is wrong. The model's own validation (:mod:`handyman.fuzzy.system`) has no line
@@ -15,8 +23,9 @@ numbers, so its errors are re-raised here with the line of the offending MF, rul
 The writer emits ``Version=2.0``, MATLAB's key order, integer rule codes and the shortest
 decimal that round-trips each float (``repr``), so read → write → read gives an equal
 :class:`~handyman.fuzzy.system.FIS` and write → read → write is byte-identical. It refuses
-names that GNU Octave's reader or fuzzylite cannot read back (blanks, quotes, ``%`` and
-the separators ``= : , [ ]``).
+names that MATLAB's reader cannot read back (empty, quotes, ``%``, control characters and
+the separators ``= : , [ ]``), and writes names with blanks, which MATLAB reads, with a
+warning that GNU Octave's reader cannot.
 
 This module reads text and builds values; it does not evaluate anything.
 """
@@ -33,9 +42,19 @@ from typing import Literal
 
 from ..errors import FisFormatError, FisFormatWarning
 from .membership import PARAM_COUNTS
-from .system import FIS, MembershipFunction, Rule, Variable
+from .system import (
+    AGG_METHODS,
+    AND_METHODS,
+    DEFUZZ_METHODS,
+    FIS,
+    IMP_METHODS,
+    OR_METHODS,
+    MembershipFunction,
+    Rule,
+    Variable,
+)
 
-__all__ = ["dumps_fis", "load_fis", "loads_fis", "save_fis"]
+__all__ = ["decode_fis", "dumps_fis", "load_fis", "loads_fis", "save_fis"]
 
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 _COUNT = re.compile(r"\d+")
@@ -46,9 +65,11 @@ _MF_VALUE = re.compile(r"'([^']*)'\s*:\s*'([^']*)'\s*,\s*(\[.*\])")
 _MF_KEY = re.compile(r"MF(\d+)")
 _BINARY = re.compile(r"[\x00-\x08\x0b-\x1f\x7f]")
 _RULE_PUNCTUATION = str.maketrans(",():", "    ")
-# Characters that break Octave 0.4.6's reader (it splits MF lines on =':,[] and blanks and
-# reads names with sscanf %s) or MATLAB's own (% starts a comment).
-_UNWRITABLE = re.compile(r"[\s'\"%=:,\[\]\x00-\x1f\x7f]")
+# Characters that break MATLAB's reader (% starts a comment, quotes end the name, the MF
+# line splits on =:,[]) or any text file (control characters). Blanks MATLAB reads;
+# Octave 0.4.6 does not (it reads names with sscanf %s), so they draw a warning.
+_UNWRITABLE = re.compile(r"['\"%=:,\[\]\x00-\x1f\x7f\x85\u2028\u2029]|[^\S ]")
+_BLANK = re.compile(r"\s")
 
 _MAX_PADDED = 4  # legacy fis.c stores up to MF_PARA_N = 4 parameters per MF
 _STALE_KEYS = ("Enabled", "LockRange", "LockValid")  # old fuzzylite exports; MATLAB rejects
@@ -66,6 +87,12 @@ _SYSTEM_KEYS = (
     "DefuzzMethod",
 )
 _VARIABLE_KEYS = ("Name", "Range", "NumMFs")
+_METHOD_LEGAL = {
+    "AndMethod": AND_METHODS,
+    "OrMethod": OR_METHODS,
+    "ImpMethod": IMP_METHODS,
+    "AggMethod": AGG_METHODS,
+}
 _METHOD_KEYS = {
     "AndMethod": "and_method",
     "OrMethod": "or_method",
@@ -102,6 +129,10 @@ class _Reader:
         self.mf_lines: dict[tuple[str, str, str], int] = {}
         self.name_lines: list[tuple[str, int]] = []
         self.rule_lines: list[int] = []
+
+    def warn(self, problem: str, line: int | None) -> None:
+        where = self.source if line is None else f"{self.source}:{line}"
+        warnings.warn(f"{where}: {problem}", FisFormatWarning, stacklevel=3)
 
     def error(self, problem: str, line: int | None) -> FisFormatError:
         return FisFormatError(problem, source=self.source, line=line)
@@ -153,9 +184,13 @@ class _Reader:
             raise self.error("empty file: no [System] section, this is not a .fis file", None)
         return found
 
-    def keys(self, section: _Section, allowed: tuple[str, ...]) -> dict[str, tuple[str, int]]:
-        """``Key=value`` pairs of a System/Input/Output section: {key: (value, line)}."""
+    def keys(
+        self, section: _Section, allowed: tuple[str, ...]
+    ) -> tuple[dict[str, tuple[str, int]], list[tuple[str, str, int]]]:
+        """``Key=value`` pairs of a System/Input/Output section, {key: (value, line)}, and
+        its ``MFk=`` lines in file order, [(key, value, line)]."""
         pairs: dict[str, tuple[str, int]] = {}
+        mf_lines: list[tuple[str, str, int]] = []
         for number, content in section.body:
             key, eq, value = content.partition("=")
             key = key.strip()
@@ -164,11 +199,10 @@ class _Reader:
                     f"{section.title}: expected Key=value, got {_clip(content)!r}", number
                 )
             if key in _STALE_KEYS:
-                warnings.warn(
-                    f"{self.source}:{number}: ignoring the key {key!r} (written by old "
-                    "fuzzylite exports, not part of the MATLAB format)",
-                    FisFormatWarning,
-                    stacklevel=2,
+                self.warn(
+                    f"ignoring the key {key!r} (written by old fuzzylite exports, not part "
+                    "of the MATLAB format)",
+                    number,
                 )
                 continue
             if key not in allowed and not (section.kind != "System" and _MF_KEY.fullmatch(key)):
@@ -178,13 +212,16 @@ class _Reader:
                     + ")",
                     number,
                 )
+            if _MF_KEY.fullmatch(key) and section.kind != "System":
+                mf_lines.append((key, value.strip(), number))  # read by position
+                continue
             if key in pairs:
                 raise self.error(
                     f"{section.title}: duplicate key {key!r} (first at line {pairs[key][1]})",
                     number,
                 )
             pairs[key] = (value.strip(), number)
-        return pairs
+        return pairs, mf_lines
 
     def require(
         self, pairs: dict[str, tuple[str, int]], key: str, section: _Section
@@ -224,7 +261,7 @@ class _Reader:
     def system(self, text: str) -> FIS:
         found = self.sections(text)
         sys_section = found[("System", 0)]
-        pairs = self.keys(sys_section, _SYSTEM_KEYS)
+        pairs, _ = self.keys(sys_section, _SYSTEM_KEYS)
         self.key_lines = {key: line for key, (_, line) in pairs.items()}
         self.key_lines["[System]"] = sys_section.line
 
@@ -240,6 +277,7 @@ class _Reader:
         n_out = self.count(*get("NumOutputs"), "NumOutputs")
         n_rules = self.count(*get("NumRules"), "NumRules")
         methods = {attr: self.quoted(*get(key), key) for key, attr in _METHOD_KEYS.items()}
+        self.check_system(fis_type, methods)
 
         inputs = self.variables(found, "Input", n_in, n_in)
         outputs = self.variables(found, "Output", n_out, n_in)
@@ -260,6 +298,29 @@ class _Reader:
             )
         except FisFormatError as exc:
             raise self.error(exc.problem, self.locate(exc.problem)) from None
+
+    def check_system(self, fis_type: str, methods: dict[str, str]) -> None:
+        """The [System] keys on their own, before any variable: a wrong Type or method
+        is the most fundamental problem of a file, reported first. (An empty method is
+        legal unless a rule needs it; the model checks that once the rules are read.)"""
+        if fis_type not in DEFUZZ_METHODS:
+            raise self.error(
+                f"Type must be 'mamdani' or 'sugeno', got {fis_type!r}", self.key_lines["Type"]
+            )
+        for key, legal in _METHOD_LEGAL.items():
+            value = methods[_METHOD_KEYS[key]]
+            if value and value not in legal:
+                raise self.error(
+                    f"{key} {value!r} is not supported (valid: {', '.join(legal)})",
+                    self.key_lines[key],
+                )
+        defuzz, legal = methods["defuzz_method"], DEFUZZ_METHODS[fis_type]
+        if defuzz not in legal:
+            raise self.error(
+                f"DefuzzMethod {defuzz!r} is not valid for a {fis_type} FIS "
+                f"(valid: {', '.join(legal)})",
+                self.key_lines["DefuzzMethod"],
+            )
 
     def variables(
         self, found: dict[tuple[str, int], _Section], kind: str, n: int, n_inputs: int
@@ -283,11 +344,11 @@ class _Reader:
         return out
 
     def variable(self, section: _Section, n_inputs: int) -> Variable:
-        pairs = self.keys(section, _VARIABLE_KEYS)
+        pairs, mf_lines = self.keys(section, _VARIABLE_KEYS)
         kind = section.kind.lower()
         name_value, name_line = self.require(pairs, "Name", section)
         name = self.quoted(name_value, name_line, "Name")
-        self.name_lines.append((name, name_line))
+        self.name_lines.append((f"{kind} {name!r}", name_line))
         range_value, range_line = self.require(pairs, "Range", section)
         bounds = self.vector(range_value, range_line, "Range")
         if len(bounds) != 2:
@@ -296,26 +357,31 @@ class _Reader:
             Variable(name, (bounds[0], bounds[1]))
         except FisFormatError as exc:
             raise self.error(exc.problem, range_line if name else name_line) from None
+        n_mfs_line = self.require(pairs, "NumMFs", section)[1]
         n_mfs = self.count(*self.require(pairs, "NumMFs", section), "NumMFs")
-        numbered: dict[int, tuple[str, int]] = {}
-        for key, value_line in pairs.items():
-            if m := _MF_KEY.fullmatch(key):
-                numbered[int(m.group(1))] = value_line
-        extra = sorted(k for k in numbered if k > n_mfs or k == 0)
-        if extra:
+        # MATLAB reads a variable's NumMFs MF lines by position and ignores the number in
+        # the key (a MathWorks demo writes MF2= twice); so does this reader, with a warning
+        # where the number is not the position.
+        if len(mf_lines) > n_mfs:
+            key, _, line = mf_lines[n_mfs]
             raise self.error(
-                f"{section.title}: MF{extra[0]} found but NumMFs={n_mfs} "
-                f"(line {pairs['NumMFs'][1]})",
-                numbered[extra[0]][1],
+                f"{section.title}: {key} is MF line {n_mfs + 1} but NumMFs={n_mfs} "
+                f"(line {n_mfs_line})",
+                line,
+            )
+        if len(mf_lines) < n_mfs:
+            raise self.error(
+                f"{section.title}: NumMFs={n_mfs} but there is no MF{len(mf_lines) + 1}= line",
+                n_mfs_line,
             )
         mfs: list[MembershipFunction] = []
-        for k in range(1, n_mfs + 1):
-            if k not in numbered:
-                raise self.error(
-                    f"{section.title}: NumMFs={n_mfs} but there is no MF{k}= line",
-                    pairs["NumMFs"][1],
+        for position, (key, value, line) in enumerate(mf_lines, start=1):
+            if key != f"MF{position}":
+                self.warn(
+                    f"{section.title}: {key} is MF line {position}; read as MF{position}, by "
+                    "position, as MATLAB does",
+                    line,
                 )
-            value, line = numbered[k]
             mf = self.membership(value, line, f"{kind} {name!r}", n_inputs)
             if any(m.name == mf.name for m in mfs):
                 raise self.error(f"{kind} {name!r}: duplicate MF name {mf.name!r}", line)
@@ -349,11 +415,10 @@ class _Reader:
                     line,
                 )
             if any(params[want:]):
-                warnings.warn(
-                    f"{self.source}:{line}: {owner}: MF {label!r}: {mf_type} takes {want} "
-                    f"parameters; ignoring the non-zero padding {params[want:]}",
-                    FisFormatWarning,
-                    stacklevel=2,
+                self.warn(
+                    f"{owner}: MF {label!r}: {mf_type} takes {want} parameters; ignoring "
+                    f"the non-zero padding {params[want:]}",
+                    line,
                 )
             params = params[:want]
         try:
@@ -417,7 +482,7 @@ class _Reader:
             return self.mf_lines.get(where, self.key_lines["[System]"])
         if m := _KEY_ERROR.match(problem):
             return self.key_lines[m.group(1)]
-        if problem.startswith("duplicate variable names"):
+        if problem.startswith("duplicate"):  # duplicate input names, duplicate output names
             seen = set()
             for name, line in self.name_lines:
                 if name in seen:
@@ -465,17 +530,49 @@ def loads_fis(text: str, source: str = "<string>") -> FIS:
 
 
 def load_fis(path: str | os.PathLike[str]) -> FIS:
-    """Read a ``.fis`` file (UTF-8, with or without a byte-order mark).
+    """Read a ``.fis`` file: UTF-8 (with or without a byte-order mark), or else
+    Windows-1252, as MATLAB on Windows writes labels such as ``'Größe'`` (with a
+    :class:`~handyman.errors.FisFormatWarning` naming the line of the first such byte).
 
     Raises:
         FisFormatError: the file is not valid (names the file and line).
         OSError: the file cannot be opened.
     """
     source = os.fspath(path)
-    text = FisFormatError.read_text(
-        path, hint=": not a .fis file, or one saved in another encoding (re-save it as UTF-8)"
+    with open(path, "rb") as f:
+        data = f.read()
+    return loads_fis(decode_fis(data, source), source=source)
+
+
+def decode_fis(data: bytes, source: str = "<bytes>") -> str:
+    """The text of a ``.fis`` file's bytes: UTF-8, or else Windows-1252 with a warning.
+
+    Raises:
+        FisFormatError: the bytes are neither (binary data; names the line).
+    """
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        first = exc.start
+    line = data[:first].count(b"\n") + 1
+    # Windows-1252 leaves 0x81 0x8d 0x8f 0x90 0x9d undefined (dropped here, so the length
+    # tells); a file that says it is UTF-8 (a BOM) or holds control characters is not text.
+    text = data.decode("cp1252", errors="ignore")
+    binary = _BINARY.search(text.replace("\r", ""))
+    if data.startswith(b"\xef\xbb\xbf") or len(text) != len(data) or binary:
+        raise FisFormatError(
+            f"not UTF-8 text (byte 0x{data[first]:02x}), nor Windows-1252 text: not a .fis "
+            "file, or one saved in another encoding (re-save it as UTF-8)",
+            source=source,
+            line=line,
+        )
+    warnings.warn(
+        f"{source}:{line}: not UTF-8 (byte 0x{data[first]:02x}); read as Windows-1252 "
+        "(Latin-1), as MATLAB on Windows writes it",
+        FisFormatWarning,
+        stacklevel=3,
     )
-    return loads_fis(text, source=source)
+    return text
 
 
 def _fmt(x: float) -> str:
@@ -485,25 +582,43 @@ def _fmt(x: float) -> str:
     return repr(x)
 
 
-def _name(name: str, what: str, owner: str = "", *, allow_empty: bool = False) -> str:
+def _name(name: str, what: str, where: str, owner: str = "", *, allow_empty: bool = False) -> str:
     if (not name and not allow_empty) or _UNWRITABLE.search(name):
         raise FisFormatError(
-            f"cannot write {what} {name!r}{owner}: names must be non-empty and free of blanks, "
-            "quotes, control characters and any of % = : , [ ] (MATLAB, Octave and "
-            "fuzzylite readers split on them)"
+            f"cannot write {what} {name!r}{owner}: names must be non-empty and free of quotes, "
+            "control characters and any of % = : , [ ] (MATLAB's reader splits on them)"
+        )
+    if _BLANK.search(name):
+        warnings.warn(
+            f"{where}: {what} {name!r}{owner} contains a blank: MATLAB's readfis reads it, "
+            "GNU Octave's readfis cannot (it splits names on blanks)",
+            FisFormatWarning,
+            stacklevel=3,
         )
     return name
 
 
-def dumps_fis(fis: FIS) -> str:
+def dumps_fis(fis: FIS, target: str = "<string>") -> str:
     """The ``.fis`` text of ``fis`` in MATLAB's current (``Version=2.0``) layout.
 
+    Args:
+        fis: the system.
+        target: the name of what the text is for, in warnings (``TARGET:LINE: ...``).
+
     Raises:
-        FisFormatError: a name cannot be written so that every reader reads it back.
+        FisFormatError: a name cannot be written so that MATLAB reads it back. A name
+            with blanks is written, with a :class:`~handyman.errors.FisFormatWarning`
+            that GNU Octave's reader cannot read it.
     """
-    out = [
-        "[System]",
-        f"Name='{_name(fis.name, 'FIS name', allow_empty=True)}'",
+    out: list[str] = []
+
+    def name(value: str, what: str, owner: str = "", *, allow_empty: bool = False) -> str:
+        where = f"{target}:{len(out) + 1}"
+        return _name(value, what, where, owner, allow_empty=allow_empty)
+
+    out.append("[System]")
+    out.append(f"Name='{name(fis.name, 'FIS name', allow_empty=True)}'")
+    out += [
         f"Type='{fis.type}'",
         "Version=2.0",
         f"NumInputs={len(fis.inputs)}",
@@ -518,18 +633,13 @@ def dumps_fis(fis: FIS) -> str:
     for kind, variables in (("Input", fis.inputs), ("Output", fis.outputs)):
         for i, var in enumerate(variables, start=1):
             what = f"{kind.lower()} {var.name!r}"
-            out += [
-                "",
-                f"[{kind}{i}]",
-                f"Name='{_name(var.name, f'{kind.lower()} name')}'",
-                f"Range=[{_fmt(var.range[0])} {_fmt(var.range[1])}]",
-                f"NumMFs={len(var.mfs)}",
-            ]
+            out += ["", f"[{kind}{i}]"]
+            out.append(f"Name='{name(var.name, f'{kind.lower()} name')}'")
+            out += [f"Range=[{_fmt(var.range[0])} {_fmt(var.range[1])}]", f"NumMFs={len(var.mfs)}"]
             for k, mf in enumerate(var.mfs, start=1):
                 params = " ".join(_fmt(p) for p in mf.params)
-                out.append(
-                    f"MF{k}='{_name(mf.name, 'MF label', f' of {what}')}':'{mf.type}',[{params}]"
-                )
+                label = name(mf.name, "MF label", f" of {what}")
+                out.append(f"MF{k}='{label}':'{mf.type}',[{params}]")
     out += ["", "[Rules]"]
     for rule in fis.rules:
         ante = " ".join(str(c) for c in rule.antecedent)
@@ -540,6 +650,6 @@ def dumps_fis(fis: FIS) -> str:
 
 def save_fis(fis: FIS, path: str | os.PathLike[str]) -> None:
     """Write ``fis`` to ``path`` as UTF-8 with ``\\n`` line ends (see :func:`dumps_fis`)."""
-    text = dumps_fis(fis)
+    text = dumps_fis(fis, target=os.fspath(path))
     with open(path, "w", encoding="utf-8", newline="\n") as f:
         f.write(text)

@@ -208,10 +208,16 @@ class FIS:
                 f"DefuzzMethod {self.defuzz_method!r} is not valid for a {self.type} FIS "
                 f"(valid: {', '.join(DEFUZZ_METHODS[self.type])})"
             )
-        names = [v.name for v in self.inputs + self.outputs]
-        dup = sorted({n for n in names if names.count(n) > 1})
-        if dup:
-            raise FisFormatError(f"duplicate variable names {dup}")
+        # Rules refer to variables by index, so an input and an output may share a name
+        # (MATLAB allows it); two inputs, or two outputs, may not: a name picks one.
+        for kind, variables in (("input", self.inputs), ("output", self.outputs)):
+            names = [v.name for v in variables]
+            dup = sorted({n for n in names if names.count(n) > 1})
+            if dup:
+                raise FisFormatError(
+                    f"duplicate {kind} names {dup}: two {kind}s cannot share a name "
+                    "(an input and an output can)"
+                )
         for out in self.outputs:
             for mf in out.mfs:
                 if mamdani and mf.type in ("constant", "linear"):
