@@ -25,8 +25,11 @@ Holding still when in doubt:
   duplicated by the network, is at most two. A value of a held DoF acts when its run of
   at least two (the master's refresh pair) sits where the master's schedule puts a
   refresh: after a value of the active DoF and before the current state word, or, right
-  after a change of type, after the state word and before a value of the active DoF. It
-  therefore acts one datagram late, when the run has ended.
+  after a change of type, after the change's two state words and before a value of the
+  new active DoF (then only for the previous type's DoF). It therefore acts one datagram
+  late, when the run has ended. Where the slave knows the DoF (it followed it from a
+  grasp it saw), a steady refresh must also carry a value heard for the DoF while it was
+  active, or be repeated by the next refresh.
 * Values count only in ``manipulation`` and only for the DoFs of the slave's mode.
 * Watchdog: with no valid byte for ``watchdog`` seconds the slave reports the link lost
   and holds its pose (:attr:`TaskTarget.holding`); when bytes return it resumes at the
@@ -406,12 +409,10 @@ class SlaveMachine:
         ):
             return
         # Where the master's schedule puts a refresh pair: "A R R S" in the steady cycle,
-        # "S R R A" right after a change of type (the previous type's final value). A
-        # corrupted datagram the network duplicated is a run of two too, but it lands
+        # "S S P P A" right after a change of type (P: the previous type's final value).
+        # A corrupted datagram the network duplicated is a run of two too, but it lands
         # next to the genuine pair's other half, which is neither A nor S, unless that was
         # lost as well.
-        # After a change the pair is the previous type's DoF, after the change's two state
-        # words.
         before = self._before_run
         steady = self._is_active_value(before) and self._is_current_state(after)
         change = (
