@@ -9,9 +9,26 @@ from handyman import __version__
 from handyman.cli import main
 
 
-def test_no_command_prints_help_and_exits_2(capsys):
+def test_no_command_prints_a_short_usage_and_where_to_start(capsys):
     assert main([]) == 2
-    assert "usage: handyman" in capsys.readouterr().out
+    out, err = capsys.readouterr()
+    assert out == ""
+    assert err.startswith("usage: handyman")
+    assert "start with `handyman demo`" in err
+    assert len(err.splitlines()) <= 3  # short: the full help is --help
+
+
+def test_top_level_help_says_where_to_start(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--help"])
+    assert exc.value.code == 0
+    assert "Start with `handyman demo`" in " ".join(capsys.readouterr().out.split())
+
+
+def test_global_flags_are_accepted_after_the_subcommand(capsys):
+    assert main(["fis", "check", "-q", "examples/tipper.fis"]) == 0
+    assert main(["-q", "fis", "check", "examples/tipper.fis"]) == 0
+    assert "valid mamdani FIS" in capsys.readouterr().out
 
 
 def test_version(capsys):

@@ -267,7 +267,7 @@ def test_bad_points_is_usage_error(capsys):
     with pytest.raises(SystemExit) as info:
         main(["fis", "eval", str(TIPPER), "--inputs", "x", "--out", "-", "--points", "1"])
     assert info.value.code == 2
-    assert "must be >= 2, got 1" in capsys.readouterr().err
+    assert "must be in 2..100000, got 1" in capsys.readouterr().err
 
 
 def test_quiet_hides_reader_warnings(capsys):

@@ -15,7 +15,8 @@ caller (and the CLI) can catch one type. The tree::
     ├── GloveError               the glove itself misbehaves
     │   └── GloveDisconnected    read timeout, unplug reply, closed port
     ├── CodecError               a link byte or command cannot be encoded/decoded
-    └── LinkError                transport problems (sockets, peers)
+    ├── LinkError                transport problems (sockets, peers)
+    └── OutputError              an output cannot be written (checked before work starts)
 
 Warnings derive from :class:`HandymanWarning` (a ``UserWarning``), so they can be
 silenced or escalated with the standard :mod:`warnings` filters.
@@ -40,6 +41,7 @@ __all__ = [
     "LinkError",
     "NoRuleFiredError",
     "NoRuleFiredWarning",
+    "OutputError",
     "RecordingError",
     "ScenarioError",
     "SourceURLError",
@@ -149,6 +151,21 @@ class CodecError(HandymanError, ValueError):
 
 class LinkError(HandymanError):
     """A transport-level problem on the master-slave link."""
+
+
+class OutputError(HandymanError):
+    """An output file or folder cannot be written: it exists (without ``--force``), is a
+    directory, or its folder is missing or read-only.
+
+    Attributes:
+        path: the file or folder at fault.
+        problem: what is wrong, in words.
+    """
+
+    def __init__(self, problem: str, *, path: str | PathLike[str]) -> None:
+        self.problem = problem
+        self.path = str(path)
+        super().__init__(f"{self.path}: {problem}")
 
 
 class HandymanWarning(UserWarning):

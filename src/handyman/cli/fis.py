@@ -16,9 +16,9 @@ from __future__ import annotations
 
 import argparse
 import csv
+import io
 import math
 import re
-import sys
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
@@ -26,7 +26,8 @@ from typing import TYPE_CHECKING, Any, TextIO
 import numpy as np
 
 from ..errors import DataFileError, FisFormatError, HandymanError
-from ..fuzzy.fisfile import dumps_fis, load_fis
+from ..fuzzy.fisfile import dumps_fis, load_fis, loads_fis
+from ._output import STDIO, add_force, atomic_output, check_folder, check_output, read_input
 from ._types import integer
 
 if TYPE_CHECKING:
@@ -37,6 +38,10 @@ if TYPE_CHECKING:
 __all__ = ["findings", "read_inputs", "register", "write_outputs"]
 
 PLOT_POINTS = 1001  # samples per MF curve; smooth at any figure size
+#: ``fis eval --points`` bounds: MATLAB's least, and a grid whose working arrays
+#: (rows x rules x points floats) stay well inside memory for thousands of rows.
+MIN_POINTS, MAX_POINTS = 2, 100_000
+_FIS_HINT = ": not a .fis file, or one saved in another encoding (re-save it as UTF-8)"
 EMPTY = "''"  # how an empty method name is shown (as written in the file)
 _UNSAFE_FILENAME = re.compile(r"[^A-Za-z0-9_.-]+")
 
@@ -56,7 +61,7 @@ def register(subparsers: Any) -> None:
         description="Validate FILE.fis. Prints a summary (variables, sets, rules) and "
         "warnings such as sets no rule uses; exits 1 with FILE:LINE: problem if invalid.",
     )
-    p.add_argument("file", metavar="FILE.fis", help="the .fis file to check")
+    p.add_argument("file", metavar="FILE.fis", help="the .fis file to check, or - for stdin")
     p.set_defaults(func=_check)
 
     p = sub.add_parser(
@@ -65,19 +70,23 @@ def register(subparsers: Any) -> None:
         description="Evaluate FILE.fis on every row of IN.csv (header: input names, any "
         "order) and write OUT.csv (header: output names, full float precision).",
     )
-    p.add_argument("file", metavar="FILE.fis", help="the .fis file to evaluate")
+    p.add_argument("file", metavar="FILE.fis", help="the .fis file to evaluate, or - for stdin")
     p.add_argument(
-        "--inputs", required=True, metavar="IN.csv", help="CSV with a header row of input names"
+        "--inputs",
+        required=True,
+        metavar="IN.csv",
+        help="CSV with a header row of input names, or - for stdin",
     )
     p.add_argument(
         "--out", required=True, metavar="OUT.csv", help="output CSV path, or - for stdout"
     )
     p.add_argument(
         "--points",
-        type=integer(2),
+        type=integer(MIN_POINTS, MAX_POINTS),
         default=101,
         metavar="N",
-        help="output grid size for Mamdani defuzzification (default: 101, as MATLAB)",
+        help=f"output grid size for Mamdani defuzzification, {MIN_POINTS}..{MAX_POINTS} "
+        "(default: 101, as MATLAB)",
     )
     p.add_argument(
         "--on-no-rule",
@@ -86,6 +95,7 @@ def register(subparsers: Any) -> None:
         help="when no rule fires for a row (output set to mid-range): warn (default), "
         "ignore, or stop with an error",
     )
+    add_force(p)
     p.set_defaults(func=_eval)
 
     p = sub.add_parser(
@@ -96,6 +106,7 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("file", metavar="FILE.fis", help="the .fis file to plot")
     p.add_argument("--out", required=True, metavar="DIR", help="directory for the PNG files")
+    add_force(p, "PNG files in an existing DIR (default: refuse a folder that is not empty)")
     p.set_defaults(func=_plot)
 
     p = sub.add_parser(
@@ -104,8 +115,9 @@ def register(subparsers: Any) -> None:
         description="Read IN.fis in any accepted layout (old, Version=2.0, fuzzylite export) "
         "and write it as Version=2.0, readable by MATLAB, Octave and fuzzylite.",
     )
-    p.add_argument("file", metavar="IN.fis", help="the .fis file to read")
+    p.add_argument("file", metavar="IN.fis", help="the .fis file to read, or - for stdin")
     p.add_argument("--out", required=True, metavar="OUT.fis", help="output path, or - for stdout")
+    add_force(p)
     p.set_defaults(func=_convert)
 
 
@@ -143,8 +155,24 @@ def _describe(var: Variable) -> str:
     return f"{var.name!r} [{lo:g} {hi:g}]: {sets}"
 
 
+def _load(path: str) -> FIS:
+    """``path``'s FIS; ``-`` reads standard input (named ``<stdin>`` in messages)."""
+    if path != STDIO:
+        return load_fis(path)
+    data = read_input(path)
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise FisFormatError(
+            f"not UTF-8 text (byte 0x{data[exc.start]:02x}){_FIS_HINT}",
+            source="<stdin>",
+            line=data[: exc.start].count(b"\n") + 1,
+        ) from None
+    return loads_fis(text, source="<stdin>")
+
+
 def _check(args: argparse.Namespace) -> int:
-    fis = load_fis(args.file)
+    fis = _load(args.file)
     layout = f"Version={fis.version}" if fis.version else "old format, no Version line"
     n_or = sum(1 for r in fis.rules if r.connection == 2)
     methods = zip(
@@ -169,41 +197,57 @@ def _check(args: argparse.Namespace) -> int:
 def read_inputs(path: str, names: Sequence[str]) -> NDArray[np.float64]:
     """Read an input CSV into an (n_rows, len(names)) array, columns in ``names`` order.
 
+    ``path`` ``-`` reads standard input (named ``<stdin>`` in messages).
+
     Raises:
-        DataFileError: missing or unknown columns, a row of the wrong length, or a cell
-            that is not a finite number (names the file, line and column).
+        DataFileError: text that is not UTF-8, missing or unknown columns, a row of the
+            wrong length, or a cell that is not a finite number (names the file, line
+            and column).
     """
-    with open(path, newline="", encoding="utf-8-sig") as f:
-        reader = csv.reader(f)
-        header = next(reader, None)
-        if header is None:
-            raise DataFileError("empty file: expected a header row of input names", source=path)
-        header = [h.strip() for h in header]
-        dup = sorted({h for h in header if header.count(h) > 1})
-        if dup:
-            raise DataFileError(f"duplicate columns {dup}", source=path, line=1)
-        missing = [n for n in names if n not in header]
-        unknown = [h for h in header if h not in names]
-        if missing or unknown:
-            parts = []
-            if missing:
-                parts.append(f"missing input columns {missing}")
-            if unknown:
-                parts.append(f"unknown columns {unknown}")
+    data = read_input(path)
+    if path == STDIO:
+        path = "<stdin>"
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise DataFileError(
+            f"not UTF-8 text (byte 0x{data[exc.start]:02x}): expected a CSV file",
+            source=path,
+            line=data[: exc.start].count(b"\n") + 1,
+        ) from None
+    if "\0" in text:
+        line = text[: text.index("\0")].count("\n") + 1
+        raise DataFileError("a NUL byte: binary data, not a CSV file", source=path, line=line)
+    reader = csv.reader(io.StringIO(text, newline=""))
+    header = next(reader, None)
+    if header is None:
+        raise DataFileError("empty file: expected a header row of input names", source=path)
+    header = [h.strip() for h in header]
+    dup = sorted({h for h in header if header.count(h) > 1})
+    if dup:
+        raise DataFileError(f"duplicate columns {dup}", source=path, line=1)
+    missing = [n for n in names if n not in header]
+    unknown = [h for h in header if h not in names]
+    if missing or unknown:
+        parts = []
+        if missing:
+            parts.append(f"missing input columns {missing}")
+        if unknown:
+            parts.append(f"unknown columns {unknown}")
+        raise DataFileError(
+            "; ".join(parts) + f" (the FIS inputs are {list(names)})", source=path, line=1
+        )
+    order = [header.index(n) for n in names]
+    rows: list[list[float]] = []
+    for row in reader:
+        if not row or (len(row) == 1 and not row[0].strip()):
+            continue
+        line = reader.line_num
+        if len(row) != len(header):
             raise DataFileError(
-                "; ".join(parts) + f" (the FIS inputs are {list(names)})", source=path, line=1
+                f"expected {len(header)} cells, got {len(row)}", source=path, line=line
             )
-        order = [header.index(n) for n in names]
-        rows: list[list[float]] = []
-        for row in reader:
-            if not row or (len(row) == 1 and not row[0].strip()):
-                continue
-            line = reader.line_num
-            if len(row) != len(header):
-                raise DataFileError(
-                    f"expected {len(header)} cells, got {len(row)}", source=path, line=line
-                )
-            rows.append([_cell(row[j], path, line, header[j]) for j in order])
+        rows.append([_cell(row[j], path, line, header[j]) for j in order])
     return np.array(rows, dtype=np.float64).reshape(len(rows), len(names))
 
 
@@ -228,27 +272,28 @@ def write_outputs(f: TextIO, names: Sequence[str], Y: Iterable[Sequence[float]])
 
 
 def _eval(args: argparse.Namespace) -> int:
-    fis = load_fis(args.file)
+    check_output(args.out, force=args.force)
+    if args.file == STDIO and args.inputs == STDIO:
+        raise HandymanError("FILE.fis and --inputs cannot both be standard input (-)")
+    fis = _load(args.file)
     X = read_inputs(args.inputs, fis.input_names)  # (n_rows, n_inputs)
     Y = fis.evaluate(X, points=args.points, on_no_rule=args.on_no_rule)  # (n_rows, n_outputs)
-    if args.out == "-":
-        write_outputs(sys.stdout, fis.output_names, Y)
-    else:
-        with open(args.out, "w", newline="", encoding="utf-8") as f:
-            write_outputs(f, fis.output_names, Y)
+    with atomic_output(args.out) as f:
+        write_outputs(f, fis.output_names, Y)
     return 0
 
 
 # ---------------------------------------------------------------------- plot
 def _plot(args: argparse.Namespace) -> int:
-    fis = load_fis(args.file)
+    check_folder(args.out, force=args.force)
+    fis = _load(args.file)
     try:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
     except ImportError:
         raise HandymanError("plotting needs matplotlib: pip install 'handyman[plots]'") from None
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out.mkdir(exist_ok=True)
     for kind, variables in (("input", fis.inputs), ("output", fis.outputs)):
         for i, var in enumerate(variables, start=1):
             fig = Figure(figsize=(7, 3.5), layout="constrained")
@@ -282,21 +327,21 @@ def _plot(args: argparse.Namespace) -> int:
             if var.mfs:
                 ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize="small")
             path = out / f"{kind}{i}-{_UNSAFE_FILENAME.sub('_', var.name)}.png"
-            fig.savefig(path, dpi=100)
+            with atomic_output(str(path), binary=True) as f:
+                fig.savefig(f, dpi=100, format="png")
             print(path)
     return 0
 
 
 # ---------------------------------------------------------------------- convert
 def _convert(args: argparse.Namespace) -> int:
+    check_output(args.out, force=args.force)
     try:
-        text = dumps_fis(load_fis(args.file))
+        text = dumps_fis(_load(args.file))
     except FisFormatError as exc:
         if exc.source is not None:
             raise
         raise FisFormatError(exc.problem, source=args.file) from None
-    if args.out == "-":
-        sys.stdout.write(text)
-    else:
-        Path(args.out).write_text(text, encoding="utf-8", newline="\n")
+    with atomic_output(args.out) as f:
+        f.write(text)
     return 0
