@@ -22,7 +22,10 @@ TIMEOUT = 60.0  # seconds for the whole slave process, start-up included
 
 
 def test_view_needs_the_simulated_robot(capsys):
-    assert main(["slave", "--robot", "none", "--view", "browser", "--idle-exit", "0.1"]) == 1
+    # An argument mistake: exit 2, like every other (it was 1 before the CLI convention).
+    with pytest.raises(SystemExit) as exc:
+        main(["slave", "--robot", "none", "--view", "browser", "--idle-exit", "0.1"])
+    assert exc.value.code == 2
     assert "--view needs --robot sim" in capsys.readouterr().err
 
 

@@ -261,12 +261,17 @@ def test_key_problems_name_the_file(tmp_path, monkeypatch):
         load_key("env:SHORT_KEY")
 
 
-def test_a_key_file_others_can_read_warns(tmp_path):
+@pytest.mark.parametrize("mode", [0o644, 0o640, 0o604, 0o620, 0o602, 0o660])
+def test_a_key_file_others_can_read_or_write_is_refused(tmp_path, mode):
     path = tmp_path / "open.key"
     path.write_text(KEY.hex())
-    path.chmod(0o644)
+    path.chmod(mode)
+    with pytest.raises(DataFileError, match=rf"mode {mode:03o}\).*chmod 600 .*--insecure-key-ok"):
+        load_key(str(path))
     with pytest.warns(HandymanWarning, match="chmod 600"):
-        assert load_key(str(path)) == KEY
+        assert load_key(str(path), insecure_ok=True) == KEY
+    path.chmod(0o600)
+    assert load_key(str(path)) == KEY  # the fix the message gives works
 
 
 # -- the runners -------------------------------------------------------------------------

@@ -90,8 +90,9 @@ def test_only_reviewed_modules_start_servers_and_none_forces_remote():
 
 def test_cli_defaults_are_loopback():
     parser = build_parser()
-    assert parser.parse_args(["slave"]).listen == "udp://127.0.0.1:50090"
-    assert parser.parse_args(["master", "--glove", "sim://XT"]).slave == "udp://127.0.0.1:50090"
+    # Addresses are parsed at argument time now (a bad one is exit 2), so they are tuples.
+    assert parser.parse_args(["slave"]).listen == ("127.0.0.1", 50090)
+    assert parser.parse_args(["master", "--glove", "sim://XT"]).slave == ("127.0.0.1", 50090)
     assert parser.parse_args(["slave"]).allow_remote is False
 
 

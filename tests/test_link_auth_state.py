@@ -117,7 +117,9 @@ def test_save_fsyncs_the_file_and_then_its_directory(tmp_path, monkeypatch):
 
 
 def test_cli_checks_the_state_option(tmp_path, capsys):
-    assert main(["slave", "--auth-state", str(tmp_path / "s"), "--idle-exit", "0.1"]) == 1
+    with pytest.raises(SystemExit) as exc:  # an argument mistake: exit 2 (it was 1)
+        main(["slave", "--auth-state", str(tmp_path / "s"), "--idle-exit", "0.1"])
+    assert exc.value.code == 2
     assert "--auth-state needs --auth" in capsys.readouterr().err
     key = tmp_path / "key"
     assert main(["link", "keygen", "--out", str(key)]) == 0

@@ -383,6 +383,7 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
         config.robot,
         "--log",
         str(slave_log),
+        "--force",  # the report folder's own files, from an earlier run
         "--idle-exit",
         f"{config.idle_exit:g}",
     ]

@@ -16,6 +16,7 @@ caller (and the CLI) can catch one type. The tree::
     │   └── GloveDisconnected    read timeout, unplug reply, closed port
     ├── CodecError               a link byte or command cannot be encoded/decoded
     ├── LinkError                transport problems (sockets, peers)
+    │   └── NoListenerError      the slave's host says nothing listens there (port unreachable)
     └── OutputError              an output cannot be written (checked before work starts)
 
 Warnings derive from :class:`HandymanWarning` (a ``UserWarning``), so they can be
@@ -39,6 +40,7 @@ __all__ = [
     "InputRangeWarning",
     "LibraryError",
     "LinkError",
+    "NoListenerError",
     "NoRuleFiredError",
     "NoRuleFiredWarning",
     "OutputError",
@@ -99,12 +101,22 @@ class DataFileError(HandymanError, ValueError):
         """
         with open(path, "rb") as f:
             data = f.read()
+        return cls.decode(data, source=source if source is not None else str(path), hint=hint)
+
+    @classmethod
+    def decode(cls, data: bytes, *, source: str, hint: str = "") -> str:
+        """``data`` as UTF-8 text (a leading BOM is dropped), read from ``source``.
+
+        Raises:
+            cls: not UTF-8; the message names ``source``, the line of the first bad byte
+                and the byte, then ``hint``.
+        """
         try:
             return data.decode("utf-8-sig")
         except UnicodeDecodeError as exc:
             raise cls(
                 f"not UTF-8 text (byte 0x{data[exc.start]:02x}){hint}",
-                source=source if source is not None else str(path),
+                source=source,
                 line=data[: exc.start].count(b"\n") + 1,
             ) from None
 
@@ -151,6 +163,11 @@ class CodecError(HandymanError, ValueError):
 
 class LinkError(HandymanError):
     """A transport-level problem on the master-slave link."""
+
+
+class NoListenerError(LinkError):
+    """A send was refused because the destination host answered "port unreachable"
+    (ICMP): nothing listens at the slave's address."""
 
 
 class OutputError(HandymanError):

@@ -158,20 +158,33 @@ class AtomicPath:
     """A temporary path in ``path``'s folder, renamed over ``path`` by :meth:`commit`.
 
     For writers that take a path. A device or pipe is written in place (``temp`` is
-    ``path``). :meth:`discard` removes the temporary file; use the object as a context
-    manager to commit on success and discard on an exception.
+    ``path``). :meth:`discard` removes the temporary file. As a context manager it
+    commits on success and on the exceptions in ``keep_on`` (an interrupted recording
+    keeps what it has), and discards on any other.
+
+    Args:
+        path: the target.
+        mode: the file's permissions (default: an ordinary file's, after the umask).
+        keep_on: exception types after which the file is still committed.
     """
 
-    def __init__(self, path: str) -> None:
+    def __init__(
+        self,
+        path: str,
+        *,
+        mode: int | None = None,
+        keep_on: tuple[type[BaseException], ...] = (),
+    ) -> None:
         self.path = path
+        self.keep_on = keep_on
         target = Path(path)
         if _special(target):
             self.temp = path
             return
-        folder = _folder(target)
-        fd, temp = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.", suffix=".part")
+        fd, temp = tempfile.mkstemp(dir=_folder(target), prefix=f".{target.name}.", suffix=".part")
         os.close(fd)
-        os.chmod(temp, 0o666 & ~_umask())  # mkstemp makes 0600; an output is an ordinary file
+        # mkstemp makes 0600; an ordinary output gets what open() would have given it.
+        os.chmod(temp, 0o666 & ~_umask() if mode is None else mode)
         self.temp = temp
 
     def commit(self) -> None:
@@ -190,12 +203,12 @@ class AtomicPath:
         return self
 
     def __exit__(self, kind: object, exc: BaseException | None, tb: object) -> None:
-        if exc is None:
+        if exc is None or isinstance(exc, self.keep_on):
             self.commit()
-        else:
-            self.discard()
-            if isinstance(exc, OSError):
-                raise _named(exc, self.path) from None
+            return
+        self.discard()
+        if isinstance(exc, OSError):
+            raise _named(exc, self.path) from None
 
 
 @contextlib.contextmanager

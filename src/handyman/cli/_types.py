@@ -12,7 +12,16 @@ import math
 from collections.abc import Callable
 from typing import Any
 
-__all__ = ["add_recognizer_options", "add_virtual_operator_options", "integer", "number"]
+__all__ = [
+    "SEED",
+    "add_recognizer_options",
+    "add_virtual_operator_options",
+    "integer",
+    "number",
+    "require_loopback",
+    "scenario_option",
+    "udp_address",
+]
 
 
 def integer(lo: int | None = None, hi: int | None = None) -> Callable[[str], int]:
@@ -105,3 +114,56 @@ def add_recognizer_options(parser: Any) -> None:
         metavar="K",
         help="report a gesture only after it held K consecutive frames (default 0: off)",
     )
+
+
+#: A seed: numpy's generators take 0..2^63-1 (a negative one is an argument mistake).
+SEED = integer(0, 2**63 - 1)
+
+
+def scenario_option(parser: argparse.ArgumentParser, option: str, text: str) -> Any:
+    """The virtual-operator scenario ``text`` (a built-in name or a ``.toml`` file).
+
+    A name that is no built-in scenario, or a file that is not ``.toml``, is an argument
+    mistake (``parser.error``, exit 2); a malformed ``.toml`` file is bad input
+    (:class:`~handyman.errors.ScenarioError`, exit 1).
+    """
+    from ..errors import SourceURLError
+    from ..glove.scenarios import builtin_scenarios, resolve_scenario
+
+    suffix = text.rpartition(".")[2] if "." in text.rpartition("/")[2] else ""
+    if suffix and suffix != "toml":
+        parser.error(f"{option} {text}: scenario files are .toml, not .{suffix}")
+    try:
+        return resolve_scenario(text)
+    except SourceURLError:
+        names = ", ".join(builtin_scenarios())
+        parser.error(f"{option} {text!r}: no such scenario (built-in: {names}; or a .toml file)")
+
+
+def udp_address(what: str, *, port_required: bool = True) -> Callable[[str], tuple[str, int]]:
+    """``udp://HOST:PORT`` (or ``HOST:PORT``) → ``(ipv4, port)``; a malformed address or an
+    unknown host is an argument mistake naming the option ``what`` (exit 2)."""
+
+    def parse(text: str) -> tuple[str, int]:
+        from ..errors import LinkError
+        from ..link.udp import parse_address
+
+        try:
+            return parse_address(text, what=what, port_required=port_required)
+        except LinkError as exc:
+            raise argparse.ArgumentTypeError(str(exc).removeprefix(f"{what} ")) from None
+
+    return parse
+
+
+def require_loopback(parser: argparse.ArgumentParser, option: str, address: Any) -> None:
+    """Refuse (exit 2) a non-loopback ``address`` for ``option`` without ``--allow-remote``."""
+    import ipaddress
+
+    from ..link.udp import format_address
+
+    if not ipaddress.ip_address(address[0]).is_loopback:
+        parser.error(
+            f"{option} {format_address(address)}: not a loopback address (pass "
+            "--allow-remote to listen on a network interface)"
+        )

@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any, TextIO
 from urllib.parse import parse_qs, urlsplit
 
 from ..gestures import MASTER_STATES, load_library
-from ._types import number
+from ._types import number, scenario_option
 
 if TYPE_CHECKING:
     import argparse
@@ -136,7 +136,7 @@ def sim_mode(url: str, default: int = 3) -> int:
 def _tasks(args: argparse.Namespace, lib: GestureLibrary) -> list[Task]:
     from ..coach import Task, check_gesture, practice_state
     from ..errors import ScenarioError
-    from ..glove.scenarios import resolve_gesture, resolve_scenario
+    from ..glove.scenarios import resolve_gesture
 
     def state_for(name: str) -> str | None:
         if args.state is not None:
@@ -146,7 +146,7 @@ def _tasks(args: argparse.Namespace, lib: GestureLibrary) -> list[Task]:
     if args.gesture is not None:
         name = check_gesture(lib, resolve_gesture(args.gesture, args.mode))
         return [Task(name, state_for(name))]
-    scenario = resolve_scenario(args.scenario)
+    scenario = scenario_option(args.parser, "--scenario", args.scenario)
     tasks = []
     for step in scenario.steps:
         if args.mode not in step.modes:

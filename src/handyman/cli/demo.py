@@ -8,7 +8,8 @@ Starts the real ``handyman slave`` as a separate process (UDP on 127.0.0.1, the 
 hand), runs the real master path here on the virtual operator's session, then writes
 ``DIR/index.html``, PNG figures and ``results.json`` (:mod:`handyman.demo`,
 ``docs/demo.md``). Progress goes to standard error, one line at a time; the last line on
-standard output is the report's path.
+standard output is the report's path. The report folder is checked before anything starts;
+an existing, non-empty one is reused only with ``--force``.
 """
 
 from __future__ import annotations
@@ -20,7 +21,8 @@ from pathlib import Path
 from typing import Any
 
 from ..glove.operator import N_SUBJECTS
-from ._types import add_virtual_operator_options, integer, number
+from ._output import add_force, check_folder
+from ._types import SEED, add_virtual_operator_options, integer, number, scenario_option
 
 __all__ = ["DEFAULT_OUT", "register"]
 
@@ -45,6 +47,7 @@ def register(subparsers: Any) -> None:
         metavar="DIR",
         help=f"report folder (default ./{DEFAULT_OUT}/)",
     )
+    add_force(p, "the files of an existing report folder")
     p.add_argument(
         "--scenario",
         default="session",
@@ -65,7 +68,9 @@ def register(subparsers: Any) -> None:
         metavar="K",
         help="simulated subject 0..11 (default 0, the calibrated one)",
     )
-    p.add_argument("--seed", type=int, default=0, help="the session's seed (default 0)")
+    p.add_argument(
+        "--seed", type=SEED, default=0, metavar="S", help="the session's seed, >= 0 (default 0)"
+    )
     p.add_argument(
         "--mode",
         type=int,
@@ -93,12 +98,11 @@ def register(subparsers: Any) -> None:
         action="store_true",
         help="authenticated link mode, with a fresh key for this run",
     )
-    p.set_defaults(func=_run)
+    p.set_defaults(func=_run, parser=p)
 
 
 def _run(args: argparse.Namespace) -> int:
     from ..demo import DemoConfig, default_robot, demo_results, run_demo
-    from ..glove.scenarios import resolve_scenario
     from ..report import new_figure, provenance, write_demo_report
 
     start = time.monotonic()
@@ -110,8 +114,9 @@ def _run(args: argparse.Namespace) -> int:
             flush=True,
         )
 
-    resolve_scenario(args.scenario)  # a wrong name fails now, before anything starts
-    new_figure(1, 1)  # and so does a missing matplotlib
+    scenario_option(args.parser, "--scenario", args.scenario)  # a wrong name fails now
+    check_folder(args.out, force=args.force)  # and so does an output that cannot be written
+    new_figure(1, 1)  # and a missing matplotlib
     robot = args.robot
     if robot is None:
         robot = default_robot()

@@ -9,8 +9,11 @@ one; the virtual operator still performs the shipped gestures, as a person would
 simulated subject 4's ill-fitting glove bought.
 
 Runs :func:`handyman.experiments.run_experiments` and writes the report folder
-(``index.html``, PNG figures, ``results.json``). Progress goes to standard error, one line
-per recording (rewritten in place on a terminal).
+(``index.html``, PNG figures, ``results.json``). The folder is checked before the run (an
+existing, non-empty one is reused only with ``--force``). A user library calibrated on a
+simulated subject (``sim://...?subject=K``) that the run does not evaluate gives a
+warning. Progress goes to standard error, one line per recording (rewritten in place on a
+terminal).
 """
 
 from __future__ import annotations
@@ -18,15 +21,20 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+import warnings
 from pathlib import Path
 from typing import Any
+from urllib.parse import parse_qs, urlsplit
 
+from ..errors import HandymanWarning
 from ..glove.operator import N_SUBJECTS
-from ._types import add_virtual_operator_options, integer
+from ._output import add_force, check_folder
+from ._types import SEED, add_virtual_operator_options, integer
 
-__all__ = ["DEFAULT_OUT", "register"]
+__all__ = ["DEFAULT_OUT", "MAX_TRIALS", "calibrated_subject", "register"]
 
 DEFAULT_OUT = "handyman-eval"
+MAX_TRIALS = 100  # trials per subject and scenario: 100 already takes hours
 
 
 def register(subparsers: Any) -> None:
@@ -45,6 +53,7 @@ def register(subparsers: Any) -> None:
         metavar="DIR",
         help=f"report folder (default ./{DEFAULT_OUT}/)",
     )
+    add_force(p, "the files of an existing report folder")
     who = p.add_mutually_exclusive_group()
     who.add_argument(
         "--subjects",
@@ -63,10 +72,10 @@ def register(subparsers: Any) -> None:
     add_virtual_operator_options(p)
     p.add_argument(
         "--trials",
-        type=integer(1),
+        type=integer(1, MAX_TRIALS),
         default=2,
         metavar="N",
-        help="trials per subject and scenario (default 2)",
+        help=f"trials per subject and scenario, 1..{MAX_TRIALS} (default 2)",
     )
     p.add_argument(
         "--modes",
@@ -78,7 +87,11 @@ def register(subparsers: Any) -> None:
         help="finger modes for the six-DoF types (default 2 3 5)",
     )
     p.add_argument(
-        "--seed", type=int, default=7, help="base seed; trial k uses seed + k (default 7)"
+        "--seed",
+        type=SEED,
+        default=7,
+        metavar="S",
+        help="base seed, >= 0; trial k uses seed + k (default 7)",
     )
     p.add_argument(
         "--ninapro",
@@ -110,10 +123,34 @@ class _Progress:
             print(line, file=sys.stderr, flush=True)
 
 
+def calibrated_subject(description: str) -> int | None:
+    """The simulated subject a user library was calibrated on, from its description
+    (``handyman calibrate`` writes ``... -- calibrated for sim://...?subject=K``), or
+    None (a real glove, or not calibrated)."""
+    _, sep, who = description.rpartition(" -- calibrated for ")
+    if not sep or not who.startswith("sim://"):
+        return None
+    subject = parse_qs(urlsplit(who).query).get("subject", ["0"])[0]
+    return int(subject) if subject.isdigit() else None
+
+
+def _warn_subject(path: str, description: str, subjects: tuple[int, ...]) -> None:
+    k = calibrated_subject(description)
+    if k is not None and subjects != (k,):
+        run = ", ".join(map(str, subjects))
+        warnings.warn(
+            f"{path} was calibrated for simulated subject {k}, but subjects {run} are "
+            f"evaluated (use --subject {k})",
+            HandymanWarning,
+            stacklevel=2,
+        )
+
+
 def _run(args: argparse.Namespace) -> int:
     from ..experiments import EvalConfig, compare_with_thesis, run_experiments
     from ..report import new_figure, provenance, write_eval_report
 
+    check_folder(args.out, force=args.force)
     for path in args.ninapro:
         if not Path(path).is_file():
             raise FileNotFoundError(2, "no such file", path)
@@ -127,8 +164,11 @@ def _run(args: argparse.Namespace) -> int:
         # file:line error now, not a KeyError after the run.
         operator = load_library()
         library = load_user_library(args.library, operator)
+    subjects = (args.subject,) if args.subject is not None else tuple(range(args.subjects))
+    if library is not None:
+        _warn_subject(args.library, library.description, subjects)
     config = EvalConfig(
-        subjects=(args.subject,) if args.subject is not None else tuple(range(args.subjects)),
+        subjects=subjects,
         trials=args.trials,
         modes=tuple(dict.fromkeys(args.modes)),
         seed=args.seed,

@@ -21,7 +21,7 @@ import math
 import re
 from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TextIO
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -159,15 +159,7 @@ def _load(path: str) -> FIS:
     """``path``'s FIS; ``-`` reads standard input (named ``<stdin>`` in messages)."""
     if path != STDIO:
         return load_fis(path)
-    data = read_input(path)
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise FisFormatError(
-            f"not UTF-8 text (byte 0x{data[exc.start]:02x}){_FIS_HINT}",
-            source="<stdin>",
-            line=data[: exc.start].count(b"\n") + 1,
-        ) from None
+    text = FisFormatError.decode(read_input(path), source="<stdin>", hint=_FIS_HINT)
     return loads_fis(text, source="<stdin>")
 
 
@@ -204,17 +196,11 @@ def read_inputs(path: str, names: Sequence[str]) -> NDArray[np.float64]:
             wrong length, or a cell that is not a finite number (names the file, line
             and column).
     """
-    data = read_input(path)
     if path == STDIO:
-        path = "<stdin>"
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise DataFileError(
-            f"not UTF-8 text (byte 0x{data[exc.start]:02x}): expected a CSV file",
-            source=path,
-            line=data[: exc.start].count(b"\n") + 1,
-        ) from None
+        data, path = read_input(path), "<stdin>"
+    else:
+        data = read_input(path)
+    text = DataFileError.decode(data, source=path, hint=": expected a CSV file")
     if "\0" in text:
         line = text[: text.index("\0")].count("\n") + 1
         raise DataFileError("a NUL byte: binary data, not a CSV file", source=path, line=line)
@@ -263,7 +249,7 @@ def _cell(text: str, path: str, line: int, column: str) -> float:
     return value
 
 
-def write_outputs(f: TextIO, names: Sequence[str], Y: Iterable[Sequence[float]]) -> None:
+def write_outputs(f: IO[str], names: Sequence[str], Y: Iterable[Sequence[float]]) -> None:
     """Write a header of ``names`` then one row per entry of ``Y`` (``repr`` floats)."""
     writer = csv.writer(f, lineterminator="\n")
     writer.writerow(names)

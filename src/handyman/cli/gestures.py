@@ -2,21 +2,23 @@
 
 Sub-commands:
 
-- ``check [LIBRARY]``: prove uniqueness. For every pair of gestures, the largest strength
+- ``check [--library FILE]``: prove uniqueness. For every pair of gestures, the largest strength
   with which both can fire on one frame (exact, from the membership functions); exit 1
   when a pair admissible in a common master state exceeds ``--threshold``, or when a
   gesture's own prototype is not recognised as that gesture alone.
-- ``list [LIBRARY]``: one line per gesture.
+- ``list [--library FILE]``: one line per gesture.
 - ``show NAME [--library FILE]``: one gesture in full.
-- ``export-fis [LIBRARY] [--out FILE]``: the generated MATLAB ``.fis``.
+- ``export-fis [--library FILE] [--out FILE] [--force]``: the generated MATLAB ``.fis``.
 
-``LIBRARY`` defaults to the shipped library (``handyman/data/gestures/handyman.toml``).
+The library defaults to the shipped one (``handyman/data/gestures/handyman.toml``);
+``check``, ``list`` and ``export-fis`` also take it positionally, as they always did.
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -29,10 +31,8 @@ from ..gestures import (
     check_uniqueness,
     load_library,
 )
+from ._output import STDIO, AtomicPath, add_force, check_output
 from ._types import number
-
-if TYPE_CHECKING:
-    import argparse
 
 __all__ = ["prototype_failures", "register"]
 
@@ -56,7 +56,7 @@ def register(subparsers: Any) -> None:
     parser = subparsers.add_parser(
         "gestures",
         help="check, list, show or export the gesture library",
-        description="Work with a gesture library (TOML). LIBRARY defaults to the shipped one.",
+        description="Work with a gesture library (TOML); --library FILE, default the shipped one.",
     )
     sub = parser.add_subparsers(dest="gestures_command", metavar="SUBCOMMAND", required=True)
 
@@ -71,7 +71,7 @@ def register(subparsers: Any) -> None:
         "prototype is recognised as that gesture alone. Exits 1 if a pair sharing a state "
         f"exceeds THRESHOLD (default {DEFAULT_THRESHOLD}) or a prototype fails.",
     )
-    p.add_argument("library", nargs="?", metavar="LIBRARY", help="library TOML file")
+    _add_library(p)
     p.add_argument(
         "--threshold",
         type=number(0.0, 1.0),
@@ -82,13 +82,13 @@ def register(subparsers: Any) -> None:
     p.set_defaults(func=_check)
 
     p = sub.add_parser("list", help="one line per gesture", description="List the gestures.")
-    p.add_argument("library", nargs="?", metavar="LIBRARY", help="library TOML file")
+    _add_library(p)
     p.set_defaults(func=_list)
 
     p = sub.add_parser("show", help="one gesture in full", description="Show one gesture.")
     p.add_argument("name", metavar="NAME", help="gesture name (see 'gestures list')")
-    p.add_argument("--library", metavar="FILE", help="library TOML file")
-    p.set_defaults(func=_show)
+    p.add_argument("--library", metavar="FILE", help="library TOML file (default: shipped)")
+    p.set_defaults(func=_show, parser=p)
 
     p = sub.add_parser(
         "export-fis",
@@ -96,12 +96,26 @@ def register(subparsers: Any) -> None:
         description="Generate the library's FIS (every gesture, every state) and write it "
         "as a MATLAB .fis file (Version=2.0).",
     )
-    p.add_argument("library", nargs="?", metavar="LIBRARY", help="library TOML file")
+    _add_library(p)
     p.add_argument("--out", default="-", metavar="FILE", help="output path, or - for stdout")
+    add_force(p)
     p.set_defaults(func=_export)
 
 
-def _library(path: str | None) -> GestureLibrary:
+def _add_library(p: Any) -> None:
+    """``--library FILE``, and the positional ``LIBRARY`` kept for compatibility."""
+    p.add_argument("--library", metavar="FILE", help="library TOML file (default: shipped)")
+    p.add_argument("positional_library", nargs="?", metavar="LIBRARY", help=argparse.SUPPRESS)
+    p.set_defaults(parser=p)
+
+
+def _library(args: argparse.Namespace) -> GestureLibrary:
+    path = args.library
+    given = getattr(args, "positional_library", None)
+    if given is not None:
+        if path is not None and path != given:
+            args.parser.error(f"two libraries: {given} and --library {path}; give one")
+        path = given
     return load_library(path)
 
 
@@ -166,7 +180,7 @@ def format_matrix(report: OverlapReport) -> str:
 
 
 def _check(args: argparse.Namespace) -> int:
-    lib = _library(args.library)
+    lib = _library(args)
     report = check_uniqueness(lib, args.threshold)
     print(
         f"library {lib.name} ({lib.source}): {len(lib.names)} gestures, "
@@ -207,7 +221,7 @@ def _worst(report: OverlapReport, *, shared_only: bool) -> str:
 
 # ---------------------------------------------------------------------- list / show
 def _list(args: argparse.Namespace) -> int:
-    lib = _library(args.library)
+    lib = _library(args)
     print(f"{'code':>4}  {'name':<12}  {'kind':<12}  {'dof':<3}  {'rules':>5}  admissible")
     for name, g in lib.gestures.items():
         dof = g.motion.dof if g.motion else "-"
@@ -222,7 +236,7 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _show(args: argparse.Namespace) -> int:
-    lib = _library(args.library)
+    lib = _library(args)
     g = lib.gesture(args.name)
     proto = lib.prototype(g.name)
     print(f"{g.name}: code {g.code}, {g.kind}")
@@ -248,11 +262,13 @@ def _show(args: argparse.Namespace) -> int:
 def _export(args: argparse.Namespace) -> int:
     from ..fuzzy.fisfile import dumps_fis, save_fis
 
-    lib = _library(args.library)
+    check_output(args.out, force=args.force)
+    lib = _library(args)
     fis = lib.fis()
-    if args.out == "-":
+    if args.out == STDIO:
         sys.stdout.write(dumps_fis(fis))
     else:
-        save_fis(fis, args.out)
+        with AtomicPath(args.out) as out:
+            save_fis(fis, out.temp)
         print(f"wrote {args.out}: {len(fis.rules)} rules", file=sys.stderr)
     return 0

@@ -4,7 +4,9 @@
 ``handyman link keygen --out FILE [--bytes N] [--force]``
 
 Writes a new random key (``N`` bytes from the operating system's CSPRNG, default 32) as
-hex to ``FILE`` with mode 0600, refusing to replace an existing file unless ``--force``.
+hex to ``FILE`` with mode 0600, refusing to replace an existing file unless ``--force``
+and refusing ``-`` (a secret does not go to a terminal or a pipe). The file is written
+under a temporary name and renamed, so a failed write leaves no half key.
 Give the same file to ``handyman master --auth FILE`` and ``handyman slave --auth FILE``
 (copy it to the other machine over a channel you trust). The key is never printed.
 """
@@ -16,6 +18,7 @@ import sys
 from typing import Any
 
 from . import relay
+from ._output import AtomicPath, add_force, check_output
 from ._types import integer
 
 __all__ = ["register"]
@@ -46,7 +49,7 @@ def register(subparsers: Any) -> None:
         metavar="N",
         help=f"key size in bytes (default 32; at least {MIN_KEY_BYTES})",
     )
-    k.add_argument("--force", action="store_true", help="replace FILE if it exists")
+    add_force(k, "FILE")
     k.set_defaults(func=_keygen)
     relay.register(sub)
 
@@ -54,7 +57,9 @@ def register(subparsers: Any) -> None:
 def _keygen(args: argparse.Namespace) -> int:
     from ..link.auth import generate_key, write_key
 
-    write_key(args.out, generate_key(args.bytes), overwrite=args.force)
+    check_output(args.out, force=args.force, stdout="the key is a secret")
+    with AtomicPath(args.out, mode=0o600) as out:
+        write_key(out.temp, generate_key(args.bytes), overwrite=True)
     print(
         f"handyman: link: wrote a {args.bytes}-byte key to {args.out} (mode 600)", file=sys.stderr
     )

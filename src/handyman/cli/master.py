@@ -15,7 +15,11 @@ it disconnects, freezes, saturates or its line turns corrupt the master sends no
 slave holds), says why, reopens the port with backoff, and once the glove is healthy
 again waits for the operator's standby before anything moves. With ``--auth`` every
 datagram is sealed with the shared key (:mod:`handyman.link.auth`); the slave must be
-given the same key.
+given the same key; a key file others may read is refused unless ``--insecure-key-ok``.
+When the slave's host answers "port unreachable" (nothing listens there; a loopback or LAN
+host does), the master says so once on stderr and logs a ``no_listener`` event; the link
+is one-way, so a slave that is silent for any other reason cannot be told from a working
+one. ``--log`` is checked before anything starts (an existing file needs ``--force``).
 """
 
 from __future__ import annotations
@@ -26,7 +30,8 @@ import threading
 from typing import Any
 
 from ..link.session import LinkConfig
-from ._types import add_recognizer_options, integer, number
+from ._output import add_force, check_output
+from ._types import add_recognizer_options, integer, number, udp_address
 
 __all__ = ["DEFAULT_SLAVE", "register"]
 
@@ -52,6 +57,7 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument(
         "--slave",
+        type=udp_address("--slave"),
         default=DEFAULT_SLAVE,
         metavar="udp://HOST:PORT",
         help=f"where the slave listens (default {DEFAULT_SLAVE})",
@@ -62,8 +68,10 @@ def register(subparsers: Any) -> None:
         metavar="FILE.jsonl",
         help="JSON-lines log of what was sent (state changes, stats, final); - for stdout",
     )
+    add_force(p, "the --log file")
     p.add_argument(
         "--bind",
+        type=udp_address("--bind"),
         metavar="HOST:PORT",
         help="send from this local address (a fixed port to match the slave's --peer)",
     )
@@ -74,6 +82,7 @@ def register(subparsers: Any) -> None:
         "raw, >= 16 bytes; `handyman link keygen`) or in the variable NAME "
         "(env:HANDYMAN_LINK_KEY); the slave needs the same --auth",
     )
+    add_insecure_key_ok(p)
     p.add_argument(
         "--speed",
         type=number(0.0),
@@ -93,6 +102,16 @@ def register(subparsers: Any) -> None:
     p.set_defaults(func=_run)
 
 
+def add_insecure_key_ok(p: Any) -> None:
+    """``--insecure-key-ok``: accept a key file that group or others may read."""
+    p.add_argument(
+        "--insecure-key-ok",
+        action="store_true",
+        help="accept an --auth key file that group or others can read or write "
+        "(refused by default, as ssh refuses such a private key)",
+    )
+
+
 def _run(args: argparse.Namespace) -> int:
     from ..features import FeatureExtractor
     from ..gestures import load_library
@@ -109,12 +128,13 @@ def _run(args: argparse.Namespace) -> int:
         sensor_index_from_library,
     )
     from ..link.session import MasterSession
-    from ..link.udp import UdpSender, format_address, parse_address
+    from ..link.udp import UdpSender, format_address
     from ..recognizer import make_recognizer
 
-    destination = parse_address(args.slave, what="--slave")
-    key = load_key(args.auth) if args.auth else None
-    bind = parse_address(args.bind, what="--bind") if args.bind else None
+    destination, bind = args.slave, args.bind
+    if args.log is not None:
+        check_output(args.log, force=args.force, option="--log")
+    key = load_key(args.auth, insecure_ok=args.insecure_key_ok) if args.auth else None
     lib = load_library(args.library)
     recognizer = make_recognizer(args.engine, lib, debounce=args.debounce)
     stop = threading.Event()
@@ -160,7 +180,13 @@ def _run(args: argparse.Namespace) -> int:
         + (f", {summary.glove_faults} glove faults" if summary.glove_faults else ""),
         file=sys.stderr,
     )
-    if summary.send_errors:
+    if summary.refused:
+        print(
+            f"handyman: master: warning: {summary.refused} datagrams refused: nothing was "
+            f"listening at {format_address(destination)} then",
+            file=sys.stderr,
+        )
+    if summary.send_errors > summary.refused:
         print(
             f"handyman: master: {summary.send_errors} sends failed; last: {loop.last_error}",
             file=sys.stderr,

@@ -21,6 +21,9 @@ expected gesture is the frame's label (a manipulation's only while its tested jo
 move), or ``--target`` on every frame. ``docs/coach.md`` describes the fields.
 
 Rows are written as frames arrive; Ctrl-C stops a live glove and keeps the rows so far.
+The outputs are checked before the source is opened (an existing file needs ``--force``)
+and written under temporary names, renamed at the end: a failed run leaves nothing.
+``SOURCE`` ``-`` reads a recording from standard input.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ from typing import TYPE_CHECKING, Any, TextIO
 
 from ..features import FeatureExtractor
 from ..gestures import DOFS, load_library
+from ._output import STDIO, AtomicPath, add_force, check_output
 from ._types import add_recognizer_options
 
 if TYPE_CHECKING:
@@ -67,9 +71,10 @@ def register(subparsers: Any) -> None:
         "source",
         metavar="RECORDING_OR_URL",
         help="a glove URL (sim://SCENARIO?subject=K, replay://FILE.csv, serial://...) "
-        "or a recording's path",
+        "or a recording's path (- for stdin)",
     )
     p.add_argument("--out", required=True, metavar="FRAMES.csv", help="output CSV, or - for stdout")
+    add_force(p, "the outputs")
     add_recognizer_options(p)
     p.add_argument(
         "--explain",
@@ -94,7 +99,8 @@ def register(subparsers: Any) -> None:
 
 
 def source_url(source: str) -> str:
-    """A URL for ``source``: URLs pass through, a path becomes ``replay://PATH``."""
+    """A URL for ``source``: URLs pass through, a path (``-``: stdin) becomes
+    ``replay://PATH``."""
     return source if "://" in source else f"replay://{source}"
 
 
@@ -123,6 +129,11 @@ def _run(args: argparse.Namespace) -> int:
             args.parser.error("with --out - (stdout), give --explain-out FILE.jsonl")
         if explain_to == "-" and args.out == "-":
             args.parser.error("--out and --explain-out cannot both be stdout")
+        if explain_to == args.out:
+            args.parser.error("--out and --explain-out are the same file")
+    check_output(args.out, force=args.force)
+    if explain_to is not None:
+        check_output(explain_to, force=args.force, option="--explain-out")
     lib = load_library(args.library)
     explainer = None
     if args.explain is not None:
@@ -135,9 +146,9 @@ def _run(args: argparse.Namespace) -> int:
     url = source_url(args.source)
     with contextlib.ExitStack() as stack:
         src = stack.enter_context(open_glove(url, paced=False))
-        out = sys.stdout if args.out == "-" else _open(stack, args.out)
+        out = sys.stdout if args.out == STDIO else _open(stack, args.out)
         if explainer is not None and explain_to is not None:
-            explainer.out = sys.stdout if explain_to == "-" else _open(stack, explain_to)
+            explainer.out = sys.stdout if explain_to == STDIO else _open(stack, explain_to)
         n, hits = _write(src, recognizer, lib, out, explainer)
     print(
         f"handyman: recognize: {n} frames, {hits} with a gesture ({args.engine} engine)"
@@ -148,7 +159,10 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _open(stack: contextlib.ExitStack, path: str) -> TextIO:
-    return stack.enter_context(open(path, "w", encoding="utf-8", newline=""))
+    """``path`` opened under a temporary name, renamed when the run ends (also on Ctrl-C,
+    which keeps the rows so far), removed when it fails."""
+    temp = stack.enter_context(AtomicPath(path, keep_on=(KeyboardInterrupt,)))
+    return stack.enter_context(open(temp.temp, "w", encoding="utf-8", newline=""))
 
 
 class _Explainer:

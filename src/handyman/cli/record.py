@@ -1,18 +1,22 @@
 """``handyman record``: record a glove source to a CSV recording.
 
-``record --glove URL --seconds N --out FILE.csv`` writes frames as they arrive (so an
-interruption or an unplugged glove keeps what was recorded), with a progress line on
-stderr: rewritten in place on a terminal, one line per second of glove time otherwise.
-N counts glove time: frames with ``t - t_first < N`` are kept.
+``record --glove URL --seconds N --out FILE.csv [--force]`` writes frames as they arrive
+(so an interruption or an unplugged glove keeps what was recorded), with a progress line
+on stderr: rewritten in place on a terminal, one line per second of glove time otherwise.
+N counts glove time: frames with ``t - t_first < N`` are kept. The file is checked before
+the glove is opened, written under a temporary name and renamed when the recording ends
+(a failed write, such as a full disk, leaves nothing); ``--out -`` writes to stdout.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from datetime import UTC, datetime
 
 from ..errors import GloveError
+from ._output import STDIO, AtomicPath, add_force, check_output
 from ._types import number
 from .glove import LiveLine
 
@@ -23,9 +27,11 @@ def _record(args: argparse.Namespace) -> int:
     from ..glove import open_glove
     from ..glove.recording import RecordingWriter
 
+    check_output(args.out, force=args.force)
     err = sys.stderr
     progress = LiveLine(err, 0.1 if err.isatty() else 1.0)
-    with open_glove(args.glove) as source:
+    where = "<stdout>" if args.out == STDIO else args.out
+    with open_glove(args.glove) as source, contextlib.ExitStack() as stack:
         writer: RecordingWriter | None = None
         t_first = 0.0
         elapsed = 0.0
@@ -34,8 +40,12 @@ def _record(args: argparse.Namespace) -> int:
             for frame in source:
                 if writer is None:
                     t_first = frame.t
+                    temp = None
+                    if args.out != STDIO:
+                        # A glove fault keeps the frames so far; a failed write keeps nothing.
+                        temp = stack.enter_context(AtomicPath(args.out, keep_on=(GloveError,)))
                     writer = RecordingWriter(
-                        args.out,
+                        where if temp is None else temp.temp,
                         source.sensors,
                         button=frame.button is not None,
                         label=frame.label is not None,
@@ -44,7 +54,9 @@ def _record(args: argparse.Namespace) -> int:
                             "rate": f"{source.rate:g}",
                             "recorded": datetime.now(UTC).isoformat(timespec="seconds"),
                         },
+                        stream=sys.stdout if temp is None else None,
                     )
+                    stack.callback(writer.close)
                 elapsed = frame.t - t_first
                 if elapsed >= args.seconds:
                     break
@@ -60,19 +72,13 @@ def _record(args: argparse.Namespace) -> int:
         except GloveError:
             progress.done()
             if writer is not None:
-                print(f"handyman: kept {writer.count} frames in {args.out}", file=err)
+                print(f"handyman: kept {writer.count} frames in {where}", file=err)
             raise
-        finally:
-            if writer is not None:
-                writer.close()
         progress.done()
         if writer is None:
             print(f"handyman: {args.glove} gave no frames; nothing written", file=err)
             return 1
-        print(
-            f"wrote {args.out}: {writer.count} frames, {status} ({source.stats})",
-            file=err,
-        )
+    print(f"wrote {where}: {writer.count} frames, {status} ({source.stats})", file=err)
     return 130 if status == "interrupted" else 0
 
 
@@ -92,5 +98,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         metavar="N",
         help="seconds to record",
     )
-    parser.add_argument("--out", required=True, metavar="FILE.csv", help="recording to write")
+    parser.add_argument(
+        "--out", required=True, metavar="FILE.csv", help="recording to write, or - for stdout"
+    )
+    add_force(parser)
     parser.set_defaults(func=_record)

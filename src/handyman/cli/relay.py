@@ -21,7 +21,7 @@ import sys
 import threading
 from typing import Any
 
-from ._types import integer, number
+from ._types import integer, number, require_loopback, udp_address
 from .master import DEFAULT_SLAVE
 
 __all__ = ["register"]
@@ -50,12 +50,14 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument(
         "--listen",
+        type=udp_address("--listen"),
         default=DEFAULT_LISTEN,
         metavar="udp://HOST:PORT",
         help=f"where the master sends to (default {DEFAULT_LISTEN}; port 0 picks one)",
     )
     p.add_argument(
         "--to",
+        type=udp_address("--to"),
         default=DEFAULT_SLAVE,
         metavar="udp://HOST:PORT",
         help=f"the slave (default {DEFAULT_SLAVE})",
@@ -114,18 +116,19 @@ def register(subparsers: Any) -> None:
     p.add_argument(
         "--allow-remote", action="store_true", help="permit a non-loopback --listen address"
     )
-    p.set_defaults(func=_run)
+    p.set_defaults(func=_run, parser=p)
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..errors import HandymanError
     from ..link.faults import FaultModel
     from ..link.relay import UdpRelay
     from ..link.runner import handle_signals
-    from ..link.udp import format_address, parse_address
+    from ..link.udp import format_address
 
     if args.stop is not None and args.stop < args.first:
-        raise HandymanError(f"--stop {args.stop} is before --first {args.first}")
+        args.parser.error(f"--stop {args.stop} is before --first {args.first}")
+    if not args.allow_remote:
+        require_loopback(args.parser, "--listen", args.listen)
     model = FaultModel(
         loss=args.loss,
         burst_enter=args.burst_enter,
@@ -141,8 +144,7 @@ def _run(args: argparse.Namespace) -> int:
         stop=args.stop,
         seed=args.seed,
     )
-    listen = parse_address(args.listen, what="--listen")
-    destination = parse_address(args.to, what="--to")
+    listen, destination = args.listen, args.to
     stop = threading.Event()
     with UdpRelay(listen, destination, model, allow_remote=args.allow_remote) as relay:
         print(

@@ -38,8 +38,12 @@ import threading
 import time
 from typing import Any
 
-from ._types import integer, number
-from .master import DEFAULT_SLAVE
+from ._output import add_force, check_folder, check_output
+from ._types import integer, number, require_loopback, udp_address
+from .master import DEFAULT_SLAVE, add_insecure_key_ok
+
+#: The browser view's port when --view-port is not given (a free one if it is taken).
+DEFAULT_VIEW_PORT = 8765
 
 __all__ = ["register"]
 
@@ -54,12 +58,14 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument(
         "--listen",
+        type=udp_address("--listen"),
         default=DEFAULT_SLAVE,
         metavar="udp://HOST:PORT",
         help=f"where to listen (default {DEFAULT_SLAVE}; port 0 picks a free one)",
     )
     p.add_argument(
         "--peer",
+        type=udp_address("--peer", port_required=False),
         metavar="HOST[:PORT]",
         help="accept datagrams only from this master (default: pair with the first "
         "sender of a valid state word)",
@@ -87,15 +93,17 @@ def register(subparsers: Any) -> None:
     p.add_argument(
         "--view-port",
         type=integer(0, 65535),
-        default=8765,
+        default=None,
         metavar="PORT",
-        help="with --view browser: the page's port on 127.0.0.1 (default 8765; 0: any free)",
+        help=f"with --view browser: the page's port on 127.0.0.1 (default {DEFAULT_VIEW_PORT}, "
+        "or a free one, printed, when it is taken; 0: any free one)",
     )
     p.add_argument(
         "--log",
         metavar="FILE.jsonl",
         help="JSON-lines log: state changes, stats once a second, final; - for stdout",
     )
+    add_force(p, "the --log file (and reuse a --snapshots folder that is not empty)")
     p.add_argument(
         "--idle-exit",
         type=number(0.0, lo_open=True, what="a number of seconds"),
@@ -120,6 +128,7 @@ def register(subparsers: Any) -> None:
         help="authenticated mode: accept only datagrams sealed with the shared key in KEYFILE "
         "or in the variable NAME (env:HANDYMAN_LINK_KEY), as the master's --auth",
     )
+    add_insecure_key_ok(p)
     p.add_argument(
         "--auth-state",
         metavar="FILE",
@@ -127,26 +136,32 @@ def register(subparsers: Any) -> None:
         "slave rejoins the running master within 1 s and still refuses replays "
         "(without it, a restarted slave accepts only master sessions begun after it)",
     )
-    p.set_defaults(func=_run)
+    p.set_defaults(func=_run, parser=p)
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..errors import HandymanError
     from ..link.auth import Opener, ReplayState, load_key, session_floor
     from ..link.runner import JsonLog, Robot, handle_signals, run_slave
-    from ..link.udp import UdpReceiver, format_address, parse_address
+    from ..link.udp import UdpReceiver, format_address
     from ..slave import SlaveConfig, SlaveMachine
 
     if args.snapshots and args.robot != "sim":
-        raise HandymanError("--snapshots needs --robot sim")
+        args.parser.error("--snapshots needs --robot sim")
     if args.view != "none" and args.robot != "sim":
-        raise HandymanError("--view needs --robot sim")
-    listen = parse_address(args.listen, what="--listen")
-    peer = parse_address(args.peer, what="--peer", port_required=False) if args.peer else None
-    config = SlaveConfig(watchdog=args.watchdog, peer=peer)
+        args.parser.error("--view needs --robot sim")
+    if args.view_port is not None and args.view not in ("browser", "auto"):
+        args.parser.error("--view-port goes with --view browser (or auto)")
     if args.auth_state and not args.auth:
-        raise HandymanError("--auth-state needs --auth")
-    key = load_key(args.auth) if args.auth else None
+        args.parser.error("--auth-state needs --auth")
+    listen = args.listen
+    if not args.allow_remote:
+        require_loopback(args.parser, "--listen", listen)
+    if args.log is not None:
+        check_output(args.log, force=args.force, option="--log")
+    if args.snapshots:
+        check_folder(args.snapshots, force=args.force, option="--snapshots")
+    config = SlaveConfig(watchdog=args.watchdog, peer=args.peer)
+    key = load_key(args.auth, insecure_ok=args.insecure_key_ok) if args.auth else None
     replay_state = ReplayState(args.auth_state) if args.auth_state else None
     if replay_state is not None:
         replay_state.load()  # a broken state file is reported before anything starts
@@ -161,9 +176,16 @@ def _run(args: argparse.Namespace) -> int:
             if args.view != "none":
                 from ..hand.viewer import BrowserView, open_view
 
-                view = open_view(sim, args.view, port=args.view_port)
+                port = DEFAULT_VIEW_PORT if args.view_port is None else args.view_port
+                view = open_view(sim, args.view, port=port, fallback=args.view_port is None)
                 stack.callback(view.close)
                 if isinstance(view, BrowserView):
+                    if view.port != port and port != 0:
+                        print(
+                            f"handyman: slave: port {port} is taken; the live view uses "
+                            f"{view.port}",
+                            file=sys.stderr,
+                        )
                     print(f"handyman: slave: live view at {view.url}", file=sys.stderr, flush=True)
         receiver = stack.enter_context(UdpReceiver(listen, allow_remote=args.allow_remote))
         print(

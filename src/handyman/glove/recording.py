@@ -19,6 +19,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import sys
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -178,6 +179,8 @@ class RecordingWriter(Closing):
         button: write a ``button`` column.
         label: write a ``label`` column.
         meta: ``key: value`` comment lines written before the header.
+        stream: write here (e.g. standard output) instead of creating ``path``, which
+            then only names it; the stream is flushed, not closed, by :meth:`close`.
     """
 
     def __init__(
@@ -188,6 +191,7 @@ class RecordingWriter(Closing):
         button: bool = False,
         label: bool = False,
         meta: Mapping[str, str] | None = None,
+        stream: IO[str] | None = None,
     ) -> None:
         self.path = Path(path)
         self.sensors = sensors
@@ -195,7 +199,12 @@ class RecordingWriter(Closing):
         self._label = label
         self.count = 0
         header = _header(sensors, button, label)  # validates sensors before creating a file
-        self._file: IO[str] = open(self.path, "w", newline="", encoding="utf-8")  # noqa: SIM115
+        self._own = stream is None
+        self._file: IO[str] = (
+            open(self.path, "w", newline="", encoding="utf-8")  # noqa: SIM115  (close())
+            if stream is None
+            else stream
+        )
         self._file.write(_meta_lines(meta or {}))
         self._csv = csv.writer(self._file, lineterminator="\n")
         self._csv.writerow(header)
@@ -213,8 +222,11 @@ class RecordingWriter(Closing):
         self.count += 1
 
     def close(self) -> None:
-        """Flush and close the file."""
-        self._file.close()
+        """Flush and close the file (flush only a caller's stream)."""
+        if self._own:
+            self._file.close()
+        else:
+            self._file.flush()
 
 
 def write_recording(path: str | PathLike[str], recording: Recording) -> None:
@@ -233,7 +245,7 @@ def write_recording(path: str | PathLike[str], recording: Recording) -> None:
 
 
 def read_recording(path: str | PathLike[str]) -> Recording:
-    """Read a recording CSV.
+    """Read a recording CSV (``"-"``: standard input, named ``<stdin>`` in messages).
 
     Raises:
         RecordingError: naming file, line and column, for text that is not UTF-8, a
@@ -243,7 +255,11 @@ def read_recording(path: str | PathLike[str]) -> Recording:
         FileNotFoundError: the file does not exist.
     """
     src = str(path)
-    text = RecordingError.read_text(path)
+    if src == "-":  # standard input, as every CLI input
+        src = "<stdin>"
+        text = RecordingError.decode(sys.stdin.buffer.read(), source=src)
+    else:
+        text = RecordingError.read_text(path)
     # Lines end at \n, \r\n or \r only, as editors count them (str.splitlines also
     # breaks at \v, \f, \x1c.. and U+2028, which would skew the line numbers).
     lines = io.StringIO(text, newline="").readlines()

@@ -17,6 +17,7 @@ mode, every DoF in turn, release) at real time; ``docs/hand.md`` shows how.
 from __future__ import annotations
 
 import argparse
+import errno
 import json
 import os
 import threading
@@ -28,7 +29,7 @@ from typing import Any, Protocol
 from ..errors import HandymanError
 from .sim import SimRobot
 
-__all__ = ["BrowserView", "LiveView", "NativeView", "main", "open_view"]
+__all__ = ["BrowserView", "LiveView", "NativeView", "has_display", "main", "open_view"]
 
 _PAGE = """<!doctype html>
 <html><head><meta charset="utf-8"><title>handyman: simulated hand</title>
@@ -66,6 +67,9 @@ class NativeView:
     def __init__(self, robot: SimRobot, fps: float = 30.0) -> None:
         from .sim import import_mujoco
 
+        if not has_display():  # else GLFW prints its own errors before failing
+            raise HandymanError("no display here; use --view browser")
+
         import_mujoco()
         import mujoco.viewer
 
@@ -96,6 +100,10 @@ class BrowserView:
         fps: frames rendered per simulated second (at the robot's snapshot size).
         camera: the scene camera to show.
         allow_remote: permit binding a non-loopback address.
+        fallback: when ``port`` is taken, serve on a free one instead (see :attr:`port`).
+
+    Raises:
+        HandymanError: the address cannot be served (a taken port without ``fallback``).
     """
 
     def __init__(
@@ -107,6 +115,7 @@ class BrowserView:
         fps: float = 4.0,
         camera: str = "front",
         allow_remote: bool = False,
+        fallback: bool = False,
     ) -> None:
         if not allow_remote and host not in ("127.0.0.1", "localhost", "::1"):
             raise HandymanError(f"the live view binds loopback only, not {host!r}")
@@ -149,10 +158,23 @@ class BrowserView:
             def log_message(self, format: str, *args: Any) -> None:
                 return  # keep the terminal for the slave's own messages
 
-        self._server = ThreadingHTTPServer((host, port), Handler)
+        try:
+            self._server = ThreadingHTTPServer((host, port), Handler)
+        except OSError as exc:
+            if not (fallback and port != 0 and exc.errno == errno.EADDRINUSE):
+                raise HandymanError(
+                    f"cannot serve the live view on {host}:{port}: {exc.strerror or exc}"
+                    + (" (give another --view-port, or 0 for any free one)" if port else "")
+                ) from None
+            self._server = ThreadingHTTPServer((host, 0), Handler)  # taken: any free one
         self._thread = threading.Thread(target=self._server.serve_forever, daemon=True)
         self._thread.start()
         robot.add_observer(self._render, 1.0 / fps)
+
+    @property
+    def port(self) -> int:
+        """The TCP port served."""
+        return int(self._server.server_address[1])
 
     @property
     def url(self) -> str:
@@ -186,15 +208,20 @@ class BrowserView:
         self._thread.join(timeout=5)
 
 
+def has_display() -> bool:
+    """Whether a window can be opened here (an X11 or Wayland display is set)."""
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
 def open_view(robot: SimRobot, kind: str = "auto", **options: Any) -> NativeView | BrowserView:
     """Start a live view of ``robot``: ``native``, ``browser`` or ``auto``.
 
-    ``options`` go to :class:`BrowserView` (host, port, fps, camera, allow_remote).
+    ``options`` go to :class:`BrowserView` (host, port, fps, camera, allow_remote,
+    fallback).
     """
     if kind not in ("auto", "native", "browser"):
         raise HandymanError(f"unknown view {kind!r}: use auto, native or browser")
-    has_display = bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-    if kind == "native" or (kind == "auto" and has_display):
+    if kind == "native" or (kind == "auto" and has_display()):
         return NativeView(robot)
     return BrowserView(robot, **options)
 

@@ -428,14 +428,17 @@ def parse_key(data: bytes, *, source: str) -> bytes:
     return key
 
 
-def load_key(spec: str) -> bytes:
+def load_key(spec: str, *, insecure_ok: bool = False) -> bytes:
     """The key named by ``spec``: a key file's path, or ``env:NAME`` for a variable (hex).
 
-    A key file readable by group or others gives a :class:`HandymanWarning` (the key is
-    the only thing keeping strangers from commanding the robot).
+    A key file that group or others may read or write is refused, as ssh refuses such a
+    private key: the key is the only thing keeping strangers from commanding the robot.
+    With ``insecure_ok`` (the CLI's ``--insecure-key-ok``) it is accepted with a
+    :class:`HandymanWarning`.
 
     Raises:
-        DataFileError: the file cannot be read, or holds no valid key.
+        DataFileError: the file cannot be read, is open to group or others (says how to
+            fix it), or holds no valid key.
         LinkError: ``env:NAME`` names a variable that is not set.
     """
     if spec.startswith("env:"):
@@ -451,12 +454,13 @@ def load_key(spec: str) -> bytes:
     except OSError as exc:
         raise DataFileError(f"cannot read the key file: {exc.strerror}", source=spec) from None
     if mode & (stat.S_IRWXG | stat.S_IRWXO):
-        warnings.warn(
-            f"key file {spec} is accessible to group or others (mode "
-            f"{stat.S_IMODE(mode):o}); run chmod 600 {spec}",
-            HandymanWarning,
-            stacklevel=2,
+        problem = (
+            f"the key file is open to group or others (mode {stat.S_IMODE(mode):03o}): "
+            f"anyone who can read it can command the robot; run chmod 600 {spec}"
         )
+        if not insecure_ok:
+            raise DataFileError(f"{problem} (or pass --insecure-key-ok)", source=spec)
+        warnings.warn(f"{spec}: {problem}", HandymanWarning, stacklevel=2)
     return parse_key(data, source=spec)
 
 

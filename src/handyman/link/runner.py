@@ -25,7 +25,7 @@ from dataclasses import dataclass, replace
 from types import FrameType
 from typing import IO, TYPE_CHECKING, Any, Protocol
 
-from ..errors import LibraryError, LinkError
+from ..errors import LibraryError, LinkError, NoListenerError
 from ..glove.health import GloveFault, GloveRecovered
 from ..master import GESTURES, MANIPULATION_GESTURES, MasterStatus
 from ..slave import SlaveMachine, SlaveStats, SlaveStatus, TaskTarget
@@ -205,6 +205,7 @@ class MasterLoop:
         self.sender = sender
         self.sent = 0
         self.send_errors = 0
+        self.refused = 0  # of send_errors: nothing listening at the destination (ICMP)
         self.last_error: str | None = None
 
     def process(self, frame: GloveFrame) -> MasterFrame:
@@ -230,6 +231,7 @@ class MasterLoop:
             self.sent += 1
         except LinkError as exc:
             self.send_errors += 1
+            self.refused += isinstance(exc, NoListenerError)
             self.last_error = str(exc)
         return out
 
@@ -248,6 +250,8 @@ class MasterSummary:
         task: the final task position as sent.
         interrupted: stopped by a signal before the source ended.
         glove_faults: glove faults (:mod:`handyman.glove.health`) during the run.
+        refused: of ``send_errors``, sends refused because the destination host said
+            nothing listens there (ICMP port unreachable).
     """
 
     frames: int
@@ -259,6 +263,7 @@ class MasterSummary:
     task: TaskPosition
     interrupted: bool
     glove_faults: int = 0
+    refused: int = 0
 
 
 def _master_state_event(t: float, out: MasterFrame) -> dict[str, Any]:
@@ -310,7 +315,9 @@ def run_master(
             slave is in step even if the last datagrams were lost (see
             :attr:`LinkConfig.resync_frames`).
         stats_period: seconds of frame time between ``stats`` events.
-        notice: called with a one-line message on each glove fault, recovery and resume.
+        notice: called with a one-line message on each glove fault, recovery and resume,
+            and the first time a send is refused because nothing listens at the slave's
+            address (also a ``no_listener`` event).
     """
     from ..glove.source import SystemClock
 
@@ -337,11 +344,19 @@ def run_master(
             "no_gesture": m.no_gesture,
         }
 
+    unanswered = False  # told that nothing listens (once per run)
+
     def emit(t: float, out: MasterFrame) -> None:
-        nonlocal last_out, next_stats
+        nonlocal last_out, next_stats, unanswered
         if last_out is None or out.step.changed:
             log.write(_master_state_event(t, out))
         last_out = out
+        if loop.refused and not unanswered:
+            unanswered = True
+            text = f"{loop.last_error}: is the slave running? (datagrams are lost until it is)"
+            log.write({"event": "no_listener", "t": _t(t), "message": text})
+            if notice is not None:
+                notice(f"warning: {text}")
         if next_stats is None:
             next_stats = t + stats_period
         elif t >= next_stats:
@@ -422,6 +437,7 @@ def run_master(
                 "frames": frames_seen,
                 "sent": loop.sent,
                 "send_errors": loop.send_errors,
+                "refused": loop.refused,
                 "inadmissible": m.inadmissible_total,
                 "glove_faults": glove_faults,
             },
@@ -437,6 +453,7 @@ def run_master(
         task=task,
         interrupted=interrupted,
         glove_faults=glove_faults,
+        refused=loop.refused,
     )
 
 

@@ -4,8 +4,11 @@ Addresses are written ``udp://HOST:PORT`` (IPv4). A receiver binds 127.0.0.1 unl
 otherwise, and binding any non-loopback address needs ``allow_remote=True`` (the CLI's
 ``--allow-remote``), so nothing is exposed to a network by accident. A sender to a
 loopback slave sends from 127.0.0.1 too (its socket never reads, but it is still a bound
-port). The sender does not ``connect()``: a slave that is not up yet, or restarts, costs
-datagrams but never an error on the master.
+port). The sender's socket is connected to the slave, so that the host's ICMP "port
+unreachable" answer (a loopback or LAN host with nothing listening on the port) reaches
+the master as :class:`~handyman.errors.NoListenerError` on a later send; the master counts
+it and says so. A slave that is not up yet, or restarts, costs datagrams but never stops
+the master.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ import socket
 from urllib.parse import urlsplit
 
 from .._closing import Closing
-from ..errors import LinkError
+from ..errors import LinkError, NoListenerError
 from .transport import Address
 
 __all__ = ["DATAGRAM_BUFFER", "UdpReceiver", "UdpSender", "format_address", "parse_address"]
@@ -101,11 +104,17 @@ class UdpSender(Closing):
             except OSError as exc:
                 self._sock.close()
                 raise LinkError(f"cannot bind {format_address(bind)}: {exc.strerror}") from None
+        try:
+            self._sock.connect(destination)  # only so that ICMP errors are reported
+        except OSError as exc:
+            self._sock.close()
+            raise LinkError(
+                f"cannot send to {format_address(destination)}: {exc.strerror}"
+            ) from None
 
     @property
     def local_address(self) -> Address:
-        """The address datagrams are sent from (port 0 before the first send to a remote
-        destination)."""
+        """The address datagrams are sent from."""
         host, port = self._sock.getsockname()[:2]
         return str(host), int(port)
 
@@ -113,10 +122,17 @@ class UdpSender(Closing):
         """Send one datagram.
 
         Raises:
+            NoListenerError: the destination host answered an earlier datagram with
+                "port unreachable" (this one was not sent).
             LinkError: the operating system refused to send it.
         """
         try:
-            self._sock.sendto(data, self.destination)
+            self._sock.send(data)
+        except ConnectionRefusedError:
+            raise NoListenerError(
+                f"nothing is listening at {format_address(self.destination)} "
+                "(the host answers: port unreachable)"
+            ) from None
         except OSError as exc:
             raise LinkError(
                 f"send to {format_address(self.destination)} failed: {exc.strerror or exc}"
