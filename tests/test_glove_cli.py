@@ -58,7 +58,7 @@ def test_record_errors_are_one_line(tmp_path, capsys):
                 str(tmp_path / "x.csv"),
             ]
         )
-        == 1
+        == 2  # a mistake in the --glove URL is an argument mistake (it was 1)
     )
     err = capsys.readouterr().err.strip()
     assert (
@@ -82,7 +82,7 @@ def test_glove_info_on_a_simulated_source(capsys):
 
 
 def test_glove_info_bad_url(capsys):
-    assert main(["glove", "info", "nope://x"]) == 1
+    assert main(["glove", "info", "nope://x"]) == 2  # an argument mistake (it was 1)
     assert "unknown scheme 'nope'" in capsys.readouterr().err
 
 

@@ -367,6 +367,13 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
 
     if config.engine not in ENGINES:
         raise ValueError(f"unknown engine {config.engine!r}")
+    # A broken user library, or one that does not fit the shipped gestures the virtual
+    # operator performs, fails before anything starts (the report folder included).
+    lib = (
+        load_library()
+        if config.library is None
+        else load_user_library(config.library, load_library())
+    )
     out = config.out
     out.mkdir(parents=True, exist_ok=True)
     for old in out.glob("snapshots/*.png"):
@@ -390,13 +397,6 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
     if config.robot == "sim":
         snapdir.mkdir(exist_ok=True)
         slave_args += ["--snapshots", str(snapdir)]
-    # A broken user library, or one that does not fit the shipped gestures the virtual
-    # operator performs, fails before anything starts.
-    lib = (
-        load_library()
-        if config.library is None
-        else load_user_library(config.library, load_library())
-    )
     key: bytes | None = None
     env: dict[str, str] | None = None
     if config.auth:

@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from .. import __version__
-from ..errors import HandymanError, HandymanWarning
+from ..errors import HandymanError, HandymanWarning, SourceURLError
 
 __all__ = ["main"]
 
@@ -129,7 +129,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     The one error boundary: every :class:`~handyman.errors.HandymanError`, ``OSError``
     (a missing file, a full disk, an I/O error), ``MemoryError`` and
     ``UnicodeDecodeError`` becomes ``handyman: error: PATH: reason`` (or ``handyman:
-    error: reason``) on one line and exit 1; argument mistakes exit 2 (argparse).
+    error: reason``) on one line and exit 1; argument mistakes exit 2 (argparse, and a
+    :class:`~handyman.errors.SourceURLError`: a glove URL is an argument).
     """
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -147,6 +148,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             code = int(args.func(args) or 0)
             sys.stdout.flush()  # a full disk behind stdout is reported here, not at exit
             return code
+        except SourceURLError as exc:  # a glove URL is an argument: a mistake in it is one
+            _fail(str(exc))
+            return EXIT_USAGE
         except HandymanError as exc:
             return _fail(str(exc))
         except BrokenPipeError:

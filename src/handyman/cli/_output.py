@@ -96,22 +96,23 @@ def check_output(
         path: the output, ``-`` for standard output.
         force: an existing file may be replaced.
         option: the option that named it, for messages.
-        stdout: None when ``-`` is allowed; else why it is not (``"the key is secret"``).
+        stdout: None when ``-`` and devices are allowed; else why they are not (``"the
+            key is a secret"``): such an output goes only to a regular file of its own.
 
     Raises:
-        OutputError: ``-`` where it is refused, a directory, an existing file without
-            ``force``, a missing folder, or a folder where no file can be created.
+        OutputError: ``-`` or a device where it is refused, a directory, an existing file
+            without ``force``, a missing folder, or a folder where no file can be created.
     """
     if path == STDIO:
         if stdout is not None:
-            raise OutputError(
-                f"{option} cannot be standard output: {stdout}; give a file", path=path
-            )
+            raise OutputError(f"not standard output: {stdout}; give a file", path=f"{option} -")
         return
     p = Path(path)
     if p.is_dir():
         raise OutputError(f"is a directory ({option} needs a file name)", path=path)
     if _special(p):
+        if stdout is not None:
+            raise OutputError(f"not a regular file: {stdout}; give a file", path=path)
         return
     _probe(_folder(p), f"{option} {path}")
     if p.exists() and not force:
@@ -129,7 +130,7 @@ def check_folder(path: str, *, force: bool, option: str = "--out") -> None:
             parent (or itself) is a folder where no file can be created.
     """
     if path == STDIO:
-        raise OutputError(f"{option} is a folder; standard output cannot hold one", path=path)
+        raise OutputError("a folder is needed, not standard output", path=f"{option} -")
     p = Path(path)
     if p.exists() and not p.is_dir():
         raise OutputError(f"exists and is not a folder ({option} needs a folder)", path=path)

@@ -37,6 +37,7 @@ __all__ = ["DEFAULT_SLAVE", "register"]
 
 #: Where the master sends and the slave listens unless told otherwise.
 DEFAULT_SLAVE = "udp://127.0.0.1:50090"
+MAX_TAIL = 9000  # --tail frames: 100 s at 90 Hz, far beyond any resync bound
 
 
 def register(subparsers: Any) -> None:
@@ -93,11 +94,12 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument(
         "--tail",
-        type=integer(0),
+        type=integer(0, MAX_TAIL),
         default=LinkConfig().resync_frames,
         metavar="FRAMES",
         help="frames without a gesture sent after the source ends so the slave is "
-        f"surely in step (default {LinkConfig().resync_frames}: the resync bound)",
+        f"surely in step, 0..{MAX_TAIL} (default {LinkConfig().resync_frames}: the resync "
+        "bound)",
     )
     p.set_defaults(func=_run)
 

@@ -91,10 +91,10 @@ def register(subparsers: Any) -> None:
     p.add_argument("--reorder", type=prob, default=0.0, metavar="P", help="reordering")
     p.add_argument(
         "--reorder-depth",
-        type=integer(1),
+        type=integer(1, 1000),
         default=1,
         metavar="N",
-        help="a held datagram is overtaken by up to N others (default 1)",
+        help="a held datagram is overtaken by up to N others, 1..1000 (default 1)",
     )
     p.add_argument("--corrupt", type=prob, default=0.0, metavar="P", help="one bit flipped")
     p.add_argument("--delay", type=seconds, default=0.0, metavar="S", help="fixed delay")
