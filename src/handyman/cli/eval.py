@@ -105,7 +105,7 @@ def register(subparsers: Any) -> None:
         action="store_true",
         help="skip the mixed sessions (recognition confusion matrix)",
     )
-    p.set_defaults(func=_run)
+    p.set_defaults(func=_run, parser=p)
 
 
 class _Progress:
@@ -152,6 +152,8 @@ def _run(args: argparse.Namespace) -> int:
 
     check_folder(args.out, force=args.force)
     for path in args.ninapro:
+        if path == "-":
+            args.parser.error("--ninapro -: a NinaPro .mat file is binary; give its path")
         if not Path(path).is_file():
             raise FileNotFoundError(2, "no such file", path)
     new_figure(1, 1)  # fail now, not after the run, when matplotlib is missing

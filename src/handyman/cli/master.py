@@ -101,7 +101,15 @@ def register(subparsers: Any) -> None:
         f"surely in step, 0..{MAX_TAIL} (default {LinkConfig().resync_frames}: the resync "
         "bound)",
     )
-    p.set_defaults(func=_run)
+    p.set_defaults(func=_run, parser=p)
+
+
+def check_auth(args: argparse.Namespace) -> None:
+    """``--auth -`` is refused (exit 2): a key is a secret, not something to pipe in."""
+    if args.auth == "-":
+        args.parser.error(
+            "--auth -: a key is not read from standard input; give its file or env:NAME"
+        )
 
 
 def add_insecure_key_ok(p: Any) -> None:
@@ -134,6 +142,7 @@ def _run(args: argparse.Namespace) -> int:
     from ..recognizer import make_recognizer
 
     destination, bind = args.slave, args.bind
+    check_auth(args)
     if args.log is not None:
         check_output(args.log, force=args.force, option="--log")
     key = load_key(args.auth, insecure_ok=args.insecure_key_ok) if args.auth else None

@@ -40,7 +40,7 @@ from typing import Any
 
 from ._output import add_force, check_folder, check_output
 from ._types import integer, number, require_loopback, udp_address
-from .master import DEFAULT_SLAVE, add_insecure_key_ok
+from .master import DEFAULT_SLAVE, add_insecure_key_ok, check_auth
 
 #: The browser view's port when --view-port is not given (a free one if it is taken).
 DEFAULT_VIEW_PORT = 8765
@@ -153,6 +153,9 @@ def _run(args: argparse.Namespace) -> int:
         args.parser.error("--view-port goes with --view browser (or auto)")
     if args.auth_state and not args.auth:
         args.parser.error("--auth-state needs --auth")
+    check_auth(args)
+    if args.auth_state == "-":
+        args.parser.error("--auth-state -: the replay state is a file that is read and rewritten")
     listen = args.listen
     if not args.allow_remote:
         require_loopback(args.parser, "--listen", listen)
