@@ -107,6 +107,10 @@ CASES = [
     case("glove info replay://{rec_cell}", 1, "{rec_cell}:3:", "column ThumbRotate"),
     case("glove info " + GLOVE + " --frames 0", 2, "--frames", "must be >= 1"),
     case("glove emulate --from nope://x", 2, "unknown scheme"),
+    case("glove emulate --from " + GLOVE + " --link {exists}", 1, "{exists}: exists; pass --force"),
+    case("glove emulate --from " + GLOVE + " --link {folder}", 1, "{folder}: is a directory"),
+    case("glove emulate --from " + GLOVE + " --link /dev/null", 1, "/dev/null: exists and is not"),
+    case("glove emulate --from " + GLOVE + " --link -", 1, "--link -: not standard output"),
     # ---------------------------------------------------------------- record
     case("record --glove nope://x --seconds 1 --out r.csv", 2, "unknown scheme"),
     case("record --glove " + GLOVE + " --seconds 0 --out r.csv", 2, "--seconds", "> 0"),

@@ -2,7 +2,7 @@
 
 ``handyman demo [--out DIR] [--scenario NAME] [--engine fuzzy|command] [--subject K]
 [--seed N] [--mode 2|3|5] [--speed X] [--robot sim|none] [--fit F] [--library USER.toml]
-[--auth]``
+[--auth] [--force]``
 
 Starts the real ``handyman slave`` as a separate process (UDP on 127.0.0.1, the MuJoCo
 hand), runs the real master path here on the virtual operator's session, then writes

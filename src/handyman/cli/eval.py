@@ -1,7 +1,8 @@
 """``handyman eval``: the thesis's chapter 4 experiments, fuzzy against the command algorithm.
 
 ``handyman eval [--out DIR] [--subjects N | --subject K] [--trials N] [--modes 2 3 5]
-[--seed S] [--fit F] [--library USER.toml] [--ninapro FILE.mat ...] [--no-sessions]``
+[--seed S] [--fit F] [--library USER.toml] [--ninapro FILE.mat ...] [--no-sessions]
+[--force]``
 
 ``--library`` evaluates a user library (``handyman calibrate``) in place of the shipped
 one; the virtual operator still performs the shipped gestures, as a person would, so

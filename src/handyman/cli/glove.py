@@ -12,9 +12,11 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
-from ..errors import GloveError
+from ..errors import GloveError, OutputError
+from ._output import add_force, check_output
 from ._types import integer
 
 if TYPE_CHECKING:
@@ -112,10 +114,23 @@ def _faults(text: str) -> object:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+def _check_link(path: str, *, force: bool) -> None:
+    """``--link PATH`` replaces a stale symlink; anything else there is refused (a file
+    unless ``--force``; a device or folder always), because the emulator removes it."""
+    link = Path(path)
+    if link.is_symlink():
+        return
+    if link.exists() and not link.is_file() and not link.is_dir():
+        raise OutputError("exists and is not a file or a symlink; give another path", path=path)
+    check_output(path, force=force, option="--link", stdout="a link is a path")
+
+
 def _emulate(args: argparse.Namespace) -> int:
     from ..glove import open_glove
     from ..glove.emulator import GloveEmulator
 
+    if args.link is not None:
+        _check_link(args.link, force=args.force)
     source = open_glove(args.source, paced=False)  # the emulator paces by its sample period
     with (
         source,
@@ -187,4 +202,5 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "unplug-after=N,mute-after=N,hangup-after=N,seed=S",
     )
     emulate.add_argument("--link", metavar="PATH", help="also create a symlink PATH to the pty")
+    add_force(emulate, "a file at --link PATH (a symlink there is always replaced)")
     emulate.set_defaults(func=_emulate)

@@ -2,7 +2,7 @@
 
 ``handyman master --glove URL --slave udp://HOST:PORT [--engine fuzzy|command]
 [--library FILE] [--debounce K] [--log FILE.jsonl] [--bind HOST:PORT] [--speed X]
-[--tail FRAMES] [--auth KEYFILE|env:NAME]``
+[--tail FRAMES] [--auth KEYFILE|env:NAME [--insecure-key-ok]] [--force]``
 
 Reads the glove, recognizes a gesture on every frame, runs the master state machine and
 the displacement processor, and sends exactly one byte per frame to the slave over UDP

@@ -2,8 +2,8 @@
 
 ``handyman slave [--listen udp://HOST:PORT] [--peer HOST[:PORT]] [--robot none|sim]
 [--snapshots DIR] [--view none|auto|native|browser] [--log FILE.jsonl]
-[--idle-exit SECONDS] [--watchdog SECONDS]
-[--allow-remote] [--auth KEYFILE|env:NAME [--auth-state FILE]]``
+[--idle-exit SECONDS] [--watchdog SECONDS] [--view-port PORT] [--force]
+[--allow-remote] [--auth KEYFILE|env:NAME [--auth-state FILE] [--insecure-key-ok]]``
 
 Listens for the master's datagrams, runs the slave state machine (``docs/protocol.md``,
 ``docs/state-machines.md``) and hands every target to the robot: ``none`` (log only) or
