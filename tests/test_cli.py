@@ -1,5 +1,6 @@
 """The command line's top level: help, version, and that errors never become tracebacks."""
 
+import errno
 import subprocess
 import sys
 
@@ -7,6 +8,7 @@ import pytest
 
 from handyman import __version__
 from handyman.cli import main
+from handyman.errors import FisFormatError
 
 
 def test_no_command_prints_a_short_usage_and_where_to_start(capsys):
@@ -51,3 +53,27 @@ def test_console_script_runs_as_module():
     )
     assert out.returncode == 0
     assert "fis" in out.stdout
+
+
+@pytest.mark.parametrize(
+    ("raised", "line"),
+    [
+        (MemoryError("Unable to allocate 745. GiB"), "out of memory: Unable to allocate 745. GiB"),
+        (OSError(errno.EIO, "Input/output error", "/proc/version"), "/proc/version: Input/output"),
+        (OSError(errno.ENOSPC, "No space left on device"), "No space left on device"),
+        (FileNotFoundError(errno.ENOENT, "x", "no/such/dir/f.csv"), "no/such/dir: no such folder"),
+        (FileNotFoundError(errno.ENOENT, "x", "gone.csv"), "gone.csv: no such file"),
+        (UnicodeDecodeError("utf-8", b"ab\xff", 2, 3, "invalid"), "not UTF-8 text (byte 0xff"),
+        (FisFormatError("bad", source="f.fis", line=3), "f.fis:3: bad"),
+    ],
+)
+def test_the_error_boundary_makes_one_line_and_exit_1(monkeypatch, capsys, raised, line):
+    import handyman.cli.fis as fis_cli
+
+    def fail(args):
+        raise raised
+
+    monkeypatch.setattr(fis_cli, "_check", fail)
+    assert main(["fis", "check", "examples/tipper.fis"]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith(f"handyman: error: {line}") and err.count("\n") == 1, err

@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from handyman.cli import main
-from handyman.cli.eval import _warn_subject, calibrated_subject
+from handyman.cli.eval import calibrated_subject, warn_subject
 from handyman.errors import HandymanError, HandymanWarning
 
 TIPPER = Path(__file__).parents[1] / "examples" / "tipper.fis"
@@ -223,13 +223,15 @@ def test_a_library_calibrated_for_another_subject_is_named(tmp_path):
     assert calibrated_subject("the shipped library") is None
     with pytest.warns(
         HandymanWarning,
-        match=r"me.toml was calibrated for simulated subject 5, "
-        r"but subjects 0, 1, 2, 3 are evaluated \(use --subject 5\)",
+        match=r"^me.toml was calibrated for simulated subject 5; this run uses subjects "
+        r"0, 1, 2, 3 \(use --subject 5\)$",
     ):
-        _warn_subject("me.toml", base, (0, 1, 2, 3))
+        warn_subject("me.toml", base, (0, 1, 2, 3))
+    with pytest.warns(HandymanWarning, match="this run uses subject 0 "):
+        warn_subject("me.toml", base, (0,))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        _warn_subject("me.toml", base, (5,))  # the right subject: no warning
+        warn_subject("me.toml", base, (5,))  # the right subject: no warning
 
 
 class _FakeSim:

@@ -146,7 +146,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             warnings.simplefilter("ignore", HandymanWarning)
         try:
             code = int(args.func(args) or 0)
-            sys.stdout.flush()  # a full disk behind stdout is reported here, not at exit
+            _flush_stdout()  # a full disk behind stdout is reported here, not at exit
             return code
         except SourceURLError as exc:  # a glove URL is an argument: a mistake in it is one
             _fail(str(exc))
@@ -167,6 +167,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         except KeyboardInterrupt:
             print("handyman: interrupted", file=sys.stderr)
             return EXIT_INTERRUPTED
+
+
+def _flush_stdout() -> None:
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        raise
+    except OSError as exc:
+        raise OSError(exc.errno, exc.strerror, "<stdout>") from None
 
 
 def _quiet_stdout() -> None:

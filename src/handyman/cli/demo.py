@@ -115,6 +115,13 @@ def _run(args: argparse.Namespace) -> int:
         )
 
     scenario_option(args.parser, "--scenario", args.scenario)  # a wrong name fails now
+    if args.library:
+        from ..calibration import load_user_library
+        from ..gestures import load_library
+        from .eval import warn_subject
+
+        user = load_user_library(args.library, load_library())
+        warn_subject(args.library, user.description, (args.subject,))
     check_folder(args.out, force=args.force)  # and so does an output that cannot be written
     new_figure(1, 1)  # and a missing matplotlib
     robot = args.robot

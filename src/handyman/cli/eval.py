@@ -32,7 +32,7 @@ from ..glove.operator import N_SUBJECTS
 from ._output import add_force, check_folder
 from ._types import SEED, add_virtual_operator_options, integer
 
-__all__ = ["DEFAULT_OUT", "MAX_TRIALS", "calibrated_subject", "register"]
+__all__ = ["DEFAULT_OUT", "MAX_TRIALS", "calibrated_subject", "register", "warn_subject"]
 
 DEFAULT_OUT = "handyman-eval"
 MAX_TRIALS = 100  # trials per subject and scenario: 100 already takes hours
@@ -135,13 +135,15 @@ def calibrated_subject(description: str) -> int | None:
     return int(subject) if subject.isdigit() else None
 
 
-def _warn_subject(path: str, description: str, subjects: tuple[int, ...]) -> None:
+def warn_subject(path: str, description: str, subjects: tuple[int, ...]) -> None:
+    """Warn when the user library at ``path`` (its ``description``) was calibrated on a
+    simulated subject other than the ``subjects`` about to be run."""
     k = calibrated_subject(description)
     if k is not None and subjects != (k,):
         run = ", ".join(map(str, subjects))
         warnings.warn(
-            f"{path} was calibrated for simulated subject {k}, but subjects {run} are "
-            f"evaluated (use --subject {k})",
+            f"{path} was calibrated for simulated subject {k}; this run uses "
+            f"subject{'s' if len(subjects) > 1 else ''} {run} (use --subject {k})",
             HandymanWarning,
             stacklevel=2,
         )
@@ -169,7 +171,7 @@ def _run(args: argparse.Namespace) -> int:
         library = load_user_library(args.library, operator)
     subjects = (args.subject,) if args.subject is not None else tuple(range(args.subjects))
     if library is not None:
-        _warn_subject(args.library, library.description, subjects)
+        warn_subject(args.library, library.description, subjects)
     config = EvalConfig(
         subjects=subjects,
         trials=args.trials,
