@@ -168,7 +168,8 @@ def test_recognize_help_describes_the_columns(capsys):
 
 
 def test_recognize_bad_source_is_an_error(tmp_path, capsys):
-    assert main(["recognize", "sim://no-such-scenario", "--out", str(tmp_path / "o.csv")]) == 1
+    # A mistake in the source URL is an argument mistake: exit 2 (it was 1).
+    assert main(["recognize", "sim://no-such-scenario", "--out", str(tmp_path / "o.csv")]) == 2
     assert "unknown scenario" in capsys.readouterr().err
     assert main(["recognize", str(tmp_path / "missing.csv"), "--out", str(tmp_path / "o.csv")]) == 1
     assert "no such file" in capsys.readouterr().err

@@ -12,6 +12,7 @@ index, and eight sensors jitter like real ones.
 
 import json
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -523,11 +524,17 @@ def test_master_command_says_why_and_reconnects(tmp_path):
     link = str(tmp_path / "glove")
     log = tmp_path / "master.jsonl"
     faults = Faults(freeze_after=F0, freeze_frames=F1 - F0)
-    with GloveEmulator(script_frames(300), rate=RATE, faults=faults, link=link) as emu:
+    # Something listens where the master sends: to a port where nothing does, the master
+    # would (rightly) also warn that nothing is listening; here only the glove speaks.
+    with (
+        socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as slave,
+        GloveEmulator(script_frames(300), rate=RATE, faults=faults, link=link) as emu,
+    ):
+        slave.bind(("127.0.0.1", 0))
         proc = subprocess.Popen(
             [sys.executable, "-m", "handyman", "master", "--glove",
              f"serial://{link}?rate={RATE:g}&timeout={TIMEOUT}", "--slave",
-             "udp://127.0.0.1:9", "--log", str(log)],
+             f"udp://127.0.0.1:{slave.getsockname()[1]}", "--log", str(log)],
             stderr=subprocess.PIPE,
             text=True,
         )  # fmt: skip

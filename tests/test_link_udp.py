@@ -324,7 +324,7 @@ def test_slave_refuses_remote_listen_without_flag():
         text=True,
         timeout=WAIT * 3,
     )
-    assert out.returncode == 1
+    assert out.returncode == 2  # an argument mistake (it was 1 before the CLI convention)
     assert "not a loopback address" in out.stderr and "Traceback" not in out.stderr
 
 
@@ -417,5 +417,5 @@ def test_snapshots_need_the_simulated_hand():
         text=True,
         timeout=WAIT * 3,
     )
-    assert out.returncode == 1
+    assert out.returncode == 2  # an argument mistake (it was 1 before the CLI convention)
     assert "--snapshots needs --robot sim" in out.stderr
