@@ -208,6 +208,7 @@ CASES = [
     case("slave --auth {key_short} --idle-exit 0.1", 1, "{key_short}", "at least 16"),
     case("slave --auth - --idle-exit 0.1", 2, "--auth -: a key is not read from standard input"),
     case("slave --auth {key_short} --auth-state -", 2, "--auth-state -"),
+    case("slave --auth {key_short} --auth-state {nodir}/s", 1, "{nodir}: no such folder"),
     case("slave --log {exists} --idle-exit 0.1", 1, "{exists}: exists; pass --force"),
     case("slave --log {ro}/s.jsonl --idle-exit 0.1", 1, "/sys: cannot create files"),
     case("slave --log {nodir}/s.jsonl --idle-exit 0.1", 1, "{nodir}: no such folder"),

@@ -163,6 +163,8 @@ def _run(args: argparse.Namespace) -> int:
         check_output(args.log, force=args.force, option="--log")
     if args.snapshots:
         check_folder(args.snapshots, force=args.force, option="--snapshots")
+    if args.auth_state:  # rewritten every second: its folder must take files
+        check_output(args.auth_state, force=True, option="--auth-state")
     config = SlaveConfig(watchdog=args.watchdog, peer=args.peer)
     key = load_key(args.auth, insecure_ok=args.insecure_key_ok) if args.auth else None
     replay_state = ReplayState(args.auth_state) if args.auth_state else None

@@ -233,13 +233,19 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     p = argparse.ArgumentParser(prog="python -m handyman.hand.viewer", description=main.__doc__)
     p.add_argument("--view", choices=("auto", "native", "browser"), default="auto")
-    p.add_argument("--port", type=int, default=8765, help="browser view port (default 8765)")
+    p.add_argument(
+        "--port",
+        type=int,
+        default=None,
+        help="browser view port (default 8765, or a free one when it is taken)",
+    )
     p.add_argument("--mode", choices=[m.value for m in Mode], default="3")
     p.add_argument("--loops", type=int, default=1, help="times to play the session")
     args = p.parse_args(argv)
     mode = Mode(args.mode)
     robot = SimRobot()
-    view = open_view(robot, args.view, port=args.port)
+    port = 8765 if args.port is None else args.port
+    view = open_view(robot, args.view, port=port, fallback=args.port is None)
     if isinstance(view, BrowserView):
         print(f"handyman: live view at {view.url}", flush=True)
 
