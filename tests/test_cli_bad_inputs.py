@@ -146,6 +146,14 @@ CASES = [
     case("calibrate --glove nope://x --out me.toml --yes", 2, "unknown scheme", started=True),
     case("calibrate --glove " + GLOVE + " --out me.toml --seconds 0", 2, "--seconds"),
     case("calibrate --glove " + GLOVE + " --out me.toml --library {missing}", 1, "{missing}"),
+    case("calibrate --glove " + GLOVE + " --out {nodir}/me.toml --yes", 1, "{nodir}: no such"),
+    case("calibrate --glove " + GLOVE + " --out {ro}/me.toml --yes", 1, "/sys: cannot create"),
+    case("calibrate --glove " + GLOVE + " --out {folder} --yes", 1, "{folder}: is a directory"),
+    case(
+        "calibrate --glove " + GLOVE + " --out me.toml --save-recording {nodir}/r.csv --yes",
+        1,
+        "{nodir}: no such folder",
+    ),
     case("calibrate --check {missing}", 1, "{missing}: no such file"),
     case("calibrate --check {binary}", 1, "{binary}:2: not UTF-8"),
     # ---------------------------------------------------------------- recognize

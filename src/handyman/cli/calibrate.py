@@ -30,9 +30,11 @@ import argparse
 import sys
 import time
 from datetime import UTC, datetime
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
 from ..errors import LibraryError, RecordingError
+from ._output import check_output
 from ._types import number
 from .glove import LiveLine
 
@@ -105,6 +107,15 @@ def _run(args: argparse.Namespace) -> int:
         args.parser.error("--glove needs --out USER.toml")
     if args.out.endswith(".fis"):
         args.parser.error("--out is the library's TOML; its .fis is written next to it")
+    # Before the session: a folder that is missing or takes no files would lose it.
+    # (force=True: whether an existing library may be replaced is not decided here.)
+    for option, path in (
+        ("--out", args.out),
+        ("--out", str(Path(args.out).with_suffix(".fis"))),
+        ("--save-recording", args.save_recording),
+    ):
+        if path is not None:
+            check_output(path, force=True, option=option)
     return _calibrate(args, base)
 
 
