@@ -13,7 +13,7 @@ import time
 
 import pytest
 
-from handyman.errors import LinkError
+from handyman.errors import LinkError, NoListenerError
 from handyman.glove.frame import GloveFrame
 from handyman.link.codec import ValueWord
 from handyman.link.faults import FaultModel
@@ -306,6 +306,31 @@ def test_slave_process_idle_exit(tmp_path):
         assert slave.wait() == 0
         assert "idle" in slave.stderr
         assert slave.events()[-1]["event"] == "final"
+
+
+def test_the_sender_learns_that_nothing_listens_and_recovers_when_a_slave_does():
+    with UdpReceiver(LOOPBACK) as probe:
+        port = probe.address[1]  # a port that was free a moment ago, now closed
+    with UdpSender(("127.0.0.1", port)) as tx:
+        outcomes = []
+        for _ in range(6):
+            try:
+                tx.send(b"\x00")
+                outcomes.append("sent")
+            except NoListenerError as exc:
+                assert f"nothing is listening at udp://127.0.0.1:{port}" in str(exc)
+                outcomes.append("refused")
+        assert "refused" in outcomes  # loopback answers port unreachable
+        with UdpReceiver(("127.0.0.1", port)) as rx:
+            got = None
+            for _ in range(3):  # at most one refusal still queued from before
+                try:
+                    tx.send(b"\x01")
+                except NoListenerError:
+                    continue
+                got = rx.receive(WAIT)
+                break
+        assert got is not None and got[0] == b"\x01"
 
 
 def test_slave_refuses_remote_listen_without_flag():

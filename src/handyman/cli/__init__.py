@@ -2,8 +2,9 @@
 
 Each verb lives in its own module under :mod:`handyman.cli` and exposes
 ``register(subparsers)``; the module adds its parser and sets ``func`` to a function
-``(args) -> int``. :func:`main` turns every :class:`~handyman.errors.HandymanError`
-and file error into a one-line message and a non-zero exit code, never a traceback.
+``(args) -> int``. :func:`main` is the one error boundary: every
+:class:`~handyman.errors.HandymanError` and file error becomes a one-line message and a
+non-zero exit code, never a traceback. Outputs follow :mod:`handyman.cli._output`.
 """
 
 from __future__ import annotations
@@ -45,6 +46,7 @@ EXIT_INTERRUPTED = 130
 
 
 GETTING_STARTED = "start with `handyman demo` (the whole system on one machine, with a report)"
+_QUIET_HELP = "hide warnings (no rule fired, out of range)"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -69,9 +71,6 @@ def build_parser() -> argparse.ArgumentParser:
         importlib.import_module(f"{__name__}.{name}").register(sub)
     _add_global_flags(parser)
     return parser
-
-
-_QUIET_HELP = "hide warnings (no rule fired, out of range)"
 
 
 def _add_global_flags(parser: argparse.ArgumentParser) -> None:
