@@ -52,8 +52,8 @@ def test_held_out_when_defined(monkeypatch, seen, capsys, tmp_path):
 @pytest.mark.parametrize(
     ("args", "subjects", "name"),
     [
-        (["--subjects", "design"], tuple(range(12)), "design"),
-        (["--subjects", "all"], tuple(range(12)), "all"),
+        (["--subjects", "design"], operator.DESIGN_SUBJECTS, "design"),
+        (["--subjects", "all"], operator.DESIGN_SUBJECTS + operator.HELD_OUT_SUBJECTS, "all"),
         (["--subjects", "0,1"], (0, 1), "design"),
         (["--subject", "4"], (4,), "design"),
     ],
@@ -68,7 +68,7 @@ def test_subject_sets(seen, args, subjects, name, tmp_path):
     ("args", "message"),
     [
         (["--subjects", "some"], "held-out, design, all"),
-        (["--subjects", "0,12"], "subject 12 is not built in"),
+        (["--subjects", "0,24"], "subject 24 is not built in"),
         (["--sweep", "slow"], "invalid choice"),
         (["--everyday-minutes", "-1"], "must be"),
     ],

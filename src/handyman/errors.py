@@ -15,7 +15,9 @@ caller (and the CLI) can catch one type. The tree::
     ├── GloveError               the glove itself misbehaves
     │   └── GloveDisconnected    read timeout, unplug reply, closed port
     ├── CodecError               a link byte or command cannot be encoded/decoded
-    └── LinkError                transport problems (sockets, peers)
+    ├── LinkError                transport problems (sockets, peers)
+    │   └── NoListenerError      the slave's host says nothing listens there (port unreachable)
+    └── OutputError              an output cannot be written (checked before work starts)
 
 Warnings derive from :class:`HandymanWarning` (a ``UserWarning``), so they can be
 silenced or escalated with the standard :mod:`warnings` filters.
@@ -38,8 +40,10 @@ __all__ = [
     "InputRangeWarning",
     "LibraryError",
     "LinkError",
+    "NoListenerError",
     "NoRuleFiredError",
     "NoRuleFiredWarning",
+    "OutputError",
     "RecordingError",
     "ScenarioError",
     "SourceURLError",
@@ -97,12 +101,22 @@ class DataFileError(HandymanError, ValueError):
         """
         with open(path, "rb") as f:
             data = f.read()
+        return cls.decode(data, source=source if source is not None else str(path), hint=hint)
+
+    @classmethod
+    def decode(cls, data: bytes, *, source: str, hint: str = "") -> str:
+        """``data`` as UTF-8 text (a leading BOM is dropped), read from ``source``.
+
+        Raises:
+            cls: not UTF-8; the message names ``source``, the line of the first bad byte
+                and the byte, then ``hint``.
+        """
         try:
             return data.decode("utf-8-sig")
         except UnicodeDecodeError as exc:
             raise cls(
                 f"not UTF-8 text (byte 0x{data[exc.start]:02x}){hint}",
-                source=source if source is not None else str(path),
+                source=source,
                 line=data[: exc.start].count(b"\n") + 1,
             ) from None
 
@@ -149,6 +163,26 @@ class CodecError(HandymanError, ValueError):
 
 class LinkError(HandymanError):
     """A transport-level problem on the master-slave link."""
+
+
+class NoListenerError(LinkError):
+    """A send was refused because the destination host answered "port unreachable"
+    (ICMP): nothing listens at the slave's address."""
+
+
+class OutputError(HandymanError):
+    """An output file or folder cannot be written: it exists (without ``--force``), is a
+    directory, or its folder is missing or read-only.
+
+    Attributes:
+        path: the file or folder at fault.
+        problem: what is wrong, in words.
+    """
+
+    def __init__(self, problem: str, *, path: str | PathLike[str]) -> None:
+        self.problem = problem
+        self.path = str(path)
+        super().__init__(f"{self.path}: {problem}")
 
 
 class HandymanWarning(UserWarning):

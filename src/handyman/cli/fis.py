@@ -18,18 +18,19 @@ from __future__ import annotations
 
 import argparse
 import csv
+import io
 import math
 import re
-import sys
 import unicodedata
 from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TextIO
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import DataFileError, FisFormatError, HandymanError
-from ..fuzzy.fisfile import dumps_fis, load_fis
+from ..fuzzy.fisfile import dumps_fis, load_fis, loads_fis
+from ._output import STDIO, add_force, atomic_output, check_folder, check_output, read_input
 from ._types import integer
 
 if TYPE_CHECKING:
@@ -40,6 +41,10 @@ if TYPE_CHECKING:
 __all__ = ["findings", "read_inputs", "register", "write_outputs"]
 
 PLOT_POINTS = 1001  # samples per MF curve; smooth at any figure size
+#: ``fis eval --points`` bounds: MATLAB's least, and a grid whose working arrays
+#: (rows x rules x points floats) stay well inside memory for thousands of rows.
+MIN_POINTS, MAX_POINTS = 2, 100_000
+_FIS_HINT = ": not a .fis file, or one saved in another encoding (re-save it as UTF-8)"
 EMPTY = "''"  # how an empty method name is shown (as written in the file)
 _UNSAFE_FILENAME = re.compile(r"[^A-Za-z0-9_.-]+")
 
@@ -59,7 +64,7 @@ def register(subparsers: Any) -> None:
         description="Validate FILE.fis. Prints a summary (variables, sets, rules) and "
         "warnings such as sets no rule uses; exits 1 with FILE:LINE: problem if invalid.",
     )
-    p.add_argument("file", metavar="FILE.fis", help="the .fis file to check")
+    p.add_argument("file", metavar="FILE.fis", help="the .fis file to check, or - for stdin")
     p.set_defaults(func=_check)
 
     p = sub.add_parser(
@@ -68,19 +73,23 @@ def register(subparsers: Any) -> None:
         description="Evaluate FILE.fis on every row of IN.csv (header: input names, any "
         "order) and write OUT.csv (header: output names, full float precision).",
     )
-    p.add_argument("file", metavar="FILE.fis", help="the .fis file to evaluate")
+    p.add_argument("file", metavar="FILE.fis", help="the .fis file to evaluate, or - for stdin")
     p.add_argument(
-        "--inputs", required=True, metavar="IN.csv", help="CSV with a header row of input names"
+        "--inputs",
+        required=True,
+        metavar="IN.csv",
+        help="CSV with a header row of input names, or - for stdin",
     )
     p.add_argument(
         "--out", required=True, metavar="OUT.csv", help="output CSV path, or - for stdout"
     )
     p.add_argument(
         "--points",
-        type=integer(2),
+        type=integer(MIN_POINTS, MAX_POINTS),
         default=101,
         metavar="N",
-        help="output grid size for Mamdani defuzzification (default: 101, as MATLAB)",
+        help=f"output grid size for Mamdani defuzzification, {MIN_POINTS}..{MAX_POINTS} "
+        "(default: 101, as MATLAB)",
     )
     p.add_argument(
         "--on-no-rule",
@@ -89,6 +98,7 @@ def register(subparsers: Any) -> None:
         help="when no rule fires for a row (output set to mid-range): warn (default), "
         "ignore, or stop with an error",
     )
+    add_force(p)
     p.set_defaults(func=_eval)
 
     p = sub.add_parser(
@@ -99,6 +109,7 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("file", metavar="FILE.fis", help="the .fis file to plot")
     p.add_argument("--out", required=True, metavar="DIR", help="directory for the PNG files")
+    add_force(p, "PNG files in an existing DIR (default: refuse a folder that is not empty)")
     p.set_defaults(func=_plot)
 
     p = sub.add_parser(
@@ -107,8 +118,9 @@ def register(subparsers: Any) -> None:
         description="Read IN.fis in any accepted layout (old, Version=2.0, fuzzylite export) "
         "and write it as Version=2.0, readable by MATLAB, Octave and fuzzylite.",
     )
-    p.add_argument("file", metavar="IN.fis", help="the .fis file to read")
+    p.add_argument("file", metavar="IN.fis", help="the .fis file to read, or - for stdin")
     p.add_argument("--out", required=True, metavar="OUT.fis", help="output path, or - for stdout")
+    add_force(p)
     p.set_defaults(func=_convert)
 
 
@@ -146,8 +158,16 @@ def _describe(var: Variable) -> str:
     return f"{var.name!r} [{lo:g} {hi:g}]: {sets}"
 
 
+def _load(path: str) -> FIS:
+    """``path``'s FIS; ``-`` reads standard input (named ``<stdin>`` in messages)."""
+    if path != STDIO:
+        return load_fis(path)
+    text = FisFormatError.decode(read_input(path), source="<stdin>", hint=_FIS_HINT)
+    return loads_fis(text, source="<stdin>")
+
+
 def _check(args: argparse.Namespace) -> int:
-    fis = load_fis(args.file)
+    fis = _load(args.file)
     layout = f"Version={fis.version}" if fis.version else "old format, no Version line"
     n_or = sum(1 for r in fis.rules if r.connection == 2)
     methods = zip(
@@ -172,39 +192,49 @@ def _check(args: argparse.Namespace) -> int:
 def read_inputs(path: str, names: Sequence[str]) -> NDArray[np.float64]:
     """Read an input CSV into an (n_rows, len(names)) array, columns in ``names`` order.
 
+    ``path`` ``-`` reads standard input (named ``<stdin>`` in messages).
+
     Raises:
-        DataFileError: missing or unknown columns, a row of the wrong length, or a cell
-            that is not a finite number (names the file, line and column).
+        DataFileError: text that is not UTF-8, missing or unknown columns, a row of the
+            wrong length, or a cell that is not a finite number (names the file, line
+            and column).
     """
-    with open(path, newline="", encoding="utf-8-sig") as f:
-        reader = csv.reader(f)
-        header = next(reader, None)
-        if header is None:
-            raise DataFileError("empty file: expected a header row of input names", source=path)
-        columns = _match_columns(header, names, path)  # {input index: column}
-        header = [h.strip() for h in header]
-        missing = [n for i, n in enumerate(names) if i not in columns]
-        unknown = [h for j, h in enumerate(header) if j not in columns.values()]
-        if missing or unknown:
-            parts = []
-            if missing:
-                parts.append(f"missing input columns {missing}")
-            if unknown:
-                parts.append(f"unknown columns {unknown}")
+    if path == STDIO:
+        data, path = read_input(path), "<stdin>"
+    else:
+        data = read_input(path)
+    text = DataFileError.decode(data, source=path, hint=": expected a CSV file")
+    if "\0" in text:
+        line = text[: text.index("\0")].count("\n") + 1
+        raise DataFileError("a NUL byte: binary data, not a CSV file", source=path, line=line)
+    reader = csv.reader(io.StringIO(text, newline=""))
+    header = next(reader, None)
+    if header is None:
+        raise DataFileError("empty file: expected a header row of input names", source=path)
+    columns = _match_columns(header, names, path)  # {input index: column}
+    header = [h.strip() for h in header]
+    missing = [n for i, n in enumerate(names) if i not in columns]
+    unknown = [h for j, h in enumerate(header) if j not in columns.values()]
+    if missing or unknown:
+        parts = []
+        if missing:
+            parts.append(f"missing input columns {missing}")
+        if unknown:
+            parts.append(f"unknown columns {unknown}")
+        raise DataFileError(
+            "; ".join(parts) + f" (the FIS inputs are {list(names)})", source=path, line=1
+        )
+    order = [columns[i] for i in range(len(names))]
+    rows: list[list[float]] = []
+    for row in reader:
+        if not row or (len(row) == 1 and not row[0].strip()):
+            continue
+        line = reader.line_num
+        if len(row) != len(header):
             raise DataFileError(
-                "; ".join(parts) + f" (the FIS inputs are {list(names)})", source=path, line=1
+                f"expected {len(header)} cells, got {len(row)}", source=path, line=line
             )
-        order = [columns[i] for i in range(len(names))]
-        rows: list[list[float]] = []
-        for row in reader:
-            if not row or (len(row) == 1 and not row[0].strip()):
-                continue
-            line = reader.line_num
-            if len(row) != len(header):
-                raise DataFileError(
-                    f"expected {len(header)} cells, got {len(row)}", source=path, line=line
-                )
-            rows.append([_cell(row[j], path, line, header[j]) for j in order])
+        rows.append([_cell(row[j], path, line, header[j]) for j in order])
     return np.array(rows, dtype=np.float64).reshape(len(rows), len(names))
 
 
@@ -261,7 +291,7 @@ def _cell(text: str, path: str, line: int, column: str) -> float:
     return value
 
 
-def write_outputs(f: TextIO, names: Sequence[str], Y: Iterable[Sequence[float]]) -> None:
+def write_outputs(f: IO[str], names: Sequence[str], Y: Iterable[Sequence[float]]) -> None:
     """Write a header of ``names`` then one row per entry of ``Y`` (``repr`` floats)."""
     writer = csv.writer(f, lineterminator="\n")
     writer.writerow(names)
@@ -270,27 +300,28 @@ def write_outputs(f: TextIO, names: Sequence[str], Y: Iterable[Sequence[float]])
 
 
 def _eval(args: argparse.Namespace) -> int:
-    fis = load_fis(args.file)
+    check_output(args.out, force=args.force)
+    if args.file == STDIO and args.inputs == STDIO:
+        raise HandymanError("FILE.fis and --inputs cannot both be standard input (-)")
+    fis = _load(args.file)
     X = read_inputs(args.inputs, fis.input_names)  # (n_rows, n_inputs)
     Y = fis.evaluate(X, points=args.points, on_no_rule=args.on_no_rule)  # (n_rows, n_outputs)
-    if args.out == "-":
-        write_outputs(sys.stdout, fis.output_names, Y)
-    else:
-        with open(args.out, "w", newline="", encoding="utf-8") as f:
-            write_outputs(f, fis.output_names, Y)
+    with atomic_output(args.out) as f:
+        write_outputs(f, fis.output_names, Y)
     return 0
 
 
 # ---------------------------------------------------------------------- plot
 def _plot(args: argparse.Namespace) -> int:
-    fis = load_fis(args.file)
+    check_folder(args.out, force=args.force)
+    fis = _load(args.file)
     try:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
     except ImportError:
         raise HandymanError("plotting needs matplotlib: pip install 'handyman[plots]'") from None
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out.mkdir(exist_ok=True)
     for kind, variables in (("input", fis.inputs), ("output", fis.outputs)):
         for i, var in enumerate(variables, start=1):
             fig = Figure(figsize=(7, 3.5), layout="constrained")
@@ -324,21 +355,21 @@ def _plot(args: argparse.Namespace) -> int:
             if var.mfs:
                 ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize="small")
             path = out / f"{kind}{i}-{_UNSAFE_FILENAME.sub('_', var.name)}.png"
-            fig.savefig(path, dpi=100)
+            with atomic_output(str(path), binary=True) as f:
+                fig.savefig(f, dpi=100, format="png")
             print(path)
     return 0
 
 
 # ---------------------------------------------------------------------- convert
 def _convert(args: argparse.Namespace) -> int:
+    check_output(args.out, force=args.force)
     try:
-        text = dumps_fis(load_fis(args.file), target="<stdout>" if args.out == "-" else args.out)
+        text = dumps_fis(_load(args.file), target="<stdout>" if args.out == "-" else args.out)
     except FisFormatError as exc:
         if exc.source is not None:
             raise
         raise FisFormatError(exc.problem, source=args.file) from None
-    if args.out == "-":
-        sys.stdout.write(text)
-    else:
-        Path(args.out).write_text(text, encoding="utf-8", newline="\n")
+    with atomic_output(args.out) as f:
+        f.write(text)
     return 0
