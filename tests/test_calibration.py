@@ -14,24 +14,29 @@ from handyman import evaluation as ev
 from handyman.calibration import (
     COVER,
     MARGIN,
+    NOISE_PERCENTILE,
+    SPEED_TO_FOOT,
     Calibration,
     calibrate,
     check_user_library,
+    despike,
     dumps_library,
+    held_rate_noise,
     load_user_library,
     plan,
+    quantum_rate,
     recall,
     samples_from_recording,
     save_library,
 )
 from handyman.errors import LibraryError, RecordingError, SourceURLError
-from handyman.experiments import session_counted, trace_master
+from handyman.experiments import motion_threshold, session_counted, trace_master
 from handyman.features import ANGLE_INPUTS, FEATURE_NAMES, compute_features
 from handyman.fuzzy.fisfile import dumps_fis
 from handyman.fuzzy.system import MembershipFunction, Variable
 from handyman.gestures import check_uniqueness, load_library, loads_library, set_overlap
 from handyman.glove import open_glove
-from handyman.glove.operator import get_subject, simulate
+from handyman.glove.operator import get_subject, simulate, simulate_with_truth
 from handyman.glove.recording import Recording
 from handyman.glove.scenarios import resolve_scenario
 from handyman.recognizer import FuzzyRecognizer
@@ -119,8 +124,12 @@ def test_samples_take_the_first_seconds_of_each_gesture_after_settling(base):
     # 2 s at 90 Hz is 180 frames, less the 0.25 s settle (22 frames).
     assert {k: len(v) for k, v in samples.items()} == {"standby": 158, "XR": 158}
     first = int(np.argmax(rec.labels == "XR"))
-    F = compute_features(rec.raw, rec.rate)
+    F = compute_features(despike(rec.raw), rec.rate)  # one-sample spikes removed first
     np.testing.assert_array_equal(samples["XR"], F[first + 22 : first + 180])
+    raw = samples_from_recording(rec, ["XR"], seconds=2.0, spikes=False)["XR"]
+    np.testing.assert_array_equal(
+        raw, compute_features(rec.raw, rec.rate)[first + 22 : first + 180]
+    )
 
 
 def test_samples_name_the_file_and_column_when_a_gesture_is_missing(base, tmp_path):
@@ -260,6 +269,185 @@ def test_calibration_improves_a_fresh_session_of_a_misfitted_subject(base, misfi
         acc[key] = ev.confusion(trace.labels, trace.gestures, base.names, counted=counted).accuracy
     assert acc["calibrated"] >= 0.95
     assert acc["calibrated"] - acc["default"] >= 0.5
+
+
+# ---------------------------------------------------------------------- noise and rates
+def _spikes(rec: Recording, frames, per_frame: float, seed: int) -> Recording:
+    """``rec`` with one-sample glove spikes (15-45 counts, up or down) on ``frames``."""
+    rng = np.random.default_rng(seed)
+    raw = rec.raw.astype(np.int64)
+    hit = (rng.random(raw.shape) < per_frame) & frames[:, None]
+    jump = rng.uniform(15, 45, raw.shape) * rng.choice([-1, 1], raw.shape)
+    raw[hit] += np.rint(jump[hit]).astype(np.int64)
+    return dataclasses.replace(rec, raw=np.clip(raw, 1, 254).astype(np.uint8))
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    data=st.lists(st.integers(0, 255), min_size=0, max_size=40),
+    at=st.integers(1, 38),
+    h=st.integers(-200, 200),
+)
+def test_despike_removes_a_lone_spike_and_keeps_monotone_runs(data, at, h):
+    x = np.array(data, dtype=np.int64)[:, None]  # (n, 1)
+    y = despike(x)
+    assert y.shape == x.shape and y.dtype == np.int64
+    if len(x):
+        assert y[0] == x[0] and y[-1] == x[-1]  # the ends pass
+    ramp = np.sort(x, axis=0)
+    np.testing.assert_array_equal(despike(ramp), ramp)  # steps, ramps, strokes pass
+    if at < len(x) - 1 and x[at - 1] == x[at] == x[at + 1]:
+        spiky = x.copy()
+        spiky[at] += h
+        np.testing.assert_array_equal(despike(spiky)[at], x[at])
+
+
+def test_spikes_in_held_postures_barely_move_the_noise_and_do_not_lift_the_floor(base):
+    """The issue's case: one-sample glove spikes in the held postures (here about 2 per
+    second over the glove) set a 99.99th percentile on their own (the old estimate,
+    kept as spikes=False, shows it); the despiked estimate barely moves."""
+    names = plan(base)
+    rec = _calibration_recording(3, 2.0)
+    held = np.isin(rec.labels, [n for n in names if base.gestures[n].is_static])
+    spiky = _spikes(rec, held, 2.0 / rec.rate / 22, seed=5)
+    assert int(np.sum(spiky.raw != rec.raw)) > 50  # spikes were injected
+    clean = samples_from_recording(rec, names, seconds=SECONDS)
+    robust = samples_from_recording(spiky, names, seconds=SECONDS)
+    raw = samples_from_recording(spiky, names, seconds=SECONDS, spikes=False)
+    noise = {k: held_rate_noise(base, s) for k, s in (("clean", clean), ("robust", robust))}
+    assert held_rate_noise(base, raw) > 3 * motion_threshold(base)  # what spikes do undespiked
+    assert noise["robust"] == pytest.approx(noise["clean"], rel=0.1)
+    a, b = calibrate(base, clean), calibrate(base, robust)
+    assert b.rate_floor[1] <= motion_threshold(base)  # not lifted to 150
+    assert b.rate_floor[1] == pytest.approx(a.rate_floor[1], rel=0.1)
+    assert not b.kept_base and b.rates_fitted
+
+
+def test_noise_is_read_on_the_tested_rate_inputs_at_the_stated_percentile(base):
+    names = plan(base)
+    samples = samples_from_recording(_calibration_recording(2, 2.0), names, seconds=SECONDS)
+    tested = {f"D_{j}" for g in base.gestures.values() if g.motion for j in g.motion.rates}
+    cols = [FEATURE_NAMES.index(n) for n in sorted(tested)]
+    held = np.concatenate(
+        [np.abs(F[:, cols]).ravel() for n, F in samples.items() if base.gestures[n].is_static]
+    )
+    assert held_rate_noise(base, samples) == pytest.approx(np.percentile(held, NOISE_PERCENTILE))
+    assert held_rate_noise(base, {"XR": samples["XR"]}) is None  # no held posture
+
+
+def test_the_quantum_is_what_the_rate_estimator_makes_of_a_one_count_step():
+    for hz in (90.0, 100.0, 150.0):
+        raw = np.full((400, 22), 100, dtype=np.int64)
+        raw[200:] += 1
+        peak = np.abs(compute_features(raw, hz)[100:, 10:]).max()
+        assert quantum_rate(hz) == pytest.approx(peak)
+        assert peak > 0
+
+
+def _ladder(lib, fn):
+    """``lib`` with every rate set's parameters through ``fn`` (labels renamed too)."""
+    inputs = []
+    for v in lib.inputs:
+        if v.name.startswith("D_"):
+            mfs = tuple(
+                MembershipFunction(f"r{k}", mf.type, tuple(fn(p) for p in mf.params))
+                for k, mf in enumerate(v.mfs)
+            )
+            v = Variable(v.name, v.range, mfs)
+        inputs.append(v)
+    lib = dataclasses.replace(lib, inputs=tuple(inputs))
+    return loads_library(dumps_library(lib))  # rules rebuilt for the new labels
+
+
+def test_the_rate_fit_follows_another_ladder_read_from_the_library(base):
+    """Nothing about the shipped ladder is assumed: scale every rate set by 1.5 (floor 75)
+    and rename its labels, and the fitted floor follows the same rule from that library,
+    the sets through the same map."""
+    names = plan(base)
+    samples = samples_from_recording(_calibration_recording(5, 2.0), names, seconds=SECONDS)
+    wide = _ladder(base, lambda p: p if abs(p) == 1000 else 1.5 * p)
+    floor0 = motion_threshold(wide)
+    assert floor0 == 1.5 * motion_threshold(base)
+    cal = calibrate(wide, samples)
+    want = max(cal.noise, min(floor0, min(cal.speeds.values()) / SPEED_TO_FOOT))
+    assert cal.noise >= quantum_rate(90.0)
+    assert cal.rates_fitted and not cal.kept_base
+    assert cal.rate_floor == (floor0, pytest.approx(want)) and want < floor0
+    assert motion_threshold(cal.library) == pytest.approx(want)
+    k = cal.rate_slope
+    for before, after in zip(
+        wide.inputs[len(ANGLE_INPUTS)].mfs, cal.library.inputs[len(ANGLE_INPUTS)].mfs, strict=True
+    ):
+        assert after.name == before.name and after.name.startswith("r")
+        for p, q in zip(before.params, after.params, strict=True):
+            mapped = p if abs(p) == 1000 else np.sign(p) * (want + (abs(p) - floor0) * k)
+            assert q == pytest.approx(float(np.clip(mapped, -1000, 1000)))
+
+
+def test_a_ladder_ending_inside_the_range_is_stretched_over_the_fastest_stroke(base):
+    names = plan(base)
+    samples = samples_from_recording(_calibration_recording(5, 2.0), names, seconds=SECONDS)
+    # The same floor (50), the ladder squeezed to end at 145 counts/s: the strokes (to
+    # about 300) would pass beyond it.
+    short = _ladder(base, lambda p: float(np.sign(p)) * (50 + (abs(p) - 50) / 10))
+    assert motion_threshold(short) == 50.0
+    cal = calibrate(short, samples)
+    assert any("ladder stretched" in n for n in cal.notes)
+    ends = [abs(v) for mf in cal.library.inputs[len(ANGLE_INPUTS)].mfs for v in mf.params]
+    fastest = max(
+        np.percentile(np.abs(F[:, [FEATURE_NAMES.index(f"D_{j}") for j in m.rates]]).max(1), 99)
+        for n, F in samples.items()
+        if (m := base.gestures[n].motion) is not None
+    )
+    if cal.rates_fitted:
+        assert max(ends) == pytest.approx(min(1.25 * fastest, 1000.0))
+
+
+def test_a_rate_fit_that_does_worse_is_dropped_alone(base, monkeypatch):
+    """The issue's failure: a lifted rate floor (there, by spikes) lost the moving frames
+    and with them the whole fit. Now only the rate sets fall back to the base's."""
+    import handyman.calibration as cal
+
+    real = cal._rate_fit
+
+    def lifted(lib, samples, rate_hz, notes):
+        fit = real(lib, samples, rate_hz, notes)
+        return dataclasses.replace(fit, floor=3 * fit.floor0, slope=3.0)
+
+    monkeypatch.setattr(cal, "_rate_fit", lifted)
+    rec = _calibration_recording(3, 2.0)
+    result = calibrate(base, samples_from_recording(rec, plan(base), seconds=SECONDS))
+    assert not result.kept_base and not result.rates_fitted
+    assert result.rate_floor == (50.0, 50.0) and result.rate_slope == 1.0
+    assert any("base rate sets kept" in n for n in result.notes)
+    assert result.library.inputs[len(ANGLE_INPUTS)] == base.inputs[len(ANGLE_INPUTS)]
+    assert result.accuracy_after > result.accuracy_before + 0.05
+
+
+def test_calibration_raises_recall_on_a_fresh_spiky_session_of_a_misfitted_subject(base):
+    """The issue's path on a design subject: a poorly fitting glove (fit 2) with one-sample
+    spikes (2/s) in both sessions; calibrated on seed 1, scored on seed 7 closed loop:
+    the mixed session's accuracy, and manipulation recall on the frames where the joint
+    moves (ground truth). Stated margins from scripts/calibration_study.py (design
+    subjects, docs/calibration.md)."""
+    every = np.ones(1, dtype=bool)
+    rec = _calibration_recording(3, 2.0)
+    rec = _spikes(rec, np.broadcast_to(every, len(rec)), 2.0 / 90 / 22, seed=1)
+    cal = calibrate(base, samples_from_recording(rec, plan(base), seconds=SECONDS))
+    assert not cal.kept_base and cal.rates_fitted
+    fresh, truth = simulate_with_truth(resolve_scenario("session"), subject=3, seed=7, fit=2.0)
+    fresh = _spikes(fresh, np.broadcast_to(every, len(fresh)), 2.0 / 90 / 22, seed=7)
+    moving = truth.moving & np.isin(
+        fresh.labels, [n for n in base.names if base.gestures[n].motion]
+    )
+    acc, hits = {}, {}
+    for key, lib in (("default", base), ("calibrated", cal.library)):
+        trace = trace_master(fresh, FuzzyRecognizer(lib, prepare=False), lib)
+        counted = session_counted(trace, base)
+        acc[key] = ev.confusion(trace.labels, trace.gestures, base.names, counted=counted).accuracy
+        hits[key] = np.mean((np.array(trace.gestures, dtype=object) == fresh.labels)[moving])
+    assert acc["calibrated"] >= acc["default"] + 0.1, acc
+    assert hits["calibrated"] > hits["default"], hits
 
 
 # ---------------------------------------------------------------------- files

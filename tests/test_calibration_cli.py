@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import errno
 import io
+import os
 import sys
 
 import numpy as np
@@ -145,6 +147,7 @@ def test_without_yes_it_waits_for_enter(monkeypatch, capsys, tmp_path):
     assert stderr.splitlines()[-1] == (
         "handyman: error: no answer on standard input; use --yes to run unattended"
     )
+    assert not (tmp_path / "u.recording.csv").exists()  # no frame was read: none to keep
     monkeypatch.setattr(sys, "stdin", io.StringIO("\n" * 20))
     code, _, stderr = _run(args, capsys)
     assert code == 0, stderr
@@ -188,3 +191,129 @@ def test_eval_measures_the_user_library_on_the_same_misfitted_subject(session, c
         assert results["config"]["library"] == (str(out) if extra else None)
         accuracy[name] = results["recognition"]["engines"]["fuzzy"]["accuracy"]
     assert accuracy["user"] > accuracy["default"] + 0.2, accuracy
+
+
+# ---------------------------------------------------------------------- never lose a session
+FAST = ["--yes", "--mode", "5", "--seconds", "1"]
+
+
+def test_the_session_is_kept_next_to_out_and_refits_to_the_same_library(tmp_path, capsys):
+    out = tmp_path / "me.toml"
+    code, _, stderr = _run(["calibrate", "--glove", URL, "--out", str(out), *FAST], capsys)
+    assert code == 0, stderr
+    kept = tmp_path / "me.recording.csv"
+    assert stderr.splitlines()[0].endswith(f"; every frame is kept in {kept}")
+    rec = read_recording(kept)
+    assert rec.meta["calibration"] == "mode 5, 1 s each"
+    # --mode and --seconds come from the recording.
+    again = tmp_path / "again.toml"
+    code, _, stderr = _run(
+        ["calibrate", "--from-recording", str(kept), "--out", str(again)], capsys
+    )
+    assert code == 0, stderr
+    assert f"{len(plan(load_library(), 5))} gestures" in stderr and "from " in stderr
+    a, b = load_library(again), load_library(out)
+    assert a.description == b.description  # the glove URL, from the recording's meta
+    assert _same(a, b)
+    assert not (tmp_path / "again.recording.csv").exists()  # nothing new to keep
+    # An existing library is refused unless --force.
+    args = ["calibrate", "--from-recording", str(kept), "--out", str(again)]
+    code, _, stderr = _run(args, capsys)
+    assert (
+        code == 1 and stderr == f"handyman: error: {again}: exists; use --force to overwrite it\n"
+    )
+    code, _, stderr = _run([*args, "--force"], capsys)
+    assert code == 0, stderr
+
+
+@pytest.mark.parametrize(
+    ("case", "reason"),
+    [
+        ("no-folder", "no such folder"),
+        ("folder", "is a folder; give a file name"),
+        ("toml", "exists; use --force to overwrite it"),
+        ("fis", "exists; use --force to overwrite it"),
+        ("recording", "exists; use --force to overwrite it"),
+        ("device", "not a regular file"),
+    ],
+)
+def test_a_bad_out_is_refused_before_recording(case, reason, tmp_path, capsys):
+    out = tmp_path / "me.toml"
+    named = {
+        "no-folder": tmp_path / "nowhere",
+        "folder": out,
+        "toml": out,
+        "fis": tmp_path / "me.fis",
+        "recording": tmp_path / "me.recording.csv",
+        "device": tmp_path / "me.recording.csv",
+    }[case]
+    extra = []
+    if case == "no-folder":
+        out = named / "me.toml"
+    elif case == "folder":
+        out.mkdir()
+    elif case == "device":
+        extra = ["--save-recording", os.devnull]
+        named = type(tmp_path)(os.devnull)
+    else:
+        named.write_text("keep me", encoding="utf-8")
+    before = sorted(tmp_path.rglob("*"))
+    code, stdout, stderr = _run(
+        ["calibrate", "--glove", URL, "--out", str(out), *FAST, *extra], capsys
+    )
+    assert code == 1 and stdout == ""
+    assert stderr.startswith(f"handyman: error: {named}: {reason}") and stderr.count("\n") == 1
+    assert sorted(tmp_path.rglob("*")) == before  # nothing written, nothing recorded
+    if case in ("toml", "fis", "recording"):
+        assert named.read_text(encoding="utf-8") == "keep me"
+
+
+def test_argument_mistakes_exit_2(tmp_path, capsys):
+    rec = tmp_path / "r.csv"
+    for args, message in (
+        (["--glove", URL, "--out", "-"], "--out - is not supported"),
+        (["--from-recording", str(rec)], "--from-recording needs --out USER.toml"),
+        (
+            ["--from-recording", str(rec), "--out", "u.toml", "--save-recording", "x.csv"],
+            "--save-recording is for a session with --glove",
+        ),
+        (["--glove", URL, "--out", "u.toml", "--save-recording", "u.fis"], "u.fis is given twice"),
+        (["--from-recording", "u.toml", "--out", "u.toml"], "u.toml is given twice"),
+        (["--glove", URL, "--from-recording", str(rec), "--out", "u.toml"], "not allowed with"),
+    ):
+        with pytest.raises(SystemExit) as info:
+            main(["calibrate", *args])
+        assert info.value.code == 2, args
+        assert message in capsys.readouterr().err, args
+
+
+def test_a_failed_write_keeps_the_session_and_says_how_to_refit(tmp_path, capsys, monkeypatch):
+    import handyman.calibration as calibration
+
+    out = tmp_path / "me.toml"
+
+    def full(lib, path, *, header=()):
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    with monkeypatch.context() as m:
+        m.setattr(calibration, "save_library", full)
+        code, _, stderr = _run(["calibrate", "--glove", URL, "--out", str(out), *FAST], capsys)
+    kept = tmp_path / "me.recording.csv"
+    assert code == 1
+    assert stderr.splitlines()[-1] == (
+        f"handyman: error: {out}: No space left on device; the session is kept in {kept}: "
+        f"handyman calibrate --from-recording {kept} --out USER.toml"
+    )
+    assert not out.exists() and kept.is_file()
+    code, _, stderr = _run(["calibrate", "--from-recording", str(kept), "--out", str(out)], capsys)
+    assert code == 0, stderr
+    assert load_user_library(out, load_library()).names == load_library().names
+
+
+def test_save_library_leaves_nothing_behind_when_a_write_fails(tmp_path):
+    from handyman.calibration import save_library
+
+    (tmp_path / "me.fis").mkdir()  # the .fis cannot be opened: the .toml it wrote goes
+    with pytest.raises(IsADirectoryError):
+        save_library(load_library(), tmp_path / "me.toml")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["me.fis"]

@@ -29,18 +29,39 @@ What is fitted, per angle joint (each step only moves sets; labels and rules sta
    fails, the joints that told a failing pair apart in the base library are moved back
    along base → step 1 → step 2 (in quarter steps), and a note says so.
 
-The rate sets (one ladder shared by the twelve rate inputs) are scaled so that their
-inner foot (50 counts/s in the shipped library) sits at this person's speed:
-``max(q99.99 of the held-posture rates, min(base foot, slowest stroke / 3))``, a
-manipulation's stroke speed being the 90th percentile of its tested joints' rate. The
-first term is the shipped library's own design rule, applied to this person: a still hand
-fires no rate set. The second lets a slow or low-gain hand fire one when it moves. Feet at
-the rate range's edge stay there.
+The rate sets (one ladder shared by the twelve rate inputs) are mapped to this person's
+motion. Everything is read from the base library (its sets, their labels and its motion
+floor, the smallest foot: :func:`handyman.experiments.motion_threshold`) and every rate is
+computed by :func:`handyman.features.compute_features`, so another ladder or another rate
+estimator is fitted the same way:
 
-Finally the base and the user library are evaluated in batch (the engine on all recorded
-frames at once, in every master state each gesture is admissible in): per-gesture recall
-before and after. If the user library recognises the recorded frames worse than the base
-library, the base library is returned and a note says so.
+* **Noise.** The held hand's rate noise is the :data:`NOISE_PERCENTILE` percentile of
+  ``|rate|`` over the held (static) gestures' frames, on the rate inputs some manipulation
+  tests, computed from counts with one-sample spikes removed (:func:`despike`, a running
+  median of 3, applied by :func:`samples_from_recording`), and never below what the rate
+  estimator makes of a one-count step (:func:`quantum_rate`): a real glove's read-out
+  glitch and an 8-bit count's flip move no rate set.
+* **Floor.** The fitted motion floor is ``max(noise, min(base floor, slowest stroke /
+  SPEED_TO_FOOT))``, a manipulation's stroke speed being the 90th percentile of its
+  tested joints' slowest rate: the shipped library's design rule (a still hand fires no
+  rate set), and a floor no higher than the base's where the noise allows, low enough
+  that the slowest stroke still fires it.
+* **Strokes.** Every set's feet and peaks move by ``|v| -> floor + (|v| - base floor) ·
+  k``, sign kept, values on the range's edge kept. ``k`` is ``floor / base floor`` (the
+  ladder scaled as a whole), larger only where the ladder's outermost set ends inside the
+  range below :data:`TOP_MARGIN` times this person's fastest stroke (99th percentile of
+  the tested joints' fastest rate), so their fast strokes stay inside the ladder.
+
+Finally the base library, the fitted postures with the base rate sets, and the fitted
+postures with the fitted rate sets are evaluated in batch (the engine on all recorded
+frames at once, in every master state each gesture is admissible in): per-gesture recall.
+A manipulation frame counts while its tested joints move faster than the lower of the
+base and the fitted floor, the same frames for all three (a floor is credited with the
+strokes it gains and charged with those it loses; a held posture that fires a
+manipulation where both are admissible costs the held gesture's recall). The fitted rate
+sets are kept unless they recognise the frames worse than the base ones, and the fitted
+postures unless they do worse than the base library; a note says what was kept. A part
+that does worse is dropped on its own, so a poor rate fit never costs the posture fit.
 
 A user library is an ordinary library file (:func:`dumps_library`, :func:`save_library`);
 :func:`load_user_library` also checks that it still fits its base library (same gestures,
@@ -86,15 +107,20 @@ __all__ = [
     "MIN_FRAMES",
     "NOISE_PERCENTILE",
     "SETTLE_SECONDS",
+    "SPEED_TO_FOOT",
     "TIME_EPS",
+    "TOP_MARGIN",
     "Calibration",
     "JointFit",
     "SetChange",
     "calibrate",
     "check_user_library",
+    "despike",
     "dumps_library",
+    "held_rate_noise",
     "load_user_library",
     "plan",
+    "quantum_rate",
     "recall",
     "samples_from_recording",
     "save_library",
@@ -107,13 +133,14 @@ COVER = 0.1
 #: session of the same person holds a posture about this much differently (the virtual
 #: operator's trial-to-trial spread is 1.5 counts σ, its slow drift up to 3 counts).
 MARGIN = 5.0
-#: Percentile of the held hand's rates the rate sets' inner foot must clear: the shipped
-#: library's own design rule (its 50 counts/s clear the built-in subjects' 99.99th
-#: percentile, 49.4; docs/gestures.md).
+#: Percentile of the held hand's rates (despiked counts, :func:`despike`) the fitted
+#: motion floor must clear: the shipped library's own design rule (docs/gestures.md).
 NOISE_PERCENTILE = 99.99
 #: A manipulation's stroke speed (90th percentile of its tested joints' rate) over the
-#: inner foot, as in the shipped library (150 counts/s strokes, foot at 50).
+#: motion floor, as in the shipped library (150 counts/s strokes, floor at 50).
 SPEED_TO_FOOT = 3.0
+#: How far past this person's fastest recorded stroke rate the rate ladder must reach.
+TOP_MARGIN = 1.25
 #: Seconds dropped at the start of each recorded run: the rate filter still sees the move
 #: into the posture.
 SETTLE_SECONDS = 0.25
@@ -123,7 +150,8 @@ TIME_EPS = 1e-9
 MIN_FRAMES = 30
 #: Limits of a joint's fitted gain; beyond them the recording is not of the gestures asked.
 GAIN_LIMITS = (0.25, 4.0)
-#: Limits of the rate sets' scale (inner foot 15 to 150 counts/s for the shipped library).
+#: Limits of the fitted motion floor over the base library's (15 to 150 counts/s for a
+#: floor of 50).
 RATE_SCALE_LIMITS = (0.3, 3.0)
 _LEVELS = (2.0, 1.75, 1.5, 1.25, 1.0, 0.75, 0.5, 0.25, 0.0)  # base=0, step 1=1, step 2=2
 _QUANTILES = (0.5, 99.5)
@@ -180,11 +208,19 @@ class Calibration:
         recall_after: the same for ``library``.
         frames: gesture -> counted frames (a manipulation's only while it moves).
         joints: joint -> its :class:`JointFit`.
-        rate_scale: factor applied to the rate sets.
-        rate_foot: (base, fitted) inner foot of the rate sets, counts/s.
+        noise: the held hand's rate noise, counts/s (:func:`held_rate_noise`, at least
+            :func:`quantum_rate`); None when no held posture was recorded.
+        speeds: manipulation -> its stroke speed, counts/s (90th percentile of its tested
+            joints' slowest rate).
+        rate_floor: (base, fitted) motion floor, counts/s: the smallest rate-set foot;
+            frames of a manipulation count while its tested joints move faster than the
+            lower one.
+        rate_slope: ``k`` of the rate map ``|v| -> floor + (|v| - base floor) · k``.
+        rates_fitted: True when ``library`` has the fitted rate sets, False when it has
+            the base library's.
         changes: the sets that moved.
         notes: what was adjusted, backed off or kept, one line each.
-        kept_base: True when the fitted library was no better and the base was kept.
+        kept_base: True when the fitted postures were no better and the base was kept.
         overlap: (base, fitted) largest overlap of two gestures sharing a state.
         threshold: the uniqueness threshold the user library keeps.
     """
@@ -195,8 +231,11 @@ class Calibration:
     recall_after: Mapping[str, float | None] = field(hash=False)
     frames: Mapping[str, int] = field(hash=False)
     joints: Mapping[str, JointFit] = field(hash=False)
-    rate_scale: float
-    rate_foot: tuple[float, float]
+    noise: float | None
+    speeds: Mapping[str, float] = field(hash=False)
+    rate_floor: tuple[float, float]
+    rate_slope: float
+    rates_fitted: bool
     changes: tuple[SetChange, ...]
     notes: tuple[str, ...]
     kept_base: bool
@@ -204,7 +243,7 @@ class Calibration:
     threshold: float = DEFAULT_THRESHOLD
 
     def __post_init__(self) -> None:
-        for name in ("recall_before", "recall_after", "frames", "joints"):
+        for name in ("recall_before", "recall_after", "frames", "joints", "speeds"):
             object.__setattr__(self, name, MappingProxyType(dict(getattr(self, name))))
 
     @property
@@ -240,9 +279,11 @@ class Calibration:
                 f"{j.joint:<8}{j.gain:>7.3f}{j.offset:>+9.1f}  {'/'.join(j.labels) or '-':<10}"
                 f"{j.level:>6.2f}"
             )
+        noise = "-" if self.noise is None else f"{self.noise:.1f}"
         rows.append(
-            f"rates: inner foot {self.rate_foot[0]:g} -> {self.rate_foot[1]:.1f} counts/s "
-            f"(scale {self.rate_scale:.3f})"
+            f"rates: motion floor {self.rate_floor[0]:g} -> {self.rate_floor[1]:.1f} counts/s "
+            f"(held hand's noise {noise}, slope {self.rate_slope:.3f}"
+            f"{'' if self.rates_fitted else ', base rate sets kept'})"
         )
         rows.append(
             f"uniqueness: largest shared overlap {self.overlap[0]:.3f} -> {self.overlap[1]:.3f}"
@@ -284,6 +325,26 @@ def plan(lib: GestureLibrary, mode: int | None = None) -> tuple[str, ...]:
 
 
 # ====================================================================== samples
+def despike(raw: ArrayLike) -> NDArray[np.int64]:
+    """Counts with one-sample spikes removed: a running median of 3 frames per sensor.
+
+    A value that jumps away for one frame and back is replaced by its neighbours'; steps,
+    ramps and strokes (monotone over three frames) pass unchanged, and so do the first
+    and the last frame.
+
+    Args:
+        raw: (n, k) counts, consecutive frames.
+
+    Returns:
+        (n, k) int64 counts.
+    """
+    x = np.asarray(raw).astype(np.int64)  # (n, k)
+    out = x.copy()
+    if len(x) >= 3:
+        out[1:-1] = np.median(np.stack([x[:-2], x[1:-1], x[2:]]), axis=0).astype(np.int64)
+    return out
+
+
 def samples_from_recording(
     recording: Recording,
     names: Sequence[str],
@@ -291,10 +352,13 @@ def samples_from_recording(
     seconds: float | None = None,
     settle: float = SETTLE_SECONDS,
     min_frames: int = MIN_FRAMES,
+    spikes: bool = True,
 ) -> dict[str, NDArray[np.float64]]:
     """Feature frames per gesture from a labelled calibration recording.
 
-    Features are computed over the whole recording (so rates are continuous). With
+    Features are computed over the whole recording (so rates are continuous), from its
+    counts with one-sample spikes removed (:func:`despike`; ``spikes=False`` keeps them):
+    calibration fits the person, not the glove's read-out glitches. With
     ``seconds``, a gesture keeps only the first ``seconds`` of its first run of frames
     (what ``handyman calibrate --seconds`` records from a labelled source); then each run
     loses its first ``settle`` seconds.
@@ -313,7 +377,8 @@ def samples_from_recording(
             source=src,
             column="label",
         )
-    features = compute_features(recording.raw, recording.rate)  # (n, 22)
+    raw = despike(recording.raw) if spikes else recording.raw
+    features = compute_features(raw, recording.rate)  # (n, 22)
     drop = round(settle * recording.rate)
     out: dict[str, NDArray[np.float64]] = {}
     for name in names:
@@ -346,6 +411,7 @@ def recall(
     samples: Mapping[str, ArrayLike],
     *,
     counted_by: GestureLibrary | None = None,
+    threshold: float | None = None,
 ) -> tuple[dict[str, float | None], dict[str, int]]:
     """Per-gesture recall of ``lib`` on labelled feature frames, in batch.
 
@@ -363,6 +429,7 @@ def recall(
         counted_by: the library whose motion threshold selects a manipulation's counted
             frames (default ``lib``): pass the base library to compare two libraries
             on the same frames.
+        threshold: the motion threshold itself, counts/s (overrides ``counted_by``).
 
     Returns:
         (gesture -> recall or None without counted frames, gesture -> counted frames).
@@ -371,7 +438,7 @@ def recall(
     counted = {}
     for name, F in samples.items():
         X = np.asarray(F, dtype=np.float64)
-        counted[name] = X[gesture_expected(ref, name, X)]
+        counted[name] = X[gesture_expected(ref, name, X, threshold)]
     names = [n for n in counted if len(counted[n])]
     out: dict[str, float | None] = dict.fromkeys(counted)
     if names:
@@ -518,60 +585,136 @@ def _fit_joint(
     return _JointPlan(gain, offset, used, base, step1, step2)
 
 
+def _tested_rate_columns(lib: GestureLibrary) -> list[int]:
+    """Feature columns of the rate inputs some manipulation's rules test."""
+    tested = {f"D_{j}" for g in lib.gestures.values() if g.motion for j in g.motion.rates}
+    return [FEATURE_NAMES.index(n) for n in RATE_INPUTS if n in tested]
+
+
+def held_rate_noise(lib: GestureLibrary, samples: Mapping[str, ArrayLike]) -> float | None:
+    """The held hand's rate noise, counts/s: the :data:`NOISE_PERCENTILE` percentile of
+    ``|rate|`` over the static gestures' frames, on the rate inputs some manipulation of
+    ``lib`` tests (only those fire a rule). None when no static gesture is in ``samples``.
+
+    Pass frames computed from despiked counts (:func:`samples_from_recording` does):
+    a single one-sample spike of h counts is a rate of about 10·h counts/s for six frames
+    of the shipped estimator, and would set this percentile on its own.
+    """
+    cols = _tested_rate_columns(lib)
+    held = [
+        np.abs(np.asarray(F, dtype=np.float64)[:, cols]).ravel()
+        for n, F in samples.items()
+        if lib.gestures[n].is_static
+    ]
+    if not held or not cols:
+        return None
+    return float(np.percentile(np.concatenate(held), NOISE_PERCENTILE))
+
+
+def quantum_rate(rate_hz: float) -> float:
+    """The largest ``|rate|`` :func:`handyman.features.compute_features` gives for a
+    one-count step: what an 8-bit count flipping once (quantisation, a glove's read-out
+    hysteresis) looks like to the rate inputs, counts/s."""
+    n = max(int(4 * rate_hz), 8)  # long enough for a long estimator window to fill
+    raw = np.full((2 * n, len(FEATURE_NAMES)), 128, dtype=np.int64)  # (2n, 22)
+    raw[n:] += 1
+    rates = compute_features(raw, rate_hz)[n // 2 :, len(ANGLE_INPUTS) :]  # after the start
+    return float(np.max(np.abs(rates)))
+
+
+@dataclass(frozen=True)
+class _RateFit:
+    noise: float | None
+    speeds: dict[str, float]
+    floor0: float
+    floor: float
+    slope: float
+
+    def apply(self, var: Variable) -> tuple[MembershipFunction, ...]:
+        """``var``'s sets through ``|v| -> floor + (|v| - floor0) · slope``."""
+        lo, hi = var.range
+        out = []
+        for mf in var.mfs:
+            p = [
+                v
+                if v in (lo, hi)
+                else float(np.sign(v)) * (self.floor + (abs(v) - self.floor0) * self.slope)
+                for v in mf.params
+            ]
+            out.append(MembershipFunction(mf.name, mf.type, _clip_params(p, lo, hi)))
+        return tuple(out)
+
+
 def _rate_fit(
-    lib: GestureLibrary, samples: Mapping[str, NDArray[np.float64]], notes: list[str]
-) -> tuple[float, float]:
-    """(scale, base foot) of the rate sets."""
-    base_foot = motion_threshold(lib)
-    rates = slice(len(ANGLE_INPUTS), len(FEATURE_NAMES))
-    held = [np.abs(F[:, rates]).ravel() for n, F in samples.items() if lib.gestures[n].is_static]
+    lib: GestureLibrary,
+    samples: Mapping[str, NDArray[np.float64]],
+    rate_hz: float,
+    notes: list[str],
+) -> _RateFit:
+    """The person's motion floor and stroke speeds, and the rate map that follows."""
+    floor0 = motion_threshold(lib)
+    held = held_rate_noise(lib, samples)
+    quantum = quantum_rate(rate_hz)
+    noise = None if held is None else max(held, quantum)
     speeds: dict[str, float] = {}
+    fastest = 0.0
     for name, F in samples.items():
         motion = lib.gestures[name].motion
         if motion is not None:
             cols = [FEATURE_NAMES.index(f"D_{j}") for j in motion.rates]
-            speeds[name] = float(np.percentile(np.abs(F[:, cols]).min(axis=1), 90))
-    if not held or not speeds:
+            r = np.abs(F[:, cols])  # (n, j)
+            speeds[name] = float(np.percentile(r.min(axis=1), 90))
+            fastest = max(fastest, float(np.percentile(r.max(axis=1), 99)))
+    same = _RateFit(noise, speeds, floor0, floor0, 1.0)
+    if noise is None or not speeds:
         notes.append("rates: not fitted (needs held postures and manipulations recorded)")
-        return 1.0, base_foot
-    noise = float(np.percentile(np.concatenate(held), NOISE_PERCENTILE))
+        return same
+    if floor0 <= 0.0:
+        notes.append("rates: not fitted (a base rate set reaches 0: no motion floor to move)")
+        return same
     slowest = min(speeds, key=lambda n: speeds[n])
-    foot = max(noise, min(base_foot, speeds[slowest] / SPEED_TO_FOOT))
-    scale = foot / base_foot
+    floor = max(noise, min(floor0, speeds[slowest] / SPEED_TO_FOOT))
     lo_s, hi_s = RATE_SCALE_LIMITS
-    if not lo_s <= scale <= hi_s:
-        notes.append(f"rates: fitted scale {scale:.2f} is outside {lo_s:g}..{hi_s:g}; clipped")
-        scale = min(max(scale, lo_s), hi_s)
+    if not lo_s <= floor / floor0 <= hi_s:
+        notes.append(
+            f"rates: fitted floor {floor:.1f} is outside {lo_s:g}..{hi_s:g} times the base "
+            f"floor {floor0:g}; clipped"
+        )
+        floor = min(max(floor, lo_s * floor0), hi_s * floor0)
+    slope = floor / floor0
+    var = lib.inputs[len(ANGLE_INPUTS)]
+    edge = min(abs(v) for v in var.range)
+    top = max(abs(v) for mf in var.mfs for v in mf.params)  # the ladder's outer end
+    want = min(TOP_MARGIN * fastest, edge)
+    if top < edge and top > floor0 and floor + (top - floor0) * slope < want:
+        slope = (want - floor) / (top - floor0)
+        notes.append(
+            f"rates: ladder stretched to end at {want:.0f} counts/s ({TOP_MARGIN:g} x the "
+            f"fastest stroke rate, {fastest:.0f})"
+        )
     notes.append(
-        f"rates: inner foot {base_foot:g} -> {base_foot * scale:.1f} counts/s (held hand's "
-        f"rate noise {noise:.1f} counts/s at {NOISE_PERCENTILE:g} %, slowest manipulation "
-        f"{slowest} {speeds[slowest]:.0f} counts/s)"
+        f"rates: motion floor {floor0:g} -> {floor:.1f} counts/s (held hand's rate noise "
+        f"{noise:.1f} counts/s at {NOISE_PERCENTILE:g} %, despiked, at least {quantum:.1f} for "
+        f"a one-count step; slowest manipulation {slowest} {speeds[slowest]:.0f} counts/s)"
     )
     if noise > speeds[slowest] / SPEED_TO_FOOT:
         notes.append(
-            f"rates: the foot stays above the held hand's noise, less than "
+            f"rates: the floor stays above the held hand's noise, less than "
             f"{SPEED_TO_FOOT:g} times below "
             f"{slowest}'s speed: perform {slowest} faster to make it easier to recognise"
         )
-    return scale, base_foot
-
-
-def _scale_rates(var: Variable, scale: float) -> tuple[MembershipFunction, ...]:
-    lo, hi = var.range
-    out = []
-    for mf in var.mfs:
-        p = [v if v in (lo, hi) else v * scale for v in mf.params]
-        out.append(MembershipFunction(mf.name, mf.type, _clip_params(p, lo, hi)))
-    return tuple(out)
+    return _RateFit(noise, speeds, floor0, floor, slope)
 
 
 def _build(
     base: GestureLibrary,
     joints: Mapping[str, _JointPlan],
     levels: Mapping[str, float],
-    rate_scale: float,
+    rates: _RateFit | None,
     description: str,
 ) -> GestureLibrary:
+    """The library with the joints' sets at ``levels`` and the rate sets through
+    ``rates`` (None: the base library's)."""
     inputs = []
     neutral = dict(base.neutral)
     for var in base.inputs:
@@ -587,8 +730,8 @@ def _build(
             mapped = b + min(level, 1.0) * (jp.gain * b + jp.offset - b)
             neutral[var.name] = min(max(mapped, var.range[0]), var.range[1])
             inputs.append(Variable(var.name, var.range, mfs))
-        elif var.name in RATE_INPUTS:
-            inputs.append(Variable(var.name, var.range, _scale_rates(var, rate_scale)))
+        elif var.name in RATE_INPUTS and rates is not None:
+            inputs.append(Variable(var.name, var.range, rates.apply(var)))
         else:
             inputs.append(var)
     return GestureLibrary(
@@ -623,16 +766,19 @@ def calibrate(
     *,
     threshold: float = DEFAULT_THRESHOLD,
     who: str = "",
+    rate_hz: float = 90.0,
 ) -> Calibration:
     """Fit ``base`` to one person's recorded gestures (module docstring).
 
     Args:
         base: the library to start from.
         samples: gesture name -> (n, 22) feature frames (:func:`handyman.features.
-            compute_features` order) recorded while the person held or performed it;
-            any subset of the library's gestures.
+            compute_features` order, from despiked counts: :func:`samples_from_recording`)
+            recorded while the person held or performed it; any subset of the library's
+            gestures.
         threshold: the uniqueness threshold the user library must keep.
         who: words for the user library's description (e.g. the glove URL).
+        rate_hz: the frames' rate, Hz (for :func:`quantum_rate`).
 
     Returns:
         The frozen :class:`Calibration`.
@@ -658,7 +804,7 @@ def calibrate(
     joints = {
         v.name: _fit_joint(v, base, frames, notes) for v in base.inputs if v.name in ANGLE_INPUTS
     }
-    rate_scale, foot0 = _rate_fit(base, frames, notes)
+    rates = _rate_fit(base, frames, rate_hz, notes)
     description = f"{base.description} -- calibrated" + (f" for {who}" if who else "")
     levels = dict.fromkeys(joints, _LEVELS[0])
     backed: dict[str, list[str]] = {}
@@ -671,7 +817,7 @@ def calibrate(
             + ", ".join(f"{a}/{b}" for a, b in sorted(known))
         )
     while True:
-        lib = _build(base, joints, levels, rate_scale, description)
+        lib = _build(base, joints, levels, rates, description)
         report = check_uniqueness(lib, threshold)
         violations = [(a, b) for a, b, _ in report.violations if (a, b) not in known]
         moved = False
@@ -694,19 +840,37 @@ def calibrate(
             f"{j}: backed off to level {levels[j]:g} of 2 to keep "
             f"{', '.join(dict.fromkeys(pairs))} apart"
         )
-    before, counted = recall(base, frames)
-    after, _ = recall(lib, frames, counted_by=base)
-    kept = True
+    # Every library is scored on the same frames: a manipulation's while its tested
+    # joints move faster than the lower floor (strictly: a set's foot fires 0), so a
+    # floor is credited with the strokes it gains and charged with those it loses.
+    moving = float(np.nextafter(min(rates.floor, rates.floor0), np.inf))
+    same_rates = rates.floor == rates.floor0 and rates.slope == 1.0
+    postures = lib if same_rates else _build(base, joints, levels, None, description)
+    before, counted = recall(base, frames, threshold=moving)
+    after, _ = recall(lib, frames, threshold=moving)
+    fitted = after if same_rates else recall(postures, frames, threshold=moving)[0]
+    score = {k: _weighted(r, counted) for k, r in (("base", before), ("p", fitted), ("r", after))}
+    kept, fitted_rates = True, False
     if violations:
         notes.append(
             "could not keep "
             + ", ".join(f"{a}/{b}" for a, b in violations)
             + " apart by backing off one joint: base kept"
         )
-    elif _weighted(after, counted) < _weighted(before, counted):
-        notes.append("the fitted library recognised the recorded frames worse: base kept")
+    elif max(score["p"], score["r"]) < score["base"]:
+        notes.append(
+            f"the fitted library recognised the recorded frames worse ({score['base']:.3f} "
+            f"with the base library, {max(score['p'], score['r']):.3f} fitted): base kept"
+        )
     else:
         kept = False
+        fitted_rates = not same_rates and score["r"] >= score["p"]
+        if not same_rates and not fitted_rates:
+            notes.append(
+                f"the fitted rate sets recognised the recorded frames worse ({score['r']:.3f}, "
+                f"{score['p']:.3f} with the base rate sets): base rate sets kept"
+            )
+            lib, after = postures, fitted
     if kept:
         lib, after, report = base, before, base_report
     changes = tuple(
@@ -726,8 +890,11 @@ def calibrate(
         recall_after=after,
         frames=counted,
         joints=fits,
-        rate_scale=1.0 if kept else rate_scale,
-        rate_foot=(foot0, foot0 if kept else foot0 * rate_scale),
+        noise=rates.noise,
+        speeds=rates.speeds,
+        rate_floor=(rates.floor0, rates.floor if fitted_rates else rates.floor0),
+        rate_slope=rates.slope if fitted_rates else 1.0,
+        rates_fitted=fitted_rates,
         changes=changes,
         notes=tuple(notes),
         kept_base=kept,
@@ -854,14 +1021,29 @@ def save_library(
     lib: GestureLibrary, path: str | PathLike[str], *, header: Sequence[str] = ()
 ) -> Path:
     """Write ``lib`` as TOML to ``path`` and its generated FIS next to it (same name,
-    ``.fis``); returns the ``.fis`` path."""
-    from .fuzzy.fisfile import save_fis
+    ``.fis``); returns the ``.fis`` path. Both texts are made before either file is
+    opened, and a write that fails removes the files it created.
+
+    Raises:
+        OSError: a file could not be written (no file it created is left behind).
+    """
+    from .fuzzy.fisfile import dumps_fis
 
     p = Path(path)
-    with open(p, "w", encoding="utf-8", newline="\n") as f:
-        f.write(dumps_library(lib, header=header))
     fis_path = p.with_suffix(".fis")
-    save_fis(lib.fis(), fis_path)
+    texts = ((p, dumps_library(lib, header=header)), (fis_path, dumps_fis(lib.fis())))
+    created: list[Path] = []
+    try:
+        for target, text in texts:
+            new = not target.exists()
+            with open(target, "w", encoding="utf-8", newline="\n") as f:
+                if new:
+                    created.append(target)
+                f.write(text)
+    except OSError:
+        for target in created:
+            target.unlink(missing_ok=True)
+        raise
     return fis_path
 
 

@@ -1,7 +1,7 @@
 """``handyman calibrate``: a guided session that fits the gesture library to one person.
 
 ``handyman calibrate --glove URL --out USER.toml [--library BASE] [--mode 2|3|5|all]
-[--seconds S] [--countdown S] [--yes] [--save-recording FILE.csv]``
+[--seconds S] [--countdown S] [--yes] [--save-recording FILE.csv] [--force]``
 
 For every gesture of the plan (:func:`handyman.calibration.plan`: standby, formations,
 grasps, manipulations) it prompts on standard error, waits for Enter (not with ``--yes``),
@@ -11,14 +11,21 @@ gesture fires. For a manipulation it asks for the motion back and forth. Then it
 (:func:`handyman.calibration.calibrate`), writes ``USER.toml`` and ``USER.fis`` next to it,
 and prints the summary table on standard output.
 
+Nothing of a session is lost: before the glove is opened every output is checked (its
+folder exists and is writable, it is not a folder, an existing file is refused unless
+``--force``), and every frame read is written as it arrives to the session's recording,
+``--save-recording`` or, by default, ``USER.recording.csv`` next to ``USER.toml``.
+``handyman calibrate --from-recording USER.recording.csv --out USER.toml`` fits again
+from it (its ``--mode`` and ``--seconds`` by default), giving the same library.
+
 A source whose frames carry labels (``sim://``, a labelled recording) is followed by its
 labels instead of the clock: the countdown lasts until the frames show the prompted
 gesture, and the recording stops early if the gesture ends first. The virtual operator's
 ``calibration`` scenario holds every gesture in the order prompted, so
 ``handyman calibrate --glove "sim://calibration?subject=3&fit=2" --out u.toml --yes``
-runs unattended. ``--save-recording`` keeps every frame read (the prompted gesture as
-the label while recording, ``transition`` otherwise), written as it arrives;
-``--glove replay://FILE.csv?speed=0`` calibrates again from it.
+runs unattended. The session's recording keeps every frame read (the prompted gesture as
+the label while recording, ``transition`` otherwise); ``--glove replay://FILE.csv?speed=0``
+also calibrates again from it.
 
 ``handyman calibrate --check USER.toml [--library BASE]`` checks that a user library still
 fits its base library and passes the uniqueness check.
@@ -27,19 +34,22 @@ fits its base library and passes the uniqueness check.
 from __future__ import annotations
 
 import argparse
+import os
+import re
 import sys
 import time
 from datetime import UTC, datetime
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
-from ..errors import LibraryError, RecordingError
+from ..errors import HandymanError, LibraryError, RecordingError
 from ._types import number
 from .glove import LiveLine
 
 if TYPE_CHECKING:
     from ..gestures import GestureLibrary
     from ..glove.frame import GloveFrame
-    from ..glove.recording import RecordingWriter
+    from ..glove.recording import Recording, RecordingWriter
     from ..glove.source import GloveSource
     from ..recognizer import Recognizer
 
@@ -47,6 +57,10 @@ __all__ = ["register"]
 
 TRANSITION = "transition"  # label of frames read but not recorded (as the virtual operator's)
 BAR = 10  # characters of the live strength bar
+RECORDING_SUFFIX = ".recording.csv"  # the session's recording, next to --out by default
+DEFAULT_MODE = "all"
+DEFAULT_SECONDS = 3.0
+_SESSION_META = re.compile(r"mode (\S+), (\S+) s each")  # the recording's "calibration" line
 
 
 def register(subparsers: Any) -> None:
@@ -63,22 +77,33 @@ def register(subparsers: Any) -> None:
     what = p.add_mutually_exclusive_group(required=True)
     what.add_argument("--glove", metavar="URL", help="glove source (serial://, sim://, replay://)")
     what.add_argument(
+        "--from-recording",
+        metavar="FILE.csv",
+        help="fit again from a session's recording (USER.recording.csv), without a glove",
+    )
+    what.add_argument(
         "--check", metavar="USER.toml", help="check a user library against --library and exit"
     )
-    p.add_argument("--out", metavar="USER.toml", help="user library to write (with --glove)")
+    p.add_argument(
+        "--out", metavar="USER.toml", help="user library to write (with --glove, --from-recording)"
+    )
+    p.add_argument(
+        "--force", action="store_true", help="overwrite existing outputs (refused otherwise)"
+    )
     p.add_argument("--library", metavar="FILE", help="base gesture library TOML (default: shipped)")
     p.add_argument(
         "--mode",
         choices=("2", "3", "5", "all"),
-        default="all",
-        help="finger mode whose gestures to calibrate (default all)",
+        default=None,
+        help="finger mode whose gestures to calibrate (default all; with --from-recording, "
+        "the recording's)",
     )
     p.add_argument(
         "--seconds",
         type=number(1.0, 60.0, what="a number of seconds"),
-        default=3.0,
+        default=None,
         metavar="S",
-        help="seconds recorded per gesture (default 3)",
+        help="seconds recorded per gesture (default 3; with --from-recording, the recording's)",
     )
     p.add_argument(
         "--countdown",
@@ -90,7 +115,9 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--yes", action="store_true", help="do not wait for Enter: run unattended")
     p.add_argument(
-        "--save-recording", metavar="FILE.csv", help="keep every frame read, as a recording"
+        "--save-recording",
+        metavar="FILE.csv",
+        help=f"the session's recording (default: USER{RECORDING_SUFFIX} next to --out)",
     )
     p.set_defaults(func=_run, parser=p)
 
@@ -98,14 +125,66 @@ def register(subparsers: Any) -> None:
 def _run(args: argparse.Namespace) -> int:
     from ..gestures import load_library
 
-    base = load_library(args.library)
     if args.check is not None:
-        return _check(args.check, base)
+        return _check(args.check, load_library(args.library))
+    what = "--glove" if args.glove is not None else "--from-recording"
     if args.out is None:
-        args.parser.error("--glove needs --out USER.toml")
+        args.parser.error(f"{what} needs --out USER.toml")
+    if args.out == "-":
+        args.parser.error("--out - is not supported: the user library is written to a file")
     if args.out.endswith(".fis"):
         args.parser.error("--out is the library's TOML; its .fis is written next to it")
+    out = Path(args.out)
+    outputs = [out, out.with_suffix(".fis")]
+    if args.glove is not None:
+        if args.save_recording is None:
+            args.save_recording = str(recording_path(out))
+        outputs.append(Path(args.save_recording))
+    elif args.save_recording is not None:
+        args.parser.error("--save-recording is for a session with --glove")
+    else:
+        outputs.append(Path(args.from_recording))  # an input: must not be overwritten
+    seen = [os.path.abspath(p) for p in outputs]
+    for k, p in enumerate(seen):
+        if p in seen[:k]:
+            args.parser.error(
+                f"{outputs[k]} is given twice (the outputs are --out, its .fis and the recording)"
+            )
+    base = load_library(args.library)
+    check_outputs(outputs[:2] if args.glove is None else outputs, force=args.force)
+    if args.glove is None:
+        return _refit(args, base)
     return _calibrate(args, base)
+
+
+def recording_path(out: Path) -> Path:
+    """The session's recording next to the user library: ``me.toml`` -> ``me.recording.csv``."""
+    return out.with_suffix(RECORDING_SUFFIX)
+
+
+def check_outputs(paths: list[Path], *, force: bool) -> None:
+    """Refuse, before any work, an output that could not be written.
+
+    Raises:
+        HandymanError: ``PATH: reason`` for a missing or unwritable folder, a folder or a
+            device given as the file, or an existing file without ``force``.
+    """
+    for path in paths:
+        folder = path.parent
+        if not folder.exists():
+            raise HandymanError(f"{folder}: no such folder (for {path})")
+        if not folder.is_dir():
+            raise HandymanError(f"{folder}: not a folder (for {path})")
+        if path.is_dir():
+            raise HandymanError(f"{path}: is a folder; give a file name")
+        if path.exists() and not path.is_file():
+            raise HandymanError(f"{path}: not a regular file")
+        if path.exists() and not force:
+            raise HandymanError(f"{path}: exists; use --force to overwrite it")
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise HandymanError(f"{folder}: folder is not writable (for {path})")
+        if path.exists() and not os.access(path, os.W_OK):
+            raise HandymanError(f"{path}: not writable")
 
 
 def _check(path: str, base: GestureLibrary) -> int:
@@ -127,15 +206,18 @@ def _check(path: str, base: GestureLibrary) -> int:
 
 
 def _calibrate(args: argparse.Namespace, base: GestureLibrary) -> int:
-    from ..calibration import calibrate, plan, samples_from_recording, save_library
+    from ..calibration import plan
     from ..glove import open_glove
     from ..glove.recording import Recording
     from ..recognizer import FuzzyRecognizer
 
+    args.mode = args.mode or DEFAULT_MODE
+    args.seconds = args.seconds or DEFAULT_SECONDS
     names = plan(base, None if args.mode == "all" else int(args.mode))
     err = sys.stderr
     print(
-        f"handyman: calibrate: {len(names)} gestures ({', '.join(names)}), {args.seconds:g} s each",
+        f"handyman: calibrate: {len(names)} gestures ({', '.join(names)}), {args.seconds:g} s "
+        f"each; every frame is kept in {args.save_recording}",
         file=err,
     )
     recognizer = FuzzyRecognizer(base, prepare=False)
@@ -160,21 +242,73 @@ def _calibrate(args: argparse.Namespace, base: GestureLibrary) -> int:
                 )
         rate = source.rate
     recording = Recording.from_frames(session.frames, rate=rate, meta={"source": args.glove})
+    return _fit_and_write(args, base, recording, names, args.glove)
+
+
+def _refit(args: argparse.Namespace, base: GestureLibrary) -> int:
+    """``--from-recording``: the fit of a session, from its recording."""
+    from ..calibration import plan
+    from ..glove.recording import read_recording
+
+    recording = read_recording(args.from_recording)
+    m = _SESSION_META.fullmatch(recording.meta.get("calibration", ""))
+    mode, seconds = (m.group(1), m.group(2)) if m else (DEFAULT_MODE, str(DEFAULT_SECONDS))
+    args.mode = args.mode or mode
+    if args.mode not in ("2", "3", "5", "all"):
+        raise RecordingError(
+            f"'calibration: mode {args.mode}, ...' names no finger mode (2, 3, 5 or all)",
+            source=args.from_recording,
+        )
+    if args.seconds is None:
+        try:
+            args.seconds = float(seconds)
+        except ValueError:
+            raise RecordingError(
+                f"'calibration: ..., {seconds} s each' is not a number of seconds",
+                source=args.from_recording,
+            ) from None
+    names = plan(base, None if args.mode == "all" else int(args.mode))
+    print(
+        f"handyman: calibrate: {len(names)} gestures ({', '.join(names)}), {args.seconds:g} s "
+        f"each, from {args.from_recording}",
+        file=sys.stderr,
+    )
+    who = recording.meta.get("source") or args.from_recording
+    return _fit_and_write(args, base, recording, names, who)
+
+
+def _fit_and_write(
+    args: argparse.Namespace,
+    base: GestureLibrary,
+    recording: Recording,
+    names: tuple[str, ...],
+    who: str,
+) -> int:
+    from ..calibration import calibrate, samples_from_recording, save_library
+
+    err = sys.stderr
     samples = samples_from_recording(recording, names, seconds=args.seconds)
     t0 = time.perf_counter()
-    result = calibrate(base, samples, who=args.glove)
+    result = calibrate(base, samples, who=who, rate_hz=recording.rate)
     fitted = time.perf_counter() - t0
     header = [
         f"User library written by `handyman calibrate` on "
         f"{datetime.now(UTC).isoformat(timespec='seconds')}",
-        f"glove: {args.glove}",
+        f"glove: {who}",
         f"base library: {base.source}",
         f"gestures: {', '.join(names)} ({args.seconds:g} s each)",
         f"recall on the calibration frames: default {result.accuracy_before:.3f}, "
         f"calibrated {result.accuracy_after:.3f}",
         *result.notes,
     ]
-    fis_path = save_library(result.library, args.out, header=header)
+    try:
+        fis_path = save_library(result.library, args.out, header=header)
+    except OSError as exc:
+        kept = args.save_recording or args.from_recording
+        raise HandymanError(
+            f"{exc.filename or args.out}: {exc.strerror or exc}; the session is kept in {kept}: "
+            f"handyman calibrate --from-recording {kept} --out USER.toml"
+        ) from None
     print(result.table())
     print(f"handyman: calibrate: fitted in {fitted:.2f} s", file=err)
     print(f"handyman: calibrate: wrote {args.out} and {fis_path}", file=err)
