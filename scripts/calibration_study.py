@@ -23,6 +23,9 @@ counts for one frame, as a real glove's read-out glitches do) to every recording
 calibration session and the fresh ones; ``--stroke-speed`` sets the operator's mean stroke
 speed (counts/s) in all of them: a slower person.
 
+A third library, the calibrated postures with the base library's rate sets, shows what
+the rate fit adds on its own (the "base rate sets" column).
+
 The operator always performs the base library's postures (a person does not change with
 the recogniser's library), and frames are counted with the base library's motion
 threshold, so both libraries are scored on the same frames.
@@ -52,6 +55,7 @@ from handyman.experiments import (
     session_counted,
     trace_master,
 )
+from handyman.features import ANGLE_INPUTS
 from handyman.gestures import GestureLibrary, load_library
 from handyman.glove.operator import DESIGN_SUBJECTS, HELD_OUT_SUBJECTS, simulate_with_truth
 from handyman.glove.recording import Recording
@@ -186,6 +190,11 @@ def main(argv: list[str] | None = None) -> int:
         )
         seconds = time.perf_counter() - t0
         libs = {"default": base, "calibrated": cal.library}
+        # The calibrated postures with the base rate sets: what the rate fit adds.
+        angles = len(ANGLE_INPUTS)
+        libs["postures"] = dataclasses.replace(
+            cal.library, inputs=cal.library.inputs[:angles] + base.inputs[angles:]
+        )
         kept = "base" if cal.kept_base else "all" if cal.rates_fitted else "postures"
         acc = _session_accuracy(base, libs, subject, args, seeds)
         man = _manipulations(base, libs, subject, args, seeds)
@@ -219,17 +228,19 @@ def main(argv: list[str] | None = None) -> int:
 def _table(rows: list[dict[str, Any]], args: argparse.Namespace) -> str:
     head = (
         "| subject | kept | floor | accuracy default | calibrated | moving recall default "
-        "| calibrated | drift trials default | calibrated | reach default | calibrated |"
+        "| calibrated | base rate sets | drift trials default | calibrated | reach default "
+        "| calibrated |"
     )
-    out = [head, "|" + "---|" * 11]
+    out = [head, "|" + "---|" * 12]
 
     def line(label: str, r: dict[str, Any]) -> str:
         d, c = r["manipulation"]["default"], r["manipulation"]["calibrated"]
+        p = r["manipulation"]["postures"]
         n = int(d["trials"])
         return (
             f"| {label} | {r['kept']} | {r['rate_floor'][1]:.1f} | "
             f"{r['accuracy']['default']:.3f} | {r['accuracy']['calibrated']:.3f} | "
-            f"{d['moving_recall']:.3f} | {c['moving_recall']:.3f} | "
+            f"{d['moving_recall']:.3f} | {c['moving_recall']:.3f} | {p['moving_recall']:.3f} | "
             f"{d['drift_trials']:.0f}/{n} | {c['drift_trials']:.0f}/{n} | "
             f"{d['reach']:.2f} | {c['reach']:.2f} |"
         )
@@ -241,7 +252,8 @@ def _table(rows: list[dict[str, Any]], args: argparse.Namespace) -> str:
         "kept": "",
         "rate_floor": [0.0, float(np.mean([r["rate_floor"][1] for r in rows]))],
         "accuracy": {
-            k: float(np.mean([r["accuracy"][k] for r in rows])) for k in ("default", "calibrated")
+            k: float(np.mean([r["accuracy"][k] for r in rows]))
+            for k in ("default", "calibrated", "postures")
         },
         "manipulation": {
             k: {
@@ -252,7 +264,7 @@ def _table(rows: list[dict[str, Any]], args: argparse.Namespace) -> str:
                 )
                 for key in keys
             }
-            for k in ("default", "calibrated")
+            for k in ("default", "calibrated", "postures")
         },
     }
     out.append(line("mean", mean))

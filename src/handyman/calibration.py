@@ -216,8 +216,8 @@ class Calibration:
             frames of a manipulation count while its tested joints move faster than the
             lower one.
         rate_slope: ``k`` of the rate map ``|v| -> floor + (|v| - base floor) · k``.
-        rates_fitted: True when ``library`` has the fitted rate sets, False when it has
-            the base library's.
+        rates_fitted: True when ``library`` has the fitted rate sets (which may equal the
+            base's), False when the fitted ones did worse and the base's were kept.
         changes: the sets that moved.
         notes: what was adjusted, backed off or kept, one line each.
         kept_base: True when the fitted postures were no better and the base was kept.
@@ -864,8 +864,8 @@ def calibrate(
         )
     else:
         kept = False
-        fitted_rates = not same_rates and score["r"] >= score["p"]
-        if not same_rates and not fitted_rates:
+        fitted_rates = same_rates or score["r"] >= score["p"]
+        if not fitted_rates:
             notes.append(
                 f"the fitted rate sets recognised the recorded frames worse ({score['r']:.3f}, "
                 f"{score['p']:.3f} with the base rate sets): base rate sets kept"
