@@ -164,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
         default=default,
         help=f"subjects (default: the {which} subjects, {default[0]}..{default[-1]})",
     )
-    p.add_argument("--fit", type=float, default=2.0, help="glove misfit factor (default 2)")
+    p.add_argument("--fit", type=float, default=3.0, help="glove misfit factor (default 3)")
     p.add_argument("--seconds", type=float, default=3.0, help="seconds per gesture (default 3)")
     p.add_argument("--cal-seed", type=int, default=1, help="calibration session seed")
     p.add_argument("--seed", type=int, default=7, help="fresh sessions: seed, seed+1, ...")

@@ -108,11 +108,13 @@ For a given scenario, subject, seed and mode the output is identical on every ru
 
 **Glove fit** (``fit``, default 1): how badly the glove sits on the hand, as a factor on
 the subject's own gain deviation and offsets: gain ``1 + fit·(gain − 1)``, offset
-``fit·offset``. ``fit=1`` is the subject as built in (bit for bit), ``fit=0`` a perfectly
-fitted glove, ``fit=2`` a loose or ill-sized one (gains 0.4–1.8, offsets up to ±50
-counts): the case per-user calibration (:mod:`handyman.calibration`) is for. At most
-:data:`MAX_FIT`, where the lowest gain is still positive. Subject 0 has gain 1
-and offset 0, so its glove fits at any ``fit``.
+``fit·offset``. ``fit=1`` is the subject as built in (bit for bit), whose postures are
+placed where their own glove reads them; any other ``fit`` moves every reading off that
+placement by ``(fit − 1)`` times the subject's own deviation: ``fit=0`` a glove fitted to
+the nominal hand, ``fit=3`` a loose or ill-sized one (readings off by twice the subject's
+own offsets, up to ±50 counts): the case per-user calibration
+(:mod:`handyman.calibration`) is for. At most :data:`MAX_FIT`, where the lowest gain is
+still positive. Subject 0 has gain 1 and offset 0, so its glove fits at any ``fit``.
 
 **Wrist button** (``button=True``): the CyberGlove's wrist button used as a dead-man
 clutch: pressed from 0.15–0.25 s before the first stroke of each manipulation step until
