@@ -13,7 +13,7 @@ from handyman.glove.operator import N_SUBJECTS, simulate
 from handyman.glove.scenarios import resolve_scenario
 from handyman.recognizer import FuzzyRecognizer
 
-THRESHOLD = 50.0  # counts/s: the shipped library's slowest rate set, the default threshold
+THRESHOLD = 4.0  # counts/s: the shipped library's slowest moving rate set, the default threshold
 SEED = 5
 DRIFT_MIN = 0.005  # the baseline reports another manipulation on at least 0.5 % of frames
 
@@ -51,7 +51,7 @@ def test_patterns_from_the_library(lib):
 
 def test_classify_rates_threshold():
     F = np.array([_rates(TBase=60, TProx=-60, IBase=40, P3=-50.0)])
-    c = classify_rates(F, THRESHOLD)
+    c = classify_rates(F, 50.0)
     assert c.shape == (1, 12)
     assert c[0, :4].tolist() == [1, -1, 0, 0]
     assert c[0, -1] == 0  # |rate| must exceed the threshold

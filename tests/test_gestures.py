@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import re
 import shutil
 import subprocess
@@ -31,7 +32,7 @@ SHIPPED_FIS = Path(__file__).parents[1] / "src" / "handyman" / "data" / "fis" / 
 EXACT = 1e-12  # exact computations: float rounding only
 OCTAVE_ATOL = 1e-9  # Octave against our engine: evaluation order only
 OCTAVE_PROTOTYPES = ("standby", "grasp3", "XT", "PG")
-OCTAVE_WITNESSES = (("XR", "YR"), ("standby", "YT"), ("formation3", "YR"), ("grasp_pistol", "PG"))
+OCTAVE_WITNESSES = (("XR", "YR"), ("standby", "YT"), ("formation3", "YR"), ("grasp_pistol", "XT"))
 GRID_POINTS = 200_001  # fine-grid cross-check of the exact overlap
 NAMES = ("standby", "formation2", "formation3", "grasp2", "grasp3", "grasp5", "grasp_pistol",
          "XR", "XT", "YR", "YT", "ZR", "ZT", "PG")  # fmt: skip
@@ -101,7 +102,8 @@ def test_inputs_are_the_feature_columns_and_the_output_grid_lands_on_codes(lib):
     assert fis.input_names == FEATURE_NAMES
     assert [m.name for m in fis.inputs[0].mfs] == ["5", "45", "90"]
     assert [m.name for m in fis.inputs[1].mfs] == ["5", "45"]  # TProx: two ranges
-    assert all(len(v.mfs) == 10 for v in fis.inputs[len(ANGLE_INPUTS) :])
+    rate_sets = [[m.name for m in v.mfs] for v in fis.inputs[len(ANGLE_INPUTS) :]]
+    assert all(len(s) == 11 and s.count("still") == 1 for s in rate_sets)  # 10 moving, still
     assert lib.rate_range == (-1000.0, 1000.0)
     out = fis.outputs[0]
     assert out.range == (495.0, 545.0)
@@ -135,19 +137,26 @@ def test_no_rule_fired_is_520_and_a_lone_set_defuzzifies_to_its_code(lib):
 
 
 def test_rule_expansion(lib):
-    # XR: TBase "45" x the ten rate sets of TProx (five each way).
+    # XR: TBase "45" x the ten moving rate sets of TProx (five each way), never "still".
     rules = lib.rules_for("XR")
     assert len(rules) == 10
     tprox = FEATURE_NAMES.index("D_TProx")
-    assert sorted(r.antecedent[tprox] for r in rules) == list(range(1, 11))
+    rate_names = [m.name for m in lib.inputs[tprox].mfs]
+    still = rate_names.index("still") + 1
+    moving = [k for k in range(1, len(rate_names) + 1) if k != still]
+    assert sorted(r.antecedent[tprox] for r in rules) == moving
     # YR: IProx "45"/"90" x (TBase up, IProx down | TBase down, IProx up): 2 x 2 x 25.
     yr = lib.rules_for("YR")
     assert len(yr) == 100
     tb, ip = FEATURE_NAMES.index("D_TBase"), FEATURE_NAMES.index("D_IProx")
-    pos = set(range(6, 11))  # p1..p5
+    pos = {rate_names.index(f"p{i}") + 1 for i in range(1, 6)}
     assert all((r.antecedent[tb] in pos) != (r.antecedent[ip] in pos) for r in yr)
     assert all(r.antecedent[FEATURE_NAMES.index("D_P2")] == 0 for r in yr)
     assert len(lib.rules_for("standby")) == 1
+    # The pistol grasp: one rule, its index rate "still"; PG's rules never test "still".
+    (gp,) = lib.rules_for("grasp_pistol")
+    assert gp.antecedent[FEATURE_NAMES.index("D_IProx")] == still
+    assert all(r.antecedent[FEATURE_NAMES.index("D_IProx")] in moving for r in lib.rules_for("PG"))
     assert sum(len(lib.rules_for(n)) for n in NAMES) == len(lib.fis().rules)
 
 
@@ -229,8 +238,14 @@ SCHEMA_ERRORS = [
      "expected [joint, 1]", "[gestures.ZT.motion]", "joints = "),
     ('dof = "ZT"', 'dof = "XT"', "gestures.ZT.motion.dof", "already driven by XT",
      "[gestures.ZT.motion]", 'dof = "XT"'),
-    ("p1 = [50.0, 75.0, 120.0]", "p1 = [-5.0, 75.0, 120.0]", "rates.sets.p1",
-     "wholly on one side of 0", "[rates.sets]", "p1 = "),
+    ("p1 = [4.0, 7.5, 12.0, 30.0]", "p1 = [-5.0, 7.5, 12.0, 30.0]", "rates.sets.p1",
+     "only one rate set may cover 0", "[rates.sets]", "p1 = "),
+    ("still = [-4.0, 0.0, 4.0]", "still = [-4.0, 1.0, 4.0]", "rates.sets.still",
+     "must peak at 0", "[rates.sets]", "still = "),
+    ("still = [-4.0, 0.0, 4.0]", "still = [-5.0, 0.0, 5.0]", "rates.sets.still",
+     "must not overlap a moving set (n1)", "[rates.sets]", "still = "),
+    ('still = ["IProx"]', 'still = ["Wrist"]', "gestures.grasp_pistol.still",
+     "unknown joint 'Wrist'", "[gestures.grasp_pistol]", "still = "),
     ('TProx = { "5"', 'TProx = { "5 a"', "angles.sets.TProx.5 a", "not a valid name",
      "[angles.sets]", "TProx = "),
     ("[55.0, 76.4, 97.8]", "[55.0, 99.0, 97.8]", "angles.sets.TBase.5", "a <= b <= c",
@@ -380,7 +395,11 @@ def test_shipped_library_is_unique_in_every_state(lib):
 def test_every_bound_is_attained_by_its_witness_frame(lib):
     report = check_uniqueness(lib)
     engine = lib.fis().engine()
-    assert len(report.witness) == len(NAMES) * (len(NAMES) - 1) // 2
+    # Every pair can fire together at some strength except the pistol grasp with the two
+    # manipulations that move the index proximal: its rate "still" is disjoint from theirs.
+    disjoint = {("grasp_pistol", "YR"), ("grasp_pistol", "PG")}
+    assert set(itertools.combinations(NAMES, 2)) - set(report.witness) == disjoint
+    assert all(report.value(a, b) == 0.0 for a, b in disjoint)
     for (a, b), w in report.witness.items():
         x = witness_frame(lib, report, a, b)
         s = engine.set_strengths(x, on_out_of_range="ignore")[0]
@@ -410,15 +429,16 @@ def test_threshold_is_a_parameter(lib):
     assert check_uniqueness(lib, threshold=SHIPPED_MAX_OVERLAP + 1e-3).ok
 
 
-def test_disjoint_pair_has_no_witness(text):
-    # Make PG and grasp_pistol disjoint on IProx ("5" against "90" only): no shared frame.
-    lib = loads_library(
-        text.replace('IProx = ["45", "90"]\nMBase = "45"', 'IProx = "90"\nMBase = "45"')
-    )
+def test_disjoint_pair_has_no_witness(lib, text):
+    # PG and the pistol grasp share a posture; the index rate "still" against PG's moving
+    # sets keeps them apart: no shared frame.
     report = check_uniqueness(lib)
     assert report.value("grasp_pistol", "PG") == 0.0
     with pytest.raises(ValueError, match="cannot fire on the same frame"):
         witness_frame(lib, report, "PG", "grasp_pistol")
+    # Without the "still" requirement the two fire together at full strength.
+    loose = check_uniqueness(loads_library(text.replace('still = ["IProx"]\n', "")))
+    assert loose.value("grasp_pistol", "PG") == 1.0 and not loose.ok
 
 
 def _prototype_frame(lib, name: str, rate: float) -> np.ndarray:

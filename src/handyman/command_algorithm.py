@@ -128,8 +128,9 @@ class CommandRecognizer(Recognizer):
         debounce: frames a gesture must hold before it is reported (0: off).
         threshold: rate magnitude (counts/s) above which a joint counts as moving; a
             scalar or one value per rate joint (P2, P3 last). Default: the library's
-            smallest rate-set foot (50 counts/s in the shipped library), the same motion
-            threshold the fuzzy rules have.
+            smallest moving rate-set foot (4 counts/s in the shipped library, below which
+            the rate estimator reports only 0), the same motion threshold the fuzzy rules
+            have.
         min_weight: smallest fw that reports a manipulation.
         on_tie: ``"first"`` (the original's MATLAB ``max``) or ``"none"``.
         prepare: build every state's posture engine now (see :class:`Recognizer`).
@@ -156,7 +157,8 @@ class CommandRecognizer(Recognizer):
             raise ValueError(f"on_tie must be 'first' or 'none', got {on_tie!r}")
         rate_var = self.library.inputs[len(ANGLE_INPUTS)]
         if threshold is None:
-            threshold = min(abs(v) for mf in rate_var.mfs for v in (mf.params[0], mf.params[-1]))
+            moving = [mf for mf in rate_var.mfs if not mf.params[0] < 0 < mf.params[-1]]
+            threshold = min(abs(v) for mf in moving for v in (mf.params[0], mf.params[-1]))
         if threshold < 0:
             raise ValueError(f"threshold must be >= 0 counts/s, got {threshold}")
         self.threshold = float(threshold)

@@ -17,7 +17,10 @@ Invariants (checked when a library is loaded):
 * the inputs are :data:`handyman.features.FEATURE_NAMES`, in that order, so a feature
   matrix from :func:`handyman.features.compute_features` is a FIS input matrix;
 * every set is a ``trimf`` or ``trapmf`` (piecewise linear, so overlaps are exact);
-* no rate set covers 0: a still joint fires none, so a manipulation needs motion;
+* at most one rate set covers 0, the **still** set: it peaks at 0 and overlaps no other
+  rate set, so "still" and "moving" never fire together; manipulation rules test only
+  the moving sets (a still joint fires none of them, so a manipulation needs motion), and
+  a gesture's ``still`` joints test the still set;
 * every output code lies on the 101-point output grid and the output triangles do not
   overlap, so a lone firing set defuzzifies to exactly its code.
 """
@@ -140,6 +143,8 @@ class Gesture:
         source: where in the thesis the gesture comes from.
         prototype_overrides: prototype values for don't-care joints, replacing the
             library's neutral values.
+        still: joints (:data:`MOTION_JOINTS`) whose rate must be still (the library's
+            still rate set) for the gesture to fire.
     """
 
     name: str
@@ -151,6 +156,7 @@ class Gesture:
     description: str = ""
     source: str = ""
     prototype_overrides: Mapping[str, float] = field(default_factory=dict, hash=False)
+    still: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "posture", MappingProxyType(dict(self.posture)))
@@ -294,9 +300,10 @@ def _expand(g: Gesture, inputs: Sequence[Variable], consequent: int) -> Iterator
     index = {v.name: i for i, v in enumerate(inputs)}
     joints = [j for j in ANGLE_INPUTS if j in g.posture]
     choices = [[inputs[index[j]].mf_index(lbl) for lbl in g.posture[j]] for j in joints]
+    rate_var = inputs[len(ANGLE_INPUTS)]
+    fixed = {index[f"D_{j}"]: _still_index(rate_var) for j in g.still}
     rate_patterns: list[dict[int, int]] = [{}]
     if g.motion is not None:
-        rate_var = inputs[len(ANGLE_INPUTS)]
         pos = [k for k, mf in enumerate(rate_var.mfs, 1) if _core_centre(mf) > 0]
         neg = [k for k, mf in enumerate(rate_var.mfs, 1) if _core_centre(mf) < 0]
         rate_patterns = []
@@ -310,9 +317,17 @@ def _expand(g: Gesture, inputs: Sequence[Variable], consequent: int) -> Iterator
             ante = [0] * len(inputs)
             for j, code in zip(joints, labels, strict=True):
                 ante[index[j]] = code
-            for col, code in rates.items():
+            for col, code in (*rates.items(), *fixed.items()):
                 ante[col] = code
             yield Rule(tuple(ante), (consequent,), 1.0, 1)
+
+
+def _still_index(rate_var: Variable) -> int:
+    """1-based index of the still rate set (the one covering 0); 0 if there is none."""
+    for k, mf in enumerate(rate_var.mfs, 1):
+        if mf.params[0] <= 0 <= mf.params[-1] and _core_centre(mf) == 0:
+            return k
+    return 0
 
 
 # ====================================================================== loading
@@ -566,13 +581,27 @@ class _Builder:
             raise self.error("rates.inputs", f"must be exactly: {', '.join(RATE_INPUTS)}")
         rng = self.range_(t["range"], "rates.range")
         mfs = self.sets(t["sets"], "rates.sets")
+        still = [mf for mf in mfs if mf.params[0] < 0 < mf.params[-1]]
         for mf in mfs:
             lo, hi = mf.params[0], mf.params[-1]
-            if lo < 0 < hi or (lo == 0 and hi == 0):
-                raise self.error(
-                    f"rates.sets.{mf.name}",
-                    "a rate set must lie wholly on one side of 0 (a still joint fires none)",
-                )
+            if lo == 0 and hi == 0:
+                raise self.error(f"rates.sets.{mf.name}", "a rate set needs a non-empty support")
+        if len(still) > 1:
+            raise self.error(
+                f"rates.sets.{still[1].name}",
+                f"only one rate set may cover 0 (the still set), {still[0].name} already does",
+            )
+        for mf in still:
+            where = f"rates.sets.{mf.name}"
+            if _core_centre(mf) != 0:
+                raise self.error(where, "the still set (covering 0) must peak at 0")
+            for other in mfs:
+                if other is not mf and set_overlap(mf, other) > 0:
+                    raise self.error(
+                        where,
+                        f"the still set must not overlap a moving set ({other.name}): "
+                        "still and moving would fire together",
+                    )
         if not any(_core_centre(m) > 0 for m in mfs) or not any(_core_centre(m) < 0 for m in mfs):
             raise self.error("rates.sets", "needs at least one positive and one negative set")
         return [Variable(n, rng, mfs) for n in names]
@@ -592,6 +621,7 @@ class _Builder:
                 "description",
                 "source",
                 "prototype",
+                "still",
             ),
             ("code", "kind", "admissible"),
         )
@@ -627,6 +657,19 @@ class _Builder:
             raise self.error(path, "a manipulation gesture needs a [motion] table")
         if not posture and motion is None:
             raise self.error(path, "a static gesture needs at least one posture joint")
+        still: tuple[str, ...] = ()
+        if "still" in t:
+            still = self.strings(t["still"], f"{path}.still")
+            rate_var = inputs[RATE_INPUTS[0]]
+            if not _still_index(rate_var):
+                raise self.error(f"{path}.still", "the library has no still rate set (covering 0)")
+            for j in still:
+                if j not in MOTION_JOINTS:
+                    raise self.error(
+                        f"{path}.still", f"unknown joint {j!r} (known: {', '.join(MOTION_JOINTS)})"
+                    )
+                if motion is not None and any(j == m for m, _ in motion.joints):
+                    raise self.error(f"{path}.still", f"{j} moves in this gesture")
         overrides = {}
         otab = self.table(t.get("prototype", {}), f"{path}.prototype", ANGLE_INPUTS)
         for joint, value in otab.items():
@@ -644,6 +687,7 @@ class _Builder:
             description=self.string(t.get("description", ""), f"{path}.description"),
             source=self.string(t.get("source", ""), f"{path}.source"),
             prototype_overrides=overrides,
+            still=still,
         )
 
     def build_motion(self, obj: Any, path: str) -> Motion:
