@@ -20,7 +20,7 @@ Run from the repository root (``PYTHONPATH=src``)::
 
     python scripts/speed_sweep.py                      # design subjects 1-4, seed 21
     python scripts/speed_sweep.py --quick              # 4 speeds x 1 amplitude, 2 subjects
-    python scripts/speed_sweep.py --subjects 0 3 5 --seeds 1 2 --types XT PG
+    python scripts/speed_sweep.py --subjects 0 3 5 --seeds 1 2 --types XT PG --modes 3
 
 It prints one Markdown table per engine pair: rows are types, columns mean stroke
 speeds, cells ``fuzzy / command`` recall pooled over amplitudes, subjects and seeds, then
@@ -71,12 +71,14 @@ class Counts:
             setattr(self, k, getattr(self, k) + v)
 
 
-def type_modes(lib: GestureLibrary, name: str) -> list[tuple[int | None, str]]:
+def type_modes(
+    lib: GestureLibrary, name: str, modes: Sequence[int] = MODES
+) -> list[tuple[int | None, str]]:
     """(mode, manipulation state) pairs where manipulation ``name`` is admissible."""
     g = lib.gestures[name]
     if "manipulation_pistol" in g.admissible:
         return [(None, "manipulation_pistol")]
-    return [(m, f"manipulation{m}") for m in MODES if f"manipulation{m}" in g.admissible]
+    return [(m, f"manipulation{m}") for m in modes if f"manipulation{m}" in g.admissible]
 
 
 def score(
@@ -129,6 +131,7 @@ def run(
     speeds: Sequence[float],
     amplitudes: Sequence[float],
     types: Sequence[str],
+    modes: Sequence[int] = MODES,
 ) -> dict[tuple[str, str, str | None, float, float], Counts]:
     lib = load_library()
     engines: dict[str, Recognizer] = {
@@ -138,7 +141,7 @@ def run(
     out: dict[tuple[str, str, str | None, float, float], Counts] = defaultdict(Counts)
     for name in types:
         scenario = resolve_scenario(name)
-        for mode, state in type_modes(lib, name):
+        for mode, state in type_modes(lib, name, modes):
             for v in speeds:
                 for a in amplitudes:
                     for s in subjects:
@@ -246,6 +249,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--speeds", type=float, nargs="+", default=list(SPEEDS))
     p.add_argument("--amplitudes", type=float, nargs="+", default=list(AMPLITUDES))
     p.add_argument(
+        "--modes",
+        type=int,
+        nargs="+",
+        default=list(MODES),
+        choices=MODES,
+        help="finger modes of XR..ZT (PG: the pistol states)",
+    )
+    p.add_argument(
         "--quick", action="store_true", help="speeds 20 40 100 300, amplitude 30, subjects 1 2"
     )
     args = p.parse_args(argv)
@@ -255,8 +266,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.quick:
         args.speeds, args.amplitudes = [20.0, 40.0, 100.0, 300.0], [30.0]
         args.subjects = args.subjects[:2]
-    res = run(args.subjects, args.seeds, args.speeds, args.amplitudes, args.types)
-    print(f"design subjects {args.subjects}, seeds {args.seeds}\n")
+    res = run(args.subjects, args.seeds, args.speeds, args.amplitudes, args.types, args.modes)
+    print(f"design subjects {args.subjects}, seeds {args.seeds}, modes {args.modes}\n")
     report(res, args.speeds, args.amplitudes, args.types)
     return 0
 

@@ -109,12 +109,12 @@ def test_rates_of_a_manipulation():
         ("TProx", 1, False),
         ("IBase", 1, False),
     ]
-    assert still.rates[0].hint() == "move thumb proximal faster: at least 50 counts/s"
+    assert still.rates[0].hint() == "move thumb proximal faster: at least 4 counts/s"
     assert still.worst == "D_TProx"
     for s in (1, -1):
-        a = COACH.advise("XT", frame("XT", D_TProx=120.0 * s, D_IBase=120.0 * s), "grasp3")
+        a = COACH.advise("XT", frame("XT", D_TProx=70.0 * s, D_IBase=70.0 * s), "grasp3")
         assert [(r.sign, r.membership, r.firing, r.low, r.high) for r in a.rates] == [
-            (s, 1.0, True, 50.0, 1000.0)
+            (s, 1.0, True, 4.0, 1000.0)
         ] * 2
         assert a.strength == 1.0 and a.achieved and a.hints() == []
     a = COACH.advise("XT", frame("XT", D_TProx=120.0, D_IBase=-120.0), "grasp3")
@@ -149,7 +149,7 @@ def test_admissibility_and_practice_states():
     assert practice_state(LIB, "grasp2") == "formation2"
     assert practice_state(LIB, "formation2") == "standby"
     assert practice_state(LIB, "PG") == "grasp_pistol"
-    a = COACH.advise("PG", frame("PG", D_IProx=120.0), "standby")
+    a = COACH.advise("PG", frame("PG", D_IProx=70.0), "standby")
     assert not a.admissible and a.strength == 1.0 and not a.achieved
     assert "(not admissible there!)" in render(a)
 
@@ -165,19 +165,19 @@ def test_expected_gesture_needs_motion_for_a_manipulation():
     assert expected_gesture(LIB, "standby", frame("standby")) == "standby"
     assert expected_gesture(LIB, "transition", frame("standby")) is None
     assert expected_gesture(LIB, None, frame("standby")) is None
-    assert expected_gesture(LIB, "XT", frame("XT", D_TProx=60.0, D_IBase=40.0)) is None
+    assert expected_gesture(LIB, "XT", frame("XT", D_TProx=60.0, D_IBase=3.0)) is None
     assert expected_gesture(LIB, "XT", frame("XT", D_TProx=60.0, D_IBase=-50.0)) == "XT"
 
 
 def test_describe_gesture_in_words():
     lines = describe_gesture(LIB, "XT")
     assert lines[1] == (
-        "  posture: TBase 45|90 (91–213), IProx 45|90 (48–194), MBase 45|90 (83–230), "
+        "  posture: TBase 45|90 (91–256), IProx 45|90 (48–256), MBase 45|90 (83–256), "
         "PProx 45 (80–174); other joints free"
     )
     assert lines[2] == (
         "  motion: move TProx (thumb proximal), IBase (index base) the same way, "
-        "either direction, 50–1000 counts/s"
+        "either direction, 4–1000 counts/s"
     )
     assert "IProx 5 (10–57)" in describe_gesture(LIB, "grasp_pistol")[1]
 
