@@ -18,13 +18,14 @@ the glove's noise model (docs/gestures.md, "Noise model and motion floor"):
    held joint's noise reaches in that window. The rate is the slope of the shortest
    significant window, so a fast stroke is measured with 3 frames of delay and a slow one
    with the long window it needs to rise above the noise.
-3. **Hysteresis.** Once a joint moves, it stays moving while the longest window's slope
-   is at least :data:`RATE_RELEASE` (the rate is then that slope); when it falls below,
-   the rate is 0. A joint at rest (no significant window) has rate **exactly 0**.
+3. **Hysteresis.** Once a joint moves, it stays moving while the slope of the release
+   window (:data:`RELEASE_WINDOW`, 25 frames) is at least :data:`RATE_RELEASE` (the rate
+   is then that slope), which carries a stroke through its slow ends and short pauses;
+   when it falls below, the rate is 0. A joint at rest has rate **exactly 0**.
 
-So a rate is either 0 or at least :data:`RATE_RELEASE` in magnitude, and a held joint
+So a rate is either 0 or at least :data:`RATE_RELEASE` in magnitude, and a joint at rest
 reaches a non-zero rate only through a significant window: the motion floor is the
-longest window's threshold (:func:`motion_floor`, 7.5 counts/s at 90 Hz).
+longest window's threshold (:func:`motion_floor`, 9 counts/s at 90 Hz).
 
 Properties (tested in ``tests/test_features.py``):
 
@@ -32,7 +33,8 @@ Properties (tested in ``tests/test_features.py``):
   and significant (integer sums, one final division).
 * **Delay**: a window's slope is the slope at its centre, (k-1)/2 frames back: 3 frames
   (33 ms at 90 Hz) for a fast stroke (:func:`rate_delay_frames`), 22 frames for the
-  slowest.
+  slowest; the time to the first non-zero rate is measured per stroke speed in
+  docs/gestures.md ("Noise model and motion floor").
 * **Still hand**: constant input, and the noise model's held joint, give rate 0.
 * **Spikes**: a one-sample spike of more than :data:`SPIKE_JUMP` counts leaves the rates
   unchanged.
@@ -67,6 +69,7 @@ __all__ = [
     "RATE_WINDOW",
     "RATE_WINDOWS",
     "REFERENCE_RATE_HZ",
+    "RELEASE_WINDOW",
     "SPIKE_JUMP",
     "THESIS_SENSORS",
     "FeatureExtractor",
@@ -93,17 +96,19 @@ RATE_INPUTS: tuple[str, ...] = tuple(f"D_{j}" for j in _RATE_JOINTS)
 FEATURE_NAMES: tuple[str, ...] = ANGLE_INPUTS + RATE_INPUTS
 
 #: Frames of the least-squares windows, shortest first (7 frames: 3 frames of delay for
-#: fast strokes; 45 frames, 0.5 s at 90 Hz: what a 7.5 counts/s stroke needs to rise
-#: above the noise of a held joint).
+#: fast strokes; 45 frames, 0.5 s at 90 Hz: what a 9 counts/s stroke needs to rise above
+#: the noise of a held joint).
 RATE_WINDOWS: tuple[int, ...] = (7, 13, 25, 45)
 #: Per window, the smallest significant |slope|, counts/s at :data:`REFERENCE_RATE_HZ`:
-#: above the largest |slope| of a held joint in 100 minutes of the noise model
-#: (``scripts/noise_floor.py``; docs/gestures.md, "Noise model and motion floor").
+#: at or above the largest |slope| of a held joint in 100 minutes of the noise model at
+#: its worst (largest tremor and sway, least hysteresis: ``scripts/noise_floor.py
+#: --worst``; docs/gestures.md, "Noise model and motion floor").
 RATE_THRESHOLDS: tuple[float, ...] = (70.0, 32.0, 12.5, 9.0)
-#: The window whose slope keeps a moving joint moving (index into RATE_WINDOWS).
+#: The window whose slope keeps a moving joint moving (index into RATE_WINDOWS: 25 frames).
 RELEASE_WINDOW = 2
 #: A moving joint stays moving while that window's |slope| is at least this,
-#: counts/s at :data:`REFERENCE_RATE_HZ` (the noise model's 99th percentile there).
+#: counts/s at :data:`REFERENCE_RATE_HZ` (above the noise model's 99th percentile there,
+#: 6.4 at its worst).
 RATE_RELEASE = 6.5
 #: Frame rate the thresholds are stated for; at another rate they scale with it (the
 #: noise they bound is per frame: count steps of quantisation and hysteresis).
