@@ -10,7 +10,7 @@ import pytest
 
 from handyman.features import ANGLE_INPUTS, FEATURE_NAMES, compute_features
 from handyman.gestures import check_uniqueness, load_library, witness_frame
-from handyman.glove.operator import N_SUBJECTS, TRANSITION, simulate
+from handyman.glove.operator import N_SUBJECTS, TRANSITION, simulate, simulate_with_truth
 from handyman.glove.scenarios import load_scenario, resolve_scenario
 from handyman.recognizer import CODE_TOLERANCE, Debouncer, FuzzyRecognizer, decide
 
@@ -307,3 +307,57 @@ def test_thesis_verbatim_formations_fail_most_subjects(lib, recognised):
     ours, theirs = subjects(recognised), subjects(runs)
     for name in formations:
         assert ours[name] >= MIN_SUBJECTS > theirs[name], (name, ours, theirs)
+
+
+# ---------------------------------------------------------------------- fine motion
+@pytest.mark.parametrize(
+    ("name", "state"), [("XT", "manipulation3"), ("PG", "manipulation_pistol")]
+)
+def test_slow_strokes_are_recognised_both_ways(lib, rec, name, state):
+    """25 counts/s mean stroke speed, 30 counts: half the 50 counts/s the earlier rate sets
+    started at. Out- and back-strokes are both recognised on most of their frames; the
+    single 7-frame slope the earlier library used (``window=7``) reaches its 50 counts/s
+    on fewer than a quarter of them."""
+    out = back = old = total_out = total_back = 0
+    for subject in (0, 4):
+        r, truth = simulate_with_truth(
+            resolve_scenario(name), subject=subject, seed=SEED, stroke_speed=25.0, amplitude=30.0
+        )
+        doing = np.asarray(r.labels) == name
+        got = _names(rec.recognize(compute_features(r.raw, r.rate), state).gestures)
+        seven = compute_features(r.raw, r.rate, window=7)
+        tested = [FEATURE_NAMES.index(f"D_{j}") for j in lib.gestures[name].motion.rates]
+        before = np.all(np.abs(seven[:, tested]) >= 50.0, axis=1)
+        m_out, m_back = doing & (truth.phase == 2), doing & (truth.phase == 3)
+        out += int(np.sum(got[m_out] == name))
+        back += int(np.sum(got[m_back] == name))
+        old += int(np.sum(before[m_out | m_back]))
+        total_out, total_back = total_out + int(m_out.sum()), total_back + int(m_back.sum())
+    assert out / total_out > 0.65 and back / total_back > 0.65
+    assert old / (total_out + total_back) < 0.25
+
+
+def test_held_postures_with_spikes_never_give_a_manipulation(lib, rec):
+    """Held static postures (after 0.6 s, once the hand has settled) with one-sample glove
+    spikes of 10-60 counts on random sensors: no manipulation in any frame, although every
+    gesture is admissible (state None) and the rates see fine motion."""
+    rng = np.random.default_rng(SEED)
+    manipulations = {n for n, g in lib.gestures.items() if g.motion is not None}
+    held = 0
+    for subject in range(0, N_SUBJECTS, 3):
+        r = simulate(resolve_scenario("session"), subject=subject, seed=SEED, mode=3)
+        raw = r.raw.astype(np.int64)
+        rows = np.arange(3, len(raw), 23)  # one spike every 0.26 s, isolated
+        cols = rng.integers(0, raw.shape[1], len(rows))
+        raw[rows, cols] += rng.choice([-1, 1], len(rows)) * rng.integers(10, 61, len(rows))
+        raw = np.clip(raw, 0, 255).astype(np.uint8)
+        labels = np.asarray(r.labels)
+        since = np.zeros(len(labels), dtype=int)
+        for i in range(1, len(labels)):
+            since[i] = 0 if labels[i] != labels[i - 1] else since[i - 1] + 1
+        static = np.array([lab != TRANSITION and lib.gestures[lab].is_static for lab in labels])
+        mask = static & (since >= int(0.6 * r.rate))
+        got = _names(rec.recognize(compute_features(raw, r.rate)).gestures)
+        assert not np.isin(got[mask], sorted(manipulations)).any(), subject
+        held += int(mask.sum())
+    assert held > 4 * 5 * 90  # over 5 s of settled holds per subject
