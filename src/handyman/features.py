@@ -254,16 +254,17 @@ class FeatureExtractor:
         window: None for the motion estimator, k for the single k-frame slope.
         sensors: 22 or 18, the width of the frames to be pushed.
 
-    Per frame and window it updates the slope sum S = Σ_i a_i · z[n-k+1+i] and the window
-    sum T of each rate joint in place of re-summing the window. With y_0 the sample
-    leaving and y_k the one entering (a_i = 2i - (k-1))::
+    Per frame it keeps, for the last frames, the prefix sums P1[n] = Σ z[m] and
+    P2[n] = Σ m·z[m] (m ≤ n) of each rate joint's despiked samples, and reads every
+    window's slope sum S = Σ_i a_i · z[n-k+1+i] from them::
 
-        S' = S + (k+1) · y_0 + (k-1) · y_k - 2 · T,      T' = T - y_0 + y_k
+        S = 2 · (P2[n] - P2[n-k]) - (2n - k + 1) · (P1[n] - P1[n-k])
 
-    Both are exact Python integers, so S is the very integer :func:`compute_features`
-    sums (the windows start as zero frames, which is also what the first k - 1 frames
-    see), and the rates come out bit for bit. Plain Python numbers, not numpy, because
-    numpy's per-call overhead dominates on 12 values.
+    All exact Python integers, so S is the very integer :func:`compute_features` sums
+    (before the first frame the sums are 0, the windows starting as zero frames), the
+    significance tests compare integers, and the rates come out bit for bit. Plain Python
+    numbers, not numpy, because numpy's per-call overhead dominates on 12 values (an
+    all-numpy version measured slower).
     """
 
     def __init__(
