@@ -92,6 +92,9 @@ def test_list_and_show(capsys):
     assert "drives YT, displacement measured on P3" in out
     assert re.search(r"PProx\s+5\s+-> 57.61", out)
     assert re.search(r"RBase\s+don't care\s+-> 119.99", out)
+    assert "still" not in out
+    assert main(["gestures", "show", "grasp_pistol"]) == 0
+    assert "  still (rate in the still set): IProx" in capsys.readouterr().out
     assert main(["gestures", "show", "XX"]) == 1
     assert "no gesture 'XX'" in capsys.readouterr().err
 
@@ -151,8 +154,14 @@ def test_recognize_debounce(tmp_path):
             main(["recognize", "sim://session?subject=1", "--out", str(out), "--debounce", k]) == 0
         )
         outs[k] = _rows(out)[1:]
-    changes = {k: sum(a[2] != b[2] for a, b in itertools.pairwise(r)) for k, r in outs.items()}
-    assert changes["5"] < changes["0"]
+    # Runs of a reported gesture (its onsets): debouncing can only drop short ones, and it
+    # costs the first K - 1 frames of each.
+    runs = {
+        k: sum(b[2] != "none" and a[2] != b[2] for a, b in itertools.pairwise(r))
+        for k, r in outs.items()
+    }
+    frames = {k: sum(row[2] != "none" for row in r) for k, r in outs.items()}
+    assert runs["5"] <= runs["0"] and frames["5"] < frames["0"]
     # Debouncing never invents a gesture: each reported one was the frame's candidate.
     assert all(r[2] in ("none", r[12]) for r in outs["5"])
     with pytest.raises(SystemExit):

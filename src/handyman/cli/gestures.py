@@ -236,6 +236,8 @@ def _show(args: argparse.Namespace) -> int:
     for j in ANGLE_INPUTS:
         labels = " or ".join(g.posture[j]) if j in g.posture else "don't care"
         print(f"    {j:<6} {labels:<14} -> {proto[j]:g}")
+    if g.still:
+        print(f"  still (rate in the still set): {', '.join(g.still)}")
     if g.motion is not None:
         m = g.motion
         moving = ", ".join(f"{j} {'+' if d > 0 else '-'}" for j, d in m.joints)
