@@ -172,7 +172,7 @@ def test_expected_gesture_needs_motion_for_a_manipulation():
 def test_describe_gesture_in_words():
     lines = describe_gesture(LIB, "XT")
     assert lines[1] == (
-        "  posture: TBase 45|90 (91–256), IProx 45|90 (48–256), MBase 45|90 (83–256), "
+        "  posture: TBase 45|90 (91–255), IProx 45|90 (48–255), MBase 45|90 (83–255), "
         "PProx 45 (80–174); other joints free"
     )
     assert lines[2] == (

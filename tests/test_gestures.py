@@ -116,16 +116,17 @@ def test_inputs_are_the_feature_columns_and_the_output_grid_lands_on_codes(lib):
 def test_table_3_2_ranges_are_the_triangle_feet(lib):
     tbase = lib.inputs[0].mfs
     # TBase, IProx and MBase "90": the range's rising half, then a shoulder to 255 (a
-    # flexion stroke from high in "45" must not run off the set's end).
+    # flexion stroke from high in "45" must not run off the set's end; full up to 254, the
+    # largest count).
     assert [m.params for m in tbase] == [(55.0, 76.4, 97.8), (91.39, 142.495, 193.6),
-                                         (187.2, 200.0, 255.0, 256.0)]  # fmt: skip
+                                         (187.2, 200.0, 254.0, 255.0)]  # fmt: skip
     iprox = lib.inputs[ANGLE_INPUTS.index("IProx")].mfs
     assert iprox[0].params == (10.0, 33.335, 56.67)  # the thesis's only IProx range
     shoulders = {"TBase": (212.8, 200.0), "IProx": (194.0, 178.0), "MBase": (230.5, 215.0)}
     for v in lib.inputs[: len(ANGLE_INPUTS)]:
         for m in v.mfs:
             if m.type == "trapmf":
-                assert m.name == "90" and m.params[2:] == (255.0, 256.0)
+                assert m.name == "90" and m.params[2:] == (254.0, 255.0)
                 c, b = shoulders[v.name]  # the table's range end and middle
                 a = m.params[0]
                 assert m.params[1] == b and b == pytest.approx((a + c) / 2, abs=EXACT)
