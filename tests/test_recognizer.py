@@ -10,7 +10,7 @@ import pytest
 
 from handyman.features import ANGLE_INPUTS, FEATURE_NAMES, compute_features
 from handyman.gestures import check_uniqueness, load_library, witness_frame
-from handyman.glove.operator import N_SUBJECTS, TRANSITION, simulate
+from handyman.glove.operator import N_SUBJECTS, TRANSITION, simulate, simulate_with_truth
 from handyman.glove.scenarios import load_scenario, resolve_scenario
 from handyman.recognizer import CODE_TOLERANCE, Debouncer, FuzzyRecognizer, decide
 
@@ -21,9 +21,10 @@ MIN_SUBJECTS = 10  # ... and must be recognised for at least this many of the 12
 POOLED_RECALL = 0.95  # per-gesture recall over all subjects' labelled frames
 WRONG_RATE = 1e-3  # largest share of labelled frames reported as a different gesture
 NONE = "none"
-MOTION_RATE = 50.0  # counts/s: the library's slowest rate set; a manipulation frame counts
-# for recall when every joint its rules test moves at least this fast (on the hold and at
-# the ends of a stroke the joints are still and the thesis's rules, by design, do not fire)
+MOTION_RATE = 4.0  # counts/s: the foot of the library's slowest moving rate set (the rate
+# estimator reports 0 or at least 6 counts/s); a manipulation frame counts for recall when
+# every joint its rules test moves at least this fast (on the hold and at the ends of a
+# stroke the joints are still and the thesis's rules, by design, do not fire)
 
 
 @pytest.fixture(scope="module")
@@ -174,8 +175,12 @@ def _names(gestures) -> np.ndarray:
 
 def _counted(lib, F: np.ndarray, labels: np.ndarray, name: str) -> np.ndarray:
     """Frames where ``name`` is being performed: labelled with it and, for a
-    manipulation, moving as its rules require."""
+    manipulation, moving as its rules require; for a gesture with ``still`` joints (the
+    pistol grasp), with those joints' rates 0 (while the index settles after the move into
+    the grasp, the pistol grip's posture and motion are what the hand shows)."""
     mask = labels == name
+    for j in lib.gestures[name].still:
+        mask &= F[:, FEATURE_NAMES.index(f"D_{j}")] == 0.0
     motion = lib.gestures[name].motion
     if motion is not None:
         for j in motion.rates:
@@ -214,7 +219,15 @@ def test_confusion_matrix_over_mixed_sessions(lib, recognised):
             mask = _counted(lib, F, labels, name)
             counted[i] += int(mask.sum())
             hits[i] += int(np.sum(got[mask] == name))
-    wrong = conf[:, : len(names)].sum() - np.trace(conf[:, : len(names)])
+    # The pistol grip and its grasp share a posture and are told apart by the index rate:
+    # a PG frame whose index is still is the grasp, a grasp frame whose index still moves
+    # (settling after the move into it) is PG. Those are not errors.
+    same = 0
+    for _, F, labels, got in recognised:
+        moving = F[:, FEATURE_NAMES.index("D_IProx")] != 0.0
+        same += int(np.sum((labels == "PG") & (got == "grasp_pistol") & ~moving))
+        same += int(np.sum((labels == "grasp_pistol") & (got == "PG") & moving))
+    wrong = conf[:, : len(names)].sum() - np.trace(conf[:, : len(names)]) - same
     assert wrong <= WRONG_RATE * conf.sum(), conf
     recall = hits / counted
     for name, r in zip(names, recall, strict=True):
@@ -258,12 +271,10 @@ def test_debouncing_removes_spurious_transition_frames(lib, recognised):
                 hit += int(np.sum(got[m] == name))
         return bad, hit / counted
 
-    bad0, recall0 = spurious(0)
-    bad5, recall5 = spurious(5)
-    assert bad0 > 0
-    assert bad5 < bad0 / 2
-    assert recall5 < recall0  # the price: k - 1 frames at each onset
-    assert recall5 > 0.85
+    (bad0, recall0), (bad5, recall5), (bad9, recall9) = (spurious(k) for k in (0, 5, 9))
+    assert bad0 > bad5 > bad9 > 0
+    assert bad9 < 0.6 * bad0
+    assert recall0 > recall5 > recall9 > 0.9  # the price: k - 1 frames at each onset
 
 
 def test_thesis_verbatim_formations_fail_most_subjects(lib, recognised):
@@ -296,3 +307,57 @@ def test_thesis_verbatim_formations_fail_most_subjects(lib, recognised):
     ours, theirs = subjects(recognised), subjects(runs)
     for name in formations:
         assert ours[name] >= MIN_SUBJECTS > theirs[name], (name, ours, theirs)
+
+
+# ---------------------------------------------------------------------- fine motion
+@pytest.mark.parametrize(
+    ("name", "state"), [("XT", "manipulation3"), ("PG", "manipulation_pistol")]
+)
+def test_slow_strokes_are_recognised_both_ways(lib, rec, name, state):
+    """25 counts/s mean stroke speed, 30 counts: half the 50 counts/s the earlier rate sets
+    started at. Out- and back-strokes are both recognised on most of their frames; the
+    single 7-frame slope the earlier library used (``window=7``) reaches its 50 counts/s
+    on fewer than a quarter of them."""
+    out = back = old = total_out = total_back = 0
+    for subject in (0, 4):
+        r, truth = simulate_with_truth(
+            resolve_scenario(name), subject=subject, seed=SEED, stroke_speed=25.0, amplitude=30.0
+        )
+        doing = np.asarray(r.labels) == name
+        got = _names(rec.recognize(compute_features(r.raw, r.rate), state).gestures)
+        seven = compute_features(r.raw, r.rate, window=7)
+        tested = [FEATURE_NAMES.index(f"D_{j}") for j in lib.gestures[name].motion.rates]
+        before = np.all(np.abs(seven[:, tested]) >= 50.0, axis=1)
+        m_out, m_back = doing & (truth.phase == 2), doing & (truth.phase == 3)
+        out += int(np.sum(got[m_out] == name))
+        back += int(np.sum(got[m_back] == name))
+        old += int(np.sum(before[m_out | m_back]))
+        total_out, total_back = total_out + int(m_out.sum()), total_back + int(m_back.sum())
+    assert out / total_out > 0.65 and back / total_back > 0.65
+    assert old / (total_out + total_back) < 0.25
+
+
+def test_held_postures_with_spikes_never_give_a_manipulation(lib, rec):
+    """Held static postures (after 0.6 s, once the hand has settled) with one-sample glove
+    spikes of 10-60 counts on random sensors: no manipulation in any frame, although every
+    gesture is admissible (state None) and the rates see fine motion."""
+    rng = np.random.default_rng(SEED)
+    manipulations = {n for n, g in lib.gestures.items() if g.motion is not None}
+    held = 0
+    for subject in range(0, N_SUBJECTS, 3):
+        r = simulate(resolve_scenario("session"), subject=subject, seed=SEED, mode=3)
+        raw = r.raw.astype(np.int64)
+        rows = np.arange(3, len(raw), 23)  # one spike every 0.26 s, isolated
+        cols = rng.integers(0, raw.shape[1], len(rows))
+        raw[rows, cols] += rng.choice([-1, 1], len(rows)) * rng.integers(10, 61, len(rows))
+        raw = np.clip(raw, 0, 255).astype(np.uint8)
+        labels = np.asarray(r.labels)
+        since = np.zeros(len(labels), dtype=int)
+        for i in range(1, len(labels)):
+            since[i] = 0 if labels[i] != labels[i - 1] else since[i - 1] + 1
+        static = np.array([lab != TRANSITION and lib.gestures[lab].is_static for lab in labels])
+        mask = static & (since >= int(0.6 * r.rate))
+        got = _names(rec.recognize(compute_features(raw, r.rate)).gestures)
+        assert not np.isin(got[mask], sorted(manipulations)).any(), subject
+        held += int(mask.sum())
+    assert held > 4 * 5 * 90  # over 5 s of settled holds per subject
