@@ -180,16 +180,15 @@ def test_golden_session_in_process():
         .hold(None, 3)
     )
     link = Link().run(script.frames)
-    # XR: 1 deg/count * (21 - 2 dead band) = 19 deg = 9.5 steps; rising with hysteresis
-    # 0.25, the level switched at 9.0 and holds 9 -> 18 deg. XT: 0.5 mm/count * -9 =
-    # -4.5 mm, level -4 -> -4 mm.
-    assert link.session.processor.task == TaskPosition(XR=19.0, XT=-4.5)
-    assert link.outs[-1].task == TaskPosition(XR=18.0, XT=-4.0)
+    # XR: 1 deg/count * (21 - 1 dead band) = 20 deg = 10 steps, on a level. XT: 0.5
+    # mm/count * -(11 - 1) = -5 mm, level -5 -> -5 mm.
+    assert link.session.processor.task == TaskPosition(XR=20.0, XT=-5.0)
+    assert link.outs[-1].task == TaskPosition(XR=20.0, XT=-5.0)
     assert link.slave_now() == (
         SlaveState.MANIPULATION,
         Mode.THREE,
         Dof.XT,
-        TaskPosition(XR=18.0, XT=-4.0),
+        TaskPosition(XR=20.0, XT=-5.0),
         False,
     )
     assert link.unintended == []

@@ -46,6 +46,7 @@ import numpy as np
 from .errors import HandymanError
 from .experiments import Trace, trace_master
 from .gestures import MASTER_STATES
+from .guard import GuardConfig, GuardEvent
 from .link.auth import DATAGRAM_SIZE
 from .link.runner import MasterLoop, Recognize
 from .link.session import MasterSession
@@ -105,6 +106,7 @@ class DemoConfig:
             calibrate``), None for the shipped one. The virtual operator performs the
             shipped gestures either way.
         auth: run the link in authenticated mode (a fresh key for this run only).
+        guard: the master's guard (live and offline runs alike).
     """
 
     out: Path = Path("handyman-demo")
@@ -119,6 +121,7 @@ class DemoConfig:
     fit: float = 1.0
     library: str | None = None
     auth: bool = False
+    guard: GuardConfig = field(default_factory=GuardConfig)
 
     @property
     def url(self) -> str:
@@ -143,6 +146,7 @@ class DemoConfig:
             "fit": self.fit,
             "library": self.library,
             "auth": self.auth,
+            "guard": self.guard.as_dict(),
         }
 
 
@@ -317,7 +321,7 @@ def _live_trace(recording: Recording, capture: _CapturingLoop) -> Trace:
         t=recording.t,
         rate=recording.rate,
         labels=labels,
-        gestures=tuple(f.step.gesture for f in frames),
+        gestures=tuple(f.gesture for f in frames),
         states=tuple(f.step.status.state.value for f in frames),
         manipulation=tuple(
             None if f.step.status.manipulation is None else f.step.status.manipulation.value
@@ -361,7 +365,7 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
     from .glove import open_glove
     from .glove.recording import Recording
     from .link.auth import KEY_ENV, SealedSender, Sealer, generate_key
-    from .link.runner import JsonLog, recognize_with, run_master, sensor_index_from_library
+    from .link.runner import JsonLog, recognize_with, run_master
     from .link.session import LinkConfig
     from .link.udp import UdpSender, parse_address
 
@@ -413,7 +417,9 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
         progress(f"slave listening on {address} (robot {config.robot})")
         kept: list[GloveFrame] = []
         with open_glove(config.url, paced=False) as src:
-            session = MasterSession(sensor_index_from_library(lib, src.sensors))
+            session = MasterSession.for_library(
+                lib, sensors=src.sensors, rate=src.rate, guard=config.guard
+            )
             recognize = recognize_with(recognizer, FeatureExtractor(src.rate, sensors=src.sensors))
             log = JsonLog(str(master_log))
             try:
@@ -460,7 +466,10 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
     recording = Recording.from_frames(kept, rate=src.rate)
     trace = _live_trace(recording, capture)
     progress("offline: the same frames through both recognisers")
-    offline = {e: trace_master(recording, make_recognizer(e, lib), lib) for e in ENGINES}
+    offline = {
+        e: trace_master(recording, make_recognizer(e, lib), lib, guard=config.guard)
+        for e in ENGINES
+    }
     return DemoRun(
         config=config,
         recording=recording,
@@ -619,6 +628,13 @@ def demo_results(run: DemoRun) -> dict[str, Any]:
         "timings": dict(run.timings),
         "glove": {"frames": len(rec), "seconds": seconds, "rate": rec.rate},
         "master": master_final,
+        "guard": {
+            **run.config.guard.as_dict(),
+            "glove_mismatch": bool(master_final["stats"].get("glove_mismatch", False)),
+            "stuck_timeouts": int(master_final["stats"].get("stuck_timeouts", 0)),
+            "deferred": int(master_final["stats"].get("deferred", 0)),
+            "events": [e for e in run.master_events if e["event"] in {g.value for g in GuardEvent}],
+        },
         "slave": slave_final,
         "consistency": {
             "master_final": master_final["state"],

@@ -1,24 +1,33 @@
 """The displacement processor: master state + raw glove counts → task position (thesis 3.3).
 
-Per DoF the displacement is the thesis's equation (3.1),
-``kgain · (DoFCurrent − DoFPrevious)``, measured on the raw count of the joint the gesture
-library assigns to the manipulation type (``motion.measured_on``). What Appendices A–C
-meant, rather than what their MATLAB does (``docs/thesis-notes.md``, "TaskMan"):
+Per DoF the displacement follows the raw count of the joint the gesture library assigns to
+the manipulation type (``motion.measured_on``), scaled by the DoF's gain: the thesis's
+equation (3.1), ``kgain · (DoFCurrent − DoFPrevious)``, made *clutched* (a deviation,
+``docs/thesis-notes.md``, "TaskMan"):
 
-* **Segments.** A manipulation *segment* is a run of frames with the same manipulation
-  type. Its baseline (``DoFPrevious``) is the joint's count on the segment's first frame,
-  and it starts from the DoF's held value, so a DoF that is manipulated again continues
-  from where it was instead of jumping::
+* **Clutched accumulation.** The DoF moves only on frames the caller says it is
+  *performed* (the guard's clutch is engaged: the manipulation is recognised, and the
+  wrist button held when it must be). Each such frame adds the joint's count change since
+  the previous engaged frame; a frame that is not performed adds nothing and disengages,
+  so the joint's motion during transitions, dropouts and pauses is never counted. On the
+  frame the clutch engages the caller may give the raw frame the stroke started on
+  (``since``: the guard's lookback over the rate estimator's delay), whose count is then
+  the starting point.
+* **Segments.** A *segment* is the run of a manipulation type, from the frame it is first
+  performed until another type is performed or the master leaves manipulation. Within it
+  the clutched count ``c`` (the sum of the counted changes) starts at 0, and::
 
-      value = clip(held + gain · shrink(count − baseline, dead_band), lower, upper)
+      value += gain · (shrink(c, dead_band) − shrink(c_previous, dead_band)),
+      value  = clip(value, lower, upper)
 
-* **Zero adjustment.** ``shrink`` is a dead band around zero that stays continuous at its
-  edge (``sign(d) · max(|d| − dead_band, 0)``): glove jitter at the start of a segment
-  moves nothing, and motion beyond the band starts from zero instead of jumping as
-  Appendix B's code does. ``clip`` saturates at the configured range.
+* **Zero adjustment.** ``shrink`` is a dead band around the segment's start that stays
+  continuous at its edge (``sign(d) · max(|d| − dead_band, 0)``): glove jitter at the
+  start of a segment moves nothing, and motion beyond the band starts from zero instead of
+  jumping as Appendix B's code does.
+* **Saturation without wind-up.** The clip applies to the value frame by frame, so a
+  stroke that drives a DoF into its limit comes back out of it as soon as the joint turns.
 * **Offsets hold** (Appendix C). Only the DoF being performed changes; the others keep
-  their values. A frame without a manipulation gesture (no gesture, or the grasp gesture
-  held as a pause) changes nothing.
+  their values, and a new segment starts from the DoF's held value.
 * **Return to zero.** Outside the manipulation states (grasp, formation, standby) the task
   position is zero: the hand goes back to its grasp or standby pose.
 
@@ -81,17 +90,19 @@ class DofSettings:
 
 
 # Defaults: about 30 counts of joint travel (the width of a Table 3.2 "5" set) cover the
-# link's range (docs/protocol.md): ±30 deg, ±15 mm, trigger 0..15 mm. A dead band of two
-# counts hides the glove's ±1-count quantisation jitter.
+# link's range (docs/protocol.md): ±30 deg, ±15 mm, trigger 0..15 mm. The clutch already
+# keeps a still joint from moving anything (it engages only on recognised motion); the
+# dead band of one count swallows the one-count quantisation step the engaging frame's
+# lookback may pick up.
 DEFAULT_DOF_SETTINGS: Mapping[Dof, DofSettings] = MappingProxyType(
     {
-        Dof.XR: DofSettings(gain=1.0, dead_band=2.0, lower=-30.0, upper=30.0),
-        Dof.XT: DofSettings(gain=0.5, dead_band=2.0, lower=-15.0, upper=15.0),
-        Dof.YR: DofSettings(gain=1.0, dead_band=2.0, lower=-30.0, upper=30.0),
-        Dof.YT: DofSettings(gain=0.5, dead_band=2.0, lower=-15.0, upper=15.0),
-        Dof.ZR: DofSettings(gain=1.0, dead_band=2.0, lower=-30.0, upper=30.0),
-        Dof.ZT: DofSettings(gain=0.5, dead_band=2.0, lower=-15.0, upper=15.0),
-        Dof.PG: DofSettings(gain=0.5, dead_band=2.0, lower=0.0, upper=15.0),
+        Dof.XR: DofSettings(gain=1.0, dead_band=1.0, lower=-30.0, upper=30.0),
+        Dof.XT: DofSettings(gain=0.5, dead_band=1.0, lower=-15.0, upper=15.0),
+        Dof.YR: DofSettings(gain=1.0, dead_band=1.0, lower=-30.0, upper=30.0),
+        Dof.YT: DofSettings(gain=0.5, dead_band=1.0, lower=-15.0, upper=15.0),
+        Dof.ZR: DofSettings(gain=1.0, dead_band=1.0, lower=-30.0, upper=30.0),
+        Dof.ZT: DofSettings(gain=0.5, dead_band=1.0, lower=-15.0, upper=15.0),
+        Dof.PG: DofSettings(gain=0.5, dead_band=1.0, lower=0.0, upper=15.0),
     }
 )
 
@@ -130,11 +141,17 @@ def shrink(delta: float, dead_band: float) -> float:
     return 0.0
 
 
-@dataclass(frozen=True)
 class _Segment:
-    dof: Dof
-    held: float  # the DoF's value when the segment began (task units)
-    baseline: int  # the measured joint's count on the segment's first frame
+    """The open segment: one manipulation type's clutched count (mutable, per frame)."""
+
+    __slots__ = ("clutched", "dof", "engaged", "last", "moved")
+
+    def __init__(self, dof: Dof) -> None:
+        self.dof = dof
+        self.clutched = 0  # counts of joint motion counted so far in the segment
+        self.moved = 0.0  # gain · shrink(clutched): what the segment has added (task units)
+        self.last = 0  # the joint's count on the last engaged frame
+        self.engaged = False  # whether the previous frame was performed
 
 
 class DisplacementProcessor:
@@ -163,14 +180,22 @@ class DisplacementProcessor:
         self.task = TaskPosition.ZERO
         self._segment = None
 
-    def step(self, status: MasterStatus, performing: Dof | None, raw: ArrayLike) -> TaskPosition:
+    def step(
+        self,
+        status: MasterStatus,
+        performing: Dof | None,
+        raw: ArrayLike,
+        since: ArrayLike | None = None,
+    ) -> TaskPosition:
         """Process one frame.
 
         Args:
             status: the master's status after this frame's event.
-            performing: the DoF whose manipulation gesture was performed on this frame
-                (:attr:`~handyman.master.MasterStep.performing`), or None.
+            performing: the DoF whose command follows its joint on this frame (the clutch
+                is engaged), or None.
             raw: the frame's raw counts, shape (n_sensors,).
+            since: when the clutch engages on this frame, the raw counts (n_sensors,) of
+                the frame the stroke started on; None: this frame. Ignored while engaged.
 
         Returns:
             The task position after the frame.
@@ -181,7 +206,10 @@ class DisplacementProcessor:
         if status.kind != "manipulation":
             self.reset()
             return self.task
+        seg = self._segment
         if performing is None:
+            if seg is not None:
+                seg.engaged = False
             return self.task
         counts = np.asarray(raw)
         if counts.ndim != 1:
@@ -195,13 +223,23 @@ class DisplacementProcessor:
                 f"but the frame has {counts.shape[0]} sensors"
             )
         count = int(counts[index])
-        if self._segment is None or self._segment.dof is not performing:
-            self._segment = _Segment(performing, self.task[performing], count)
-        seg = self._segment
+        if seg is None or seg.dof is not performing:
+            seg = self._segment = _Segment(performing)
+        if seg.engaged:
+            start = seg.last
+        else:
+            start = count if since is None else int(np.asarray(since)[index])
+        seg.clutched += count - start
+        seg.last = count
+        seg.engaged = True
         settings = self.config[performing]
-        moved = settings.gain * shrink(count - seg.baseline, settings.dead_band)
-        value = min(max(seg.held + moved, settings.lower), settings.upper)
-        values = {name: getattr(self.task, name) for name in _FIELDS}
-        values[_FIELD_OF[performing]] = float(value)  # what TaskPosition.with_value does
-        self.task = TaskPosition(**values)
+        moved = settings.gain * shrink(seg.clutched, settings.dead_band)
+        field_name = _FIELD_OF[performing]
+        previous = getattr(self.task, field_name)
+        value = min(max(previous + moved - seg.moved, settings.lower), settings.upper)
+        seg.moved = moved
+        if value != previous:
+            values = {name: getattr(self.task, name) for name in _FIELDS}
+            values[field_name] = float(value)  # what TaskPosition.with_value does
+            self.task = TaskPosition(**values)
         return self.task

@@ -33,7 +33,8 @@ import numpy as np
 
 from . import evaluation as ev
 from .features import ANGLE_INPUTS, FEATURE_NAMES, FeatureExtractor, compute_features
-from .link.runner import MasterLoop, recognize_with, sensor_index_from_library
+from .guard import GuardConfig
+from .link.runner import MasterLoop, recognize_with
 from .link.session import MasterSession
 from .recognizer import ENGINES, make_recognizer
 from .taskspace import MODE_DOFS, Dof, Mode
@@ -136,6 +137,7 @@ def trace_master(
     *,
     sender: Sender | None = None,
     timed: bool = False,
+    guard: GuardConfig | None = None,
 ) -> Trace:
     """Run the master's per-frame path over ``recording`` and record every frame.
 
@@ -145,9 +147,12 @@ def trace_master(
         library: the gesture library (for the displacement sensors).
         sender: where the bytes go (default: nowhere, only counted).
         timed: measure each frame's time in the path (recognise, step, send).
+        guard: the master's guard (default :class:`~handyman.guard.GuardConfig`: on).
     """
     recognizer.reset()
-    session = MasterSession(sensor_index_from_library(library, recording.sensors))
+    session = MasterSession.for_library(
+        library, sensors=recording.sensors, rate=recording.rate, guard=guard
+    )
     extractor = FeatureExtractor(recording.rate, sensors=recording.sensors)
     loop = MasterLoop(recognize_with(recognizer, extractor), session, sender or _NullSender())
     n = len(recording)
@@ -168,7 +173,7 @@ def trace_master(
         else:
             out = loop.process(frame)
         status = out.step.status
-        gestures.append(out.step.gesture)
+        gestures.append(out.gesture)
         states.append(status.state.value)
         manip.append(None if status.manipulation is None else status.manipulation.value)
         proc = session.processor.task
@@ -288,6 +293,7 @@ class EvalConfig:
         fit: the simulated gloves' misfit factor (``sim://...&fit=``; 1 = as built in).
         library: where the recognisers' library came from (recorded; the library itself
             is :func:`run_experiments`'s ``library``), None for the shipped one.
+        guard: the master's guard in every run.
     """
 
     subjects: tuple[int, ...] = (0, 1, 2, 3)
@@ -299,6 +305,7 @@ class EvalConfig:
     sessions: bool = True
     fit: float = 1.0
     library: str | None = None
+    guard: GuardConfig = field(default_factory=GuardConfig)
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready form."""
@@ -312,6 +319,7 @@ class EvalConfig:
             "sessions": self.sessions,
             "fit": self.fit,
             "library": self.library,
+            "guard": self.guard.as_dict(),
         }
 
 
@@ -504,7 +512,7 @@ def run_experiments(
                 seed = config.seed + trial
                 rec = simulate(scenario, subject=subject, seed=seed, mode=sim_mode)
                 for engine, recognizer in recognizers.items():
-                    trace = trace_master(rec, recognizer, lib)
+                    trace = trace_master(rec, recognizer, lib, guard=config.guard)
                     trials.append(
                         {
                             "manipulation": manipulation,
@@ -545,7 +553,7 @@ def run_experiments(
         done += n_sessions * len(config.subjects) * config.trials
     ninapro: list[dict[str, Any]] = []
     for path in config.ninapro:
-        ninapro.append(ninapro_activations(path, lib, recognizers))
+        ninapro.append(ninapro_activations(path, lib, recognizers, config.guard))
         done += 1
         report(done, total, f"NinaPro {path}")
     out.results["ninapro"] = ninapro
@@ -580,7 +588,7 @@ def _sessions(
                 rec = simulate(scenario, subject=subject, seed=config.seed + trial, mode=mode)
                 frames += len(rec)
                 for engine, recognizer in recognizers.items():
-                    trace = trace_master(rec, recognizer, lib)
+                    trace = trace_master(rec, recognizer, lib, guard=config.guard)
                     labels[engine].extend(trace.labels.tolist())
                     got[engine].extend(trace.gestures)
                     counted[engine].extend(session_counted(trace, performed).tolist())
@@ -596,7 +604,10 @@ def _sessions(
 
 
 def ninapro_activations(
-    path: str, lib: GestureLibrary, recognizers: dict[str, Recognizer]
+    path: str,
+    lib: GestureLibrary,
+    recognizers: dict[str, Recognizer],
+    guard: GuardConfig | None = None,
 ) -> dict[str, Any]:
     """Replay a NinaPro recording through the master with each recogniser and count the
     commands it issued (:func:`handyman.evaluation.activations`): none are intended, so
@@ -606,7 +617,7 @@ def ninapro_activations(
     rec = load_ninapro(path)
     result: dict[str, Any] = {"file": path, "frames": len(rec), "seconds": len(rec) / rec.rate}
     for engine, recognizer in recognizers.items():
-        trace = trace_master(rec, recognizer, lib)
+        trace = trace_master(rec, recognizer, lib, guard=guard)
         act = ev.activations(trace.states, trace.manipulation, trace.rate)
         with_gesture = sum(g is not None for g in trace.gestures)
         result[engine] = {

@@ -12,7 +12,14 @@ import math
 from collections.abc import Callable
 from typing import Any
 
-__all__ = ["add_recognizer_options", "add_virtual_operator_options", "integer", "number"]
+__all__ = [
+    "add_guard_options",
+    "add_recognizer_options",
+    "add_virtual_operator_options",
+    "guard_config",
+    "integer",
+    "number",
+]
 
 
 def integer(lo: int | None = None, hi: int | None = None) -> Callable[[str], int]:
@@ -104,4 +111,68 @@ def add_recognizer_options(parser: Any) -> None:
         default=0,
         metavar="K",
         help="report a gesture only after it held K consecutive frames (default 0: off)",
+    )
+
+
+def add_guard_options(parser: Any) -> None:
+    """The master guard's options (``docs/state-machines.md``, "Guard"), as every verb that
+    runs the master offers them (``master``, ``recognize``, ``demo``, ``eval``)."""
+    from ..guard import MAX_ARM, MAX_DWELL, MAX_MISMATCH, MAX_STUCK_TIMEOUT, Clutch, GuardConfig
+
+    d = GuardConfig()
+    group = parser.add_argument_group(
+        "guard", "what the master needs before it acts on a gesture (0 turns a timer off)"
+    )
+    group.add_argument(
+        "--dwell",
+        type=number(0.0, MAX_DWELL, what="a duration in s"),
+        default=d.dwell,
+        metavar="S",
+        help="a formation, grasp, release or a manipulation's posture must be held S "
+        f"seconds before the master commits to it (default {d.dwell:g}, max {MAX_DWELL:g})",
+    )
+    group.add_argument(
+        "--arm",
+        type=number(0.0, MAX_ARM, what="a duration in s"),
+        default=d.arm,
+        metavar="S",
+        help="after start and every reset nothing is commanded until standby is held S "
+        f"seconds (default {d.arm:g}, max {MAX_ARM:g})",
+    )
+    group.add_argument(
+        "--stuck-timeout",
+        type=number(0.0, MAX_STUCK_TIMEOUT, what="a duration in s"),
+        default=d.stuck_timeout,
+        metavar="S",
+        help="a grasp or manipulation in which nothing is recognised for S seconds returns "
+        f"to standby, disarmed (default {d.stuck_timeout:g}, max {MAX_STUCK_TIMEOUT:g})",
+    )
+    group.add_argument(
+        "--mismatch",
+        type=number(0.0, MAX_MISMATCH, what="a duration in s"),
+        default=d.mismatch,
+        metavar="S",
+        help="say once that the glove does not match the library when no standby is "
+        f"recognised in the first S seconds (default {d.mismatch:g}, max {MAX_MISMATCH:g})",
+    )
+    group.add_argument(
+        "--clutch",
+        choices=[c.value for c in Clutch],
+        default=d.clutch.value,
+        help="button: the glove's wrist button is a dead-man switch; no manipulation "
+        "command changes unless it is held (default none)",
+    )
+
+
+def guard_config(args: argparse.Namespace) -> Any:
+    """The :class:`~handyman.guard.GuardConfig` of the options :func:`add_guard_options`
+    added."""
+    from ..guard import Clutch, GuardConfig
+
+    return GuardConfig(
+        dwell=args.dwell,
+        arm=args.arm,
+        stuck_timeout=args.stuck_timeout,
+        mismatch=args.mismatch,
+        clutch=Clutch(args.clutch),
     )

@@ -2,7 +2,7 @@
 
 ``handyman demo [--out DIR] [--scenario NAME] [--engine fuzzy|command] [--subject K]
 [--seed N] [--mode 2|3|5] [--speed X] [--robot sim|none] [--fit F] [--library USER.toml]
-[--auth]``
+[--auth] [--dwell S] [--arm S] [--stuck-timeout S] [--mismatch S] [--clutch none|button]``
 
 Starts the real ``handyman slave`` as a separate process (UDP on 127.0.0.1, the MuJoCo
 hand), runs the real master path here on the virtual operator's session, then writes
@@ -20,7 +20,13 @@ from pathlib import Path
 from typing import Any
 
 from ..glove.operator import N_SUBJECTS
-from ._types import add_virtual_operator_options, integer, number
+from ._types import (
+    add_guard_options,
+    add_virtual_operator_options,
+    guard_config,
+    integer,
+    number,
+)
 
 __all__ = ["DEFAULT_OUT", "register"]
 
@@ -93,6 +99,7 @@ def register(subparsers: Any) -> None:
         action="store_true",
         help="authenticated link mode, with a fresh key for this run",
     )
+    add_guard_options(p)
     p.set_defaults(func=_run)
 
 
@@ -132,6 +139,7 @@ def _run(args: argparse.Namespace) -> int:
         fit=args.fit,
         library=args.library,
         auth=args.auth,
+        guard=guard_config(args),
     )
     run = run_demo(config, progress)
     progress("writing the report")

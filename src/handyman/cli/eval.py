@@ -1,7 +1,10 @@
 """``handyman eval``: the thesis's chapter 4 experiments, fuzzy against the command algorithm.
 
 ``handyman eval [--out DIR] [--subjects N | --subject K] [--trials N] [--modes 2 3 5]
-[--seed S] [--fit F] [--library USER.toml] [--ninapro FILE.mat ...] [--no-sessions]``
+[--seed S] [--fit F] [--library USER.toml] [--ninapro FILE.mat ...] [--no-sessions]
+[--dwell S] [--arm S] [--stuck-timeout S] [--mismatch S] [--clutch none|button]``
+
+The guard options set the master's guard in every run (``docs/state-machines.md``, "Guard").
 
 ``--library`` evaluates a user library (``handyman calibrate``) in place of the shipped
 one; the virtual operator still performs the shipped gestures, as a person would, so
@@ -22,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from ..glove.operator import N_SUBJECTS
-from ._types import add_virtual_operator_options, integer
+from ._types import add_guard_options, add_virtual_operator_options, guard_config, integer
 
 __all__ = ["DEFAULT_OUT", "register"]
 
@@ -92,6 +95,7 @@ def register(subparsers: Any) -> None:
         action="store_true",
         help="skip the mixed sessions (recognition confusion matrix)",
     )
+    add_guard_options(p)
     p.set_defaults(func=_run)
 
 
@@ -136,6 +140,7 @@ def _run(args: argparse.Namespace) -> int:
         sessions=not args.no_sessions,
         fit=args.fit,
         library=args.library,
+        guard=guard_config(args),
     )
     experiment = run_experiments(
         config, progress=_Progress(), library=library, operator_library=operator

@@ -2,7 +2,8 @@
 
 ``handyman master --glove URL --slave udp://HOST:PORT [--engine fuzzy|command]
 [--library FILE] [--debounce K] [--log FILE.jsonl] [--bind HOST:PORT] [--speed X]
-[--tail FRAMES] [--auth KEYFILE|env:NAME]``
+[--tail FRAMES] [--auth KEYFILE|env:NAME] [--dwell S] [--arm S] [--stuck-timeout S]
+[--mismatch S] [--clutch none|button]``
 
 Reads the glove, recognizes a gesture on every frame, runs the master state machine and
 the displacement processor, and sends exactly one byte per frame to the slave over UDP
@@ -15,7 +16,12 @@ it disconnects, freezes, saturates or its line turns corrupt the master sends no
 slave holds), says why, reopens the port with backoff, and once the glove is healthy
 again waits for the operator's standby before anything moves. With ``--auth`` every
 datagram is sealed with the shared key (:mod:`handyman.link.auth`); the slave must be
-given the same key.
+given the same key. The guard options (``docs/state-machines.md``, "Guard") set what the
+master needs before it acts on a gesture: nothing is commanded until standby has been held
+(``--arm``), a state change needs its gesture held (``--dwell``), a state in which nothing
+is recognised ends (``--stuck-timeout``), a glove that does not match the library is
+reported once (``--mismatch``), and ``--clutch button`` makes the wrist button a dead-man
+switch.
 """
 
 from __future__ import annotations
@@ -26,7 +32,7 @@ import threading
 from typing import Any
 
 from ..link.session import LinkConfig
-from ._types import add_recognizer_options, integer, number
+from ._types import add_guard_options, add_recognizer_options, guard_config, integer, number
 
 __all__ = ["DEFAULT_SLAVE", "register"]
 
@@ -90,6 +96,7 @@ def register(subparsers: Any) -> None:
         help="frames without a gesture sent after the source ends so the slave is "
         f"surely in step (default {LinkConfig().resync_frames}: the resync bound)",
     )
+    add_guard_options(p)
     p.set_defaults(func=_run)
 
 
@@ -106,7 +113,6 @@ def _run(args: argparse.Namespace) -> int:
         handle_signals,
         recognize_with,
         run_master,
-        sensor_index_from_library,
     )
     from ..link.session import MasterSession
     from ..link.udp import UdpSender, format_address, parse_address
@@ -123,7 +129,9 @@ def _run(args: argparse.Namespace) -> int:
         print(f"handyman: master: {text}", file=sys.stderr)
 
     with open_glove(args.glove, paced=False) as src:
-        session = MasterSession(sensor_index_from_library(lib, src.sensors))
+        session = MasterSession.for_library(
+            lib, sensors=src.sensors, rate=src.rate, guard=guard_config(args)
+        )
         recognize = recognize_with(recognizer, FeatureExtractor(src.rate, sensors=src.sensors))
         # A live glove runs under the health monitor and is reopened when it disconnects
         # (the guard closes the reopened source; closing src twice is harmless).
@@ -157,7 +165,10 @@ def _run(args: argparse.Namespace) -> int:
         f"final state {s.state.value}"
         + (f" {s.manipulation.value}" if s.manipulation else "")
         + (" (interrupted)" if summary.interrupted else "")
-        + (f", {summary.glove_faults} glove faults" if summary.glove_faults else ""),
+        + (f", {summary.glove_faults} glove faults" if summary.glove_faults else "")
+        + (", glove does not match the library" if summary.glove_mismatch else "")
+        + (f", {summary.stuck_timeouts} stuck states ended" if summary.stuck_timeouts else "")
+        + ("" if summary.armed else ", never armed (standby not held)"),
         file=sys.stderr,
     )
     if summary.send_errors:

@@ -1,7 +1,8 @@
 """``handyman recognize``: glove frames → one recognised gesture per frame, as CSV.
 
 ``handyman recognize SOURCE --out FRAMES.csv [--engine fuzzy|command] [--library FILE]
-[--debounce K]``
+[--debounce K] [--dwell S] [--arm S] [--stuck-timeout S] [--mismatch S]
+[--clutch none|button]``
 
 ``SOURCE`` is a glove URL (``sim://XT?subject=3``, ``replay://rec.csv``,
 ``serial:///dev/ttyUSB0``, ...) or the path of a recording. The CSV has one row per frame
@@ -9,7 +10,9 @@ and the leading columns ``t,output,gesture,state,XR,XT,YR,YT,ZR,ZT,PG``: the rec
 crisp output and gesture, then the master as it would run on the operator side: its state
 after the frame (the recogniser considers only the gestures admissible in the state before
 it) and the task position from the displacement processor, in degrees and millimetres,
-before quantisation for the link. Extra columns follow: ``ambiguous`` (0/1),
+before quantisation for the link. The master runs with its guard (``docs/state-machines.md``,
+"Guard"; the same options as ``handyman master``): the state column shows what the master
+would command. Extra columns follow: ``ambiguous`` (0/1),
 ``candidate`` (the gesture before debouncing) and, when the source's first frame carries
 one, ``label`` (ground truth).
 
@@ -35,7 +38,7 @@ from typing import TYPE_CHECKING, Any, TextIO
 
 from ..features import FeatureExtractor
 from ..gestures import DOFS, load_library
-from ._types import add_recognizer_options
+from ._types import add_guard_options, add_recognizer_options, guard_config
 
 if TYPE_CHECKING:
     import argparse
@@ -90,6 +93,7 @@ def register(subparsers: Any) -> None:
         metavar="NAME",
         help="with --explain: the expected gesture on every frame (default: the frame's label)",
     )
+    add_guard_options(p)
     p.set_defaults(func=_run, parser=p)
 
 
@@ -138,7 +142,7 @@ def _run(args: argparse.Namespace) -> int:
         out = sys.stdout if args.out == "-" else _open(stack, args.out)
         if explainer is not None and explain_to is not None:
             explainer.out = sys.stdout if explain_to == "-" else _open(stack, explain_to)
-        n, hits = _write(src, recognizer, lib, out, explainer)
+        n, hits = _write(src, recognizer, lib, out, explainer, guard_config(args))
     print(
         f"handyman: recognize: {n} frames, {hits} with a gesture ({args.engine} engine)"
         + (f"; {explainer.written} explained in {explain_to}" if explainer is not None else ""),
@@ -187,12 +191,14 @@ def _write(
     lib: GestureLibrary,
     out: TextIO,
     explainer: _Explainer | None = None,
+    guard: Any = None,
 ) -> tuple[int, int]:
-    from ..link.runner import sensor_index_from_library
+    from ..guard import GuardEvent
+    from ..link.runner import MISMATCH_HINT
     from ..link.session import MasterSession
 
     extractor = FeatureExtractor(src.rate, sensors=src.sensors)
-    session = MasterSession(sensor_index_from_library(lib, src.sensors))
+    session = MasterSession.for_library(lib, sensors=src.sensors, rate=src.rate, guard=guard)
     writer = csv.writer(out, lineterminator="\n")
     frames = iter(src)
     first = next(frames, None)
@@ -206,7 +212,11 @@ def _write(
         res = recognizer.step(x, before)
         if explainer is not None:
             explainer.frame(n, fr, x, before, res)
-        session.step(res.gesture, fr.values)
+        step = session.step(res.gesture, fr.values, fr.button)
+        if GuardEvent.GLOVE_MISMATCH in step.events:
+            assert session.guard is not None
+            hint = MISMATCH_HINT.format(seconds=session.guard.config.mismatch)
+            print(f"handyman: recognize: {hint}", file=sys.stderr)
         task = session.processor.task
         row = [
             repr(fr.t),

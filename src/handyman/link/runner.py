@@ -27,6 +27,7 @@ from typing import IO, TYPE_CHECKING, Any, Protocol
 
 from ..errors import LibraryError, LinkError
 from ..glove.health import GloveFault, GloveRecovered
+from ..guard import GuardEvent
 from ..master import GESTURES, MANIPULATION_GESTURES, MasterStatus
 from ..slave import SlaveMachine, SlaveStats, SlaveStatus, TaskTarget
 from ..taskspace import Dof, Mode, TaskPosition
@@ -40,12 +41,14 @@ if TYPE_CHECKING:
     from ..glove.source import Clock
 
 __all__ = [
+    "MISMATCH_HINT",
     "JsonLog",
     "MasterLoop",
     "MasterSummary",
     "Recognize",
     "Robot",
     "SlaveSummary",
+    "guard_event",
     "handle_signals",
     "recognize_with",
     "run_master",
@@ -210,7 +213,7 @@ class MasterLoop:
     def process(self, frame: GloveFrame) -> MasterFrame:
         """Handle one frame; a failed send is counted, not raised (UDP is best effort)."""
         gesture = self.recognize(frame, self.session.status)
-        return self.send(self.session.step(gesture, frame.values))
+        return self.send(self.session.step(gesture, frame.values, frame.button))
 
     def hold(self, raw: Any) -> MasterFrame:
         """A frame without a gesture (the tail after the source ends)."""
@@ -221,7 +224,7 @@ class MasterLoop:
         after a glove fault nothing moves until the operator shows standby."""
         gesture = self.recognize(frame, self.session.status)
         applied = "standby" if gesture == "standby" else None
-        return self.send(self.session.step(applied, frame.values))
+        return self.send(self.session.step(applied, frame.values, frame.button))
 
     def send(self, out: MasterFrame) -> MasterFrame:
         """Send ``out``'s byte."""
@@ -248,6 +251,12 @@ class MasterSummary:
         task: the final task position as sent.
         interrupted: stopped by a signal before the source ended.
         glove_faults: glove faults (:mod:`handyman.glove.health`) during the run.
+        glove_mismatch: no standby was recognised within the guard's ``mismatch`` time
+            of the start: the glove does not match the library (``handyman calibrate``).
+        stuck_timeouts: grasp or manipulation states the guard ended because nothing was
+            recognised in them.
+        armed: whether the master was armed when the run ended.
+        deferred: recognised gestures the guard held back (dwell, entry, arming, clutch).
     """
 
     frames: int
@@ -259,6 +268,31 @@ class MasterSummary:
     task: TaskPosition
     interrupted: bool
     glove_faults: int = 0
+    glove_mismatch: bool = False
+    stuck_timeouts: int = 0
+    armed: bool = True
+    deferred: int = 0
+
+
+#: What the master says when the guard reports a glove that does not match the library.
+MISMATCH_HINT = (
+    "no standby recognised within {seconds:g} s of the start: the glove does not seem to "
+    "match the gesture library; the master stays disarmed until standby is held. Fit the "
+    "library to this glove with `handyman calibrate`"
+)
+
+
+def guard_event(t: float, out: MasterFrame, event: GuardEvent, seconds: float) -> dict[str, Any]:
+    """The log line for a guard event on frame ``out`` at time ``t``."""
+    s = out.step.status
+    line: dict[str, Any] = {"event": event.value, "t": _t(t), "state": s.state.value}
+    if event is GuardEvent.GLOVE_MISMATCH:
+        line["message"] = MISMATCH_HINT.format(seconds=seconds)
+    elif event is GuardEvent.STUCK_TIMEOUT:
+        line["from"] = out.step.previous.state.value
+        line["manipulation"] = _dof(out.step.previous.manipulation)
+        line["seconds"] = seconds
+    return line
 
 
 def _master_state_event(t: float, out: MasterFrame) -> dict[str, Any]:
@@ -337,8 +371,30 @@ def run_master(
             "no_gesture": m.no_gesture,
         }
 
+    guard = session.guard
+    mismatch = False
+
     def emit(t: float, out: MasterFrame) -> None:
-        nonlocal last_out, next_stats
+        nonlocal last_out, next_stats, mismatch
+        for event in out.events:
+            config = guard.config if guard is not None else None
+            seconds = (
+                0.0
+                if config is None
+                else config.mismatch
+                if event is GuardEvent.GLOVE_MISMATCH
+                else config.stuck_timeout
+            )
+            log.write(guard_event(t, out, event, seconds))
+            if event is GuardEvent.GLOVE_MISMATCH:
+                mismatch = True
+            if notice is not None and event is not GuardEvent.ARMED:
+                notice(
+                    MISMATCH_HINT.format(seconds=seconds)
+                    if event is GuardEvent.GLOVE_MISMATCH
+                    else f"nothing recognised for {seconds:g} s in "
+                    f"{out.step.previous.state.value}: back to standby, show standby to re-arm"
+                )
         if last_out is None or out.step.changed:
             log.write(_master_state_event(t, out))
         last_out = out
@@ -424,6 +480,9 @@ def run_master(
                 "send_errors": loop.send_errors,
                 "inadmissible": m.inadmissible_total,
                 "glove_faults": glove_faults,
+                "glove_mismatch": mismatch,
+                "stuck_timeouts": 0 if guard is None else guard.stuck_timeouts,
+                "deferred": 0 if guard is None else guard.deferred,
             },
         }
     )
@@ -437,6 +496,10 @@ def run_master(
         task=task,
         interrupted=interrupted,
         glove_faults=glove_faults,
+        glove_mismatch=mismatch,
+        stuck_timeouts=0 if guard is None else guard.stuck_timeouts,
+        armed=session.armed,
+        deferred=0 if guard is None else guard.deferred,
     )
 
 

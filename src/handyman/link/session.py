@@ -1,7 +1,9 @@
 """The master's side of the link without I/O: gesture + glove frame → the frame's one byte.
 
-:class:`MasterSession` chains the master state machine, the displacement processor, a
-quantizer and the :class:`LinkScheduler`, which picks the one word to send on each frame:
+:class:`MasterSession` is the one per-frame master pipeline after recognition: the guard
+(:mod:`handyman.guard`: arming, dwell, entry, clutch, stuck states), the master state
+machine, the displacement processor, a quantizer and the :class:`LinkScheduler`, which
+picks the one word to send on each frame:
 
 * On a change of state or manipulation type, the new state word on ``change_repeats``
   consecutive frames (the slave acts on a state word only when it hears it twice).
@@ -27,12 +29,15 @@ from types import MappingProxyType
 from typing import TYPE_CHECKING
 
 from ..displacement import DisplacementConfig, DisplacementProcessor
+from ..guard import Guard, GuardConfig, GuardEvent
 from ..master import MasterMachine, MasterStatus, MasterStep
 from ..taskspace import MODE_DOFS, Dof, TaskPosition
 from .codec import LEVELS, STEP, StateWord, ValueWord, Word, encode, quantize
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
+
+    from ..gestures import GestureLibrary
 
 __all__ = ["LinkConfig", "LinkScheduler", "MasterFrame", "MasterSession", "Quantizer"]
 
@@ -160,21 +165,32 @@ class LinkScheduler:
         return ValueWord(status.manipulation, levels[status.manipulation])
 
 
+_NO_EVENTS: tuple[GuardEvent, ...] = ()
+
+
 @dataclass(frozen=True)
 class MasterFrame:
     """What the master did with one glove frame.
 
     Attributes:
-        step: the state machine's step.
+        step: the state machine's step (on the gesture the guard let through).
         task: the task position as sent: quantized, in deg and mm.
         word: the word sent.
         byte: its byte.
+        gesture: the gesture recognised on the frame (before the guard), or None.
+        engaged: the DoF whose command followed its joint on this frame, else None.
+        armed: whether the master was armed after the frame.
+        events: what the guard reported on this frame.
     """
 
     step: MasterStep
     task: TaskPosition
     word: Word
     byte: int
+    gesture: str | None = None
+    engaged: Dof | None = None
+    armed: bool = True
+    events: tuple[GuardEvent, ...] = _NO_EVENTS
 
 
 class MasterSession:
@@ -186,6 +202,9 @@ class MasterSession:
         displacement: gains, dead bands and saturation; the saturation must lie within
             the link's range (``docs/protocol.md``).
         link: schedule and quantizer settings.
+        guard: the guard between the recognised gestures and the state machine; None
+            runs the bare table on every gesture (scripted gestures, link tests). Every
+            front end builds its session with :meth:`for_library`, which has it on.
 
     Raises:
         ValueError: a DoF's saturation exceeds what the link can carry.
@@ -196,6 +215,7 @@ class MasterSession:
         sensor_index: Mapping[Dof, int],
         displacement: DisplacementConfig | None = None,
         link: LinkConfig | None = None,
+        guard: Guard | None = None,
     ) -> None:
         self.link = link or LinkConfig()
         self.machine = MasterMachine()
@@ -208,20 +228,69 @@ class MasterSession:
                     f"{dof.value}: saturation [{s.lower:g}, {s.upper:g}] {dof.unit} exceeds "
                     f"the link's range [{lo:g}, {hi:g}] {dof.unit}"
                 )
+        self.guard = guard
         self.quantizer = Quantizer(self.link.hysteresis)
         self.scheduler = LinkScheduler(self.link)
         self._sent = TaskPosition.ZERO
         self._sent_levels = dict(self.quantizer.levels)
+
+    @classmethod
+    def for_library(
+        cls,
+        library: GestureLibrary,
+        *,
+        sensors: int = 22,
+        rate: float = 90.0,
+        guard: GuardConfig | None = None,
+        displacement: DisplacementConfig | None = None,
+        link: LinkConfig | None = None,
+    ) -> MasterSession:
+        """The session every front end runs: displacement sensors from ``library``, and
+        the guard with ``guard`` (default :class:`~handyman.guard.GuardConfig`: on).
+
+        Raises:
+            LibraryError: the library does not fit the master (see
+                :func:`handyman.link.runner.sensor_index_from_library`).
+        """
+        from .runner import sensor_index_from_library
+
+        return cls(
+            sensor_index_from_library(library, sensors),
+            displacement,
+            link,
+            Guard(library, rate, guard or GuardConfig(), sensors),
+        )
 
     @property
     def status(self) -> MasterStatus:
         """The master's current status."""
         return self.machine.status
 
-    def step(self, gesture: str | None, raw: ArrayLike) -> MasterFrame:
-        """Process one frame: its recognized gesture (or None) and raw counts (n_sensors,)."""
-        step = self.machine.step(gesture)
-        task = self.processor.step(step.status, step.performing, raw)
+    @property
+    def armed(self) -> bool:
+        """Whether the master takes gestures (always, without a guard)."""
+        return self.guard is None or self.guard.armed
+
+    def reset(self) -> None:
+        """Back to standby with the task at zero; the guard disarms (standby must be held
+        again before anything is commanded)."""
+        self.machine.status = MasterStatus()
+        self.processor.reset()
+        if self.guard is not None:
+            self.guard.reset()
+
+    def step(self, gesture: str | None, raw: ArrayLike, button: bool | None = None) -> MasterFrame:
+        """Process one frame: its recognised gesture (or None), raw counts (n_sensors,) and
+        the wrist button (None: unknown)."""
+        guard = self.guard
+        if guard is None:
+            step = self.machine.step(gesture)
+            engaged, since, events = step.performing, None, _NO_EVENTS
+        else:
+            decision = guard.decide(gesture, raw, button, self.machine.status)
+            step = self.machine.step(decision.applied)
+            engaged, since, events = decision.engaged, decision.since, decision.events
+        task = self.processor.step(step.status, engaged, raw, since)
         if step.status.kind == "manipulation":
             levels = self.quantizer.update(task)
         else:
@@ -231,4 +300,6 @@ class MasterSession:
             self._sent_levels = dict(levels)
             self._sent = TaskPosition(**{n: levels[d] * step for d, n, step in _DOF_FIELDS})
         word = self.scheduler.next_word(step.status, levels)
-        return MasterFrame(step, self._sent, word, encode(word))
+        return MasterFrame(
+            step, self._sent, word, encode(word), gesture, engaged, self.armed, events
+        )

@@ -1,0 +1,379 @@
+"""The master's guard: what stands between the recognised gestures and the literal table.
+
+The master state machine (:mod:`handyman.master`) is a literal table and takes every
+admissible gesture at once. A person does not hold still between postures, so the guard
+decides, frame by frame, which gesture the table gets (``docs/state-machines.md``,
+"Guard"):
+
+* **Arming.** After start and after every reset the table gets nothing (the master sends
+  standby) until standby has been held for ``arm`` seconds.
+* **Dwell.** A state change through a static gesture (a formation, a grasp, a release to a
+  formation or to standby) waits until that gesture has been held for ``dwell`` seconds: a
+  shape passed through for a frame or two commits nothing. Frames without a gesture whose
+  posture (:mod:`handyman.posture`) is the gesture's keep the count going; any other
+  gesture or posture restarts it.
+* **Entry.** A manipulation gesture is recognised only while its joint moves, so entering
+  a manipulation (from the grasp, or switching type) needs the manipulation's *posture*
+  held still for ``dwell`` seconds first; the first stroke frame after that enters. Moving
+  into the posture therefore commands nothing.
+* **Clutch.** The DoF follows its joint only on frames the manipulation is recognised
+  (and, with ``clutch = button``, the wrist button is held). When the clutch engages, the
+  joint's motion since the stroke began counts too: a lookback of the rate estimator's
+  delay (:func:`handyman.features.rate_delay_frames`), never before the posture was held,
+  the button pressed, or the last engaged frame.
+* **No stuck states.** In a grasp or manipulation state, ``stuck_timeout`` seconds in which
+  nothing is recognised (no gesture, no posture admissible there) return the master to
+  standby, disarmed; the task position holds until then.
+* **A glove that does not match.** No standby recognised within ``mismatch`` seconds of the
+  start: a :attr:`GuardEvent.GLOVE_MISMATCH`, once.
+
+Pure: frames in (recognised gesture, raw counts, button), decisions out. Durations are
+turned into frames with the glove's rate.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+from operator import itemgetter
+from typing import TYPE_CHECKING, Any
+
+from .features import ANGLE_INPUTS, rate_delay_frames
+from .master import MANIPULATION_GESTURES, TRANSITIONS, MasterState, MasterStatus
+from .posture import PostureMatcher
+from .taskspace import Dof
+
+if TYPE_CHECKING:
+    from .gestures import GestureLibrary
+
+__all__ = [
+    "GAP",
+    "MAX_ARM",
+    "MAX_DWELL",
+    "MAX_MISMATCH",
+    "MAX_STUCK_TIMEOUT",
+    "Clutch",
+    "Decision",
+    "Guard",
+    "GuardConfig",
+    "GuardEvent",
+]
+
+MAX_DWELL = 1.0  # s; longer makes every state change sluggish
+MAX_ARM = 10.0  # s
+MAX_STUCK_TIMEOUT = 9.0  # s; a state must never be held 10 s without a recognised gesture
+MAX_MISMATCH = 60.0  # s
+#: Longest dropout (no gesture, no posture) a held gesture or posture survives, s.
+GAP = 0.05
+
+
+class Clutch(Enum):
+    """What, beyond the recognised manipulation, lets the command follow the joint."""
+
+    NONE = "none"  # the recognised manipulation alone
+    BUTTON = "button"  # and the glove's wrist button held (a dead-man switch)
+
+
+class GuardEvent(Enum):
+    """What the guard reports; the value is the event's name in the master's log."""
+
+    ARMED = "armed"
+    GLOVE_MISMATCH = "glove_mismatch"
+    STUCK_TIMEOUT = "stuck_timeout"
+
+
+@dataclass(frozen=True)
+class GuardConfig:
+    """The guard's timers, in seconds (0 turns one off), and its clutch.
+
+    Attributes:
+        dwell: a committing state change waits until its gesture (or, to enter a
+            manipulation, its posture held still) has lasted this long; 0..1 s (default
+            0.25, chosen on the design subjects: ``docs/state-machines.md``).
+        arm: standby held this long arms the master after start and after every reset;
+            0..10 s (default 1).
+        stuck_timeout: a grasp or manipulation state with nothing recognised for this long
+            returns to standby, disarmed; 0..9 s (default 3).
+        mismatch: no standby recognised this long after the start: the glove does not
+            match the library (reported once); 0..60 s (default 5).
+        clutch: :class:`Clutch` (default none).
+        posture: the strength from which a posture counts as held
+            (:class:`~handyman.posture.PostureMatcher`), in 0..1; default 0: as the FIS
+            sees it, the posture fires and no other of its family does (the design
+            subjects hold manipulation postures at strengths from 0.06 on,
+            ``docs/state-machines.md``).
+    """
+
+    dwell: float = 0.25
+    arm: float = 1.0
+    stuck_timeout: float = 3.0
+    mismatch: float = 5.0
+    clutch: Clutch = Clutch.NONE
+    posture: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name, hi in (
+            ("dwell", MAX_DWELL),
+            ("arm", MAX_ARM),
+            ("stuck_timeout", MAX_STUCK_TIMEOUT),
+            ("mismatch", MAX_MISMATCH),
+        ):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and 0.0 <= v <= hi):
+                raise ValueError(f"{name} must be in 0..{hi:g} s, got {v!r}")
+        if (
+            not (isinstance(self.posture, int | float) and math.isfinite(self.posture))
+            or not 0.0 <= self.posture <= 1.0
+        ):
+            raise ValueError(f"posture must be in 0..1, got {self.posture!r}")
+        if not isinstance(self.clutch, Clutch):
+            raise ValueError(
+                f"clutch must be one of {', '.join(c.value for c in Clutch)}, got {self.clutch!r}"
+            )
+
+    def frames(self, seconds: float, rate: float) -> int:
+        """``seconds`` at ``rate`` Hz as a whole number of frames (0 stays 0, else >= 1)."""
+        return 0 if seconds == 0 else max(1, round(seconds * rate))
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return {
+            "dwell": self.dwell,
+            "arm": self.arm,
+            "stuck_timeout": self.stuck_timeout,
+            "mismatch": self.mismatch,
+            "clutch": self.clutch.value,
+            "posture": self.posture,
+        }
+
+
+_NO_EVENTS: tuple[GuardEvent, ...] = ()
+
+
+@dataclass(frozen=True)
+class Decision:
+    """What the guard makes of one frame.
+
+    Attributes:
+        applied: the gesture the state machine gets (None: nothing).
+        engaged: the DoF whose command follows its joint on this frame, else None.
+        since: when the clutch engages on this frame, the raw frame whose count is the
+            stroke's start (the lookback); None to start from this frame's count.
+        deferred: the recognised gesture was held back (dwell, entry, arming, clutch).
+        events: what happened on this frame.
+    """
+
+    applied: str | None
+    engaged: Dof | None = None
+    since: Any = None
+    deferred: bool = False
+    events: tuple[GuardEvent, ...] = _NO_EVENTS
+
+
+_NOTHING = Decision(None)
+
+
+class Guard:
+    """The guard's state; call :meth:`decide` once per frame, before the state machine.
+
+    Args:
+        library: the gesture library (postures and gesture kinds).
+        rate: the glove's frame rate, Hz (turns the config's seconds into frames).
+        config: timers and clutch.
+        sensors: the glove frame's width (22 or 18), to find the angle sensors.
+    """
+
+    def __init__(
+        self,
+        library: GestureLibrary,
+        rate: float,
+        config: GuardConfig | None = None,
+        sensors: int = 22,
+    ) -> None:
+        from .glove.sensors import sensor_index
+
+        if not (math.isfinite(rate) and rate > 0):
+            raise ValueError(f"rate must be positive, got {rate}")
+        self.config = config or GuardConfig()
+        self.rate = rate
+        c = self.config
+        self.dwell_frames = c.frames(c.dwell, rate)
+        self.arm_frames = c.frames(c.arm, rate)
+        self.stuck_frames = c.frames(c.stuck_timeout, rate)
+        self.mismatch_frames = c.frames(c.mismatch, rate)
+        self.lookback = math.ceil(rate_delay_frames())  # frames
+        self.gap_frames = c.frames(GAP, rate)
+        self.postures = PostureMatcher(library, c.posture)
+        self._names = self.postures.names
+        self._static = frozenset(n for n, g in library.gestures.items() if g.motion is None)
+        self._angles = itemgetter(*[sensor_index(j, sensors) for j in ANGLE_INPUTS])
+        self._button = c.clutch is Clutch.BUTTON
+        self.standby_seen = False  # standby recognised since the start
+        self.mismatch_reported = False
+        self.frame = 0
+        self.deferred = 0
+        self.stuck_timeouts = 0
+        self.reset()
+
+    def reset(self) -> None:
+        """Disarm and forget every run (the mismatch report stays once per session)."""
+        self.armed = self.arm_frames == 0
+        self._run: str | None = None  # static evidence: the gesture or posture held
+        self._run_start = self._run_last = -1  # its first and last frame
+        self._steady: int = -1  # manipulation posture held still (gesture index)
+        self._steady_start = self._steady_last = -1
+        self._hold: int = -1  # manipulation posture held, moving or not
+        self._hold_start = 0
+        self._stuck = 0
+        self._engaged: Dof | None = None  # engaged on the previous frame
+        self._last_engaged: dict[Dof, int] = {}  # last frame each DoF was engaged
+        self._pressed_since: int | None = None
+        self._ring: list[Any] = [None] * (self.lookback + 1)
+
+    def decide(
+        self, gesture: str | None, raw: Any, button: bool | None, status: MasterStatus
+    ) -> Decision:
+        """One frame: the recognised ``gesture`` (in ``status``), its raw counts (sensors,)
+        and the wrist button (None: unknown) → what the state machine and the displacement
+        processor get."""
+        n = self.frame
+        self.frame = n + 1
+        self._ring[n % len(self._ring)] = raw
+        state = status.state
+        values = raw.tolist() if hasattr(raw, "tolist") else list(raw)
+        static_i, manip_i = self.postures.held_one(self._angles(values), state.value)
+        static_p = self._names[static_i] if static_i >= 0 else None
+        manipulating_gesture = gesture is not None and gesture not in self._static
+        events: list[GuardEvent] = []
+
+        # Runs: the static gesture (or, without a gesture, the static posture) held, and
+        # the manipulation posture held still (no manipulation recognised). A frame with
+        # nothing at all (a dropout) keeps a run for up to `gap` frames; a contrary
+        # gesture or posture ends it.
+        gap = self.gap_frames
+        evidence = gesture if gesture in self._static else static_p if gesture is None else None
+        if evidence is not None:
+            if evidence == self._run and n - self._run_last <= gap + 1:
+                self._run_last = n
+            else:
+                self._run, self._run_start, self._run_last = evidence, n, n
+        elif manipulating_gesture or n - self._run_last > gap:
+            self._run = None
+        steady_before = (
+            self._steady if n - self._steady_last <= gap + 1 else -1,
+            self._steady_last - self._steady_start + 1,
+        )
+        if manipulating_gesture:
+            self._steady = -1
+        elif manip_i >= 0:
+            if manip_i == self._steady and n - self._steady_last <= gap + 1:
+                self._steady_last = n
+            else:
+                self._steady, self._steady_start, self._steady_last = manip_i, n, n
+        elif n - self._steady_last > gap:
+            self._steady = -1
+        if manip_i != self._hold:
+            self._hold, self._hold_start = manip_i, n
+        if self._button:
+            if button:
+                if self._pressed_since is None:
+                    self._pressed_since = n
+            else:
+                self._pressed_since = None
+
+        if gesture == "standby":
+            self.standby_seen = True
+        elif (
+            not self.standby_seen
+            and not self.mismatch_reported
+            and self.mismatch_frames
+            and self.frame >= self.mismatch_frames
+        ):
+            self.mismatch_reported = True
+            events.append(GuardEvent.GLOVE_MISMATCH)
+
+        # Stuck: nothing recognised in a grasp or manipulation state.
+        if state.kind in ("grasp", "manipulation") and self.stuck_frames:
+            if gesture is None and static_i < 0 and manip_i < 0:
+                self._stuck += 1
+            else:
+                self._stuck = 0
+            if self._stuck >= self.stuck_frames:
+                self.stuck_timeouts += 1
+                events.append(GuardEvent.STUCK_TIMEOUT)
+                self.reset()
+                return Decision("standby", events=tuple(events))
+        else:
+            self._stuck = 0
+
+        if not self.armed:
+            if self._run == "standby" and self._run_length(n) >= self.arm_frames:
+                self.armed = True
+                events.append(GuardEvent.ARMED)
+                return Decision("standby", events=tuple(events))
+            held_back = gesture is not None and gesture != "standby"  # standby is a no-op here
+            return self._done(Decision(None, deferred=held_back, events=tuple(events)))
+
+        decision = self._armed(gesture, status, state, manipulating_gesture, steady_before, n)
+        if events:
+            decision = Decision(
+                decision.applied, decision.engaged, decision.since, decision.deferred, tuple(events)
+            )
+        return self._done(decision)
+
+    def _run_length(self, n: int) -> int:
+        """Frames the static run has lasted, when it is seen on frame ``n``; else 0."""
+        return n - self._run_start + 1 if self._run is not None and self._run_last == n else 0
+
+    def _done(self, decision: Decision) -> Decision:
+        self._engaged = decision.engaged
+        if decision.engaged is not None:
+            self._last_engaged[decision.engaged] = self.frame - 1
+        if decision.deferred:
+            self.deferred += 1
+        return decision
+
+    def _armed(
+        self,
+        gesture: str | None,
+        status: MasterStatus,
+        state: MasterState,
+        manipulating_gesture: bool,
+        steady_before: tuple[int, int],
+        n: int,
+    ) -> Decision:
+        if gesture is None:
+            return _NOTHING
+        target = TRANSITIONS.get((state, gesture))
+        if target is None:
+            return Decision(gesture)  # not admissible: the machine counts it, nothing changes
+        if not manipulating_gesture:
+            if target is state or self._run_length(n) >= self.dwell_frames:
+                return Decision(gesture)
+            return Decision(None, deferred=True)
+        dof = MANIPULATION_GESTURES[gesture]
+        pressed = not self._button or self._pressed_since is not None
+        continuing = state.kind == "manipulation" and status.manipulation is dof
+        if not pressed:
+            return Decision(None, deferred=True)
+        if not continuing:
+            index = self._names.index(gesture)
+            held, length = steady_before
+            if held != index or length < self.dwell_frames:
+                return Decision(None, deferred=True)
+        if self._engaged is dof:
+            return Decision(gesture, engaged=dof)
+        return Decision(gesture, engaged=dof, since=self._since(gesture, dof, n))
+
+    def _since(self, gesture: str, dof: Dof, n: int) -> Any:
+        """The raw frame the engaging stroke counts from (None: this frame)."""
+        # Not before the posture was taken (no posture now: no lookback at all).
+        held = self._hold == self._names.index(gesture)
+        start = max(n - self.lookback, self._hold_start) if held else n
+        if self._pressed_since is not None:
+            start = max(start, self._pressed_since)
+        last = self._last_engaged.get(dof)
+        if last is not None:
+            start = max(start, last)
+        return None if start >= n else self._ring[start % len(self._ring)]

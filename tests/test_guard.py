@@ -1,0 +1,328 @@
+"""The master's guard: arming, dwell, entry, clutched following, stuck states, the clutch
+button and the glove-mismatch report, as whole-state checks on the master session."""
+
+import math
+
+import numpy as np
+import pytest
+
+from handyman.features import rate_delay_frames
+from handyman.gestures import load_library, loads_library
+from handyman.glove.sensors import sensor_index
+from handyman.guard import Clutch, Guard, GuardConfig, GuardEvent
+from handyman.link.session import MasterSession
+from handyman.master import MasterState
+from handyman.taskspace import Dof, TaskPosition
+
+S = MasterState
+LIB = load_library()
+RATE = 90.0
+CONFIG = GuardConfig()
+_G = Guard(LIB, RATE, CONFIG)
+DWELL, ARM, STUCK, MISMATCH = _G.dwell_frames, _G.arm_frames, _G.stuck_frames, _G.mismatch_frames
+LOOKBACK = math.ceil(rate_delay_frames())
+NOTHING = np.zeros(22, dtype=np.uint8)  # no angle set fires at 0: no posture at all
+
+
+def posture(name: str, **counts: int) -> np.ndarray:
+    """A 22-sensor frame holding gesture ``name``'s prototype, with joints overridden."""
+    raw = np.full(22, 100, dtype=np.uint8)
+    for joint, value in LIB.prototype(name).items():
+        raw[sensor_index(joint, 22)] = round(value)
+    for joint, value in counts.items():
+        raw[sensor_index(joint, 22)] = value
+    return raw
+
+
+class Master:
+    """A guarded master session with a record of its outputs."""
+
+    def __init__(self, config: GuardConfig = CONFIG, library=LIB) -> None:
+        self.session = MasterSession.for_library(library, rate=RATE, guard=config)
+        self.outs = []
+
+    def run(self, gesture, raw, n: int = 1, button=None):
+        for _ in range(n):
+            self.outs.append(self.session.step(gesture, raw, button))
+        return self
+
+    def whole(self) -> tuple:
+        s = self.session
+        return (s.status.state, s.status.manipulation, s.processor.task, s.armed)
+
+    def states(self) -> set:
+        return {o.step.status.state for o in self.outs}
+
+    def events(self) -> list:
+        return [(i, e) for i, o in enumerate(self.outs) for e in o.events]
+
+    def arm(self):
+        return self.run("standby", posture("standby"), ARM)
+
+
+def grasped3(config: GuardConfig = CONFIG, library=LIB) -> Master:
+    """Armed, then formation3 and grasp3 held past the dwell."""
+    m = Master(config, library).arm()
+    m.run("formation3", posture("formation3"), DWELL)
+    m.run("grasp3", posture("grasp3"), DWELL)
+    assert m.whole() == (S.GRASP3, None, TaskPosition.ZERO, True)
+    return m
+
+
+def xr(tprox: int) -> np.ndarray:
+    return posture("XR", TProx=tprox)
+
+
+def test_defaults_are_on_and_the_dwell_is_in_range():
+    assert GuardConfig(0.25, 1.0, 3.0, 5.0, Clutch.NONE, 0.0) == CONFIG
+    assert 0.2 * RATE <= DWELL <= 0.3 * RATE
+    assert (ARM, STUCK, MISMATCH) == (90, 270, 450)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"dwell": 1.5}, r"dwell must be in 0\.\.1 s"),
+        ({"arm": -1.0}, r"arm must be in 0\.\.10 s"),
+        ({"stuck_timeout": 10.0}, r"stuck_timeout must be in 0\.\.9 s"),
+        ({"mismatch": float("nan")}, "mismatch"),
+        ({"clutch": "button"}, "clutch must be one of none, button"),
+        ({"posture": 2.0}, "posture must be in 0..1"),
+    ],
+)
+def test_config_is_validated(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        GuardConfig(**kwargs)
+
+
+# -- arming -------------------------------------------------------------------------------
+
+
+def test_nothing_is_commanded_until_standby_was_held_for_the_arming_time():
+    m = Master()
+    m.run("grasp5", posture("grasp5"), 200)  # a grasp before arming: nothing
+    assert m.whole() == (S.STANDBY, None, TaskPosition.ZERO, False)
+    m.run("standby", posture("standby"), ARM - 1)
+    assert m.whole() == (S.STANDBY, None, TaskPosition.ZERO, False)
+    m.run("standby", posture("standby"))
+    assert m.whole() == (S.STANDBY, None, TaskPosition.ZERO, True)
+    assert m.events() == [(200 + ARM - 1, GuardEvent.ARMED)]
+    assert m.states() == {S.STANDBY}
+    assert m.session.guard.deferred == 200
+
+
+def test_a_dropout_inside_the_standby_hold_does_not_restart_it_but_another_gesture_does():
+    m = Master()
+    m.run("standby", posture("standby"), ARM // 2).run(None, NOTHING, 2)
+    m.run("standby", posture("standby"), ARM // 2 - 2)
+    assert m.whole()[3] is True  # the two-frame dropout counted as held
+    m = Master()
+    m.run("standby", posture("standby"), ARM - 1).run("grasp5", posture("grasp5"))
+    m.run("standby", posture("standby"), ARM - 1)
+    assert m.whole() == (S.STANDBY, None, TaskPosition.ZERO, False)
+
+
+def test_after_a_reset_the_master_is_disarmed_again():
+    m = grasped3()
+    m.session.reset()
+    assert m.whole() == (S.STANDBY, None, TaskPosition.ZERO, False)
+    m.run("formation3", posture("formation3"), 2 * DWELL)
+    assert m.whole() == (S.STANDBY, None, TaskPosition.ZERO, False)
+
+
+# -- dwell --------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("glimpse", [1, 2])
+def test_a_formation_glimpsed_on_the_way_to_a_grasp_commits_nothing(glimpse):
+    m = Master().arm()
+    m.run("formation3", posture("formation3"), glimpse)
+    assert m.whole() == (S.STANDBY, None, TaskPosition.ZERO, True)
+    m.run("grasp5", posture("grasp5"), DWELL - 1)
+    assert m.whole() == (S.STANDBY, None, TaskPosition.ZERO, True)
+    m.run("grasp5", posture("grasp5"))
+    assert m.whole() == (S.GRASP5, None, TaskPosition.ZERO, True)
+    assert S.FORMATION3 not in m.states()
+
+
+def test_a_formation_held_for_the_dwell_commits_on_its_last_frame():
+    m = Master().arm()
+    m.run("formation3", posture("formation3"), DWELL - 1)
+    assert m.whole() == (S.STANDBY, None, TaskPosition.ZERO, True)
+    m.run("formation3", posture("formation3"))
+    assert m.whole() == (S.FORMATION3, None, TaskPosition.ZERO, True)
+
+
+def test_releases_need_the_dwell_too():
+    m = grasped3()
+    m.run("standby", posture("standby"), DWELL - 1)
+    assert m.whole() == (S.GRASP3, None, TaskPosition.ZERO, True)
+    m.run("standby", posture("standby"))
+    assert m.whole() == (S.STANDBY, None, TaskPosition.ZERO, True)
+
+
+# -- entry and clutched following ---------------------------------------------------------
+
+
+def enter_xr(m: Master, start: int = 100) -> Master:
+    """Approach the XR posture (the joint moving, recognised as XR), hold it still for the
+    dwell, then start a stroke whose first two frames the recogniser misses."""
+    for c in range(start - 20, start):  # the approach: XR is recognised, commits nothing
+        m.run("XR", xr(c))
+        assert m.whole() == (S.GRASP3, None, TaskPosition.ZERO, True)
+    m.run(None, xr(start), DWELL)  # held still
+    assert m.whole() == (S.GRASP3, None, TaskPosition.ZERO, True)
+    m.run(None, xr(start + 1)).run(None, xr(start + 2))  # the estimator's lag
+    m.run("XR", xr(start + 3))
+    return m
+
+
+def test_moving_into_a_manipulation_posture_commands_nothing_and_the_stroke_enters():
+    m = enter_xr(grasped3())
+    # Entered on the stroke's first recognised frame, counted from before the stroke
+    # began (the lookback): 3 counts less the 1-count dead band.
+    assert LOOKBACK >= 3
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=2.0), True)
+    assert m.outs[-1].engaged is Dof.XR
+
+
+def test_a_stroke_before_the_posture_was_held_still_enters_nothing():
+    m = grasped3()
+    m.run(None, xr(100), DWELL - 1)
+    m.run("XR", xr(101), 5)
+    assert m.whole() == (S.GRASP3, None, TaskPosition.ZERO, True)
+
+
+def test_each_stroke_is_followed_both_ways_and_dropouts_count_nothing():
+    m = enter_xr(grasped3())  # XR = 2 at count 103
+    for c in range(104, 124):  # out: 20 more counts
+        m.run("XR", xr(c))
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=22.0), True)
+    m.run(None, xr(123), 20)  # a pause
+    # A long dropout: the joint moves 10 counts unrecognised; none of it counts.
+    m.run(None, xr(118), 10)
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=22.0), True)
+    # Back: the recogniser sees the stroke two frames late; the lookback brings them in.
+    m.run(None, xr(117)).run(None, xr(116))
+    for c in range(115, 95, -1):
+        m.run("XR", xr(c))
+    # The stroke started from 118 (where the joint rested): 22 counts back to 96.
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=0.0), True)
+
+
+def test_a_short_dropout_mid_stroke_is_bridged_without_double_counting():
+    m = enter_xr(grasped3())
+    m.run("XR", xr(104)).run(None, xr(105)).run("XR", xr(106))
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=5.0), True)
+
+
+def test_switching_type_needs_the_new_posture_held_still():
+    m = enter_xr(grasped3())
+    zt = posture("ZT", P2=100)
+    m.run("ZT", posture("ZT", P2=101), 5)  # straight into a ZT stroke: not taken
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=2.0), True)
+    m.run(None, zt, DWELL).run("ZT", posture("ZT", P2=104))
+    # Counted from the lookback's frame (P2 at 100): 4 counts - 1 dead band, 0.5 mm each.
+    assert m.whole() == (S.MANIPULATION3, Dof.ZT, TaskPosition(XR=2.0, ZT=1.5), True)
+
+
+# -- the pistol grip from the straight index ----------------------------------------------
+
+
+def straight_trigger_library():
+    """The shipped library with PG recognised from the pistol grasp's straight index."""
+    with open(LIB.source, encoding="utf-8") as f:
+        text = f.read()
+    old = '[gestures.PG.posture]\nTBase = "45"\nIBase = "45"\nIProx = ["45", "90"]'
+    assert old in text
+    new = old.replace('IProx = ["45", "90"]', 'IProx = ["5", "45", "90"]')
+    return loads_library(text.replace(old, new), "straight-trigger.toml")
+
+
+def test_the_trigger_starts_at_zero_from_the_straight_index_and_follows_pull_and_release():
+    lib = straight_trigger_library()
+    m = Master(library=lib).arm()
+    grasp = posture("grasp_pistol")
+    straight = int(grasp[sensor_index("IProx", 22)])
+    m.run("grasp_pistol", grasp, 2 * DWELL)
+    assert m.whole() == (S.GRASP_PISTOL, None, TaskPosition.ZERO, True)
+    m.run(None, posture("grasp_pistol", IProx=straight + 1)).run(
+        None, posture("grasp_pistol", IProx=straight + 2)
+    )
+    for c in range(straight + 3, straight + 21):  # the pull
+        m.run("PG", posture("grasp_pistol", IProx=c))
+    assert m.whole() == (S.MANIPULATION_PISTOL, Dof.PG, TaskPosition(PG=9.5), True)
+    assert max(o.task[Dof.PG] for o in m.outs) <= 10.0  # never at its limit before the pull
+    for c in range(straight + 19, straight + 9, -1):  # the release
+        m.run("PG", posture("grasp_pistol", IProx=c))
+    assert m.whole() == (S.MANIPULATION_PISTOL, Dof.PG, TaskPosition(PG=4.5), True)
+
+
+# -- stuck states -------------------------------------------------------------------------
+
+
+def test_a_manipulation_with_nothing_recognised_holds_then_returns_to_standby_disarmed():
+    m = enter_xr(grasped3())
+    m.run("XR", xr(110))
+    held = (S.MANIPULATION3, Dof.XR, TaskPosition(XR=9.0), True)
+    assert m.whole() == held
+    m.run(None, NOTHING, STUCK - 1)
+    assert m.whole() == held  # the task position holds
+    m.run(None, NOTHING)
+    assert m.whole() == (S.STANDBY, None, TaskPosition.ZERO, False)
+    assert m.events()[-1] == (len(m.outs) - 1, GuardEvent.STUCK_TIMEOUT)
+    assert m.session.guard.stuck_timeouts == 1
+    m.run("formation3", posture("formation3"), 2 * DWELL)  # disarmed: nothing
+    assert m.whole() == (S.STANDBY, None, TaskPosition.ZERO, False)
+
+
+def test_a_held_posture_keeps_a_grasp_alive():
+    m = grasped3()
+    m.run(None, posture("grasp3"), 2 * STUCK)  # still, posture held, no gesture
+    assert m.whole() == (S.GRASP3, None, TaskPosition.ZERO, True)
+    m.run(None, NOTHING, STUCK)
+    assert m.whole() == (S.STANDBY, None, TaskPosition.ZERO, False)
+
+
+# -- the clutch button --------------------------------------------------------------------
+
+
+def test_the_wrist_button_is_a_dead_man_switch():
+    m = grasped3(GuardConfig(clutch=Clutch.BUTTON))
+    m.run(None, xr(100), DWELL, button=False)
+    m.run("XR", xr(103), 3, button=False)  # a stroke without the button: nothing
+    assert m.whole() == (S.GRASP3, None, TaskPosition.ZERO, True)
+    m.run(None, xr(100), DWELL, button=True)
+    m.run("XR", xr(103), button=True)
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=2.0), True)
+    m.run("XR", xr(110), button=True)
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=9.0), True)
+    m.run("XR", xr(115), button=False)  # released mid-stroke: the command holds
+    m.run("XR", xr(120), button=False)
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=9.0), True)
+    # Pressed again: only the motion from the press on counts.
+    m.run("XR", xr(121), button=True).run("XR", xr(124), button=True)
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=12.0), True)
+
+
+def test_without_the_clutch_the_button_is_ignored():
+    m = grasped3()
+    m.run(None, xr(100), DWELL, button=False).run("XR", xr(103), button=False)
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=2.0), True)
+
+
+# -- a glove that does not match ----------------------------------------------------------
+
+
+def test_no_standby_at_the_start_is_reported_once():
+    m = Master()
+    m.run("grasp5", posture("grasp5"), 3 * MISMATCH)
+    assert m.events() == [(MISMATCH - 1, GuardEvent.GLOVE_MISMATCH)]
+    assert m.whole() == (S.STANDBY, None, TaskPosition.ZERO, False)
+
+
+def test_standby_seen_in_time_reports_nothing():
+    m = Master()
+    m.run("grasp5", posture("grasp5"), MISMATCH - 2).run("standby", posture("standby"))
+    m.run(None, NOTHING, 2 * MISMATCH)
+    assert m.events() == []
