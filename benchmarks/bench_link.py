@@ -4,7 +4,8 @@ Run: ``python benchmarks/bench_link.py [--write docs/performance.md]``.
 
 * **Latency**: from a glove frame entering the master to its byte leaving the socket:
   :meth:`handyman.link.runner.MasterLoop.process`, the code path ``handyman master`` runs
-  (features, recognizer, state machine, displacement, quantizer, schedule, codec,
+  (features, recognizer, guard with its posture matcher, state machine, displacement,
+  quantizer, schedule, codec,
   ``sendto`` to a UDP socket on 127.0.0.1 that another process drains). Over the virtual
   operator's whole session (``sim://session``), unpaced and paced at 90 Hz.
 * **Bandwidth**: datagrams and bytes the master actually sent over that session, per second
@@ -98,11 +99,11 @@ def precomputed(frames: list[GloveFrame], rate: float, sensors: int) -> Recogniz
     """The fuzzy recognizer's gestures for ``frames``, looked up instead of computed."""
     lib = load_library()
     live = recognize_with(_recognizer("fuzzy", lib), FeatureExtractor(rate, sensors=sensors))
-    session = MasterSession(sensor_index_from_library(lib, sensors))
+    session = MasterSession.for_library(lib, sensors=sensors, rate=rate)
     gestures = {}
     for frame in frames:
         gestures[frame.t] = live(frame, session.status)
-        session.step(gestures[frame.t], frame.values)
+        session.step(gestures[frame.t], frame.values, frame.button)
     return lambda frame, status: gestures[frame.t]
 
 
@@ -121,7 +122,7 @@ def latencies(
     loop = MasterLoop(
         recognize
         or recognize_with(_recognizer(engine, lib), FeatureExtractor(rate, sensors=sensors)),
-        MasterSession(sensor_index_from_library(lib, sensors)),
+        MasterSession.for_library(lib, sensors=sensors, rate=rate),  # the guard on, as shipped
         sender,
     )
     out = np.empty(len(frames))
@@ -215,6 +216,11 @@ def worst_resync() -> dict[str, int]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--write", metavar="FILE", help="update FILE's '## Link' section")
+    ap.add_argument(
+        "--unpaced",
+        action="store_true",
+        help="only the unpaced latency of each path, printed (no resync, nothing written)",
+    )
     args = ap.parse_args()
 
     with open_glove(SESSION, paced=False) as src:
@@ -230,7 +236,7 @@ def main() -> None:
         f"shared with other work (1-minute load average {load:.2f} when the run started).",
         "",
         f"Latency from a glove frame entering the master to its byte leaving the socket "
-        f"(`MasterLoop.process`: features, recognizer, state machine, displacement, codec, "
+        f"(`MasterLoop.process`: features, recognizer, guard, state machine, displacement, codec, "
         f"`sendto` to another process on 127.0.0.1), over the virtual operator's `{SESSION}` "
         f"({len(frames)} frames, {duration:.1f} s), in µs. *Unpaced*: frames back to back, "
         f"{RUNS} passes over the session. *Paced*: one frame every 1/{rate:g} s as from a live "
@@ -251,6 +257,14 @@ def main() -> None:
     ):
         runs = [latencies(engine, frames, rate, sensors, None, recognize) for _ in range(RUNS)]
         sent_loop = sent_loop or runs[0][1]
+        if args.unpaced:
+            f = summary([r[0] for r in runs])
+            print(
+                f"{name}, unpaced: p50 {f[0]:.0f} µs, p99 {f[1]:.0f} µs (median pass), "
+                f"best p99 {f[2]:.0f} µs, max {f[3]:.0f} µs",
+                flush=True,
+            )
+            continue
         paced = [
             latencies(engine, frames[:paced_n], rate, sensors, 1.0 / rate, recognize)[0]
             for _ in range(RUNS)
@@ -261,6 +275,8 @@ def main() -> None:
                 f"| {name} | {timing} | {f[0]:.0f} | {f[1]:.0f} | {f[2]:.0f} | {f[3]:.0f} |"
             )
         print("\n".join(lines[-2:]), flush=True)
+    if args.unpaced:
+        return
     verdict = ", ".join(
         f"{name} {timing} {f[1]:.0f} µs ({'met' if f[1] <= TARGET_P99_US else 'missed'})"
         for (name, timing), f in figures.items()

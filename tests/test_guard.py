@@ -326,3 +326,51 @@ def test_standby_seen_in_time_reports_nothing():
     m.run("grasp5", posture("grasp5"), MISMATCH - 2).run("standby", posture("standby"))
     m.run(None, NOTHING, 2 * MISMATCH)
     assert m.events() == []
+
+
+# -- the loop: log events, the summary and the notice -------------------------------------
+
+
+class _Null:
+    def send(self, data: bytes) -> None:
+        pass
+
+
+def test_run_master_logs_the_guard_events_and_reports_the_mismatch_once(tmp_path):
+    import json
+
+    from handyman.glove.frame import GloveFrame
+    from handyman.link.runner import JsonLog, MasterLoop, run_master
+
+    script = [("grasp5", posture("grasp5"))] * (MISMATCH + 10)  # never standby: a misfit
+    script += [("standby", posture("standby"))] * ARM  # then standby: armed
+    script += [("formation3", posture("formation3"))] * DWELL
+    script += [("grasp3", posture("grasp3"))] * DWELL
+    script += [(None, NOTHING)] * STUCK  # nothing recognised in grasp3
+    frames = [GloveFrame(i / RATE, raw, button=False) for i, (_, raw) in enumerate(script)]
+    gestures = {f.t: g for f, (g, _) in zip(frames, script, strict=True)}
+    loop = MasterLoop(
+        lambda f, s: gestures[f.t], MasterSession.for_library(LIB, rate=RATE), _Null()
+    )
+    notices: list[str] = []
+    log = JsonLog(str(tmp_path / "master.jsonl"))
+    summary = run_master(frames, loop, log=log, speed=0, notice=notices.append)
+    log.close()
+    lines = [json.loads(x) for x in (tmp_path / "master.jsonl").read_text().splitlines()]
+    guard = [x for x in lines if x["event"] in {e.value for e in GuardEvent}]
+    assert [x["event"] for x in guard] == ["glove_mismatch", "armed", "stuck_timeout"]
+    assert guard[0]["t"] == pytest.approx((MISMATCH - 1) / RATE, abs=1e-6)
+    assert "handyman calibrate" in guard[0]["message"]
+    assert (guard[2]["from"], guard[2]["state"]) == ("grasp3", "standby")
+    assert len(notices) == 2 and "handyman calibrate" in notices[0]
+    assert "back to standby" in notices[1]
+    final = lines[-1]
+    assert final["stats"]["glove_mismatch"] is True and final["stats"]["stuck_timeouts"] == 1
+    assert (summary.glove_mismatch, summary.stuck_timeouts, summary.armed) == (True, 1, False)
+    assert summary.status.state is S.STANDBY
+
+
+def test_a_button_clutch_on_a_source_without_a_button_says_so_once():
+    m = Master(GuardConfig(clutch=Clutch.BUTTON)).arm()
+    assert m.events()[0] == (0, GuardEvent.NO_BUTTON)
+    assert [e for _, e in m.events()].count(GuardEvent.NO_BUTTON) == 1

@@ -112,6 +112,8 @@ class Trace:
         bytes: (n,) the byte sent for each frame.
         features: (n, 22) the frames' features.
         latency: (n,) seconds spent in the master's per-frame path, or None.
+        events: the guard's reports, (frame index, event name) in order
+            (:class:`~handyman.guard.GuardEvent`: ``armed``, ``glove_mismatch``, ...).
     """
 
     t: NDArray[np.float64]
@@ -125,6 +127,7 @@ class Trace:
     bytes: NDArray[np.uint8]
     features: NDArray[np.float64]
     latency: NDArray[np.float64] | None = None
+    events: tuple[tuple[int, str], ...] = ()
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -163,6 +166,7 @@ def trace_master(
     task = np.zeros((n, len(dofs)))  # (n, 7)
     sent = np.zeros((n, len(dofs)))
     out_bytes = np.zeros(n, dtype=np.uint8)
+    events: list[tuple[int, str]] = []
     lat = np.zeros(n) if timed else None
     clock = time.perf_counter
     for i, frame in enumerate(recording.frames()):
@@ -180,6 +184,7 @@ def trace_master(
         task[i] = [proc[d] for d in dofs]
         sent[i] = [out.task[d] for d in dofs]
         out_bytes[i] = out.byte
+        events.extend((i, e.value) for e in out.events)
     labels = recording.labels if recording.labels is not None else np.full(n, "", dtype=str)
     return Trace(
         t=recording.t,
@@ -193,6 +198,7 @@ def trace_master(
         bytes=out_bytes,
         features=compute_features(recording.raw, recording.rate),
         latency=lat,
+        events=tuple(events),
     )
 
 
@@ -623,6 +629,7 @@ def ninapro_activations(
         result[engine] = {
             **act.as_dict(),
             "frames_with_gesture": with_gesture,
+            "glove_mismatch": any(e == "glove_mismatch" for _, e in trace.events),
             "moved_dofs": [d for i, d in enumerate(ev.DOF_NAMES) if np.any(trace.sent[:, i])],
         }
     return result

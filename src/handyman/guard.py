@@ -25,7 +25,8 @@ decides, frame by frame, which gesture the table gets (``docs/state-machines.md`
   nothing is recognised (no gesture, no posture admissible there) return the master to
   standby, disarmed; the task position holds until then.
 * **A glove that does not match.** No standby recognised within ``mismatch`` seconds of the
-  start: a :attr:`GuardEvent.GLOVE_MISMATCH`, once.
+  start: a :attr:`GuardEvent.GLOVE_MISMATCH`, once. With the button clutch, a source that
+  reports no button: a :attr:`GuardEvent.NO_BUTTON`, once (nothing can be manipulated).
 
 Pure: frames in (recognised gesture, raw counts, button), decisions out. Durations are
 turned into frames with the glove's rate.
@@ -81,6 +82,7 @@ class GuardEvent(Enum):
     ARMED = "armed"
     GLOVE_MISMATCH = "glove_mismatch"
     STUCK_TIMEOUT = "stuck_timeout"
+    NO_BUTTON = "no_button"  # the clutch is the button, but the source does not report one
 
 
 @dataclass(frozen=True)
@@ -210,6 +212,7 @@ class Guard:
         self._angles = itemgetter(*[sensor_index(j, sensors) for j in ANGLE_INPUTS])
         self._button = c.clutch is Clutch.BUTTON
         self.standby_seen = False  # standby recognised since the start
+        self.button_missing = False  # reported that the source has no wrist button
         self.mismatch_reported = False
         self.frame = 0
         self.deferred = 0
@@ -276,6 +279,9 @@ class Guard:
         if manip_i != self._hold:
             self._hold, self._hold_start = manip_i, n
         if self._button:
+            if button is None and not self.button_missing:
+                self.button_missing = True
+                events.append(GuardEvent.NO_BUTTON)
             if button:
                 if self._pressed_since is None:
                     self._pressed_since = n

@@ -193,12 +193,12 @@ def _write(
     explainer: _Explainer | None = None,
     guard: Any = None,
 ) -> tuple[int, int]:
-    from ..guard import GuardEvent
-    from ..link.runner import MISMATCH_HINT
+    from ..link.runner import guard_event
     from ..link.session import MasterSession
 
     extractor = FeatureExtractor(src.rate, sensors=src.sensors)
     session = MasterSession.for_library(lib, sensors=src.sensors, rate=src.rate, guard=guard)
+    assert session.guard is not None  # for_library always builds one
     writer = csv.writer(out, lineterminator="\n")
     frames = iter(src)
     first = next(frames, None)
@@ -213,10 +213,10 @@ def _write(
         if explainer is not None:
             explainer.frame(n, fr, x, before, res)
         step = session.step(res.gesture, fr.values, fr.button)
-        if GuardEvent.GLOVE_MISMATCH in step.events:
-            assert session.guard is not None
-            hint = MISMATCH_HINT.format(seconds=session.guard.config.mismatch)
-            print(f"handyman: recognize: {hint}", file=sys.stderr)
+        for event in step.events:
+            line = guard_event(fr.t, step, event, session.guard.config)
+            if "message" in line:
+                print(f"handyman: recognize: {line['message']}", file=sys.stderr)
         task = session.processor.task
         row = [
             repr(fr.t),

@@ -27,7 +27,7 @@ from typing import IO, TYPE_CHECKING, Any, Protocol
 
 from ..errors import LibraryError, LinkError
 from ..glove.health import GloveFault, GloveRecovered
-from ..guard import GuardEvent
+from ..guard import GuardConfig, GuardEvent
 from ..master import GESTURES, MANIPULATION_GESTURES, MasterStatus
 from ..slave import SlaveMachine, SlaveStats, SlaveStatus, TaskTarget
 from ..taskspace import Dof, Mode, TaskPosition
@@ -282,16 +282,34 @@ MISMATCH_HINT = (
 )
 
 
-def guard_event(t: float, out: MasterFrame, event: GuardEvent, seconds: float) -> dict[str, Any]:
-    """The log line for a guard event on frame ``out`` at time ``t``."""
-    s = out.step.status
+#: What the master says on the guard's events (None: a log line without a message).
+_GUARD_MESSAGES: dict[GuardEvent, str | None] = {
+    GuardEvent.ARMED: None,
+    GuardEvent.GLOVE_MISMATCH: MISMATCH_HINT,
+    GuardEvent.STUCK_TIMEOUT: "nothing recognised for {seconds:g} s in {previous}: back to "
+    "standby, which releases the object; hold standby to re-arm",
+    GuardEvent.NO_BUTTON: "--clutch button, but the glove source reports no wrist button "
+    "(serial:// needs the status byte, replay:// a button column): nothing can be manipulated",
+}
+
+
+def guard_event(
+    t: float, out: MasterFrame, event: GuardEvent, config: GuardConfig | None
+) -> dict[str, Any]:
+    """The log line for a guard ``event`` on frame ``out`` at time ``t``; ``message``, when
+    present, is what the operator is told."""
+    s, previous = out.step.status, out.step.previous
     line: dict[str, Any] = {"event": event.value, "t": _t(t), "state": s.state.value}
-    if event is GuardEvent.GLOVE_MISMATCH:
-        line["message"] = MISMATCH_HINT.format(seconds=seconds)
-    elif event is GuardEvent.STUCK_TIMEOUT:
-        line["from"] = out.step.previous.state.value
-        line["manipulation"] = _dof(out.step.previous.manipulation)
+    seconds = 0.0
+    if config is not None:
+        seconds = config.mismatch if event is GuardEvent.GLOVE_MISMATCH else config.stuck_timeout
+    if event is GuardEvent.STUCK_TIMEOUT:
+        line["from"] = previous.state.value
+        line["manipulation"] = _dof(previous.manipulation)
         line["seconds"] = seconds
+    text = _GUARD_MESSAGES[event]
+    if text is not None:
+        line["message"] = text.format(seconds=seconds, previous=previous.state.value)
     return line
 
 
@@ -377,24 +395,11 @@ def run_master(
     def emit(t: float, out: MasterFrame) -> None:
         nonlocal last_out, next_stats, mismatch
         for event in out.events:
-            config = guard.config if guard is not None else None
-            seconds = (
-                0.0
-                if config is None
-                else config.mismatch
-                if event is GuardEvent.GLOVE_MISMATCH
-                else config.stuck_timeout
-            )
-            log.write(guard_event(t, out, event, seconds))
-            if event is GuardEvent.GLOVE_MISMATCH:
-                mismatch = True
-            if notice is not None and event is not GuardEvent.ARMED:
-                notice(
-                    MISMATCH_HINT.format(seconds=seconds)
-                    if event is GuardEvent.GLOVE_MISMATCH
-                    else f"nothing recognised for {seconds:g} s in "
-                    f"{out.step.previous.state.value}: back to standby, show standby to re-arm"
-                )
+            line = guard_event(t, out, event, guard.config if guard is not None else None)
+            log.write(line)
+            mismatch = mismatch or event is GuardEvent.GLOVE_MISMATCH
+            if notice is not None and "message" in line:
+                notice(line["message"])
         if last_out is None or out.step.changed:
             log.write(_master_state_event(t, out))
         last_out = out
