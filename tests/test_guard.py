@@ -74,7 +74,7 @@ def xr(tprox: int) -> np.ndarray:
 
 
 def test_defaults_are_on_and_the_dwell_is_in_range():
-    assert GuardConfig(0.25, 1.0, 3.0, 5.0, Clutch.NONE, 0.0) == CONFIG
+    assert GuardConfig(0.25, 1.0, 3.0, 5.0, Clutch.NONE, 0.2) == CONFIG
     assert 0.2 * RATE <= DWELL <= 0.3 * RATE
     assert (ARM, STUCK, MISMATCH) == (90, 270, 450)
 
@@ -374,3 +374,15 @@ def test_a_button_clutch_on_a_source_without_a_button_says_so_once():
     m = Master(GuardConfig(clutch=Clutch.BUTTON)).arm()
     assert m.events()[0] == (0, GuardEvent.NO_BUTTON)
     assert [e for _, e in m.events()].count(GuardEvent.NO_BUTTON) == 1
+
+
+def test_with_every_timer_off_the_guard_passes_the_table_every_gesture():
+    """GuardConfig(0, 0, 0, 0): the bare table (still clutched: motion between the
+    manipulation's frames is not counted)."""
+    off = GuardConfig(dwell=0, arm=0, stuck_timeout=0, mismatch=0)
+    m = Master(off)
+    m.run("formation3", NOTHING).run("grasp3", NOTHING).run("XR", xr(100)).run("XR", xr(105))
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=4.0), True)
+    m.run(None, NOTHING, 2 * STUCK)
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=4.0), True)
+    assert m.events() == []

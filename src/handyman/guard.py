@@ -101,10 +101,10 @@ class GuardConfig:
             match the library (reported once); 0..60 s (default 5).
         clutch: :class:`Clutch` (default none).
         posture: the strength from which a posture counts as held
-            (:class:`~handyman.posture.PostureMatcher`), in 0..1; default 0: as the FIS
-            sees it, the posture fires and no other of its family does (the design
-            subjects hold manipulation postures at strengths from 0.06 on,
-            ``docs/state-machines.md``).
+            (:class:`~handyman.posture.PostureMatcher`), in 0..1 (default 0.2: above the
+            0.15 that ``handyman gestures check`` lets two gestures admissible in one state
+            reach together, so two such postures rarely both hold; 0.5 refuses many of the
+            design subjects' real holds, ``docs/state-machines.md``).
     """
 
     dwell: float = 0.25
@@ -112,7 +112,7 @@ class GuardConfig:
     stuck_timeout: float = 3.0
     mismatch: float = 5.0
     clutch: Clutch = Clutch.NONE
-    posture: float = 0.0
+    posture: float = 0.2
 
     def __post_init__(self) -> None:
         for name, hi in (
@@ -363,7 +363,7 @@ class Guard:
         continuing = state.kind == "manipulation" and status.manipulation is dof
         if not pressed:
             return Decision(None, deferred=True)
-        if not continuing:
+        if not continuing and self.dwell_frames:
             index = self._names.index(gesture)
             held, length = steady_before
             if held != index or length < self.dwell_frames:
