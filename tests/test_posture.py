@@ -105,3 +105,15 @@ def test_bad_input_is_refused():
         PM.strengths(np.zeros(10))
     with pytest.raises(ValueError, match="threshold"):
         PostureMatcher(LIB, 1.5)
+
+
+def test_a_held_posture_stays_held_while_it_fires_hysteresis():
+    standby = LIB.names.index("standby")
+    weak = prototype("standby", TBase=95.66)  # "5" at 0.1: fires, below the threshold
+    assert 0 < PM.strengths_one(weak)[standby] < HELD_STRENGTH
+    assert PM.held_one(weak) == (-1, -1)
+    assert PM.held_one(weak, keep=(standby, -1)) == (standby, -1)
+    gone = prototype("standby", TBase=150.0)  # no longer fires: let go
+    assert PM.held_one(gone, keep=(standby, -1))[0] != standby
+    # Another posture of the family reaching the threshold takes over.
+    assert PM.held_one(prototype("grasp5"), keep=(standby, -1))[0] == LIB.names.index("grasp5")

@@ -233,6 +233,7 @@ class Guard:
         self._last_engaged: dict[Dof, int] = {}  # last frame each DoF was engaged
         self._pressed_since: int | None = None
         self._ring: list[Any] = [None] * (self.lookback + 1)
+        self._held = (-1, -1)  # the postures held on the previous frame (hysteresis)
 
     def decide(
         self, gesture: str | None, raw: Any, button: bool | None, status: MasterStatus
@@ -245,7 +246,8 @@ class Guard:
         self._ring[n % len(self._ring)] = raw
         state = status.state
         values = raw.tolist() if hasattr(raw, "tolist") else list(raw)
-        static_i, manip_i = self.postures.held_one(self._angles(values), state.value)
+        static_i, manip_i = self.postures.held_one(self._angles(values), state.value, self._held)
+        self._held = (static_i, manip_i)
         static_p = self._names[static_i] if static_i >= 0 else None
         manipulating_gesture = gesture is not None and gesture not in self._static
         events: list[GuardEvent] = []

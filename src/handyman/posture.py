@@ -20,7 +20,9 @@ pistol grasp's own straight index), so both may be held at once.
 
 Pure and numpy-only; :meth:`PostureMatcher.strengths` works on a batch, and
 :meth:`PostureMatcher.held_one` is the per-frame path in Python floats (the same
-arithmetic, the same numbers).
+arithmetic, the same numbers). The per-frame path can also carry hysteresis (``keep``): a
+posture held on the previous frame stays held while it still fires, so one resting near
+the threshold does not flicker.
 """
 
 from __future__ import annotations
@@ -197,22 +199,38 @@ class PostureMatcher:
                 strengths[g] = self._fold(get, single, terms)
         return strengths
 
-    def held_one(self, angles: Sequence[float], state: str | None = None) -> tuple[int, int]:
+    def held_one(
+        self,
+        angles: Sequence[float],
+        state: str | None = None,
+        keep: tuple[int, int] = (-1, -1),
+    ) -> tuple[int, int]:
         """One frame → (held static posture, held manipulation posture), gesture indices
-        or -1, among the gestures admissible in ``state``."""
+        or -1, among the gestures admissible in ``state``.
+
+        ``keep``: per family, the posture held on the previous frame (-1: none). It stays
+        held while it still fires (strength > 0) and no other posture of its family
+        reaches the threshold: hysteresis, so that a posture resting near the threshold
+        does not flicker. With the default, the same answer as :meth:`held`.
+        """
         plan = self._plans[_checked(state)]
         terms = self._term_values(plan, angles)
         thr = self.threshold
         result = []
-        for family in (plan.static, plan.manipulation):
-            found = -1
+        for family, kept in zip((plan.static, plan.manipulation), keep, strict=True):
+            found, ambiguous, kept_fires = -1, False, False
             for g, get, single in family:
                 v = self._fold(get, single, terms)
+                if g == kept and v > 0.0:
+                    kept_fires = True
                 if v >= thr and v > 0.0:
                     if found >= 0:
-                        found = -1
-                        break
+                        ambiguous = True
                     found = g
+            if ambiguous:
+                found = -1
+            elif found < 0 and kept_fires:
+                found = kept
             result.append(found)
         return result[0], result[1]
 
