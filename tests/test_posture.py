@@ -117,3 +117,20 @@ def test_a_held_posture_stays_held_while_it_fires_hysteresis():
     assert PM.held_one(gone, keep=(standby, -1))[0] != standby
     # Another posture of the family reaching the threshold takes over.
     assert PM.held_one(prototype("grasp5"), keep=(standby, -1))[0] == LIB.names.index("grasp5")
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(st.integers(0, 255), min_size=10, max_size=10),
+    st.sampled_from([None, *MASTER_STATES]),
+    st.integers(-1, len(LIB.names) - 1),
+)
+def test_the_count_tables_give_the_formula_s_answer(counts, state, keep):
+    for plan in ANY.plans(state):
+        assert ANY.held_family(plan, counts, keep, counts=True) == ANY.held_family(
+            plan, [float(c) for c in counts], keep
+        )
+    for plan in PM.plans(state):
+        assert PM.held_family(plan, counts, keep, counts=True) == PM.held_family(
+            plan, counts, keep
+        )

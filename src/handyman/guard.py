@@ -208,6 +208,7 @@ class Guard:
         self.gap_frames = c.frames(GAP, rate)
         self.postures = PostureMatcher(library, c.posture)
         self._names = self.postures.names
+        self._index = {name: i for i, name in enumerate(self._names)}
         self._static = frozenset(n for n, g in library.gestures.items() if g.motion is None)
         self._angles = itemgetter(*[sensor_index(j, sensors) for j in ANGLE_INPUTS])
         self._button = c.clutch is Clutch.BUTTON
@@ -245,11 +246,28 @@ class Guard:
         self.frame = n + 1
         self._ring[n % len(self._ring)] = raw
         state = status.state
-        values = raw.tolist() if hasattr(raw, "tolist") else list(raw)
-        static_i, manip_i = self.postures.held_one(self._angles(values), state.value, self._held)
+        manipulating_gesture = gesture is not None and gesture not in self._static
+        # Postures, only where they are used: the static one on frames without a gesture
+        # (a recognised static gesture is its own posture), the manipulation one in grasp
+        # and manipulation states, except on frames that continue the engaged stroke.
+        static_plan, manip_plan = self.postures.plans(state.value)
+        angles: Any = None
+        if gesture is None:
+            angles = self._angles(raw.tolist() if hasattr(raw, "tolist") else list(raw))
+            static_i = self.postures.held_family(static_plan, angles, self._held[0], counts=True)
+        else:
+            static_i = self._index[gesture] if not manipulating_gesture else -1
+        continuing = manipulating_gesture and self._engaged is MANIPULATION_GESTURES[gesture]
+        if not manip_plan.gestures:
+            manip_i = -1
+        elif continuing:
+            manip_i = self._held[1]
+        else:
+            if angles is None:
+                angles = self._angles(raw.tolist() if hasattr(raw, "tolist") else list(raw))
+            manip_i = self.postures.held_family(manip_plan, angles, self._held[1], counts=True)
         self._held = (static_i, manip_i)
         static_p = self._names[static_i] if static_i >= 0 else None
-        manipulating_gesture = gesture is not None and gesture not in self._static
         events: list[GuardEvent] = []
 
         # Runs: the static gesture (or, without a gesture, the static posture) held, and
@@ -366,7 +384,7 @@ class Guard:
         if not pressed:
             return Decision(None, deferred=True)
         if not continuing and self.dwell_frames:
-            index = self._names.index(gesture)
+            index = self._index[gesture]
             held, length = steady_before
             if held != index or length < self.dwell_frames:
                 return Decision(None, deferred=True)
@@ -377,7 +395,7 @@ class Guard:
     def _since(self, gesture: str, dof: Dof, n: int) -> Any:
         """The raw frame the engaging stroke counts from (None: this frame)."""
         # Not before the posture was taken (no posture now: no lookback at all).
-        held = self._hold == self._names.index(gesture)
+        held = self._hold == self._index[gesture]
         start = max(n - self.lookback, self._hold_start) if held else n
         if self._pressed_since is not None:
             start = max(start, self._pressed_since)

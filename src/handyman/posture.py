@@ -46,6 +46,7 @@ __all__ = ["HELD_STRENGTH", "HeldPostures", "PostureMatcher"]
 
 #: A posture counts as held from this strength on (and only when it is the only one).
 HELD_STRENGTH = 0.5
+COUNTS = 256  # raw 8-bit glove counts: 0..255
 
 
 @dataclass(frozen=True)
@@ -124,8 +125,12 @@ class PostureMatcher:
         for state in MASTER_STATES:
             cand[state] = np.array([library.gestures[n].admissible_in(state) for n in self.names])
         self._candidates: Mapping[str | None, NDArray[np.bool_]] = MappingProxyType(cand)
-        self._plans: Mapping[str | None, _Plan] = MappingProxyType(
-            {state: self._plan(mask) for state, mask in cand.items()}
+        # Per state, one plan per family: the guard often needs only one of them.
+        self._plans: Mapping[str | None, tuple[_Plan, _Plan]] = MappingProxyType(
+            {
+                state: (self._plan(mask & ~self.manipulation), self._plan(mask & self.manipulation))
+                for state, mask in cand.items()
+            }
         )
 
     def _plan(self, candidates: NDArray[np.bool_]) -> _Plan:
@@ -139,23 +144,31 @@ class PostureMatcher:
         for cols in terms:
             for c in cols:
                 mfs.setdefault(c, len(mfs))
-        families = []
-        for want in (False, True):
-            family = []
-            for g in gestures:
-                if bool(self.manipulation[g]) is want:
-                    idx = tuple(terms[c] for c in self._terms[g])
-                    family.append((g, itemgetter(*idx) if idx else None, len(idx) == 1))
-            families.append(tuple(family))
+        gestures_plan = tuple(
+            (g, itemgetter(*idx) if idx else None, len(idx) == 1)
+            for g in gestures
+            for idx in [tuple(terms[c] for c in self._terms[g])]
+        )
         sets = tuple(self._mfs[c] for c in mfs)
         # Triangles with a < b < c (every set of the shipped library) take the inline path.
         plain = all(k == "trimf" and p[0] < p[1] < p[2] for _, k, p in sets)
+        # Raw glove counts are integers 0..255: each term's value for every count, once.
+        tables = tuple(
+            (
+                self._mfs[cols[0]][0],
+                tuple(
+                    max(_mf_one(self._mfs[c][1], self._mfs[c][2], float(x)) for c in cols)
+                    for x in range(COUNTS)
+                ),
+            )
+            for cols in terms
+        )
         return _Plan(
+            tables=tables,
             mfs=sets,
             triangles=tuple((j, p[0], p[1], p[2]) for j, _, p in sets) if plain else None,
             terms=tuple(tuple(mfs[c] for c in cols) for cols in terms),
-            static=families[0],
-            manipulation=families[1],
+            gestures=gestures_plan,
         )
 
     # -- batch ---------------------------------------------------------------------------
@@ -191,11 +204,10 @@ class PostureMatcher:
     # -- one frame -----------------------------------------------------------------------
     def strengths_one(self, angles: Sequence[float]) -> list[float]:
         """One frame's ten angles (Python numbers) → the g posture strengths."""
-        plan = self._plans[None]
         strengths = [0.0] * len(self.names)
-        terms = self._term_values(plan, angles)
-        for family in (plan.static, plan.manipulation):
-            for g, get, single in family:
+        for plan in self._plans[None]:
+            terms = self._term_values(plan, angles)
+            for g, get, single in plan.gestures:
                 strengths[g] = self._fold(get, single, terms)
         return strengths
 
@@ -213,26 +225,45 @@ class PostureMatcher:
         reaches the threshold: hysteresis, so that a posture resting near the threshold
         does not flicker. With the default, the same answer as :meth:`held`.
         """
-        plan = self._plans[_checked(state)]
-        terms = self._term_values(plan, angles)
+        static, manipulation = self._plans[_checked(state)]
+        return self.held_family(static, angles, keep[0]), self.held_family(
+            manipulation, angles, keep[1]
+        )
+
+    def plans(self, state: str | None) -> tuple[_Plan, _Plan]:
+        """The (static, manipulation) plans of ``state`` for :meth:`held_family`."""
+        return self._plans[_checked(state)]
+
+    def held_family(
+        self, plan: _Plan, angles: Sequence[float], keep: int = -1, *, counts: bool = False
+    ) -> int:
+        """The held posture of one family (a plan from :meth:`plans`), or -1; ``keep`` as
+        in :meth:`held_one`. The guard's per-frame path, when it needs one family only.
+
+        ``counts``: the angles are raw glove counts, Python ints in 0..255; their terms are
+        then looked up in tables built from the same arithmetic (the same numbers).
+        """
+        if not plan.gestures:
+            return -1
+        if counts:
+            terms = [table[angles[j]] for j, table in plan.tables]
+        else:
+            terms = self._term_values(plan, angles)
         thr = self.threshold
-        result = []
-        for family, kept in zip((plan.static, plan.manipulation), keep, strict=True):
-            found, ambiguous, kept_fires = -1, False, False
-            for g, get, single in family:
-                v = self._fold(get, single, terms)
-                if g == kept and v > 0.0:
+        found, ambiguous, kept_fires = -1, False, False
+        fold = self._fold
+        for g, get, single in plan.gestures:
+            v = fold(get, single, terms)
+            if v > 0.0:
+                if g == keep:
                     kept_fires = True
-                if v >= thr and v > 0.0:
+                if v >= thr:
                     if found >= 0:
                         ambiguous = True
                     found = g
-            if ambiguous:
-                found = -1
-            elif found < 0 and kept_fires:
-                found = kept
-            result.append(found)
-        return result[0], result[1]
+        if ambiguous:
+            return -1
+        return keep if found < 0 and kept_fires else found
 
     @staticmethod
     def _term_values(plan: _Plan, angles: Sequence[float]) -> list[float]:
@@ -240,15 +271,14 @@ class PostureMatcher:
             m = []
             for j, a, b, c in plan.triangles:
                 x = angles[j]
-                m.append(
-                    1.0
-                    if x == b
-                    else (x - a) / (b - a)
-                    if a < x < b
-                    else (c - x) / (c - b)
-                    if b < x < c
-                    else 0.0
-                )
+                if x <= a or x >= c:  # most sets, most of the time
+                    m.append(0.0)
+                elif x == b:
+                    m.append(1.0)
+                elif x < b:
+                    m.append((x - a) / (b - a))
+                else:
+                    m.append((c - x) / (c - b))
         else:
             m = [_mf_one(kind, p, float(angles[j])) for j, kind, p in plan.mfs]
         return [m[c[0]] if len(c) == 1 else max([m[k] for k in c]) for c in plan.terms]
@@ -257,8 +287,9 @@ class PostureMatcher:
         if get is None:
             return 1.0
         if single:
-            return float(get(terms))
-        return float(math.prod(get(terms)) if self._prod else min(get(terms)))
+            value: float = get(terms)
+            return value
+        return math.prod(get(terms)) if self._prod else min(get(terms))
 
 
 @dataclass(frozen=True)
@@ -266,8 +297,8 @@ class _Plan:
     mfs: tuple[tuple[int, str, tuple[float, ...]], ...]  # (angle column, type, params)
     triangles: tuple[tuple[int, float, float, float], ...] | None  # (column, a, b, c)
     terms: tuple[tuple[int, ...], ...]  # per term: indices into mfs (max over them)
-    static: tuple[tuple[int, Any, bool], ...]  # (gesture, getter of its terms, one term)
-    manipulation: tuple[tuple[int, Any, bool], ...]
+    gestures: tuple[tuple[int, Any, bool], ...]  # (gesture, getter of its terms, one term)
+    tables: tuple[tuple[int, tuple[float, ...]], ...]  # per term: (angle column, by count)
 
 
 def _checked(state: str | None) -> str | None:
