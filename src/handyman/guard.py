@@ -257,7 +257,11 @@ class Guard:
             static_i = self.postures.held_family(static_plan, angles, self._held[0], counts=True)
         else:
             static_i = self._index[gesture] if not manipulating_gesture else -1
-        continuing = manipulating_gesture and self._engaged is MANIPULATION_GESTURES[gesture]
+        continuing = (
+            gesture is not None
+            and manipulating_gesture
+            and self._engaged is MANIPULATION_GESTURES[gesture]
+        )
         if not manip_plan.gestures:
             manip_i = -1
         elif continuing:

@@ -246,14 +246,14 @@ class PostureMatcher:
         if not plan.gestures:
             return -1
         if counts:
-            terms = [table[angles[j]] for j, table in plan.tables]
+            terms = [table[int(angles[j])] for j, table in plan.tables]
         else:
             terms = self._term_values(plan, angles)
         thr = self.threshold
         found, ambiguous, kept_fires = -1, False, False
-        fold = self._fold
+        combine = math.prod if self._prod else min
         for g, get, single in plan.gestures:
-            v = fold(get, single, terms)
+            v = 1.0 if get is None else get(terms) if single else combine(get(terms))
             if v > 0.0:
                 if g == keep:
                     kept_fires = True
