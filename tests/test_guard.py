@@ -386,3 +386,43 @@ def test_with_every_timer_off_the_guard_passes_the_table_every_gesture():
     m.run(None, NOTHING, 2 * STUCK)
     assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=4.0), True)
     assert m.events() == []
+
+
+# -- the command line ---------------------------------------------------------------------
+
+
+def test_recognize_says_once_that_the_glove_does_not_match(tmp_path, capsys):
+    from handyman.cli import main
+    from handyman.glove.frame import GloveFrame
+    from handyman.glove.recording import Recording, write_recording
+
+    frames = [GloveFrame(i / RATE, posture("grasp5")) for i in range(MISMATCH + 90)]
+    path = tmp_path / "misfit.csv"
+    write_recording(path, Recording.from_frames(frames, rate=RATE))
+    assert main(["recognize", str(path), "--out", str(tmp_path / "out.csv")]) == 0
+    err = capsys.readouterr().err.splitlines()
+    hints = [line for line in err if "handyman calibrate" in line]
+    assert len(hints) == 1 and "no standby recognised within 5 s" in hints[0]
+    rows = (tmp_path / "out.csv").read_text().splitlines()[1:]
+    assert {r.split(",")[3] for r in rows} == {"standby"}  # never armed: nothing committed
+
+
+@pytest.mark.parametrize("verb", ["master", "recognize", "demo", "eval"])
+@pytest.mark.parametrize(
+    "option, value, match",
+    [
+        ("--dwell", "1.5", "--dwell: must be a duration in s >= 0 and <= 1, got 1.5"),
+        ("--arm", "-1", "--arm: must be a duration in s >= 0 and <= 10, got -1"),
+        ("--stuck-timeout", "10", "--stuck-timeout: must be a duration in s >= 0 and <= 9"),
+        ("--mismatch", "x", "--mismatch: not a number: 'x'"),
+        ("--clutch", "foot", "--clutch: invalid choice: 'foot'"),
+    ],
+)
+def test_guard_options_are_range_checked(verb, option, value, match, capsys):
+    from handyman.cli import main
+
+    args = {"master": ["--glove", "sim://XT"], "recognize": ["sim://XT", "--out", "-"]}
+    with pytest.raises(SystemExit) as exc:
+        main([verb, *args.get(verb, []), option, value])
+    assert exc.value.code == 2
+    assert match in capsys.readouterr().err.splitlines()[-1]

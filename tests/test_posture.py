@@ -131,6 +131,4 @@ def test_the_count_tables_give_the_formula_s_answer(counts, state, keep):
             plan, [float(c) for c in counts], keep
         )
     for plan in PM.plans(state):
-        assert PM.held_family(plan, counts, keep, counts=True) == PM.held_family(
-            plan, counts, keep
-        )
+        assert PM.held_family(plan, counts, keep, counts=True) == PM.held_family(plan, counts, keep)
