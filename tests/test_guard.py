@@ -426,3 +426,20 @@ def test_guard_options_are_range_checked(verb, option, value, match, capsys):
         main([verb, *args.get(verb, []), option, value])
     assert exc.value.code == 2
     assert match in capsys.readouterr().err.splitlines()[-1]
+
+
+def test_a_stroke_first_taken_for_another_type_still_enters_after_the_hold():
+    m = grasped3()
+    m.run(None, xr(100), DWELL)
+    m.run("YR", xr(101))  # the stroke's first frame, read as another type: not taken
+    assert m.whole() == (S.GRASP3, None, TaskPosition.ZERO, True)
+    m.run("XR", xr(103))
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=2.0), True)
+
+
+def test_motion_long_after_the_hold_enters_nothing():
+    m = grasped3()
+    m.run(None, xr(100), DWELL)
+    m.run("YR", xr(101), 10)  # moving for longer than a dropout: the hold is over
+    m.run("XR", xr(110), 3)
+    assert m.whole() == (S.GRASP3, None, TaskPosition.ZERO, True)

@@ -277,7 +277,9 @@ class Guard:
         # Runs: the static gesture (or, without a gesture, the static posture) held, and
         # the manipulation posture held still (no manipulation recognised). A frame with
         # nothing at all (a dropout) keeps a run for up to `gap` frames; a contrary
-        # gesture or posture ends it.
+        # gesture or posture ends it. Motion (a manipulation recognised) ends the still
+        # hold; a stroke may enter within `gap` frames of its end, so one that the
+        # recogniser first took for another type for a frame or two still enters.
         gap = self.gap_frames
         evidence = gesture if gesture in self._static else static_p if gesture is None else None
         if evidence is not None:
@@ -292,7 +294,7 @@ class Guard:
             self._steady_last - self._steady_start + 1,
         )
         if manipulating_gesture:
-            self._steady = -1
+            pass  # motion: the still hold stops growing; the stroke may enter just after it
         elif manip_i >= 0:
             if manip_i == self._steady and n - self._steady_last <= gap + 1:
                 self._steady_last = n
