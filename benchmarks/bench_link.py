@@ -114,8 +114,11 @@ def latencies(
     sensors: int,
     pace: float | None,
     recognize: Recognize | None = None,
+    cpu: bool = False,
 ) -> tuple[np.ndarray, MasterLoop]:
-    """Per-frame latency in µs of MasterLoop.process over ``frames``."""
+    """Per-frame latency in µs of MasterLoop.process over ``frames`` (``cpu``: the
+    thread's CPU time instead, which leaves out time the scheduler gave to other
+    processes)."""
     lib = load_library()
     sink = Sink()
     sender = UdpSender(sink.address)
@@ -126,7 +129,7 @@ def latencies(
         sender,
     )
     out = np.empty(len(frames))
-    clock = time.perf_counter_ns
+    clock = time.thread_time_ns if cpu else time.perf_counter_ns
     origin = time.perf_counter()
     for i, frame in enumerate(frames):
         if pace is not None:
@@ -221,6 +224,12 @@ def main() -> None:
         action="store_true",
         help="only the unpaced latency of each path, printed (no resync, nothing written)",
     )
+    ap.add_argument(
+        "--cpu",
+        action="store_true",
+        help="with --unpaced: per-frame CPU time of the thread (leaves out preemption by "
+        "other processes on a shared machine) instead of wall-clock time",
+    )
     args = ap.parse_args()
 
     with open_glove(SESSION, paced=False) as src:
@@ -255,13 +264,16 @@ def main() -> None:
         ("command algorithm", "command", None),
         ("link only (gestures precomputed)", "", known),
     ):
-        runs = [latencies(engine, frames, rate, sensors, None, recognize) for _ in range(RUNS)]
+        runs = [
+            latencies(engine, frames, rate, sensors, None, recognize, cpu=args.cpu)
+            for _ in range(RUNS)
+        ]
         sent_loop = sent_loop or runs[0][1]
         if args.unpaced:
             f = summary([r[0] for r in runs])
             print(
-                f"{name}, unpaced: p50 {f[0]:.0f} µs, p99 {f[1]:.0f} µs (median pass), "
-                f"best p99 {f[2]:.0f} µs, max {f[3]:.0f} µs",
+                f"{name}, unpaced{' (CPU time)' if args.cpu else ''}: p50 {f[0]:.0f} µs, "
+                f"p99 {f[1]:.0f} µs (median pass), best p99 {f[2]:.0f} µs, max {f[3]:.0f} µs",
                 flush=True,
             )
             continue
