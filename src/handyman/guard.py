@@ -209,6 +209,8 @@ class Guard:
         self.postures = PostureMatcher(library, c.posture)
         self._names = self.postures.names
         self._index = {name: i for i, name in enumerate(self._names)}
+        self._plans = {state: self.postures.plans(state.value) for state in MasterState}
+        self._kind = {state: state.kind for state in MasterState}
         self._static = frozenset(n for n, g in library.gestures.items() if g.motion is None)
         self._angles = itemgetter(*[sensor_index(j, sensors) for j in ANGLE_INPUTS])
         self._button = c.clutch is Clutch.BUTTON
@@ -250,7 +252,7 @@ class Guard:
         # Postures, only where they are used: the static one on frames without a gesture
         # (a recognised static gesture is its own posture), the manipulation one in grasp
         # and manipulation states, except on frames that continue the engaged stroke.
-        static_plan, manip_plan = self.postures.plans(state.value)
+        static_plan, manip_plan = self._plans[state]
         angles: Any = None
         if gesture is None:
             angles = self._angles(raw.tolist() if hasattr(raw, "tolist") else list(raw))
@@ -326,7 +328,7 @@ class Guard:
             events.append(GuardEvent.GLOVE_MISMATCH)
 
         # Stuck: nothing recognised in a grasp or manipulation state.
-        if state.kind in ("grasp", "manipulation") and self.stuck_frames:
+        if self._kind[state] in ("grasp", "manipulation") and self.stuck_frames:
             if gesture is None and static_i < 0 and manip_i < 0:
                 self._stuck += 1
             else:
@@ -386,7 +388,7 @@ class Guard:
             return Decision(None, deferred=True)
         dof = MANIPULATION_GESTURES[gesture]
         pressed = not self._button or self._pressed_since is not None
-        continuing = state.kind == "manipulation" and status.manipulation is dof
+        continuing = status.manipulation is dof  # set only in manipulation states
         if not pressed:
             return Decision(None, deferred=True)
         if not continuing and self.dwell_frames:
