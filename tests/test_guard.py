@@ -443,3 +443,29 @@ def test_motion_long_after_the_hold_enters_nothing():
     m.run("YR", xr(101), 10)  # moving for longer than a dropout: the hold is over
     m.run("XR", xr(110), 3)
     assert m.whole() == (S.GRASP3, None, TaskPosition.ZERO, True)
+
+
+# -- the whole path: the command algorithm's false type switches --------------------------
+
+
+def test_the_entry_gate_stops_the_command_algorithm_s_drift():
+    """The command algorithm's rate-only patterns take another type for a few frames while
+    one is performed; the bare table switches to it and the other DoF moves. With the
+    guard, a type switch needs that type's posture held still first: no other DoF moves."""
+    from handyman.experiments import trace_master
+    from handyman.glove.operator import simulate
+    from handyman.glove.scenarios import resolve_scenario
+    from handyman.recognizer import make_recognizer
+
+    rec = simulate(resolve_scenario("ZT"), subject=0, seed=7, mode=3)
+    command = make_recognizer("command", LIB)
+    off = GuardConfig(dwell=0, arm=0, stuck_timeout=0, mismatch=0)
+    k = list(Dof).index(Dof.ZT)
+    moved = {}
+    for name, guard in (("off", off), ("on", CONFIG)):
+        trace = trace_master(rec, command, LIB, guard=guard)
+        others = np.delete(trace.sent, k, axis=1)  # (n, 6)
+        moved[name] = float(np.abs(others).max())
+        assert np.abs(trace.sent[:, k]).max() > 5.0  # ZT itself is performed either way
+    assert moved["off"] > 0.0
+    assert moved["on"] == 0.0
