@@ -167,8 +167,7 @@ def _run(args: argparse.Namespace) -> int:
         + (" (interrupted)" if summary.interrupted else "")
         + (f", {summary.glove_faults} glove faults" if summary.glove_faults else "")
         + (", glove does not match the library" if summary.glove_mismatch else "")
-        + (f", {summary.stuck_timeouts} stuck states ended" if summary.stuck_timeouts else "")
-        + ("" if summary.armed else ", never armed (standby not held)"),
+        + (f", {summary.stuck_timeouts} stuck states ended" if summary.stuck_timeouts else ""),
         file=sys.stderr,
     )
     if summary.send_errors:
