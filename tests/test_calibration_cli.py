@@ -219,9 +219,7 @@ def test_the_session_is_kept_next_to_out_and_refits_to_the_same_library(tmp_path
     # An existing library is refused unless --force.
     args = ["calibrate", "--from-recording", str(kept), "--out", str(again)]
     code, _, stderr = _run(args, capsys)
-    assert (
-        code == 1 and stderr == f"handyman: error: {again}: exists; pass --force to replace it\n"
-    )
+    assert code == 1 and stderr == f"handyman: error: {again}: exists; pass --force to replace it\n"
     code, _, stderr = _run([*args, "--force"], capsys)
     assert code == 0, stderr
 

@@ -50,6 +50,7 @@ import numpy as np
 from . import evaluation as ev
 from .errors import HandymanError
 from .features import ANGLE_INPUTS, FEATURE_NAMES, FeatureExtractor, compute_features
+from .guard import GuardConfig
 from .link.runner import MasterLoop, recognize_with, sensor_index_from_library
 from .link.session import MasterSession
 from .recognizer import ENGINES, make_recognizer
@@ -262,6 +263,8 @@ class Trace:
         latency: (n,) seconds spent in the master's per-frame path, or None.
         measured: (n, 7) raw glove count of the joint each DoF is measured on (the
             displacement processor's input), or None.
+        events: the guard's reports, (frame index, event name) in order
+            (:class:`~handyman.guard.GuardEvent`: ``armed``, ``glove_mismatch``, ...).
     """
 
     t: NDArray[np.float64]
@@ -276,6 +279,7 @@ class Trace:
     features: NDArray[np.float64]
     latency: NDArray[np.float64] | None = None
     measured: NDArray[np.float64] | None = None
+    events: tuple[tuple[int, str], ...] = ()
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -288,6 +292,7 @@ def trace_master(
     *,
     sender: Sender | None = None,
     timed: bool = False,
+    guard: GuardConfig | None = None,
 ) -> Trace:
     """Run the master's per-frame path over ``recording`` and record every frame.
 
@@ -297,10 +302,13 @@ def trace_master(
         library: the gesture library (for the displacement sensors).
         sender: where the bytes go (default: nowhere, only counted).
         timed: measure each frame's time in the path (recognise, step, send).
+        guard: the master's guard (default :class:`~handyman.guard.GuardConfig`: on).
     """
     recognizer.reset()
     index = sensor_index_from_library(library, recording.sensors)
-    session = MasterSession(index)
+    session = MasterSession.for_library(
+        library, sensors=recording.sensors, rate=recording.rate, guard=guard
+    )
     extractor = FeatureExtractor(recording.rate, sensors=recording.sensors)
     loop = MasterLoop(recognize_with(recognizer, extractor), session, sender or _NullSender())
     n = len(recording)
@@ -311,6 +319,7 @@ def trace_master(
     task = np.zeros((n, len(dofs)))  # (n, 7)
     sent = np.zeros((n, len(dofs)))
     out_bytes = np.zeros(n, dtype=np.uint8)
+    events: list[tuple[int, str]] = []
     lat = np.zeros(n) if timed else None
     clock = time.perf_counter
     for i, frame in enumerate(recording.frames()):
@@ -321,13 +330,14 @@ def trace_master(
         else:
             out = loop.process(frame)
         status = out.step.status
-        gestures.append(out.step.gesture)
+        gestures.append(out.gesture)
         states.append(status.state.value)
         manip.append(None if status.manipulation is None else status.manipulation.value)
         proc = session.processor.task
         task[i] = [proc[d] for d in dofs]
         sent[i] = [out.task[d] for d in dofs]
         out_bytes[i] = out.byte
+        events.extend((i, e.value) for e in out.events)
     labels = recording.labels if recording.labels is not None else np.full(n, "", dtype=str)
     return Trace(
         t=recording.t,
@@ -344,6 +354,7 @@ def trace_master(
         measured=np.stack(
             [recording.raw[:, index[d]] if d in index else np.zeros(n) for d in dofs], axis=1
         ).astype(np.float64),
+        events=tuple(events),
     )
 
 
@@ -502,6 +513,7 @@ class EvalConfig:
             or None for none.
         everyday_minutes: how much everyday movement to run, minutes, over the subjects
             in turn.
+        guard: the master's guard in every run.
     """
 
     subjects: tuple[int, ...] = ()
@@ -518,6 +530,7 @@ class EvalConfig:
     sweep: str = "quick"
     everyday: str | None = "everyday"
     everyday_minutes: float = 20.0
+    guard: GuardConfig = field(default_factory=GuardConfig)
 
     def __post_init__(self) -> None:
         if not self.subjects:
@@ -550,6 +563,7 @@ class EvalConfig:
             "sweep": self.sweep,
             "everyday": self.everyday,
             "everyday_minutes": self.everyday_minutes,
+            "guard": self.guard.as_dict(),
         }
 
 
@@ -790,7 +804,7 @@ def run_experiments(
                 seed = config.seed + trial
                 rec, truth = simulate(scenario, subject=subject, seed=seed, mode=sim_mode)
                 for engine, recognizer in recognizers.items():
-                    trace = trace_master(rec, recognizer, lib)
+                    trace = trace_master(rec, recognizer, lib, guard=config.guard)
                     trials.append(
                         {
                             "manipulation": manipulation,
@@ -840,12 +854,13 @@ def run_experiments(
             recognizers,
             simulate,
             progress_state,
+            config.guard,
         )
     else:
         out.results["everyday"] = {"skipped": everyday_reason}
     ninapro: list[dict[str, Any]] = []
     for path in config.ninapro:
-        ninapro.append(ninapro_activations(path, lib, recognizers))
+        ninapro.append(ninapro_activations(path, lib, recognizers, config.guard))
         progress_state.step(f"NinaPro {path}")
     out.results["ninapro"] = ninapro
 
@@ -932,7 +947,9 @@ def _run_sweep(
                 amplitude=amp,
             )
             for e, recognizer in recognizers.items():
-                got = truth_metrics(trace_master(rec, recognizer, lib), truth, m)
+                got = truth_metrics(
+                    trace_master(rec, recognizer, lib, guard=config.guard), truth, m
+                )
                 recall[e] += ev.MovingRecall(*(got["moving_recall"][k] for k in _RECALL_FIELDS))
                 follows[e].append(got["follow"])
             progress.step(f"sweep {m} mode {mode_name} {amp:g} counts at {v:g}/s subject {subject}")
@@ -1091,7 +1108,7 @@ def _sessions(
                 frames += len(rec)
                 item: dict[str, Any] = {"mode": str(mode), "subject": subject, "trial": trial}
                 for engine, recognizer in recognizers.items():
-                    trace = trace_master(rec, recognizer, lib)
+                    trace = trace_master(rec, recognizer, lib, guard=config.guard)
                     labels[engine].extend(trace.labels.tolist())
                     got[engine].extend(trace.gestures)
                     counted[engine].extend(session_counted(trace, performed).tolist())
@@ -1172,6 +1189,7 @@ def _everyday(
     recognizers: dict[str, Recognizer],
     simulate: Callable[..., tuple[Recording, Truth]],
     progress: _Counter,
+    guard: GuardConfig,
 ) -> dict[str, Any]:
     recordings: list[dict[str, Any]] = []
     subjects = list(dict.fromkeys(s for s, _, _ in plan))
@@ -1186,7 +1204,7 @@ def _everyday(
             "seconds": len(rec) / rec.rate,
         }
         for e, recognizer in recognizers.items():
-            item[e] = everyday_metrics(trace_master(rec, recognizer, lib))
+            item[e] = everyday_metrics(trace_master(rec, recognizer, lib, guard=guard))
         recordings.append(item)
         progress.step(f"everyday subject {subject} seed {seed}")
         if not todo and sum(r["seconds"] for r in recordings) < minutes_wanted * 60.0:
@@ -1216,7 +1234,10 @@ def _everyday(
 
 
 def ninapro_activations(
-    path: str, lib: GestureLibrary, recognizers: dict[str, Recognizer]
+    path: str,
+    lib: GestureLibrary,
+    recognizers: dict[str, Recognizer],
+    guard: GuardConfig | None = None,
 ) -> dict[str, Any]:
     """Replay a NinaPro recording through the master with each recogniser and count the
     commands it issued (:func:`handyman.evaluation.activations`): none are intended, so
@@ -1227,7 +1248,7 @@ def ninapro_activations(
     rec = load_ninapro(path)
     result: dict[str, Any] = {"file": path, "frames": len(rec), "seconds": len(rec) / rec.rate}
     for engine, recognizer in recognizers.items():
-        trace = trace_master(rec, recognizer, lib)
+        trace = trace_master(rec, recognizer, lib, guard=guard)
         got = everyday_metrics(trace)
         result[engine] = {
             **got["activations"],
@@ -1235,6 +1256,7 @@ def ninapro_activations(
             "moved_dofs": got["moved_dofs"],
             "onsets": got["onsets"],
             "longest_hold": got["longest_hold"],
+            "glove_mismatch": any(e == "glove_mismatch" for _, e in trace.events),
         }
     return result
 

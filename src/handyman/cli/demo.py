@@ -2,7 +2,8 @@
 
 ``handyman demo [--out DIR] [--scenario NAME] [--engine fuzzy|command] [--subject K]
 [--seed N] [--mode 2|3|5] [--speed X] [--robot sim|none] [--fit F] [--library USER.toml]
-[--auth] [--force]``
+[--auth] [--force] [--dwell S] [--arm S] [--stuck-timeout S] [--mismatch S]
+[--clutch none|button]``
 
 Starts the real ``handyman slave`` as a separate process (UDP on 127.0.0.1, the MuJoCo
 hand), runs the real master path here on the virtual operator's session, then writes
@@ -22,7 +23,15 @@ from typing import Any
 
 from ..glove.operator import N_SUBJECTS
 from ._output import add_force, check_folder
-from ._types import SEED, add_virtual_operator_options, integer, number, scenario_option
+from ._types import (
+    SEED,
+    add_guard_options,
+    add_virtual_operator_options,
+    guard_config,
+    integer,
+    number,
+    scenario_option,
+)
 
 __all__ = ["DEFAULT_OUT", "register"]
 
@@ -98,6 +107,7 @@ def register(subparsers: Any) -> None:
         action="store_true",
         help="authenticated link mode, with a fresh key for this run",
     )
+    add_guard_options(p)
     p.set_defaults(func=_run, parser=p)
 
 
@@ -144,6 +154,7 @@ def _run(args: argparse.Namespace) -> int:
         fit=args.fit,
         library=args.library,
         auth=args.auth,
+        guard=guard_config(args),
     )
     run = run_demo(config, progress)
     progress("writing the report")

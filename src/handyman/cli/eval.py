@@ -3,7 +3,10 @@
 ``handyman eval [--out DIR] [--subjects held-out|design|all|LIST | --subject K]
 [--trials N] [--modes 2 3 5] [--seed S] [--fit F] [--library USER.toml]
 [--sweep quick|full|off] [--everyday SCENARIO] [--everyday-minutes M]
-[--ninapro FILE.mat ...] [--no-sessions] [--force]``
+[--ninapro FILE.mat ...] [--no-sessions] [--force] [--dwell S] [--arm S]
+[--stuck-timeout S] [--mismatch S] [--clutch none|button]``
+
+The guard options set the master's guard in every run (``docs/state-machines.md``, "Guard").
 
 Subjects: the held-out set by default (``HELD_OUT_SUBJECTS``: nothing is tuned on
 them); while it is empty the design subjects stand in, and stderr, ``results.json`` and
@@ -35,7 +38,14 @@ from urllib.parse import parse_qs, urlsplit
 from ..errors import HandymanWarning
 from ..glove.operator import N_SUBJECTS
 from ._output import add_force, check_folder
-from ._types import SEED, add_virtual_operator_options, integer, number
+from ._types import (
+    SEED,
+    add_guard_options,
+    add_virtual_operator_options,
+    guard_config,
+    integer,
+    number,
+)
 
 __all__ = ["DEFAULT_OUT", "MAX_TRIALS", "calibrated_subject", "register", "warn_subject"]
 
@@ -134,6 +144,7 @@ def register(subparsers: Any) -> None:
         action="store_true",
         help="skip the mixed sessions (recognition confusion matrix)",
     )
+    add_guard_options(p)
     p.set_defaults(func=_run, parser=p)
 
 
@@ -231,6 +242,7 @@ def _run(args: argparse.Namespace) -> int:
         sessions=not args.no_sessions,
         fit=args.fit,
         library=args.library,
+        guard=guard_config(args),
     )
     experiment = run_experiments(
         config, progress=_Progress(), library=library, operator_library=operator

@@ -2,7 +2,8 @@
 
 ``handyman master --glove URL --slave udp://HOST:PORT [--engine fuzzy|command]
 [--library FILE] [--debounce K] [--log FILE.jsonl] [--bind HOST:PORT] [--speed X]
-[--tail FRAMES] [--auth KEYFILE|env:NAME [--insecure-key-ok]] [--force]``
+[--tail FRAMES] [--auth KEYFILE|env:NAME [--insecure-key-ok]] [--force] [--dwell S] [--arm S]
+[--stuck-timeout S] [--mismatch S] [--clutch none|button]``
 
 Reads the glove, recognizes a gesture on every frame, runs the master state machine and
 the displacement processor, and sends exactly one byte per frame to the slave over UDP
@@ -19,7 +20,13 @@ given the same key; a key file others may read is refused unless ``--insecure-ke
 When the slave's host answers "port unreachable" (nothing listens there; a loopback or LAN
 host does), the master says so once on stderr and logs a ``no_listener`` event; the link
 is one-way, so a slave that is silent for any other reason cannot be told from a working
-one. ``--log`` is checked before anything starts (an existing file needs ``--force``).
+one. ``--log`` is checked before anything starts (an existing file needs ``--force``). The
+guard options (``docs/state-machines.md``, "Guard") set what the
+master needs before it acts on a gesture: nothing is commanded until standby has been held
+(``--arm``), a state change needs its gesture held (``--dwell``), a state in which nothing
+is recognised ends (``--stuck-timeout``), a glove that does not match the library is
+reported once (``--mismatch``), and ``--clutch button`` makes the wrist button a dead-man
+switch.
 """
 
 from __future__ import annotations
@@ -31,7 +38,14 @@ from typing import Any
 
 from ..link.session import LinkConfig
 from ._output import add_force, check_output
-from ._types import add_recognizer_options, integer, number, udp_address
+from ._types import (
+    add_guard_options,
+    add_recognizer_options,
+    guard_config,
+    integer,
+    number,
+    udp_address,
+)
 
 __all__ = ["DEFAULT_SLAVE", "register"]
 
@@ -101,6 +115,7 @@ def register(subparsers: Any) -> None:
         f"surely in step, 0..{MAX_TAIL} (default {LinkConfig().resync_frames}: the resync "
         "bound)",
     )
+    add_guard_options(p)
     p.set_defaults(func=_run, parser=p)
 
 
@@ -135,7 +150,6 @@ def _run(args: argparse.Namespace) -> int:
         handle_signals,
         recognize_with,
         run_master,
-        sensor_index_from_library,
     )
     from ..link.session import MasterSession
     from ..link.udp import UdpSender, format_address
@@ -154,7 +168,9 @@ def _run(args: argparse.Namespace) -> int:
         print(f"handyman: master: {text}", file=sys.stderr)
 
     with open_glove(args.glove, paced=False) as src:
-        session = MasterSession(sensor_index_from_library(lib, src.sensors))
+        session = MasterSession.for_library(
+            lib, sensors=src.sensors, rate=src.rate, guard=guard_config(args)
+        )
         recognize = recognize_with(recognizer, FeatureExtractor(src.rate, sensors=src.sensors))
         # A live glove runs under the health monitor and is reopened when it disconnects
         # (the guard closes the reopened source; closing src twice is harmless).
@@ -188,7 +204,9 @@ def _run(args: argparse.Namespace) -> int:
         f"final state {s.state.value}"
         + (f" {s.manipulation.value}" if s.manipulation else "")
         + (" (interrupted)" if summary.interrupted else "")
-        + (f", {summary.glove_faults} glove faults" if summary.glove_faults else ""),
+        + (f", {summary.glove_faults} glove faults" if summary.glove_faults else "")
+        + (", glove does not match the library" if summary.glove_mismatch else "")
+        + (f", {summary.stuck_timeouts} stuck states ended" if summary.stuck_timeouts else ""),
         file=sys.stderr,
     )
     if summary.refused:

@@ -27,6 +27,7 @@ from typing import IO, TYPE_CHECKING, Any, Protocol
 
 from ..errors import LibraryError, LinkError, NoListenerError
 from ..glove.health import GloveFault, GloveRecovered
+from ..guard import GuardConfig, GuardEvent
 from ..master import GESTURES, MANIPULATION_GESTURES, MasterStatus
 from ..slave import SlaveMachine, SlaveStats, SlaveStatus, TaskTarget
 from ..taskspace import Dof, Mode, TaskPosition
@@ -40,12 +41,14 @@ if TYPE_CHECKING:
     from ..glove.source import Clock
 
 __all__ = [
+    "MISMATCH_HINT",
     "JsonLog",
     "MasterLoop",
     "MasterSummary",
     "Recognize",
     "Robot",
     "SlaveSummary",
+    "guard_event",
     "handle_signals",
     "recognize_with",
     "run_master",
@@ -211,7 +214,7 @@ class MasterLoop:
     def process(self, frame: GloveFrame) -> MasterFrame:
         """Handle one frame; a failed send is counted, not raised (UDP is best effort)."""
         gesture = self.recognize(frame, self.session.status)
-        return self.send(self.session.step(gesture, frame.values))
+        return self.send(self.session.step(gesture, frame.values, frame.button))
 
     def hold(self, raw: Any) -> MasterFrame:
         """A frame without a gesture (the tail after the source ends)."""
@@ -222,7 +225,7 @@ class MasterLoop:
         after a glove fault nothing moves until the operator shows standby."""
         gesture = self.recognize(frame, self.session.status)
         applied = "standby" if gesture == "standby" else None
-        return self.send(self.session.step(applied, frame.values))
+        return self.send(self.session.step(applied, frame.values, frame.button))
 
     def send(self, out: MasterFrame) -> MasterFrame:
         """Send ``out``'s byte."""
@@ -252,6 +255,12 @@ class MasterSummary:
         glove_faults: glove faults (:mod:`handyman.glove.health`) during the run.
         refused: of ``send_errors``, sends refused because the destination host said
             nothing listens there (ICMP port unreachable).
+        glove_mismatch: no standby was recognised within the guard's ``mismatch`` time
+            of the start: the glove does not match the library (``handyman calibrate``).
+        stuck_timeouts: grasp or manipulation states the guard ended because nothing was
+            recognised in them.
+        armed: whether the master was armed when the run ended.
+        deferred: recognised gestures the guard held back (dwell, entry, arming, clutch).
     """
 
     frames: int
@@ -264,6 +273,49 @@ class MasterSummary:
     interrupted: bool
     glove_faults: int = 0
     refused: int = 0
+    glove_mismatch: bool = False
+    stuck_timeouts: int = 0
+    armed: bool = True
+    deferred: int = 0
+
+
+#: What the master says when the guard reports a glove that does not match the library.
+MISMATCH_HINT = (
+    "no standby recognised within {seconds:g} s of the start: the glove does not seem to "
+    "match the gesture library; the master stays disarmed until standby is held. Fit the "
+    "library to this glove with `handyman calibrate`"
+)
+
+
+#: What the master says on the guard's events (None: a log line without a message).
+_GUARD_MESSAGES: dict[GuardEvent, str | None] = {
+    GuardEvent.ARMED: None,
+    GuardEvent.GLOVE_MISMATCH: MISMATCH_HINT,
+    GuardEvent.STUCK_TIMEOUT: "nothing recognised for {seconds:g} s in {previous}: back to "
+    "standby, which releases the object; hold standby to re-arm",
+    GuardEvent.NO_BUTTON: "--clutch button, but the glove source reports no wrist button "
+    "(serial:// needs the status byte, replay:// a button column): nothing can be manipulated",
+}
+
+
+def guard_event(
+    t: float, out: MasterFrame, event: GuardEvent, config: GuardConfig | None
+) -> dict[str, Any]:
+    """The log line for a guard ``event`` on frame ``out`` at time ``t``; ``message``, when
+    present, is what the operator is told."""
+    s, previous = out.step.status, out.step.previous
+    line: dict[str, Any] = {"event": event.value, "t": _t(t), "state": s.state.value}
+    seconds = 0.0
+    if config is not None:
+        seconds = config.mismatch if event is GuardEvent.GLOVE_MISMATCH else config.stuck_timeout
+    if event is GuardEvent.STUCK_TIMEOUT:
+        line["from"] = previous.state.value
+        line["manipulation"] = _dof(previous.manipulation)
+        line["seconds"] = seconds
+    text = _GUARD_MESSAGES[event]
+    if text is not None:
+        line["message"] = text.format(seconds=seconds, previous=previous.state.value)
+    return line
 
 
 def _master_state_event(t: float, out: MasterFrame) -> dict[str, Any]:
@@ -345,9 +397,17 @@ def run_master(
         }
 
     unanswered = False  # told that nothing listens (once per run)
+    guard = session.guard
+    mismatch = False
 
     def emit(t: float, out: MasterFrame) -> None:
-        nonlocal last_out, next_stats, unanswered
+        nonlocal last_out, next_stats, unanswered, mismatch
+        for event in out.events:
+            line = guard_event(t, out, event, guard.config if guard is not None else None)
+            log.write(line)
+            mismatch = mismatch or event is GuardEvent.GLOVE_MISMATCH
+            if notice is not None and "message" in line:
+                notice(line["message"])
         if last_out is None or out.step.changed:
             log.write(_master_state_event(t, out))
         last_out = out
@@ -440,6 +500,9 @@ def run_master(
                 "refused": loop.refused,
                 "inadmissible": m.inadmissible_total,
                 "glove_faults": glove_faults,
+                "glove_mismatch": mismatch,
+                "stuck_timeouts": 0 if guard is None else guard.stuck_timeouts,
+                "deferred": 0 if guard is None else guard.deferred,
             },
         }
     )
@@ -454,6 +517,10 @@ def run_master(
         interrupted=interrupted,
         glove_faults=glove_faults,
         refused=loop.refused,
+        glove_mismatch=mismatch,
+        stuck_timeouts=0 if guard is None else guard.stuck_timeouts,
+        armed=session.armed,
+        deferred=0 if guard is None else guard.deferred,
     )
 
 
