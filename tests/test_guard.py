@@ -469,3 +469,16 @@ def test_the_entry_gate_stops_the_command_algorithm_s_drift():
         assert np.abs(trace.sent[:, k]).max() > 5.0  # ZT itself is performed either way
     assert moved["off"] > 0.0
     assert moved["on"] == 0.0
+
+
+def test_replay_carries_the_button_column(tmp_path):
+    from handyman.glove import open_glove
+    from handyman.glove.frame import GloveFrame
+    from handyman.glove.recording import Recording, write_recording
+
+    pressed = [False, True, True, False]
+    frames = [GloveFrame(i / RATE, NOTHING, button=b) for i, b in enumerate(pressed)]
+    path = tmp_path / "button.csv"
+    write_recording(path, Recording.from_frames(frames, rate=RATE))
+    with open_glove(f"replay://{path}", paced=False) as src:
+        assert [f.button for f in src] == pressed
