@@ -164,7 +164,7 @@ def test_the_command_is_the_gain_times_the_engaged_motion(frames, start):
     """Without dead band and limits, the command is gain × the joint's motion summed over
     the engaged frames only (each from the previous frame, or from where it was when the
     clutch engaged)."""
-    wide = DofSettings(gain=0.5, dead_band=0.0, lower=-200.0, upper=200.0)
+    wide = DofSettings(gain=0.5, dead_band=0.0, lower=-1e4, upper=1e4)  # out of reach
     p = DisplacementProcessor(INDEX, DisplacementConfig({Dof.ZT: wide}))
     zt = manip(Dof.ZT)
     previous, engaged_before, counted = start, False, 0
