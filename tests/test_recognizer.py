@@ -21,9 +21,9 @@ MIN_SUBJECTS = 5 * len(DESIGN_SUBJECTS) // 6  # ... and must be recognised for a
 # the design subjects (10 of 12); the held-out subjects are for published figures only
 POOLED_RECALL = 0.95  # per-gesture recall over the design subjects' labelled frames
 # YR falls short (measured 0.948, design subjects, seed 11): about two thirds of its missed
-# counted frames are pauses (subjects 1, 2, 7, 10), the hand settling into the YR posture
-# after the transition with its neighbours still moving, the rest mostly subject 2's slow
-# out-strokes (index at the edge of IProx "45"). docs/gestures.md, "Limits".
+# counted frames are pauses whose tested joints still read motion (at YR's onset while the
+# hand settles, subjects 1 and 10; between strokes, subjects 2 and 7), the rest mostly
+# subject 2's slow out-strokes (index at the edge of IProx "45"). docs/gestures.md, "Limits".
 POOLED_RECALL_SHORT = {"YR": 0.94}
 WRONG_RATE = 1e-3  # largest share of labelled frames reported as a different gesture
 NONE = "none"
