@@ -16,9 +16,9 @@ from handyman.recognizer import FuzzyRecognizer
 THRESHOLD = 4.0  # counts/s: the shipped library's slowest moving rate set, the default threshold
 SEED = 5
 DRIFT_MIN = 0.005  # the baseline reports another manipulation on at least 0.5 % of frames
-FUZZY_DRIFT_MAX = 5e-4  # the fuzzy recogniser on at most 0.05 % (measured: 13 frames, 0.03 %:
-# subject 4 pausing at the extended end of a YR stroke, IProx low enough for XR's "5" and
-# TProx cross-talk above the motion floor; docs/gestures.md, "Limits")
+FUZZY_DRIFT_MAX = 5e-4  # the fuzzy recogniser on at most 0.05 % (measured: 13 of 56,045, 0.02 %:
+# subject 4's pause after a YR extension that leaves IProx at 47, below YR's "45" and in XR's
+# "5", while TProx still reads 7-14 counts/s; docs/gestures.md, "Limits")
 
 
 @pytest.fixture(scope="module")
