@@ -23,7 +23,7 @@ POOLED_RECALL = 0.95  # per-gesture recall over the design subjects' labelled fr
 # YR falls short (measured 0.948, design subjects, seed 11): about two thirds of its missed
 # counted frames are pauses whose tested joints still read motion (at YR's onset while the
 # hand settles, subjects 1 and 10; between strokes, subjects 2 and 7), the rest mostly
-# subject 2's slow out-strokes (index at the edge of IProx "45"). docs/gestures.md, "Limits".
+# subject 2's slow out-strokes (IProx at 48, the foot of "45"). docs/gestures.md, "Limits".
 POOLED_RECALL_SHORT = {"YR": 0.94}
 WRONG_RATE = 1e-3  # largest share of labelled frames reported as a different gesture
 NONE = "none"
