@@ -177,14 +177,15 @@ class JointAdvice:
 
 @dataclass(frozen=True)
 class RateAdvice:
-    """One rate a manipulation's rules test.
+    """One rate a gesture's rules test: a manipulation's moving rates, or a ``still`` joint.
 
     Attributes:
         joint: the joint (``TProx``; the input is ``D_TProx``).
         rate: the current rate, counts/s.
         sign: the direction the joint must move for the pattern the frame is closer to:
-            +1 (raise the counts) or -1.
-        membership: the largest degree of the rate sets of that direction.
+            +1 (raise the counts) or -1; 0 for a joint that must be held still.
+        membership: the largest degree of the rate sets of that direction (the still
+            set's degree for sign 0).
         firing: ``membership > 0``.
         low, high: the slowest and fastest speeds (counts/s) a set of that direction
             covers.
@@ -208,10 +209,14 @@ class RateAdvice:
             return "ok"
         words = JOINT_WORDS.get(self.joint, self.joint)
         speed = abs(self.rate)
+        if self.sign == 0:
+            return f"hold {words} still: at most {self.high:g} counts/s"
         if speed < self.low:
             return f"move {words} faster: at least {self.low:g} counts/s"
         if speed > self.high:
             return f"move {words} slower: at most {self.high:g} counts/s"
+        if self.partner is None:
+            return f"move {words} the other way"
         how = "with" if self.same else "against"
         return f"move {words} the other way ({how} {self.partner})"
 
@@ -268,7 +273,7 @@ class GestureAdvice:
         state: the master state the recognition was made in (None: every gesture).
         admissible: whether the target may be recognised in ``state`` at all.
         joints: the posture joints the target constrains, in input order.
-        rates: the tested rates (manipulations only).
+        rates: the tested rates (a manipulation's moving rates, then the still joints).
         strength: the target's output-set strength, its best rule's: the closeness, 0..1.
         posture: the best rule's strength counting its posture terms only (a
             manipulation held still has ``strength`` 0 but can have a full posture).
@@ -533,6 +538,26 @@ class Coach:
         )
 
     def _rates(self, ex: Explanation, g: Gesture) -> tuple[RateAdvice, ...]:
+        return self._moving(ex, g) + tuple(self._still(ex, j) for j in g.still)
+
+    def _still(self, ex: Explanation, joint: str) -> RateAdvice:
+        name = f"D_{joint}"
+        still = [(n, mf) for n, mf in self._sets[name].items() if _peak(mf) == 0]
+        mu = max((ex.degree(name, n) for n, _ in still), default=0.0)
+        feet = [abs(v) for _, mf in still for v in _support(mf)]
+        return RateAdvice(
+            joint=joint,
+            rate=ex.input_values[ex.input_names.index(name)],
+            sign=0,
+            membership=mu,
+            firing=mu > 0,
+            low=0.0,
+            high=min(feet, default=0.0),
+            partner=None,
+            same=True,
+        )
+
+    def _moving(self, ex: Explanation, g: Gesture) -> tuple[RateAdvice, ...]:
         if g.motion is None:
             return ()
         motion = g.motion
@@ -655,7 +680,7 @@ def render(advice: GestureAdvice, *, t: float | None = None) -> str:
             f"{j.joint:<8}{j.value:>6.0f}  {j.label:<7}{rng:<10}{j.membership:>5.2f}  {j.hint()}"
         )
     for r in a.rates:
-        need = "raise" if r.sign > 0 else "lower"
+        need = "still" if r.sign == 0 else ("raise" if r.sign > 0 else "lower")
         rng = f"{r.low:g}–{r.high:g}/s"
         lines.append(
             f"{'D_' + r.joint:<8}{r.rate:>6.0f}  {need:<7}{rng:<10}{r.membership:>5.2f}  {r.hint()}"
