@@ -112,14 +112,17 @@ def test_recognize_a_virtual_operator_session(tmp_path, capsys):
     out = tmp_path / "frames.csv"
     assert main(["recognize", "sim://XT?subject=2&seed=1", "--out", str(out)]) == 0
     rows = _rows(out)
-    assert rows[0] == [*HEADER, "ambiguous", "candidate", "label"]
+    assert rows[0] == [*HEADER, "ambiguous", "candidate", "held", "label"]
     assert tuple(rows[0][: len(COLUMNS)]) == COLUMNS
     body = rows[1:]
     names = {*load_library().names, "none"}
     assert {r[2] for r in body} <= names
     # The master runs: it reaches manipulation, and only XT (column 5) ever moves.
     assert {"standby", "formation3", "grasp3", "manipulation3"} <= {r[3] for r in body}
-    assert all(r[3] == "manipulation3" for r in body if r[2] == "XT")
+    # XT in grasp3 only while the guard holds it back (its dwell); passed on, it is obeyed
+    held = [r for r in body if r[2] == "XT" and r[13] == "1"]
+    assert held and all(r[3] == "grasp3" for r in held)
+    assert all(r[3] == "manipulation3" for r in body if r[2] == "XT" and r[13] == "0")
     assert max(abs(float(r[5])) for r in body) > 5.0
     assert all(float(v) == 0.0 for r in body for i, v in enumerate(r[4:11]) if i != 1)
     assert sum(r[2] == "XT" for r in body) > 100

@@ -13,8 +13,10 @@ it) and the task position from the displacement processor, in degrees and millim
 before quantisation for the link. The master runs with its guard (``docs/state-machines.md``,
 "Guard"; the same options as ``handyman master``): the state column shows what the master
 would command. Extra columns follow: ``ambiguous`` (0/1),
-``candidate`` (the gesture before debouncing) and, when the source's first frame carries
-one, ``label`` (ground truth).
+``candidate`` (the gesture before debouncing), ``held`` (1: the guard held the recognised
+gesture back on this frame, while arming, dwelling or waiting for the posture to be held,
+so the state did not follow it) and, when the source's first frame carries one, ``label``
+(ground truth).
 
 With ``--explain missed|all [--explain-out FILE.jsonl] [--target NAME]`` the gesture
 coach's explanation (:class:`handyman.coach.GestureAdvice`) of frames is written as JSON
@@ -217,7 +219,7 @@ def _write(
     frames = iter(src)
     first = next(frames, None)
     has_label = first is not None and first.label is not None
-    writer.writerow([*COLUMNS, "ambiguous", "candidate", *(["label"] if has_label else [])])
+    writer.writerow([*COLUMNS, "ambiguous", "candidate", "held", *(["label"] if has_label else [])])
     n = hits = 0
     # Rows go out as frames arrive, so Ctrl-C on a live glove keeps every row so far.
     for fr in itertools.chain([first] if first is not None else [], frames):
@@ -240,6 +242,7 @@ def _write(
             *(repr(float(getattr(task, d))) for d in DOFS),
             "1" if res.ambiguous else "0",
             res.candidate or "none",
+            "1" if step.deferred else "0",
         ]
         if has_label:
             row.append(fr.label or "none")

@@ -181,6 +181,8 @@ class MasterFrame:
         engaged: the DoF whose command followed its joint on this frame, else None.
         armed: whether the master was armed after the frame.
         events: what the guard reported on this frame.
+        deferred: the guard held ``gesture`` back on this frame (arming, dwell, entry,
+            clutch): recognised, but not given to the state machine.
     """
 
     step: MasterStep
@@ -191,6 +193,7 @@ class MasterFrame:
     engaged: Dof | None = None
     armed: bool = True
     events: tuple[GuardEvent, ...] = _NO_EVENTS
+    deferred: bool = False
 
 
 class MasterSession:
@@ -286,10 +289,12 @@ class MasterSession:
         if guard is None:
             step = self.machine.step(gesture)
             engaged, since, events = step.performing, None, _NO_EVENTS
+            deferred = False
         else:
             decision = guard.decide(gesture, raw, button, self.machine.status)
             step = self.machine.step(decision.applied)
             engaged, since, events = decision.engaged, decision.since, decision.events
+            deferred = decision.deferred
         task = self.processor.step(step.status, engaged, raw, since)
         if step.status.kind == "manipulation":
             levels = self.quantizer.update(task)
@@ -301,5 +306,5 @@ class MasterSession:
             self._sent = TaskPosition(**{n: levels[d] * step for d, n, step in _DOF_FIELDS})
         word = self.scheduler.next_word(step.status, levels)
         return MasterFrame(
-            step, self._sent, word, encode(word), gesture, engaged, self.armed, events
+            step, self._sent, word, encode(word), gesture, engaged, self.armed, events, deferred
         )
