@@ -189,7 +189,7 @@ def test_recognize_explain_usage_errors(capsys, extra, message):
 def test_report_section_of_missed_frames():
     pytest.importorskip("matplotlib", reason="reports need matplotlib (extra 'plots')")
     from handyman.demo import missed_frames
-    from handyman.experiments import trace_master
+    from handyman.experiments import session_counted, trace_master
     from handyman.glove import open_glove
     from handyman.glove.recording import Recording
     from handyman.recognizer import make_recognizer
@@ -202,19 +202,24 @@ def test_report_section_of_missed_frames():
     missed = missed_frames(trace, LIB)
     results = json.loads(json.dumps({"missed": missed}, allow_nan=False))
     got = [g or "" for g in trace.gestures]
+    counted = session_counted(trace, LIB)
     assert missed["missed"] == sum(
-        1 for lbl, g in zip(trace.labels, got, strict=True) if lbl in ("standby",) and g != lbl
+        1 for c, lbl, g in zip(counted, trace.labels, got, strict=True) if c and g != lbl
     )
-    (span,) = missed["shown"]  # one span: the final standby
-    assert span["expected"] == "standby" and span["worst"] == "TProx"
-    assert span["hint"].startswith("TProx 11") and "extend thumb proximal by" in span["hint"]
-    assert span["frames"] == missed["missed"] == missed["by_gesture"]["standby"]
+    assert missed["missed"] == sum(missed["by_gesture"].values())
+    assert sum(s["frames"] for s in missed["shown"]) == missed["missed"]  # every span shown
+    # subject 3's longest miss: the pistol grasp entered while the index still settles
+    span = max(missed["shown"], key=lambda s: s["frames"])
+    assert span["expected"] == "grasp_pistol" and span["worst"] == "D_IProx"
+    assert span["hint"].startswith("D_IProx -") and "hold index proximal still" in span["hint"]
+    assert span["frames"] == missed["by_gesture"]["grasp_pistol"]
     page = Page("t", results)
     _missed_section(page, results)
     parser = PageParser()
     parser.feed(page.render())
     keys = [a["data-key"] for a, _ in parser.cells]
-    assert "missed.shown.0.hint" in keys and "missed.by_gesture.standby" in keys
+    i = missed["shown"].index(span)
+    assert f"missed.shown.{i}.hint" in keys and "missed.by_gesture.grasp_pistol" in keys
     for attrs, content in parser.cells:
         assert content == format_value(
             lookup(results, attrs["data-key"]), int(attrs["data-digits"])
