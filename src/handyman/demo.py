@@ -77,6 +77,8 @@ _LISTENING = "handyman: slave: listening on "
 _SLAVE_START_TIMEOUT = 30.0  # s; MuJoCo's first import can take a few seconds
 _SLAVE_STOP_TIMEOUT = 20.0  # s for the final snapshot and log line after SIGTERM
 _SETTLE = 0.5  # s of wall time the hand gets to finish its last motion before SIGTERM
+_CATCH_UP_TIMEOUT = 15.0  # s the slave gets to reach the master's final state (a busy machine)
+_CATCH_UP_POLL = 0.05  # s between reads of the slave's log while waiting for that
 
 #: ``progress(message)``: one line of progress.
 Progress = Callable[[str], None]
@@ -289,6 +291,44 @@ class _Slave:
                 self.kill()
 
 
+def _slave_target(path: Path) -> tuple[str, Any, Any]:
+    """(state name, manipulation, task) of the slave's last complete ``state`` line in its
+    log (standby before its first); a line still being written is skipped."""
+    last: tuple[str, Any, Any] = ("standby", None, None)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        return last
+    for line in text.splitlines(keepends=True):
+        if not line.endswith("\n"):
+            break
+        try:
+            event = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        if isinstance(event, dict) and event.get("event") == "state":
+            name = slave_state_name(event["state"], event.get("mode"))
+            last = (name, event.get("manipulation"), event.get("task"))
+    return last
+
+
+def _wait_in_step(
+    slave_log: Path, final: dict[str, Any], proc: subprocess.Popen[str], timeout: float
+) -> bool:
+    """Wait until the slave's log shows the master's ``final`` event's state, manipulation
+    and task (:func:`expected_slave`), at most ``timeout`` s or until the slave exits;
+    whether it got there."""
+    want = expected_slave(final["state"])
+    deadline = time.monotonic() + timeout
+    while True:
+        state, manipulation, task = _slave_target(slave_log)
+        if state in want and manipulation == final["manipulation"] and task == final["task"]:
+            return True
+        if proc.poll() is not None or time.monotonic() >= deadline:
+            return False
+        time.sleep(_CATCH_UP_POLL)
+
+
 class _CapturingLoop(MasterLoop):
     """The master's per-frame path, keeping every frame's output, send time and latency."""
 
@@ -453,6 +493,14 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
             f"master: done, {summary.frames} frames, {summary.sent} datagrams, final state "
             f"{summary.status.state.value}"
         )
+        # The slave may still be working through the last datagrams (a loaded machine):
+        # stop it only once its log shows the master's final state, or the bound passes.
+        final = read_log(master_log)[-1]
+        if not _wait_in_step(slave_log, final, slave.proc, _CATCH_UP_TIMEOUT):
+            progress(
+                f"slave: not in step with the master's final state {final['state']} "
+                f"after {_CATCH_UP_TIMEOUT:g} s; stopping it anyway"
+            )
         time.sleep(_SETTLE)
         code = slave.stop(_SLAVE_STOP_TIMEOUT)
         if code != 0:
