@@ -10,7 +10,8 @@
    log), fed by the virtual operator (``sim://session`` by default) at ``speed`` times
    real time.
 3. When the master's source has ended (and its tail of no-gesture frames is sent), the
-   slave is stopped with SIGTERM and writes its final line.
+   slave's log is read until it shows the master's final state (bounded), then the slave
+   is stopped with SIGTERM and writes its final line.
 4. Both logs are read back; the same recording is also run offline through the other
    recogniser, so the report can put fuzzy and the command algorithm side by side on the
    same frames; :mod:`handyman.report` writes the folder.
