@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from handyman.features import rate_delay_frames
-from handyman.gestures import load_library, loads_library
+from handyman.gestures import load_library
 from handyman.glove.sensors import sensor_index
 from handyman.guard import Clutch, Guard, GuardConfig, GuardEvent
 from handyman.link.session import MasterSession
@@ -229,19 +229,8 @@ def test_switching_type_needs_the_new_posture_held_still():
 # -- the pistol grip from the straight index ----------------------------------------------
 
 
-def straight_trigger_library():
-    """The shipped library with PG recognised from the pistol grasp's straight index."""
-    with open(LIB.source, encoding="utf-8") as f:
-        text = f.read()
-    old = '[gestures.PG.posture]\nTBase = "45"\nIBase = "45"\nIProx = ["45", "90"]'
-    assert old in text
-    new = old.replace('IProx = ["45", "90"]', 'IProx = ["5", "45", "90"]')
-    return loads_library(text.replace(old, new), "straight-trigger.toml")
-
-
 def test_the_trigger_starts_at_zero_from_the_straight_index_and_follows_pull_and_release():
-    lib = straight_trigger_library()
-    m = Master(library=lib).arm()
+    m = Master().arm()
     grasp = posture("grasp_pistol")
     straight = int(grasp[sensor_index("IProx", 22)])
     m.run("grasp_pistol", grasp, 2 * DWELL)

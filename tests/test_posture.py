@@ -19,16 +19,48 @@ def prototype(name: str, **joints: float) -> list[float]:
     return [p[j] for j in ANGLE_INPUTS]
 
 
+def nested() -> set[tuple[str, str]]:
+    """(static, manipulation) pairs whose manipulation posture contains the static one:
+    every joint the manipulation constrains, the static gesture constrains to some of the
+    same labels, so wherever the static posture fires the manipulation's fires as much."""
+    g = LIB.gestures
+    return {
+        (s, m)
+        for s in LIB.names
+        for m in LIB.names
+        if g[s].motion is None
+        and g[m].motion is not None
+        and all(set(g[s].posture.get(j) or ()) <= set(labels) for j, labels in g[m].posture.items())
+    }
+
+
+def test_the_pistol_grip_is_the_one_manipulation_containing_a_static_posture():
+    assert nested() == {("grasp_pistol", "PG")}
+    # The pull starts from the grasp's straight index: PG's prototype is the grasp's.
+    assert LIB.prototype("PG") == LIB.prototype("grasp_pistol")
+
+
 @pytest.mark.parametrize("name", LIB.names)
 def test_every_prototype_holds_its_own_posture_alone(name):
+    """Alone in its family; in the other family only a posture nested with it holds."""
     s = PM.strengths_one(prototype(name))
     assert s[LIB.names.index(name)] == 1.0
     static, manipulation = PM.held_one(prototype(name))
     i = LIB.names.index(name)
+    partner = [b if a == name else a for a, b in nested() if name in (a, b)]
+    other = LIB.names.index(partner[0]) if partner else -1
     if LIB.gestures[name].motion is None:
-        assert (static, manipulation) == (i, -1)
+        assert (static, manipulation) == (i, other)
     else:
-        assert (static, manipulation) == (-1, i)
+        assert (static, manipulation) == (other, i)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(0, 255), min_size=10, max_size=10))
+def test_a_nested_manipulation_posture_fires_wherever_its_static_posture_does(angles):
+    s = PM.strengths_one(angles)
+    for a, b in nested():
+        assert s[LIB.names.index(b)] >= s[LIB.names.index(a)]
 
 
 def test_the_threshold_decides_a_weakly_held_posture():
@@ -49,14 +81,10 @@ def test_candidates_are_the_gestures_admissible_in_the_state():
 
 
 def test_the_families_are_apart_a_manipulation_may_contain_a_static_posture():
-    with open(LIB.source, encoding="utf-8") as f:
-        text = f.read()
-    old = 'IProx = ["45", "90"]\nMBase = "45"\nMProx = "45"\nPProx = "5"'
-    assert text.count(old) == 1  # the PG posture
-    lib = loads_library(text.replace(old, old.replace('["45", "90"]', '["5", "45", "90"]')))
-    pm = PostureMatcher(lib)
-    held = pm.held_one(prototype("grasp_pistol"), "grasp_pistol")
-    assert held == (lib.names.index("grasp_pistol"), lib.names.index("PG"))
+    # PG's posture is the pistol grasp's with the index free: the pull starts from the
+    # grasp's straight index, where both hold at once.
+    held = PM.held_one(prototype("grasp_pistol"), "grasp_pistol")
+    assert held == (LIB.names.index("grasp_pistol"), LIB.names.index("PG"))
 
 
 def test_two_postures_of_a_family_holding_at_once_hold_neither():
