@@ -233,7 +233,7 @@ def test_the_trigger_starts_at_zero_from_the_straight_index_and_follows_pull_and
     m = Master().arm()
     grasp = posture("grasp_pistol")
     straight = int(grasp[sensor_index("IProx", 22)])
-    m.run("grasp_pistol", grasp, 2 * DWELL)
+    m.run("grasp_pistol", grasp, DWELL)  # the grasp's dwell is PG's posture hold too
     assert m.whole() == (S.GRASP_PISTOL, None, TaskPosition.ZERO, True)
     m.run(None, posture("grasp_pistol", IProx=straight + 1)).run(
         None, posture("grasp_pistol", IProx=straight + 2)

@@ -20,18 +20,8 @@ def prototype(name: str, **joints: float) -> list[float]:
 
 
 def nested() -> set[tuple[str, str]]:
-    """(static, manipulation) pairs whose manipulation posture contains the static one:
-    every joint the manipulation constrains, the static gesture constrains to some of the
-    same labels, so wherever the static posture fires the manipulation's fires as much."""
-    g = LIB.gestures
-    return {
-        (s, m)
-        for s in LIB.names
-        for m in LIB.names
-        if g[s].motion is None
-        and g[m].motion is not None
-        and all(set(g[s].posture.get(j) or ()) <= set(labels) for j, labels in g[m].posture.items())
-    }
+    """:attr:`PostureMatcher.nested` by name: (static, manipulation)."""
+    return {(LIB.names[s], LIB.names[m]) for s, m in PM.nested}
 
 
 def test_the_pistol_grip_is_the_one_manipulation_containing_a_static_posture():

@@ -15,7 +15,10 @@ decides, frame by frame, which gesture the table gets (``docs/state-machines.md`
 * **Entry.** A manipulation gesture is recognised only while its joint moves, so entering
   a manipulation (from the grasp, or switching type) needs the manipulation's *posture*
   held still for ``dwell`` seconds first; the first stroke frame after that enters. Moving
-  into the posture therefore commands nothing.
+  into the posture therefore commands nothing. A static posture nested in the
+  manipulation's (:attr:`handyman.posture.PostureMatcher.nested`: the pistol grasp in
+  PG's) is that posture held: the grasp's own dwell is PG's hold, and the pull enters
+  from the grasp's straight index at once.
 * **Clutch.** The DoF follows its joint only on frames the manipulation is recognised
   (and, with ``clutch = button``, the wrist button is held). When the clutch engages, the
   joint's motion since the stroke began counts too: a lookback of the rate estimator's
@@ -212,6 +215,12 @@ class Guard:
         self._plans = {state: self.postures.plans(state.value) for state in MasterState}
         self._kind = {state: state.kind for state in MasterState}
         self._static = frozenset(n for n, g in library.gestures.items() if g.motion is None)
+        # A static posture nested in one manipulation's (the pistol grasp in PG's) holds
+        # that manipulation's posture too, also in states where it is not a candidate.
+        pairs = self.postures.nested
+        self._nested = {
+            s: m for s, m in pairs if sum(1 for t, _ in pairs if t == s) == 1
+        }  # static index -> manipulation index
         self._angles = itemgetter(*[sensor_index(j, sensors) for j in ANGLE_INPUTS])
         self._button = c.clutch is Clutch.BUTTON
         self.standby_seen = False  # standby recognised since the start
@@ -291,21 +300,22 @@ class Guard:
                 self._run, self._run_start, self._run_last = evidence, n, n
         elif manipulating_gesture or n - self._run_last > gap:
             self._run = None
+        held_m = self._nested.get(static_i, -1) if manip_i < 0 else manip_i
         steady_before = (
             self._steady if n - self._steady_last <= gap + 1 else -1,
             self._steady_last - self._steady_start + 1,
         )
         if manipulating_gesture:
             pass  # motion: the still hold stops growing; the stroke may enter just after it
-        elif manip_i >= 0:
-            if manip_i == self._steady and n - self._steady_last <= gap + 1:
+        elif held_m >= 0:
+            if held_m == self._steady and n - self._steady_last <= gap + 1:
                 self._steady_last = n
             else:
-                self._steady, self._steady_start, self._steady_last = manip_i, n, n
+                self._steady, self._steady_start, self._steady_last = held_m, n, n
         elif n - self._steady_last > gap:
             self._steady = -1
-        if manip_i != self._hold:
-            self._hold, self._hold_start = manip_i, n
+        if held_m != self._hold:
+            self._hold, self._hold_start = held_m, n
         if self._button:
             if button is None and not self.button_missing:
                 self.button_missing = True

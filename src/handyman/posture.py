@@ -15,8 +15,10 @@ A posture is **held** when it fires, its strength is at least ``threshold`` (def
 0.5) and no other
 posture of the same family (static gestures: standby, formations, grasps; manipulation
 postures) among the candidates reaches it. The families are kept apart because a
-manipulation's posture may contain a static one (the pistol grip's trigger starts from the
-pistol grasp's own straight index), so both may be held at once.
+manipulation's posture may contain a static one (:attr:`PostureMatcher.nested`: PG's
+posture is the pistol grasp's with the index free, the trigger starting from the grasp's
+straight index), so both may be held at once; what tells the grasp from the pull is the
+grasp's still index, a rate term, not a posture term.
 
 Pure and numpy-only; :meth:`PostureMatcher.strengths` works on a batch, and
 :meth:`PostureMatcher.held_one` is the per-frame path in Python floats (the same
@@ -88,6 +90,10 @@ class PostureMatcher:
         library: the gesture library (its angle sets and gestures' postures).
         threshold: the strength from which a posture is held, in [0, 1]; a posture must
             fire (strength > 0) in any case, so 0 is the FIS's own view.
+
+    Attributes:
+        nested: (static, manipulation) gesture index pairs whose manipulation posture
+            contains the static one (fires at least as strongly wherever it fires).
     """
 
     def __init__(self, library: GestureLibrary, threshold: float = HELD_STRENGTH) -> None:
@@ -99,6 +105,7 @@ class PostureMatcher:
             [library.gestures[n].motion is not None for n in self.names]
         )  # (g,)
         self._prod = library.fis().and_method == "prod"
+        self.nested: frozenset[tuple[int, int]] = _nested(library, self.names)
         sets = {v.name: {mf.name: mf for mf in v.mfs} for v in library.inputs}
         pairs: dict[tuple[int, str], int] = {}  # (angle column, label) -> column of M
         self._mfs: list[tuple[int, str, tuple[float, ...]]] = []
@@ -299,6 +306,26 @@ class _Plan:
     terms: tuple[tuple[int, ...], ...]  # per term: indices into mfs (max over them)
     gestures: tuple[tuple[int, Any, bool], ...]  # (gesture, getter of its terms, one term)
     tables: tuple[tuple[int, tuple[float, ...]], ...]  # per term: (angle column, by count)
+
+
+def _nested(library: GestureLibrary, names: tuple[str, ...]) -> frozenset[tuple[int, int]]:
+    """(static, manipulation) index pairs where the manipulation's posture contains the
+    static one: every joint the manipulation constrains, the static gesture constrains to
+    some of the same labels, so wherever the static posture fires the manipulation's fires
+    at least as strongly (each of its terms is a max over more labels, and it has fewer)."""
+    g = library.gestures
+    return frozenset(
+        (i, k)
+        for i, s in enumerate(names)
+        for k, m in enumerate(names)
+        if g[s].motion is None
+        and g[m].motion is not None
+        and all(
+            set(g[s].posture.get(joint) or ()) <= set(labels)
+            for joint, labels in g[m].posture.items()
+            if labels
+        )
+    )
 
 
 def _checked(state: str | None) -> str | None:
