@@ -193,6 +193,20 @@ def test_a_stroke_before_the_posture_was_held_still_enters_nothing():
     assert m.whole() == (S.GRASP3, None, TaskPosition.ZERO, True)
 
 
+def test_the_estimators_lag_on_a_still_joint_is_part_of_the_still_hold():
+    # After the move into the posture the rate estimator's longer windows still report XR
+    # while the joint rests: with the count unchanged over the shortest window, that is
+    # still, so the hold completes, and entering there commands nothing.
+    m = grasped3()
+    m.run(None, xr(100), DWELL - 1).run("XR", xr(100))
+    assert m.whole() == (S.GRASP3, None, TaskPosition.ZERO, True)
+    m.run("XR", xr(100))
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition.ZERO, True)
+    for c in range(101, 111):
+        m.run("XR", xr(c))
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=9.0), True)
+
+
 def test_each_stroke_is_followed_both_ways_and_dropouts_count_nothing():
     m = enter_xr(grasped3())  # XR = 2 at count 103
     for c in range(104, 124):  # out: 20 more counts

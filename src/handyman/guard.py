@@ -15,7 +15,10 @@ decides, frame by frame, which gesture the table gets (``docs/state-machines.md`
 * **Entry.** A manipulation gesture is recognised only while its joint moves, so entering
   a manipulation (from the grasp, or switching type) needs the manipulation's *posture*
   held still for ``dwell`` seconds first; the first stroke frame after that enters. Moving
-  into the posture therefore commands nothing. A static posture nested in the
+  into the posture therefore commands nothing. "Still" is no manipulation recognised, or
+  the manipulation recognised while its measured joint's count has not moved over the
+  estimator's shortest window (:data:`STILL_SPAN`): the estimator's lag after the move
+  into the posture, which moves that joint too. A static posture nested in the
   manipulation's (:attr:`handyman.posture.PostureMatcher.nested`: the pistol grasp in
   PG's) is that posture held: the grasp's own dwell is PG's hold, and the pull enters
   from the grasp's straight index at once.
@@ -43,7 +46,7 @@ from enum import Enum
 from operator import itemgetter
 from typing import TYPE_CHECKING, Any
 
-from .features import ANGLE_INPUTS, rate_delay_frames
+from .features import ANGLE_INPUTS, RATE_WINDOW, rate_delay_frames
 from .master import MANIPULATION_GESTURES, TRANSITIONS, MasterState, MasterStatus
 from .posture import PostureMatcher
 from .taskspace import Dof
@@ -57,6 +60,7 @@ __all__ = [
     "MAX_DWELL",
     "MAX_MISMATCH",
     "MAX_STUCK_TIMEOUT",
+    "STILL_SPAN",
     "Clutch",
     "Decision",
     "Guard",
@@ -70,6 +74,11 @@ MAX_STUCK_TIMEOUT = 9.0  # s; a state must never be held 10 s without a recognis
 MAX_MISMATCH = 60.0  # s
 #: Longest dropout (no gesture, no posture) a held gesture or posture survives, s.
 GAP = 0.05
+#: Counts: a manipulation recognised while its measured joint's raw count has spanned no
+#: more than this over the estimator's shortest window (``RATE_WINDOW`` frames, where that
+#: window reads 0) is the estimator's lag after a motion (its longer windows keep a joint
+#: moving for up to 0.5 s), not a stroke: the still hold goes on.
+STILL_SPAN = 0
 
 
 class Clutch(Enum):
@@ -221,6 +230,12 @@ class Guard:
         self._nested = {
             s: m for s, m in pairs if sum(1 for t, _ in pairs if t == s) == 1
         }  # static index -> manipulation index
+        # Per manipulation gesture (index): its measured joint's column in the raw frame.
+        self._measured = {
+            self._index[n]: sensor_index(g.motion.measured_on, sensors)
+            for n, g in library.gestures.items()
+            if g.motion is not None
+        }
         self._angles = itemgetter(*[sensor_index(j, sensors) for j in ANGLE_INPUTS])
         self._button = c.clutch is Clutch.BUTTON
         self.standby_seen = False  # standby recognised since the start
@@ -244,7 +259,7 @@ class Guard:
         self._engaged: Dof | None = None  # engaged on the previous frame
         self._last_engaged: dict[Dof, int] = {}  # last frame each DoF was engaged
         self._pressed_since: int | None = None
-        self._ring: list[Any] = [None] * (self.lookback + 1)
+        self._ring: list[Any] = [None] * (max(self.lookback, RATE_WINDOW - 1) + 1)
         self._held = (-1, -1)  # the postures held on the previous frame (hysteresis)
 
     def decide(
@@ -305,7 +320,9 @@ class Guard:
             self._steady if n - self._steady_last <= gap + 1 else -1,
             self._steady_last - self._steady_start + 1,
         )
-        if manipulating_gesture:
+        if manipulating_gesture and not (
+            held_m >= 0 and self._index[gesture] == held_m and self._joint_still(held_m, n)
+        ):
             pass  # motion: the still hold stops growing; the stroke may enter just after it
         elif held_m >= 0:
             if held_m == self._steady and n - self._steady_last <= gap + 1:
@@ -365,6 +382,15 @@ class Guard:
                 decision.applied, decision.engaged, decision.since, decision.deferred, tuple(events)
             )
         return self._done(decision)
+
+    def _joint_still(self, g: int, n: int) -> bool:
+        """Manipulation ``g``'s measured joint spanned at most :data:`STILL_SPAN` counts
+        over the ``RATE_WINDOW`` frames up to frame ``n``."""
+        if n < RATE_WINDOW - 1:
+            return False
+        col, ring = self._measured[g], self._ring
+        counts = [int(ring[(n - k) % len(ring)][col]) for k in range(RATE_WINDOW)]
+        return max(counts) - min(counts) <= STILL_SPAN
 
     def _run_length(self, n: int) -> int:
         """Frames the static run has lasted, when it is seen on frame ``n``; else 0."""
