@@ -320,9 +320,13 @@ class Guard:
             self._steady if n - self._steady_last <= gap + 1 else -1,
             self._steady_last - self._steady_start + 1,
         )
-        if manipulating_gesture and not (
-            held_m >= 0 and self._index[gesture] == held_m and self._joint_still(held_m, n)
-        ):
+        still = (
+            held_m >= 0
+            and gesture is not None
+            and self._index[gesture] == held_m
+            and self._joint_still(held_m, n)
+        )
+        if manipulating_gesture and not still:
             pass  # motion: the still hold stops growing; the stroke may enter just after it
         elif held_m >= 0:
             if held_m == self._steady and n - self._steady_last <= gap + 1:
