@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from handyman.features import rate_delay_frames
-from handyman.gestures import load_library, loads_library
+from handyman.gestures import load_library
 from handyman.glove.sensors import sensor_index
 from handyman.guard import Clutch, Guard, GuardConfig, GuardEvent
 from handyman.link.session import MasterSession
@@ -193,6 +193,20 @@ def test_a_stroke_before_the_posture_was_held_still_enters_nothing():
     assert m.whole() == (S.GRASP3, None, TaskPosition.ZERO, True)
 
 
+def test_the_estimators_lag_on_a_still_joint_is_part_of_the_still_hold():
+    # After the move into the posture the rate estimator's longer windows still report XR
+    # while the joint rests: with the count unchanged over the shortest window, that is
+    # still, so the hold completes, and entering there commands nothing.
+    m = grasped3()
+    m.run(None, xr(100), DWELL - 1).run("XR", xr(100))
+    assert m.whole() == (S.GRASP3, None, TaskPosition.ZERO, True)
+    m.run("XR", xr(100))
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition.ZERO, True)
+    for c in range(101, 111):
+        m.run("XR", xr(c))
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=9.0), True)
+
+
 def test_each_stroke_is_followed_both_ways_and_dropouts_count_nothing():
     m = enter_xr(grasped3())  # XR = 2 at count 103
     for c in range(104, 124):  # out: 20 more counts
@@ -229,22 +243,11 @@ def test_switching_type_needs_the_new_posture_held_still():
 # -- the pistol grip from the straight index ----------------------------------------------
 
 
-def straight_trigger_library():
-    """The shipped library with PG recognised from the pistol grasp's straight index."""
-    with open(LIB.source, encoding="utf-8") as f:
-        text = f.read()
-    old = '[gestures.PG.posture]\nTBase = "45"\nIBase = "45"\nIProx = ["45", "90"]'
-    assert old in text
-    new = old.replace('IProx = ["45", "90"]', 'IProx = ["5", "45", "90"]')
-    return loads_library(text.replace(old, new), "straight-trigger.toml")
-
-
 def test_the_trigger_starts_at_zero_from_the_straight_index_and_follows_pull_and_release():
-    lib = straight_trigger_library()
-    m = Master(library=lib).arm()
+    m = Master().arm()
     grasp = posture("grasp_pistol")
     straight = int(grasp[sensor_index("IProx", 22)])
-    m.run("grasp_pistol", grasp, 2 * DWELL)
+    m.run("grasp_pistol", grasp, DWELL)  # the grasp's dwell is PG's posture hold too
     assert m.whole() == (S.GRASP_PISTOL, None, TaskPosition.ZERO, True)
     m.run(None, posture("grasp_pistol", IProx=straight + 1)).run(
         None, posture("grasp_pistol", IProx=straight + 2)
