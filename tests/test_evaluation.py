@@ -210,6 +210,30 @@ def test_moving_recall_per_direction():
         ev.moving_recall(["XT"], ["XT", "XT"], [OUT, OUT], "XT")
 
 
+def test_moving_frames_leave_out_a_stroke_s_still_ends():
+    # a minimum-jerk stroke of 30 counts over 1 s at 90 Hz, held 5 frames each side
+    n, hold = 91, 5
+    s = np.linspace(0.0, 1.0, n)
+    x = np.concatenate([np.zeros(hold), 30 * (10 * s**3 - 15 * s**4 + 6 * s**5), np.full(hold, 30)])
+    phase = np.array([0] * hold + [OUT] * n + [0] * hold)
+    moving = ev.moving_frames(phase, x[:, None], 90.0, 9.0)
+    speed = np.abs(np.gradient(x)) * 90.0
+    assert np.array_equal(moving, (phase == OUT) & (speed >= 9.0))
+    # the counted frames are one run in the middle of the stroke; the still ends are out
+    (run,) = ev.runs(moving)
+    assert hold < run[0] and run[1] < hold + n
+    assert 0.05 < (run[0] - hold) / n < 0.2 and x[run[0]] < 1.0  # less than a count moved
+    # every joint must move: a second joint that is held counts no frame
+    assert not ev.moving_frames(phase, np.stack([x, np.zeros_like(x)], axis=1), 90.0, 9.0).any()
+    # recall over those frames only
+    gestures = ["XT" if m else None for m in moving]
+    r = ev.moving_recall(gestures, ["XT"] * len(x), phase, "XT", moving)
+    assert (r.frames, r.hits, r.recall) == (int(moving.sum()), int(moving.sum()), 1.0)
+    assert ev.moving_recall(gestures, ["XT"] * len(x), phase, "XT").recall < 0.9
+    with pytest.raises(ValueError, match="positions"):
+        ev.moving_frames(phase, x, 90.0, 9.0)
+
+
 def _stroke_pair(amplitude, follow_out, follow_back, gain=0.5):
     """Held 3, out 4 frames, held 3, back 4 frames, held 3; the command follows each
     stroke by the given share of gain × the joint's change."""

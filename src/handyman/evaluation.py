@@ -32,9 +32,15 @@ Definitions (units: task values in deg or mm, as on the link; time from the fram
 Against the operator's ground truth (``handyman.glove.operator.Truth``: phase and stroke
 number per frame), not against the recognisers' own rate features:
 
-* **Moving recall**: share of the frames on which the operator performs a stroke of the
-  manipulation (labelled with it, phase out or back) that are recognised as it, in total
-  and per direction, so a recogniser that sees one direction only shows as such.
+* **Moving frames** (:func:`moving_frames`): the frames inside a stroke (phase out or
+  back) on which every joint the manipulation's rules test for motion moves, by the
+  operator's intent, at least at the motion floor (counts/s). A minimum-jerk stroke starts
+  and ends at rest: with one-count glove resolution its first and last part move the joint
+  by less than a count, and below the floor no estimator (and no rate set) can tell the
+  joint from a held one, so those frames are not ones a recogniser can be asked to see.
+* **Moving recall**: share of the moving frames of a stroke of the manipulation (labelled
+  with it) that are recognised as it, in total and per direction, so a recogniser that
+  sees one direction only shows as such.
 * **Follow**: per stroke, the change of the command over the stroke (and the held frames
   after it, while the command settles) over the change a perfect follower would send:
   ``gain ×`` the measured joint's change in glove counts, clipped at the DoF's limits.
@@ -93,6 +99,7 @@ __all__ = [
     "jitter",
     "latency",
     "longest_unrecognised_hold",
+    "moving_frames",
     "moving_recall",
     "range_of_motion",
     "repeatability",
@@ -757,11 +764,35 @@ class MovingRecall:
         }
 
 
+def moving_frames(
+    phase: ArrayLike, positions: ArrayLike, rate_hz: float, floor: float
+) -> NDArray[np.bool_]:
+    """(n,) stroke frames (phase out or back) on which every joint of ``positions`` moves
+    at ``floor`` counts/s or faster.
+
+    Args:
+        phase: (n,) ground-truth phase.
+        positions: (n, j) intended positions of the joints that must move, counts.
+        rate_hz: frame rate, Hz.
+        floor: the slowest speed that counts as motion, counts/s.
+    """
+    ph = np.asarray(phase)
+    x = np.asarray(positions, dtype=np.float64)
+    if ph.ndim != 1 or x.ndim != 2 or len(x) != len(ph):
+        raise ValueError(f"phase must be (n,) and positions (n, j), got {ph.shape}, {x.shape}")
+    stroke = (ph == PHASE_OUT) | (ph == PHASE_BACK)
+    if len(x) < 2 or x.shape[1] == 0:
+        return stroke
+    speed = np.abs(np.gradient(x, axis=0)) * rate_hz  # (n, j) central differences
+    return stroke & np.all(speed >= floor, axis=1)
+
+
 def moving_recall(
     gestures: Sequence[str | None],
     labels: Sequence[str] | NDArray[np.str_],
     phase: ArrayLike,
     intended: str,
+    moving: ArrayLike | None = None,
 ) -> MovingRecall:
     """Recall of ``intended`` on its stroke frames.
 
@@ -771,15 +802,18 @@ def moving_recall(
         phase: (n,) ground-truth phase (:data:`PHASE_OUT`, :data:`PHASE_BACK`, else not a
             stroke).
         intended: the manipulation performed.
+        moving: (n,) the stroke frames that count (:func:`moving_frames`); None for all.
     """
     ph = np.asarray(phase)
     lab = np.asarray(labels)
     hit = np.fromiter((g == intended for g in gestures), dtype=bool, count=len(gestures))
-    if not (ph.shape == lab.shape == hit.shape) or ph.ndim != 1:
+    mv = np.ones(ph.shape, dtype=bool) if moving is None else np.asarray(moving, dtype=bool)
+    if not (ph.shape == lab.shape == hit.shape == mv.shape) or ph.ndim != 1:
         raise ValueError(
-            f"gestures, labels and phase must all be (n,), got {hit.shape}, {lab.shape}, {ph.shape}"
+            "gestures, labels, phase and moving must all be (n,), got "
+            f"{hit.shape}, {lab.shape}, {ph.shape}, {mv.shape}"
         )
-    mine = lab == intended
+    mine = (lab == intended) & mv
     out, back = mine & (ph == PHASE_OUT), mine & (ph == PHASE_BACK)
     no, nb = int(out.sum()), int(back.sum())
     ho, hb = int((hit & out).sum()), int((hit & back).sum())

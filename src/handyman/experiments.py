@@ -85,6 +85,8 @@ __all__ = [
     "gesture_expected",
     "manipulation_metrics",
     "motion_threshold",
+    "moving_floor",
+    "moving_frames",
     "ninapro_activations",
     "run_experiments",
     "select_subjects",
@@ -232,6 +234,33 @@ def motion_threshold(library: GestureLibrary) -> float:
     return float(min(abs(v) for mf in rate_var.mfs for v in (mf.params[0], mf.params[-1])))
 
 
+def moving_floor(library: GestureLibrary, rate_hz: float) -> float:
+    """The slowest intended joint speed (counts/s) on which a recogniser can be asked to
+    see a manipulation: the larger of the estimator's motion floor (the slowest rate a
+    joint at rest can reach, :func:`handyman.features.motion_floor`) and the library's
+    :func:`motion_threshold` (below it no moving rate set fires)."""
+    from .features import motion_floor
+
+    return max(motion_floor(rate_hz), motion_threshold(library))
+
+
+def moving_frames(
+    truth: Truth, manipulation: str, library: GestureLibrary, rate_hz: float
+) -> NDArray[np.bool_]:
+    """(n,) stroke frames on which every joint whose rate ``manipulation``'s rules test
+    moves, by the operator's intent, at :func:`moving_floor` or faster
+    (:func:`handyman.evaluation.moving_frames`)."""
+    from .glove.operator import JOINTS
+
+    motion = library.gestures[manipulation].motion
+    if motion is None:
+        raise ValueError(f"{manipulation!r} is not a manipulation gesture")
+    cols = [JOINTS.index(j) for j in motion.rates]
+    return ev.moving_frames(
+        truth.phase, truth.joints[:, cols], rate_hz, moving_floor(library, rate_hz)
+    )
+
+
 class _NullSender:
     """Counts datagrams instead of sending them (offline experiments)."""
 
@@ -360,11 +389,14 @@ def _direction_and_limit(dof: Dof, outward: int) -> tuple[int, float]:
     return direction, (s.upper if direction > 0 else -s.lower)
 
 
-def truth_metrics(trace: Trace, truth: Truth, manipulation: str) -> dict[str, Any]:
+def truth_metrics(
+    trace: Trace, truth: Truth, manipulation: str, library: GestureLibrary
+) -> dict[str, Any]:
     """The metrics of one trial of ``manipulation`` that need the operator's ground truth:
-    recall on its stroke frames (per direction; a frame is recognised when its gesture is
-    the manipulation and the master runs that manipulation), follow per stroke, and the
-    entry offset in link quantizer steps (:mod:`handyman.evaluation`).
+    recall on its moving frames (:func:`moving_frames`; per direction; a frame is
+    recognised when its gesture is the manipulation and the master runs that
+    manipulation), follow per stroke, and the entry offset in link quantizer steps
+    (:mod:`handyman.evaluation`).
 
     Gains and limits are :data:`handyman.displacement.DEFAULT_DOF_SETTINGS` (what the
     master runs with), the measured joint the library's (``trace.measured``).
@@ -398,7 +430,11 @@ def truth_metrics(trace: Trace, truth: Truth, manipulation: str) -> dict[str, An
     ]
     return {
         "moving_recall": ev.moving_recall(
-            committed, trace.labels, truth.phase, manipulation
+            committed,
+            trace.labels,
+            truth.phase,
+            manipulation,
+            moving_frames(truth, manipulation, library, trace.rate),
         ).as_dict(),
         "follow": fol.as_dict(),
         "entry_offset_steps": ev.entry_offset(
@@ -422,13 +458,22 @@ def manipulation_metrics(
     k = ev.DOF_NAMES.index(manipulation)
     active = trace.labels == manipulation  # (n,)
     rate = trace.features[:, FEATURE_NAMES.index(f"D_{motion.measured_on}")]
-    steady = ev.steady_motion(rate, threshold=motion_threshold(library), active=active)
     idx = np.flatnonzero(active)
     end = int(idx[-1]) + 1 if len(idx) else 0
     first_active = int(idx[0]) if len(idx) else 0
     frame = np.arange(len(trace))
-    first = np.flatnonzero(steady)
-    outward = int(steady[first[0]]) if len(first) else motion.direction(motion.measured_on)
+    # With the truth, steady motion starts at the first stroke: the labelled frames begin
+    # while the hand still settles into the posture (overshoot, the rate's release window),
+    # motion that is not a stroke of the manipulation.
+    performing = active
+    if truth is not None:
+        begun = np.flatnonzero(active & (truth.stroke >= 0))
+        performing = active & (frame >= (begun[0] if len(begun) else end))
+    steady = ev.steady_motion(rate, threshold=motion_threshold(library), active=performing)
+    # Outward is the library's direction, not the first motion seen: the labelled frames
+    # begin while the rate still carries the tail of the move into the posture, which can
+    # run the other way (the pistol grip's index straightening before its first pull).
+    outward = motion.direction(motion.measured_on)
     spans = ev.strokes(steady, outward, end=end)
     onset = np.zeros(len(trace), dtype=bool)
     if spans:
@@ -471,7 +516,7 @@ def manipulation_metrics(
         ).as_dict(),
         "range": ev.range_of_motion(values, spans, limit, direction).as_dict(),
         "onset_offset": float(np.abs(values[before]).max()) if before.any() else 0.0,
-        **({} if truth is None else truth_metrics(trace, truth, manipulation)),
+        **({} if truth is None else truth_metrics(trace, truth, manipulation, library)),
     }
 
 
@@ -932,7 +977,7 @@ def _run_sweep(
                 amplitude=amp,
             )
             for e, recognizer in recognizers.items():
-                got = truth_metrics(trace_master(rec, recognizer, lib), truth, m)
+                got = truth_metrics(trace_master(rec, recognizer, lib), truth, m, lib)
                 recall[e] += ev.MovingRecall(*(got["moving_recall"][k] for k in _RECALL_FIELDS))
                 follows[e].append(got["follow"])
             progress.step(f"sweep {m} mode {mode_name} {amp:g} counts at {v:g}/s subject {subject}")
@@ -1031,7 +1076,8 @@ def sweep_tables(
 def session_metrics(trace: Trace, truth: Truth, library: GestureLibrary) -> dict[str, Any]:
     """One mixed session against the operator's truth: which of the manipulations it
     performs the master reached (in a manipulation state with that type), and recall
-    pooled over the frames of static gestures and the stroke frames of manipulations."""
+    pooled over the frames of static gestures and the moving frames of manipulations
+    (:func:`moving_frames`)."""
     labels = trace.labels
     manips = [n for n in library.names if library.gestures[n].motion is not None]
     statics = [n for n in library.names if library.gestures[n].motion is None]
@@ -1042,7 +1088,9 @@ def session_metrics(trace: Trace, truth: Truth, library: GestureLibrary) -> dict
         if m is not None and ev.state_kind(s) == "manipulation"
     }
     static = np.isin(labels, statics)  # (n,)
-    moving = np.isin(labels, manips) & truth.moving
+    moving = np.zeros(len(trace), dtype=bool)  # (n,)
+    for m in performed:
+        moving |= (labels == m) & moving_frames(truth, m, library, trace.rate)
     hit = np.fromiter(
         (g == lab for g, lab in zip(trace.gestures, labels, strict=True)),
         dtype=bool,
