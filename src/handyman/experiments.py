@@ -21,7 +21,7 @@ the master sends, per frame.
   stroke in link quantizer steps.
 * Mixed sessions (``sim://session``) give the recognition confusion matrix, whether each
   session reaches every manipulation of its mode, and recall pooled over static frames
-  and stroke frames.
+  and moving frames (:func:`moving_frames`).
 * Everyday movement (the ``everyday`` scenario, and NinaPro recordings of real everyday
   finger movements): no task gesture is intended, so every manipulation onset is false;
   also the longest state held with nothing recognised.
@@ -119,7 +119,7 @@ ENTRY_TARGET_STEPS = 1.0
 ONSETS_TARGET_PER_MINUTE = 0.1
 #: Longest state held with nothing recognised a user tolerates, s.
 HOLD_TARGET_S = 10.0
-#: Mixed sessions: recall pooled over static and stroke frames needed.
+#: Mixed sessions: recall pooled over static and moving frames needed.
 SESSION_RECALL_TARGET = 0.95
 #: Held frames after a stroke in which the command may still catch up, s.
 SETTLE_S = 0.3
@@ -958,7 +958,7 @@ def _run_sweep(
     simulate: Callable[..., tuple[Recording, Truth]],
     progress: _Counter,
 ) -> dict[str, Any]:
-    """Recall on stroke frames and follow, per (mode, type, amplitude, speed), every
+    """Recall on moving frames and follow, per (mode, type, amplitude, speed), every
     subject pooled; see :func:`sweep_tables` for the tables."""
     preset = SWEEPS[config.sweep]
     scenarios = {m: _sweep_scenario(m, preset.repetitions) for m, *_ in cells}
@@ -1695,14 +1695,14 @@ def check_targets(results: dict[str, Any]) -> list[dict[str, Any]]:
         out.append(
             _target(
                 "speed-sweep",
-                f"Recall on stroke frames, each direction, every type and amplitude: {bands}.",
+                f"Recall on moving frames, each direction, every type and amplitude: {bands}.",
                 "; ".join(sweep_text(e) for e in engines) + f" (sweep {sweep['preset']}).",
                 sweep["verdict"]["fuzzy"]["below_target"] == 0,
                 where,
             )
         )
     else:
-        out.append(_target("speed-sweep", f"Recall on stroke frames: {bands}.", "not run", None))
+        out.append(_target("speed-sweep", f"Recall on moving frames: {bands}.", "not run", None))
 
     six = [(mode, m, cells[m]) for mode, cells in summary.items() if mode != PISTOL
            for m in cells]  # fmt: skip

@@ -383,7 +383,7 @@ def _confusion_figure(path: Path, recognition: Mapping[str, Any]) -> str:
 
 
 def _sweep_figure(path: Path, sweep: Mapping[str, Any], engines: Sequence[str]) -> str:
-    """Recall on stroke frames against mean stroke speed, one panel per type: each
+    """Recall on moving frames against mean stroke speed, one panel per type: each
     engine pooled (solid) and its worse direction (dotted), the target band shaded."""
     speeds = np.asarray(sweep["speeds"], dtype=float)
     types = list(sweep["by_speed"])
@@ -417,7 +417,7 @@ def _sweep_figure(path: Path, sweep: Mapping[str, Any], engines: Sequence[str]) 
     for ax in axes[-1]:
         ax.set_xlabel("mean stroke speed (counts/s)")
     for ax in axes[:, 0]:
-        ax.set_ylabel("recall on stroke frames")
+        ax.set_ylabel("recall on moving frames")
     handles, labels = axes[0, 0].get_legend_handles_labels()
     seen = dict(zip(labels, handles, strict=True))
     fig.legend(seen.values(), seen.keys(), loc="outside lower center", ncol=3, fontsize="small")
@@ -755,8 +755,9 @@ def _following_section(page: Page, summary: Mapping[str, Any], engines: Sequence
         "of the measured joint's glove count, clipped at the DoF's limits; a stroke is "
         "followed at >= 0.80. Saturated: strokes the limit left nothing to follow. Entry "
         "offset: the largest command of the intended DoF before the first stroke, in link "
-        "quantizer steps (2 deg, 1 mm); at most 1 is clean. Recall on stroke frames: share "
-        "of the frames the operator moves the joint that are recognised as the manipulation."
+        "quantizer steps (2 deg, 1 mm); at most 1 is clean. Recall on moving frames: share "
+        "of the stroke frames on which the operator moves the tested joints at the motion "
+        "floor or faster that are recognised as the manipulation."
     )
     columns = [
         ("follow_fraction", 2),
@@ -792,7 +793,7 @@ def _following_section(page: Page, summary: Mapping[str, Any], engines: Sequence
             "trials at the limit before the first stroke",
             "entry offset (steps)",
             "largest",
-            "recall on stroke frames",
+            "recall on moving frames",
             "out",
             "back",
         ],
@@ -818,7 +819,7 @@ def _sweep_section(page: Page, out: Path, sweep: Mapping[str, Any], engines: Seq
         "At the glove's 0.6-1.6 deg per count, 20 counts/s is about 12-32 deg/s."
     )
     src = _sweep_figure(out / "sweep.png", sweep, engines)
-    page.figure(src, "Recall on stroke frames against mean stroke speed, per type")
+    page.figure(src, "Recall on moving frames against mean stroke speed, per type")
     header = ["type / engine", *[f"{v:g} counts/s" for v in sweep["speeds"]]]
     rows = []
     for m in sweep["by_speed"]:
@@ -1384,7 +1385,7 @@ def _markdown_truth(results: Mapping[str, Any]) -> list[str]:
             "",
             f"Speed sweep ({sweep['preset']}; amplitudes "
             f"{', '.join(f'{a:g}' for a in sweep['amplitudes'])} counts; modes "
-            f"{', '.join(sweep['modes'])}): recall on stroke frames (worse direction in "
+            f"{', '.join(sweep['modes'])}): recall on moving frames (worse direction in "
             "brackets) by mean stroke speed, counts/s.",
             "",
             "| type | engine | " + " | ".join(f"{v:g}" for v in speeds) + " |",
@@ -1416,7 +1417,7 @@ def _markdown_truth(results: Mapping[str, Any]) -> list[str]:
             "",
             "| mode | type | engine | strokes followed | out | back | median follow | "
             "saturated strokes | trials at the limit before the first stroke | "
-            "entry offset (steps, largest) | recall on stroke frames, out | back |",
+            "entry offset (steps, largest) | recall on moving frames, out | back |",
             "|" + "---|" * 12,
         ]
         for mode, per_type in summary.items():

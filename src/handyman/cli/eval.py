@@ -111,7 +111,7 @@ def register(subparsers: Any) -> None:
         "--sweep",
         choices=("quick", "full", "off"),
         default="quick",
-        help="speed sweep: recall on stroke frames against mean stroke speed per type "
+        help="speed sweep: recall on moving frames against mean stroke speed per type "
         "(quick: 5 speeds, 30 counts, one finger mode; full: 9 speeds x 3 amplitudes, every "
         "mode; default quick)",
     )
