@@ -1810,7 +1810,7 @@ def check_targets(results: dict[str, Any]) -> list[dict[str, Any]]:
             _target(
                 "sessions",
                 f"Mixed sessions in modes {', '.join(map(str, cfg['modes']))}: every session "
-                f"reaches every manipulation of its mode; recall over static frames and stroke "
+                f"reaches every manipulation of its mode; recall over static frames and moving "
                 f"frames >= {SESSION_RECALL_TARGET:.2f}.",
                 "; ".join(session_text(e) for e in engines) + ".",
                 a["reaching_all"] == a["sessions"]
