@@ -21,7 +21,7 @@ the master sends, per frame.
   stroke in link quantizer steps.
 * Mixed sessions (``sim://session``) give the recognition confusion matrix, whether each
   session reaches every manipulation of its mode, and recall pooled over static frames
-  and stroke frames.
+  and moving frames (:func:`moving_frames`).
 * Everyday movement (the ``everyday`` scenario, and NinaPro recordings of real everyday
   finger movements): no task gesture is intended, so every manipulation onset is false;
   also the longest state held with nothing recognised.
@@ -86,6 +86,8 @@ __all__ = [
     "gesture_expected",
     "manipulation_metrics",
     "motion_threshold",
+    "moving_floor",
+    "moving_frames",
     "ninapro_activations",
     "run_experiments",
     "select_subjects",
@@ -118,7 +120,7 @@ ENTRY_TARGET_STEPS = 1.0
 ONSETS_TARGET_PER_MINUTE = 0.1
 #: Longest state held with nothing recognised a user tolerates, s.
 HOLD_TARGET_S = 10.0
-#: Mixed sessions: recall pooled over static and stroke frames needed.
+#: Mixed sessions: recall pooled over static and moving frames needed.
 SESSION_RECALL_TARGET = 0.95
 #: Held frames after a stroke in which the command may still catch up, s.
 SETTLE_S = 0.3
@@ -231,6 +233,33 @@ def motion_threshold(library: GestureLibrary) -> float:
     foot of the rate sets (the command algorithm's default threshold too)."""
     rate_var = library.inputs[len(ANGLE_INPUTS)]
     return float(min(abs(v) for mf in rate_var.mfs for v in (mf.params[0], mf.params[-1])))
+
+
+def moving_floor(library: GestureLibrary, rate_hz: float) -> float:
+    """The slowest intended joint speed (counts/s) on which a recogniser can be asked to
+    see a manipulation: the larger of the estimator's motion floor (the slowest rate a
+    joint at rest can reach, :func:`handyman.features.motion_floor`) and the library's
+    :func:`motion_threshold` (below it no moving rate set fires)."""
+    from .features import motion_floor
+
+    return max(motion_floor(rate_hz), motion_threshold(library))
+
+
+def moving_frames(
+    truth: Truth, manipulation: str, library: GestureLibrary, rate_hz: float
+) -> NDArray[np.bool_]:
+    """(n,) stroke frames on which every joint whose rate ``manipulation``'s rules test
+    moves, by the operator's intent, at :func:`moving_floor` or faster
+    (:func:`handyman.evaluation.moving_frames`)."""
+    from .glove.operator import JOINTS
+
+    motion = library.gestures[manipulation].motion
+    if motion is None:
+        raise ValueError(f"{manipulation!r} is not a manipulation gesture")
+    cols = [JOINTS.index(j) for j in motion.rates]
+    return ev.moving_frames(
+        truth.phase, truth.joints[:, cols], rate_hz, moving_floor(library, rate_hz)
+    )
 
 
 class _NullSender:
@@ -371,11 +400,14 @@ def _direction_and_limit(dof: Dof, outward: int) -> tuple[int, float]:
     return direction, (s.upper if direction > 0 else -s.lower)
 
 
-def truth_metrics(trace: Trace, truth: Truth, manipulation: str) -> dict[str, Any]:
+def truth_metrics(
+    trace: Trace, truth: Truth, manipulation: str, library: GestureLibrary
+) -> dict[str, Any]:
     """The metrics of one trial of ``manipulation`` that need the operator's ground truth:
-    recall on its stroke frames (per direction; a frame is recognised when its gesture is
-    the manipulation and the master runs that manipulation), follow per stroke, and the
-    entry offset in link quantizer steps (:mod:`handyman.evaluation`).
+    recall on its moving frames (:func:`moving_frames`; per direction; a frame is
+    recognised when its gesture is the manipulation and the master runs that
+    manipulation), follow per stroke, and the entry offset in link quantizer steps
+    (:mod:`handyman.evaluation`).
 
     Gains and limits are :data:`handyman.displacement.DEFAULT_DOF_SETTINGS` (what the
     master runs with), the measured joint the library's (``trace.measured``).
@@ -409,7 +441,11 @@ def truth_metrics(trace: Trace, truth: Truth, manipulation: str) -> dict[str, An
     ]
     return {
         "moving_recall": ev.moving_recall(
-            committed, trace.labels, truth.phase, manipulation
+            committed,
+            trace.labels,
+            truth.phase,
+            manipulation,
+            moving_frames(truth, manipulation, library, trace.rate),
         ).as_dict(),
         "follow": fol.as_dict(),
         "entry_offset_steps": ev.entry_offset(
@@ -433,13 +469,22 @@ def manipulation_metrics(
     k = ev.DOF_NAMES.index(manipulation)
     active = trace.labels == manipulation  # (n,)
     rate = trace.features[:, FEATURE_NAMES.index(f"D_{motion.measured_on}")]
-    steady = ev.steady_motion(rate, threshold=motion_threshold(library), active=active)
     idx = np.flatnonzero(active)
     end = int(idx[-1]) + 1 if len(idx) else 0
     first_active = int(idx[0]) if len(idx) else 0
     frame = np.arange(len(trace))
-    first = np.flatnonzero(steady)
-    outward = int(steady[first[0]]) if len(first) else motion.direction(motion.measured_on)
+    # With the truth, steady motion starts at the first stroke: the labelled frames begin
+    # while the hand still settles into the posture (overshoot, the rate's release window),
+    # motion that is not a stroke of the manipulation.
+    performing = active
+    if truth is not None:
+        begun = np.flatnonzero(active & (truth.stroke >= 0))
+        performing = active & (frame >= (begun[0] if len(begun) else end))
+    steady = ev.steady_motion(rate, threshold=motion_threshold(library), active=performing)
+    # Outward is the library's direction, not the first motion seen: the labelled frames
+    # begin while the rate still carries the tail of the move into the posture, which can
+    # run the other way (the pistol grip's index straightening before its first pull).
+    outward = motion.direction(motion.measured_on)
     spans = ev.strokes(steady, outward, end=end)
     onset = np.zeros(len(trace), dtype=bool)
     if spans:
@@ -482,7 +527,7 @@ def manipulation_metrics(
         ).as_dict(),
         "range": ev.range_of_motion(values, spans, limit, direction).as_dict(),
         "onset_offset": float(np.abs(values[before]).max()) if before.any() else 0.0,
-        **({} if truth is None else truth_metrics(trace, truth, manipulation)),
+        **({} if truth is None else truth_metrics(trace, truth, manipulation, library)),
     }
 
 
@@ -928,7 +973,7 @@ def _run_sweep(
     simulate: Callable[..., tuple[Recording, Truth]],
     progress: _Counter,
 ) -> dict[str, Any]:
-    """Recall on stroke frames and follow, per (mode, type, amplitude, speed), every
+    """Recall on moving frames and follow, per (mode, type, amplitude, speed), every
     subject pooled; see :func:`sweep_tables` for the tables."""
     preset = SWEEPS[config.sweep]
     scenarios = {m: _sweep_scenario(m, preset.repetitions) for m, *_ in cells}
@@ -948,7 +993,7 @@ def _run_sweep(
             )
             for e, recognizer in recognizers.items():
                 got = truth_metrics(
-                    trace_master(rec, recognizer, lib, guard=config.guard), truth, m
+                    trace_master(rec, recognizer, lib, guard=config.guard), truth, m, lib
                 )
                 recall[e] += ev.MovingRecall(*(got["moving_recall"][k] for k in _RECALL_FIELDS))
                 follows[e].append(got["follow"])
@@ -1048,7 +1093,8 @@ def sweep_tables(
 def session_metrics(trace: Trace, truth: Truth, library: GestureLibrary) -> dict[str, Any]:
     """One mixed session against the operator's truth: which of the manipulations it
     performs the master reached (in a manipulation state with that type), and recall
-    pooled over the frames of static gestures and the stroke frames of manipulations."""
+    pooled over the frames of static gestures and the moving frames of manipulations
+    (:func:`moving_frames`)."""
     labels = trace.labels
     manips = [n for n in library.names if library.gestures[n].motion is not None]
     statics = [n for n in library.names if library.gestures[n].motion is None]
@@ -1059,7 +1105,9 @@ def session_metrics(trace: Trace, truth: Truth, library: GestureLibrary) -> dict
         if m is not None and ev.state_kind(s) == "manipulation"
     }
     static = np.isin(labels, statics)  # (n,)
-    moving = np.isin(labels, manips) & truth.moving
+    moving = np.zeros(len(trace), dtype=bool)  # (n,)
+    for m in performed:
+        moving |= (labels == m) & moving_frames(truth, m, library, trace.rate)
     hit = np.fromiter(
         (g == lab for g, lab in zip(trace.gestures, labels, strict=True)),
         dtype=bool,
@@ -1669,14 +1717,14 @@ def check_targets(results: dict[str, Any]) -> list[dict[str, Any]]:
         out.append(
             _target(
                 "speed-sweep",
-                f"Recall on stroke frames, each direction, every type and amplitude: {bands}.",
+                f"Recall on moving frames, each direction, every type and amplitude: {bands}.",
                 "; ".join(sweep_text(e) for e in engines) + f" (sweep {sweep['preset']}).",
                 sweep["verdict"]["fuzzy"]["below_target"] == 0,
                 where,
             )
         )
     else:
-        out.append(_target("speed-sweep", f"Recall on stroke frames: {bands}.", "not run", None))
+        out.append(_target("speed-sweep", f"Recall on moving frames: {bands}.", "not run", None))
 
     six = [(mode, m, cells[m]) for mode, cells in summary.items() if mode != PISTOL
            for m in cells]  # fmt: skip
@@ -1784,7 +1832,7 @@ def check_targets(results: dict[str, Any]) -> list[dict[str, Any]]:
             _target(
                 "sessions",
                 f"Mixed sessions in modes {', '.join(map(str, cfg['modes']))}: every session "
-                f"reaches every manipulation of its mode; recall over static frames and stroke "
+                f"reaches every manipulation of its mode; recall over static frames and moving "
                 f"frames >= {SESSION_RECALL_TARGET:.2f}.",
                 "; ".join(session_text(e) for e in engines) + ".",
                 a["reaching_all"] == a["sessions"]
