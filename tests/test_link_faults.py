@@ -473,8 +473,13 @@ def test_the_checks_catch_the_previous_rule(session):
 
 
 def test_relay_cli_rejects_stop_before_first(capsys):
-    assert main(["link", "relay", "--first", "5", "--stop", "3"]) == 1
-    assert capsys.readouterr().err == "handyman: error: --stop 3 is before --first 5\n"
+    with pytest.raises(SystemExit) as exc:  # an argument mistake: exit 2 (it was 1)
+        main(["link", "relay", "--first", "5", "--stop", "3"])
+    assert exc.value.code == 2
+    assert capsys.readouterr().err == (
+        "handyman link relay: error: --stop 3 is before --first 5"
+        " (see `handyman link relay --help`)\n"
+    )
 
 
 # -- the no-overshoot invariant over seeded fault schedules ------------------------------
