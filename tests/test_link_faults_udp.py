@@ -23,6 +23,7 @@ from handyman.link.auth import (
 )
 from handyman.link.faults import FaultModel, FaultyChannel
 from handyman.link.runner import run_slave
+from handyman.link.session import LinkConfig
 from handyman.link.udp import UdpReceiver, UdpSender, format_address, parse_address
 from handyman.slave import SlaveConfig, SlaveMachine, SlaveState
 from handyman.taskspace import Dof
@@ -30,6 +31,8 @@ from link_script import RelayThread, SlaveProcess
 
 LOOPBACK = ("127.0.0.1", 0)
 WAIT = 15.0
+FRAMES = 2153  # frames of sim://XT?mode=3 (the master's own count, stats.frames)
+TAIL = LinkConfig().resync_frames  # the master's default --tail
 
 
 class Reader:
@@ -188,7 +191,7 @@ def test_slave_restarted_mid_session_resyncs(tmp_path, auth):
     first = SlaveProcess(tmp_path / "s1.jsonl", *slave_args)
     second = None
     master = master_process(
-        first.address, "--speed", "8", "--tail", "81", "--log", str(tmp_path / "m.jsonl"),
+        first.address, "--speed", "8", "--tail", str(TAIL), "--log", str(tmp_path / "m.jsonl"),
         *key_args,
     )  # fmt: skip
     try:
@@ -241,16 +244,16 @@ def test_relay_verb_between_master_and_slave_processes(tmp_path):
     slave = SlaveProcess(tmp_path / "s.jsonl", "--idle-exit", "2")
     command = [sys.executable, "-m", "handyman", "link", "relay", "--listen", "udp://127.0.0.1:0"]
     command += ["--to", format_address(slave.address), "--loss", "0.3", "--duplicate", "0.1"]
-    command += ["--reorder", "0.1", "--stop", "2117", "--seed", "4"]
+    command += ["--reorder", "0.1", "--stop", str(FRAMES), "--seed", "4"]
     relay = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
     master = None
     try:
         line = relay.stderr.readline()
         assert line.startswith("handyman: relay: listening on udp://127.0.0.1:"), line
         address = parse_address(line.split()[4].rstrip(","))
-        # 2117 scenario frames through the faults, then the 81-frame tail runs clean.
+        # The scenario's frames through the faults, then the tail (the resync bound) runs clean.
         master = master_process(address, "--speed", "8", "--log", str(tmp_path / "m.jsonl"))
-        assert master.wait(WAIT * 2) == 0
+        assert master.wait(WAIT * 6) == 0  # a liveness limit: 42 s seen on a loaded machine
         time.sleep(0.2)
         relay.send_signal(signal.SIGTERM)  # it forwards what is in flight, then exits
         assert relay.wait(WAIT) == 0
@@ -265,7 +268,8 @@ def test_relay_verb_between_master_and_slave_processes(tmp_path):
         slave.reap()
     m_final = json.loads((tmp_path / "m.jsonl").read_text().splitlines()[-1])
     final = slave.events()[-1]
-    assert m_final["stats"]["sent"] == 2117 + 81
-    assert f"{2117 + 81} datagrams in" in report and "lost 0," not in report
+    assert m_final["stats"]["frames"] == FRAMES
+    assert m_final["stats"]["sent"] == FRAMES + TAIL
+    assert f"{FRAMES + TAIL} datagrams in" in report and "lost 0," not in report
     assert final["task"] == m_final["task"]
     assert final["state"] == {"formation3": "release"}.get(m_final["state"], m_final["state"])

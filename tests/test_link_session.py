@@ -94,10 +94,17 @@ def words(outs):
 
 def test_link_config_defaults_and_validation():
     c = LinkConfig()
-    assert (c.state_period, c.change_repeats, c.hysteresis, c.resync_frames) == (9, 2, 0.25, 81)
+    assert (c.state_period, c.change_repeats, c.hysteresis, c.resync_frames) == (9, 2, 0.25, 92)
     for kwargs in ({"state_period": 3}, {"change_repeats": 0}, {"hysteresis": 0.5}):
         with pytest.raises(ValueError):
             LinkConfig(**kwargs)
+
+
+@pytest.mark.parametrize(("k", "frames"), [(4, 42), (9, 92), (20, 202)])
+def test_resync_bound_is_the_lost_held_values_path(k, frames):
+    # Five-finger mode holds H = 5 DoFs: two refresh rounds and the acting datagram,
+    # 2·H·K + 2, exceed four state words and one round, (4 + H)·K = 36, 81, 180.
+    assert LinkConfig(state_period=k).resync_frames == frames
 
 
 def test_saturation_beyond_the_link_range_is_refused():

@@ -76,12 +76,20 @@ class LinkConfig:
     def resync_frames(self) -> int:
         """Frames after the last disturbance within which the slave is in step again.
 
-        ``4K`` for up to four state words (one to pair with, then release, grasp and
-        manipulation in turn), then ``H·K`` for one refresh pair of each of the ``H`` held
-        DoFs (at most 5); ``docs/protocol.md``, "Resync", has the argument.
+        The worst of two paths (``docs/protocol.md``, "Resync bound", has the argument),
+        with ``H`` the held DoFs (at most 5, 5-finger mode):
+
+        * ``(4 + H)·K``: up to four state words (one to pair with, then release, grasp and
+          manipulation in turn), then one refresh pair of each held DoF;
+        * ``2·H·K + 2``: a slave that kept its state but missed every copy of a held
+          DoF's last values believes a contradicting refresh only when the next round of
+          the rotation agrees (two rounds), and acts on the datagram after the pair.
+
+        With K = 9: max(81, 92) = 92 frames.
         """
         held = max(len(dofs) for dofs in MODE_DOFS.values()) - 1
-        return (4 + held) * self.state_period
+        k = self.state_period
+        return max((4 + held) * k, 2 * held * k + 2)
 
 
 class Quantizer:
