@@ -11,6 +11,7 @@ Kernel drops on the slave's socket (read from ``/proc/net/udp``) are the only sl
 assertions account for every datagram either as accepted, rejected by reason, or dropped.
 """
 
+import contextlib
 import json
 import subprocess
 import sys
@@ -20,6 +21,7 @@ from pathlib import Path
 
 import pytest
 
+from handyman.errors import NoListenerError
 from handyman.glove.frame import GloveFrame
 from handyman.link.auth import Opener, SealedSender, Sealer, generate_key, session_floor
 from handyman.link.codec import ValueWord
@@ -118,7 +120,10 @@ class Tee:
         self.slave.send(data)
         self.sent.append(data)
         if self.tap is not None:
-            self.tap.send(data)
+            # The attacker stops by itself, possibly before the session ends: its closed tap
+            # answers "port unreachable", which must not count the slave's datagram unsent.
+            with contextlib.suppress(NoListenerError):
+                self.tap.send(data)
 
 
 class Recorder:
@@ -187,6 +192,7 @@ def session(key, old_path=None):
             master = run_master(
                 gloves, loop, speed=1.0, rate=1 / FRAME_DT, tail=LinkConfig().resync_frames
             )
+        assert loop.send_errors == 0 and loop.sent == len(tee.sent)
         attack = {}
         if attacker is not None:
             attack = json.loads(attacker.stdout.readline())
