@@ -46,6 +46,7 @@ from handyman.taskspace import Dof, TaskPosition
 
 RATE = 750.0  # Hz the emulator streams at: a test takes under a second
 TIMEOUT = 0.3  # s, the driver's read timeout
+STARTUP = 120.0  # s, a liveness limit for a master process to open the glove
 WATCHDOG = 0.1  # s, the slave's default
 CODE, XT_SENSOR = 19, 4  # PalmArch: gesture code; IndexMCP: XT's measured joint
 NOISE = slice(11, 19)
@@ -542,6 +543,12 @@ def test_master_command_says_why_and_reconnects(tmp_path):
         reader = threading.Thread(target=lambda: received.extend(proc.stderr), daemon=True)
         reader.start()
         try:
+            # The master's start-up (interpreter, imports) is not the glove's to wait on: on a
+            # loaded machine it alone can take most of 20 s. Streaming begins at its ``S``.
+            deadline = time.monotonic() + STARTUP
+            while not (emu.core.streaming or emu.finished.is_set()):
+                assert time.monotonic() < deadline and proc.poll() is None, "master never started"
+                time.sleep(0.05)
             assert emu.wait(20.0)  # the source ended: the port closed
             deadline = time.monotonic() + 20.0
             while not any("glove reopen failed" in line for line in received):
