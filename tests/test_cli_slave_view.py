@@ -4,6 +4,7 @@ import importlib.util
 import re
 import subprocess
 import sys
+import threading
 import time
 import urllib.error
 import urllib.request
@@ -11,6 +12,9 @@ import urllib.request
 import pytest
 
 from handyman.cli import main
+from handyman.link.codec import StateWord, encode
+from handyman.link.udp import UdpSender, parse_address
+from handyman.master import MasterStatus
 
 # Not importorskip: importing mujoco here, before handyman.hand.sim picks the headless GL
 # backend, would bind it to a display this machine does not have.
@@ -35,18 +39,26 @@ def test_browser_view_of_a_running_slave():
         "--robot", "sim", "--view", "browser", "--view-port", "0", "--idle-exit", "4",
     ]  # fmt: skip
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+    seen = threading.Event()  # the test has the page and a frame: the master may stop
+    heartbeat = None
     try:
         deadline = time.monotonic() + TIMEOUT
-        url = None
+        url = address = None
         lines = []
-        while url is None and time.monotonic() < deadline:
+        while address is None and time.monotonic() < deadline:
             line = proc.stderr.readline()
             if not line:
                 break
             lines.append(line)
             m = re.search(r"live view at (http://127\.0\.0\.1:\d+/?)", line)
-            url = m.group(1) if m else None
-        assert url is not None, "".join(lines)
+            url = m.group(1) if m else url
+            m = re.search(r"listening on (udp://\S+)", line)
+            address = parse_address(m.group(1)) if m else None
+        assert url is not None and address is not None, "".join(lines)
+        # A master in standby keeps the slave from idling out while a loaded machine draws
+        # the first frame (that alone can take longer than --idle-exit); then it goes quiet.
+        heartbeat = threading.Thread(target=_standby_master, args=(address, seen), daemon=True)
+        heartbeat.start()
         page = urllib.request.urlopen(url, timeout=10).read().decode()
         assert "frame.png" in page
         png = b""
@@ -57,9 +69,20 @@ def test_browser_view_of_a_running_slave():
                 assert exc.code == 503
                 time.sleep(0.05)
         assert png[:8] == b"\x89PNG\r\n\x1a\n"
+        seen.set()
         assert proc.wait(timeout=TIMEOUT) == 0  # idles out by itself
     finally:
+        seen.set()
+        if heartbeat is not None:
+            heartbeat.join(TIMEOUT)
         if proc.poll() is None:
             proc.kill()
             proc.wait()
         proc.stderr.close()
+
+
+def _standby_master(address, stop):
+    """Send the standby state word at 10 Hz until ``stop`` is set."""
+    with UdpSender(address) as udp:
+        while not stop.wait(0.1):
+            udp.send(bytes((encode(StateWord(MasterStatus())),)))
