@@ -151,7 +151,8 @@ def test_master_killed_mid_manipulation_the_slave_holds_and_never_moves():
     thread.start()
     master = master_process(rx.address, "--speed", "4")
     try:
-        deadline = time.monotonic() + WAIT
+        # The master process's start-up is inside this wait: a liveness limit, not a timing.
+        deadline = time.monotonic() + WAIT * 6
         while not (machine.target.manipulation is Dof.XT and machine.target.task.XT != 0):
             assert time.monotonic() < deadline and master.poll() is None
             time.sleep(0.002)
