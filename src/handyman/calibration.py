@@ -44,8 +44,12 @@ estimator is fitted the same way:
 * **Floor.** The fitted motion floor is ``max(noise, min(base floor, slowest stroke /
   SPEED_TO_FOOT))``, a manipulation's stroke speed being the 90th percentile of its
   tested joints' slowest rate: the shipped library's design rule (a still hand fires no
-  rate set), and a floor no higher than the base's where the noise allows, low enough
-  that the slowest stroke still fires it.
+  moving set), and a floor no higher than the base's where the noise allows, low enough
+  that the slowest stroke still fires it. A library with a still set (one covering 0,
+  the shipped one's ``still``) keeps its floor at least at the base floor, the still
+  set's foot: the estimator reads a held joint as exactly 0 and a moving one above that
+  foot, so a lower floor would gain no stroke, and the map keeps the still set clear of
+  every moving set.
 * **Strokes.** Every set's feet and peaks move by ``|v| -> floor + (|v| - base floor) ·
   k``, sign kept, values on the range's edge kept. ``k`` is ``floor / base floor`` (the
   ladder scaled as a whole), larger only where the ladder's outermost set ends inside the
@@ -141,9 +145,11 @@ NOISE_PERCENTILE = 99.99
 SPEED_TO_FOOT = 3.0
 #: How far past this person's fastest recorded stroke rate the rate ladder must reach.
 TOP_MARGIN = 1.25
-#: Seconds dropped at the start of each recorded run: the rate filter still sees the move
-#: into the posture.
-SETTLE_SECONDS = 0.25
+#: Seconds dropped at the start of each recorded run: the rate estimator's long windows
+#: (45 and 25 frames, :data:`handyman.features.RATE_WINDOWS`) still see the move into the
+#: posture. Measured on subjects 1, 3, 5 (fit 3, seed 1): the held hand's 99.99th
+#: percentile rate is 61-120 counts/s after 0.25 s, up to 11.5 after 0.5 s, 0 after 0.75 s.
+SETTLE_SECONDS = 0.75
 #: Seconds of slack when ``seconds`` of frames are taken (frame times are floats).
 TIME_EPS = 1e-9
 #: Fewest frames a gesture needs after settling.
@@ -673,7 +679,11 @@ def _rate_fit(
         notes.append("rates: not fitted (a base rate set reaches 0: no motion floor to move)")
         return same
     slowest = min(speeds, key=lambda n: speeds[n])
-    floor = max(noise, min(floor0, speeds[slowest] / SPEED_TO_FOOT))
+    var = lib.inputs[len(ANGLE_INPUTS)]
+    # A still set (covering 0) is the estimator's own "at rest": the floor is its foot
+    # and never goes below it (the map keeps still and moving sets apart).
+    lowest = floor0 if any(mf.params[0] < 0 < mf.params[-1] for mf in var.mfs) else 0.0
+    floor = max(noise, lowest, min(floor0, speeds[slowest] / SPEED_TO_FOOT))
     lo_s, hi_s = RATE_SCALE_LIMITS
     if not lo_s <= floor / floor0 <= hi_s:
         notes.append(
@@ -682,7 +692,6 @@ def _rate_fit(
         )
         floor = min(max(floor, lo_s * floor0), hi_s * floor0)
     slope = floor / floor0
-    var = lib.inputs[len(ANGLE_INPUTS)]
     edge = min(abs(v) for v in var.range)
     top = max(abs(v) for mf in var.mfs for v in mf.params)  # the ladder's outer end
     want = min(TOP_MARGIN * fastest, edge)
@@ -992,6 +1001,8 @@ def dumps_library(lib: GestureLibrary, *, header: Sequence[str] = ()) -> str:
             f"source = {_toml_str(g.source)}",
             "admissible = [" + ", ".join(_toml_str(s) for s in g.admissible) + "]",
         ]
+        if g.still:
+            out.append("still = [" + ", ".join(_toml_str(j) for j in g.still) + "]")
         if g.posture:
             out += ["", f"[{key}.posture]"]
             out += [f"{_toml_key(j)} = {_labels(lbls)}" for j, lbls in g.posture.items()]
@@ -1051,7 +1062,7 @@ def check_user_library(
     user: GestureLibrary, base: GestureLibrary, *, text: str | None = None
 ) -> None:
     """Check that a user library still fits ``base``: the same inputs and labels, output,
-    gestures (codes, kinds, states, postures, motions), and every set inside its
+    gestures (codes, kinds, states, postures, motions, still joints), and every set inside its
     variable's range. ``text`` (the user library's TOML) locates the line.
 
     Raises:
@@ -1092,7 +1103,7 @@ def check_user_library(
         gb = base.gestures.get(name)
         if gb is None:
             raise fail(f"gestures.{name}", f"{what} has no gesture {name!r}")
-        for attr in ("code", "kind", "admissible", "posture", "motion"):
+        for attr in ("code", "kind", "admissible", "posture", "motion", "still"):
             if getattr(gu, attr) != getattr(gb, attr):
                 raise fail(
                     f"gestures.{name}.{attr}",
