@@ -56,7 +56,7 @@ def _calibration_recording(subject: int, fit: float, seed: int = 1) -> Recording
 @pytest.fixture(scope="module")
 def misfit(base):
     """Subject 1 with a loose glove (fit 3), calibrated on one session."""
-    rec = _calibration_recording(1, 2.0)
+    rec = _calibration_recording(1, 3.0)
     return calibrate(base, samples_from_recording(rec, plan(base), seconds=SECONDS))
 
 
@@ -111,7 +111,7 @@ def test_plan_orders_by_kind_and_keeps_the_modes_gestures(base):
 
 
 def test_calibration_scenario_holds_every_gesture_long_enough(base):
-    rec = _calibration_recording(3, 2.0)
+    rec = _calibration_recording(3, 3.0)
     for name in plan(base):
         held = np.flatnonzero(rec.labels == name)
         assert len(held) / rec.rate >= 6.0, name
@@ -121,14 +121,14 @@ def test_calibration_scenario_holds_every_gesture_long_enough(base):
 def test_samples_take_the_first_seconds_of_each_gesture_after_settling(base):
     rec = _calibration_recording(2, 1.0)
     samples = samples_from_recording(rec, ["standby", "XR"], seconds=2.0)
-    # 2 s at 90 Hz is 180 frames, less the 0.25 s settle (22 frames).
-    assert {k: len(v) for k, v in samples.items()} == {"standby": 158, "XR": 158}
+    # 2 s at 90 Hz is 180 frames, less the 0.75 s settle (68 frames).
+    assert {k: len(v) for k, v in samples.items()} == {"standby": 112, "XR": 112}
     first = int(np.argmax(rec.labels == "XR"))
     F = compute_features(despike(rec.raw), rec.rate)  # one-sample spikes removed first
-    np.testing.assert_array_equal(samples["XR"], F[first + 22 : first + 180])
+    np.testing.assert_array_equal(samples["XR"], F[first + 68 : first + 180])
     raw = samples_from_recording(rec, ["XR"], seconds=2.0, spikes=False)["XR"]
     np.testing.assert_array_equal(
-        raw, compute_features(rec.raw, rec.rate)[first + 22 : first + 180]
+        raw, compute_features(rec.raw, rec.rate)[first + 68 : first + 180]
     )
 
 
@@ -147,7 +147,7 @@ def test_samples_name_the_file_and_column_when_a_gesture_is_missing(base, tmp_pa
 
 # ---------------------------------------------------------------------- recall in batch
 def test_batch_recall_is_the_recognisers_decision_in_every_state(base, misfit):
-    rec = _calibration_recording(4, 2.0, seed=3)
+    rec = _calibration_recording(4, 3.0, seed=3)
     samples = samples_from_recording(rec, plan(base), seconds=2.0)
     for lib in (base, misfit.library):
         got, counted = recall(lib, samples, counted_by=base)
@@ -157,7 +157,7 @@ def test_batch_recall_is_the_recognisers_decision_in_every_state(base, misfit):
             keep = np.ones(len(F), dtype=bool)
             if motion is not None:
                 for j in motion.rates:
-                    keep &= np.abs(F[:, FEATURE_NAMES.index(f"D_{j}")]) >= 50.0
+                    keep &= np.abs(F[:, FEATURE_NAMES.index(f"D_{j}")]) >= motion_threshold(base)
             X = F[keep]
             assert counted[name] == len(X)
             hits = sum(
@@ -177,7 +177,7 @@ def test_calibration_keeps_the_library_unique_and_its_rules(base, misfit):
     check_user_library(user, base)  # same gestures, labels, codes, motions; sets in range
     assert [g.name for g in user.gestures.values()] == list(base.names)
     assert user.fis().rules == base.fis().rules
-    assert misfit.accuracy_before < 0.5  # measured 0.43
+    assert misfit.accuracy_before < 0.5  # measured 0.34
     assert misfit.accuracy_after > 0.97
     assert misfit.changes  # the sets did move
     assert 0 < misfit.overlap[1] <= 0.15
@@ -186,7 +186,7 @@ def test_calibration_keeps_the_library_unique_and_its_rules(base, misfit):
 def test_every_recorded_label_covers_its_recorded_range(base, misfit):
     """Step 2's promise, where no back-off was needed: each single-label posture's
     recorded values (0.5-99.5 % plus MARGIN) have membership >= COVER."""
-    rec = _calibration_recording(1, 2.0)
+    rec = _calibration_recording(1, 3.0)
     samples = samples_from_recording(rec, plan(base), seconds=SECONDS)
     user = misfit.library
     for j in ANGLE_INPUTS:
@@ -304,10 +304,12 @@ def test_despike_removes_a_lone_spike_and_keeps_monotone_runs(data, at, h):
 
 def test_spikes_in_held_postures_barely_move_the_noise_and_do_not_lift_the_floor(base):
     """The issue's case: one-sample glove spikes in the held postures (here about 2 per
-    second over the glove) set a 99.99th percentile on their own (the old estimate,
-    kept as spikes=False, shows it); the despiked estimate barely moves."""
+    second over the glove) set a 99.99th percentile on their own with a rate estimator
+    that passes them; the rate estimator now despikes too (features.SPIKE_JUMP), so
+    the estimate without calibration's despiking (spikes=False) is the clean one, and
+    the despiked estimate barely moves."""
     names = plan(base)
-    rec = _calibration_recording(3, 2.0)
+    rec = _calibration_recording(3, 3.0)
     held = np.isin(rec.labels, [n for n in names if base.gestures[n].is_static])
     spiky = _spikes(rec, held, 2.0 / rec.rate / 22, seed=5)
     assert int(np.sum(spiky.raw != rec.raw)) > 50  # spikes were injected
@@ -315,17 +317,17 @@ def test_spikes_in_held_postures_barely_move_the_noise_and_do_not_lift_the_floor
     robust = samples_from_recording(spiky, names, seconds=SECONDS)
     raw = samples_from_recording(spiky, names, seconds=SECONDS, spikes=False)
     noise = {k: held_rate_noise(base, s) for k, s in (("clean", clean), ("robust", robust))}
-    assert held_rate_noise(base, raw) > 3 * motion_threshold(base)  # what spikes do undespiked
+    assert held_rate_noise(base, raw) == pytest.approx(noise["clean"], abs=1e-9)
     assert noise["robust"] == pytest.approx(noise["clean"], rel=0.1)
     a, b = calibrate(base, clean), calibrate(base, robust)
-    assert b.rate_floor[1] <= motion_threshold(base)  # not lifted to 150
+    assert b.rate_floor[1] <= motion_threshold(base)  # not lifted to 3 times the floor
     assert b.rate_floor[1] == pytest.approx(a.rate_floor[1], rel=0.1)
     assert not b.kept_base and b.rates_fitted
 
 
 def test_noise_is_read_on_the_tested_rate_inputs_at_the_stated_percentile(base):
     names = plan(base)
-    samples = samples_from_recording(_calibration_recording(2, 2.0), names, seconds=SECONDS)
+    samples = samples_from_recording(_calibration_recording(2, 3.0), names, seconds=SECONDS)
     tested = {f"D_{j}" for g in base.gestures.values() if g.motion for j in g.motion.rates}
     cols = [FEATURE_NAMES.index(n) for n in sorted(tested)]
     held = np.concatenate(
@@ -341,7 +343,7 @@ def test_the_quantum_is_what_the_rate_estimator_makes_of_a_one_count_step():
         raw[200:] += 1
         peak = np.abs(compute_features(raw, hz)[100:, 10:]).max()
         assert quantum_rate(hz) == pytest.approx(peak)
-        assert peak > 0
+        assert peak == 0.0  # a one-count step is not motion (features: rate 0 at rest)
 
 
 def _ladder(lib, fn):
@@ -360,19 +362,19 @@ def _ladder(lib, fn):
 
 
 def test_the_rate_fit_follows_another_ladder_read_from_the_library(base):
-    """Nothing about the shipped ladder is assumed: scale every rate set by 1.5 (floor 75)
-    and rename its labels, and the fitted floor follows the same rule from that library,
-    the sets through the same map."""
+    """Nothing about the shipped ladder is assumed: scale every rate set by 1.5 (floor 6,
+    the still set's foot) and rename its labels, and the fitted floor follows the same
+    rule from that library, never below its still set, the sets through the same map."""
     names = plan(base)
-    samples = samples_from_recording(_calibration_recording(5, 2.0), names, seconds=SECONDS)
+    samples = samples_from_recording(_calibration_recording(5, 3.0), names, seconds=SECONDS)
     wide = _ladder(base, lambda p: p if abs(p) == 1000 else 1.5 * p)
     floor0 = motion_threshold(wide)
     assert floor0 == 1.5 * motion_threshold(base)
     cal = calibrate(wide, samples)
-    want = max(cal.noise, min(floor0, min(cal.speeds.values()) / SPEED_TO_FOOT))
+    want = max(cal.noise, floor0, min(floor0, min(cal.speeds.values()) / SPEED_TO_FOOT))
     assert cal.noise >= quantum_rate(90.0)
     assert cal.rates_fitted and not cal.kept_base
-    assert cal.rate_floor == (floor0, pytest.approx(want)) and want < floor0
+    assert cal.rate_floor == (floor0, pytest.approx(want)) and want >= floor0
     assert motion_threshold(cal.library) == pytest.approx(want)
     k = cal.rate_slope
     for before, after in zip(
@@ -386,11 +388,11 @@ def test_the_rate_fit_follows_another_ladder_read_from_the_library(base):
 
 def test_a_ladder_ending_inside_the_range_is_stretched_over_the_fastest_stroke(base):
     names = plan(base)
-    samples = samples_from_recording(_calibration_recording(5, 2.0), names, seconds=SECONDS)
-    # The same floor (50), the ladder squeezed to end at 145 counts/s: the strokes (to
+    samples = samples_from_recording(_calibration_recording(5, 3.0), names, seconds=SECONDS)
+    # The same floor (4), the ladder squeezed to end at 103.6 counts/s: the strokes (to
     # about 300) would pass beyond it.
-    short = _ladder(base, lambda p: float(np.sign(p)) * (50 + (abs(p) - 50) / 10))
-    assert motion_threshold(short) == 50.0
+    short = _ladder(base, lambda p: float(np.sign(p)) * (4 + (abs(p) - 4) / 10))
+    assert motion_threshold(short) == motion_threshold(base) == 4.0
     cal = calibrate(short, samples)
     assert any("ladder stretched" in n for n in cal.notes)
     ends = [abs(v) for mf in cal.library.inputs[len(ANGLE_INPUTS)].mfs for v in mf.params]
@@ -415,10 +417,10 @@ def test_a_rate_fit_that_does_worse_is_dropped_alone(base, monkeypatch):
         return dataclasses.replace(fit, floor=3 * fit.floor0, slope=3.0)
 
     monkeypatch.setattr(cal, "_rate_fit", lifted)
-    rec = _calibration_recording(3, 2.0)
+    rec = _calibration_recording(3, 3.0)
     result = calibrate(base, samples_from_recording(rec, plan(base), seconds=SECONDS))
     assert not result.kept_base and not result.rates_fitted
-    assert result.rate_floor == (50.0, 50.0) and result.rate_slope == 1.0
+    assert result.rate_floor == (motion_threshold(base),) * 2 and result.rate_slope == 1.0
     assert any("base rate sets kept" in n for n in result.notes)
     assert result.library.inputs[len(ANGLE_INPUTS)] == base.inputs[len(ANGLE_INPUTS)]
     assert result.accuracy_after > result.accuracy_before + 0.05
@@ -431,7 +433,7 @@ def test_calibration_raises_recall_on_a_fresh_spiky_session_of_a_misfitted_subje
     moves (ground truth). Stated margins from scripts/calibration_study.py (design
     subjects, docs/calibration.md)."""
     every = np.ones(1, dtype=bool)
-    rec = _calibration_recording(3, 2.0)
+    rec = _calibration_recording(3, 3.0)
     rec = _spikes(rec, np.broadcast_to(every, len(rec)), 2.0 / 90 / 22, seed=1)
     cal = calibrate(base, samples_from_recording(rec, plan(base), seconds=SECONDS))
     assert not cal.kept_base and cal.rates_fitted
@@ -668,7 +670,7 @@ def test_a_pair_no_single_joint_can_part_keeps_the_base(base, monkeypatch):
         cal, "check_uniqueness", lambda lib, t: real(lib, t) if lib is base else Overlapping()
     )
     monkeypatch.setattr(cal, "_separating_joints", lambda *a: [])
-    rec = _calibration_recording(1, 2.0)
+    rec = _calibration_recording(1, 3.0)
     result = calibrate(base, samples_from_recording(rec, plan(base), seconds=SECONDS))
     assert result.kept_base and result.library is base
     assert "could not keep XR/ZR apart by backing off one joint: base kept" in result.notes

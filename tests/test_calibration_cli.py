@@ -187,7 +187,7 @@ def test_eval_measures_the_user_library_on_the_same_misfitted_subject(session, c
         code, _, err = _run([*args, "--modes", "3", "--seed", "11", *extra], capsys)
         assert code == 0, err
         results = json.loads((d / name / "results.json").read_text())
-        assert results["config"]["subjects"] == [1] and results["config"]["fit"] == 2.0
+        assert results["config"]["subjects"] == [1] and results["config"]["fit"] == 3.0
         assert results["config"]["library"] == (str(out) if extra else None)
         accuracy[name] = results["recognition"]["engines"]["fuzzy"]["accuracy"]
     assert accuracy["user"] > accuracy["default"] + 0.2, accuracy
