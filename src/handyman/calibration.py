@@ -141,7 +141,8 @@ MARGIN = 5.0
 #: motion floor must clear: the shipped library's own design rule (docs/gestures.md).
 NOISE_PERCENTILE = 99.99
 #: A manipulation's stroke speed (90th percentile of its tested joints' rate) over the
-#: motion floor, as in the shipped library (150 counts/s strokes, floor at 50).
+#: motion floor: the ratio the earlier shipped ladder was designed with (150 counts/s
+#: strokes, floor at 50).
 SPEED_TO_FOOT = 3.0
 #: How far past this person's fastest recorded stroke rate the rate ladder must reach.
 TOP_MARGIN = 1.25
@@ -152,12 +153,13 @@ TOP_MARGIN = 1.25
 SETTLE_SECONDS = 0.75
 #: Seconds of slack when ``seconds`` of frames are taken (frame times are floats).
 TIME_EPS = 1e-9
-#: Fewest frames a gesture needs after settling.
-MIN_FRAMES = 30
+#: Fewest frames a gesture needs after settling: ``handyman calibrate --seconds 1`` (its
+#: shortest) leaves 22 at 90 Hz after the 0.75 s settle.
+MIN_FRAMES = 20
 #: Limits of a joint's fitted gain; beyond them the recording is not of the gestures asked.
 GAIN_LIMITS = (0.25, 4.0)
-#: Limits of the fitted motion floor over the base library's (15 to 150 counts/s for a
-#: floor of 50).
+#: Limits of the fitted motion floor over the base library's (1.2 to 12 counts/s for the
+#: shipped floor of 4; with its still set only the upper limit can bind).
 RATE_SCALE_LIMITS = (0.3, 3.0)
 _LEVELS = (2.0, 1.75, 1.5, 1.25, 1.0, 0.75, 0.5, 0.25, 0.0)  # base=0, step 1=1, step 2=2
 _QUANTILES = (0.5, 99.5)
