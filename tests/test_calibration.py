@@ -569,6 +569,19 @@ def test_user_library_whose_posture_differs(base, user_text, tmp_path):
     assert "differs from the base library" in str(info.value)
 
 
+def test_user_library_keeps_the_pistol_grasps_still_rule(base, user_text, tmp_path):
+    assert 'still = ["IProx"]' in user_text  # written, and read back by the round trip
+    text = user_text.replace('still = ["IProx"]\n', "", 1)  # still a valid library
+    p = _write(tmp_path, text)
+    with pytest.raises(LibraryError) as info:
+        load_user_library(p, base)
+    assert re.fullmatch(
+        rf"{re.escape(str(p))}:\d+: gestures\.grasp_pistol\.still: \[\] differs from the base "
+        rf"library \({re.escape(str(base.source))}\): \[IProx\]",
+        str(info.value),
+    )
+
+
 def test_user_library_with_other_labels(base, user_text, tmp_path):
     text = user_text.replace("IBase = { 5 = ", "IBase = { five = ", 1)  # no gesture uses it
     p = _write(tmp_path, text)
