@@ -9,6 +9,7 @@ differs from the thesis the report says so (``compare_with_thesis``):
 """
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +37,7 @@ from handyman.gestures import load_library
 from handyman.glove import operator
 from handyman.glove.operator import DESIGN_SUBJECTS, simulate, simulate_with_truth
 from handyman.glove.scenarios import loads_scenario, resolve_scenario
+from handyman.guard import GuardConfig
 from handyman.recognizer import make_recognizer
 
 STROKES = 10  # every built-in single-manipulation scenario performs ten strokes
@@ -101,13 +103,28 @@ def test_fuzzy_no_drift_while_performing(experiment):
         assert c["unintended_recognition"] == 0.0, m
 
 
-def test_command_algorithm_drifts_on_the_same_frames(experiment):
-    drifting = [m for m in SIX_DOF if cell(experiment, m, "command")["trials_with_drift"] > 0]
+@pytest.fixture(scope="module")
+def ungated(lib):
+    """The thesis's master: no entry gate (``dwell=0``), so a recognised manipulation
+    switches the type at once."""
+    return run_experiments(replace(CONFIG, guard=GuardConfig(dwell=0.0)), library=lib)
+
+
+def test_command_algorithm_drifts_on_the_same_frames(ungated):
+    drifting = [m for m in SIX_DOF if cell(ungated, m, "command")["trials_with_drift"] > 0]
     assert len(drifting) >= 4, drifting
-    fuzzy = sum(cell(experiment, m, "fuzzy")["drift_total_sum"] for m in SIX_DOF)
-    command = sum(cell(experiment, m, "command")["drift_total_sum"] for m in SIX_DOF)
+    fuzzy = sum(cell(ungated, m, "fuzzy")["drift_total_sum"] for m in SIX_DOF)
+    command = sum(cell(ungated, m, "command")["drift_total_sum"] for m in SIX_DOF)
     assert command > 5 * fuzzy
     # it also recognises other manipulation types while one is performed
+    assert any(cell(ungated, m, "command")["unintended_recognition"] > 0 for m in SIX_DOF)
+
+
+def test_the_guards_entry_gate_stops_the_command_algorithms_drift(experiment):
+    """The same recognitions through the guarded master: a false type switch must first
+    show its posture held still, so none moves a DoF."""
+    for m in SIX_DOF:
+        assert cell(experiment, m, "command")["trials_with_drift"] == 0, m
     assert any(cell(experiment, m, "command")["unintended_recognition"] > 0 for m in SIX_DOF)
 
 
