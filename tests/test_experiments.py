@@ -281,8 +281,22 @@ def test_sweep_covers_every_type_speed_and_engine_on_the_same_frames(tiny):
         xt = [r for r in rows if r["type"] == "XT"]
         assert sweep["by_speed"]["XT"][e]["recall"] == [r[e]["recall"] for r in xt]
         below = sum(min(r[e]["recall_out"], r[e]["recall_back"]) < r["target"] for r in rows)
-        assert sweep["verdict"][e]["below_target"] == below
+        assert sweep["verdict_moving"][e]["below_target"] == below
+        # each band judged on its frames: the faster one on the frames the glove shows
+        judged = sum(
+            min(r[e][f"{p}recall_out"], r[e][f"{p}recall_back"]) < r["target"]
+            for r in rows
+            for p in ["" if r["target_frames"] == "moving" else "visible_"]
+        )
+        assert sweep["verdict"][e]["below_target"] == judged
         assert sweep["verdict"][e]["rows"] == len(rows)
+    for r in rows:
+        for e in ("fuzzy", "command"):
+            seen, all_ = r[e]["visible"], r[e]
+            assert seen["frames"] == r["fuzzy"]["visible"]["frames"]  # the same frames
+            assert 0 < seen["frames"] <= all_["frames"] and seen["hits"] <= all_["hits"]
+            assert r[e]["visible_share"] == pytest.approx(seen["frames"] / all_["frames"])
+        assert r["target_frames"] == ("moving" if r["speed"] < 40 else "visible")
     # slower strokes are harder: 20 counts/s is recognised less than 150 counts/s
     by = sweep["by_speed"]
     assert np.mean([by[m]["fuzzy"]["recall"][0] for m in by]) < np.mean(

@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from handyman.features import rate_delay_frames
+from handyman.features import RATE_WINDOW, rate_delay_frames
 from handyman.gestures import load_library
 from handyman.glove.sensors import sensor_index
-from handyman.guard import Clutch, Guard, GuardConfig, GuardEvent
+from handyman.guard import FOLLOW_OTHERS, FOLLOW_WINDOW, Clutch, Guard, GuardConfig, GuardEvent
 from handyman.link.session import MasterSession
 from handyman.master import MasterState
 from handyman.taskspace import Dof, TaskPosition
@@ -189,8 +189,21 @@ def test_moving_into_a_manipulation_posture_commands_nothing_and_the_stroke_ente
 def test_a_stroke_before_the_posture_was_held_still_enters_nothing():
     m = grasped3()
     m.run(None, xr(100), DWELL - 1)
-    m.run("XR", xr(101), 5)
+    for c in range(102, 112, 2):
+        m.run("XR", xr(c))
     assert m.whole() == (S.GRASP3, None, TaskPosition.ZERO, True)
+
+
+def test_a_one_count_toggle_of_a_held_joint_is_still():
+    # Read-out hysteresis and tremor make a held joint toggle between two adjacent counts:
+    # that is a still hold, and entering there commands nothing.
+    m = grasped3()
+    m.run(None, xr(100), RATE_WINDOW)
+    for i in range(DWELL - RATE_WINDOW):
+        m.run("XR", xr(101 - i % 2))
+    assert m.whole() == (S.GRASP3, None, TaskPosition.ZERO, True)
+    m.run("XR", xr(101))
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition.ZERO, True)
 
 
 def test_the_estimators_lag_on_a_still_joint_is_part_of_the_still_hold():
@@ -207,21 +220,110 @@ def test_the_estimators_lag_on_a_still_joint_is_part_of_the_still_hold():
     assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=9.0), True)
 
 
-def test_each_stroke_is_followed_both_ways_and_dropouts_count_nothing():
+def off_posture(tprox: int) -> np.ndarray:
+    """The XR frame with the middle finger far from XR's posture: XR's posture not held."""
+    raw = xr(tprox)
+    raw[sensor_index("MBase", 22)] = 0 if raw[sensor_index("MBase", 22)] > 127 else 255
+    return raw
+
+
+def test_each_stroke_is_followed_both_ways_and_motion_off_the_posture_counts_nothing():
     m = enter_xr(grasped3())  # XR = 2 at count 103
     for c in range(104, 124):  # out: 20 more counts
         m.run("XR", xr(c))
     assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=22.0), True)
-    m.run(None, xr(123), 20)  # a pause
-    # A long dropout: the joint moves 10 counts unrecognised; none of it counts.
-    m.run(None, xr(118), 10)
+    m.run(None, xr(123), 30)  # a pause in the posture: nothing moves
     assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=22.0), True)
-    # Back: the recogniser sees the stroke two frames late; the lookback brings them in.
-    m.run(None, xr(117)).run(None, xr(116))
+    # The hand leaves the posture while the joint moves 5 counts: none of it counts.
+    m.run(None, off_posture(118), 10)
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=22.0), True)
+    assert all(o.engaged is None for o in m.outs[-10:])
+    # Back in the posture, resting at 118; the stroke back is followed from its second
+    # count, before the recogniser sees it.
+    m.run(None, xr(118), 30).run(None, xr(117))
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=22.0), True)
+    m.run(None, xr(116))
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=20.0), True)
+    assert m.outs[-1].engaged is Dof.XR
     for c in range(115, 95, -1):
         m.run("XR", xr(c))
-    # The stroke started from 118 (where the joint rested): 22 counts back to 96.
+    # 22 counts back from where the joint rested (118) to 96.
     assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=0.0), True)
+
+
+# -- follow: the displacement detector in a manipulation ----------------------------------
+
+
+def rested_xr(rest: int = 110) -> Master:
+    """In manipulation3 XR, the joint resting at ``rest`` long enough to be still."""
+    m = enter_xr(grasped3())
+    for c in range(104, rest + 1):
+        m.run("XR", xr(c))
+    m.run(None, xr(rest), FOLLOW_WINDOW + 1)
+    assert m.outs[-1].engaged is None
+    return m
+
+
+def test_a_slow_stroke_the_recogniser_misses_is_followed_from_its_second_count():
+    m = rested_xr(110)
+    held = m.whole()
+    assert held == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=9.0), True)
+    m.run(None, xr(111), 5)  # one count: the glove's noise could do that
+    assert m.whole() == held
+    m.run(None, xr(112))  # two: a stroke, counted from where the joint rested
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=11.0), True)
+    for c in (112, 112, 113, 113, 113, 114):  # a count every few frames: still followed
+        m.run(None, xr(c))
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=13.0), True)
+    assert all(o.engaged is Dof.XR for o in m.outs[-7:])
+    m.run(None, xr(114), FOLLOW_WINDOW)  # still again: disengaged, the position holds
+    assert m.outs[-1].engaged is None
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=13.0), True)
+
+
+def test_a_one_count_toggle_in_a_pause_commands_nothing():
+    m = rested_xr(110)
+    for i in range(4 * FOLLOW_WINDOW):
+        m.run(None, xr(110 - i % 2))
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=9.0), True)
+    assert all(o.engaged is None for o in m.outs[-4 * FOLLOW_WINDOW :])
+
+
+def test_the_joint_moving_with_other_fingers_is_a_transition_not_a_stroke():
+    m = rested_xr(110)
+    moved = xr(113)
+    moved[sensor_index("IBase", 22)] += FOLLOW_OTHERS + 1
+    m.run(None, moved, 5)
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=9.0), True)
+    assert all(o.engaged is None for o in m.outs[-5:])
+
+
+def test_follow_needs_the_button_under_the_button_clutch():
+    m = grasped3(GuardConfig(clutch=Clutch.BUTTON))
+    m.run(None, xr(100), DWELL, button=True)
+    m.run("XR", xr(103), button=True)
+    m.run(None, xr(103), FOLLOW_WINDOW + 1, button=True)
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=2.0), True)
+    m.run(None, xr(106), 3, button=False)
+    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=2.0), True)
+
+
+def test_the_pistol_grasp_recognised_in_a_pause_lets_the_trigger_follow():
+    # With the index still the recogniser reports the pistol grasp, not PG: the start of
+    # the next pull is followed all the same, and the grasp's dwell never completes.
+    m = Master().arm()
+    grasp = posture("grasp_pistol")
+    straight = int(grasp[sensor_index("IProx", 22)])
+    m.run("grasp_pistol", grasp, DWELL)
+    for c in range(straight + 1, straight + 11):
+        m.run("PG", posture("grasp_pistol", IProx=c))
+    pulled = m.whole()
+    assert pulled[:2] == (S.MANIPULATION_PISTOL, Dof.PG)
+    m.run("grasp_pistol", posture("grasp_pistol", IProx=straight + 10), FOLLOW_WINDOW + 1)
+    assert m.whole() == pulled
+    m.run("grasp_pistol", posture("grasp_pistol", IProx=straight + 12))
+    assert m.outs[-1].engaged is Dof.PG
+    assert m.whole()[2].PG == pulled[2].PG + 1.0  # 2 counts at 0.5 mm
 
 
 def test_a_short_dropout_mid_stroke_is_bridged_without_double_counting():
@@ -384,7 +486,8 @@ def test_with_every_timer_off_the_guard_passes_the_table_every_gesture():
     manipulation's frames is not counted)."""
     off = GuardConfig(dwell=0, arm=0, stuck_timeout=0, mismatch=0)
     m = Master(off)
-    m.run("formation3", NOTHING).run("grasp3", NOTHING).run("XR", xr(100)).run("XR", xr(105))
+    # (no 100-count jumps into the stroke: the master despikes the counts it follows)
+    m.run("formation3", xr(100)).run("grasp3", xr(100)).run("XR", xr(100)).run("XR", xr(105))
     assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=4.0), True)
     m.run(None, NOTHING, 2 * STUCK)
     assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=4.0), True)

@@ -75,6 +75,7 @@ __all__ = [
     "PHASE_BACK",
     "PHASE_OUT",
     "UDP_IPV4_OVERHEAD",
+    "VISIBLE_COUNTS",
     "Activations",
     "Bandwidth",
     "Drift",
@@ -107,6 +108,7 @@ __all__ = [
     "state_kind",
     "steady_motion",
     "strokes",
+    "visible_frames",
 ]
 
 #: Task DoFs, the columns of every (n, 7) task array (``handyman.taskspace.Dof`` order).
@@ -785,6 +787,42 @@ def moving_frames(
         return stroke
     speed = np.abs(np.gradient(x, axis=0)) * rate_hz  # (n, j) central differences
     return stroke & np.all(speed >= floor, axis=1)
+
+
+#: Counts: a stroke frame is *visible* once the measured joint's reading has left the
+#: stroke's first reading by this much (a held joint's read-out toggles between two
+#: adjacent counts, so a 1-count change is not yet motion the glove shows).
+VISIBLE_COUNTS = 2
+
+
+def visible_frames(
+    moving: ArrayLike, stroke: ArrayLike, counts: ArrayLike, threshold: int = VISIBLE_COUNTS
+) -> NDArray[np.bool_]:
+    """(n,) the ``moving`` frames on which the glove already shows the stroke: from the
+    first frame whose reading differs from the stroke's first reading by ``threshold``
+    counts or more, to the stroke's end.
+
+    No causal recogniser can report a stroke before its reading moves: the frames before
+    that are the limit of the sensor (8-bit read-out with hysteresis), not of recognition.
+
+    Args:
+        moving: (n,) the frames that count (:func:`moving_frames`).
+        stroke: (n,) ground-truth stroke number, -1 outside strokes.
+        counts: (n,) raw count of the joint the stroke is measured on.
+        threshold: counts.
+    """
+    mv = np.asarray(moving, dtype=bool)
+    st = np.asarray(stroke)
+    c = np.asarray(counts, dtype=np.float64)
+    if not (mv.shape == st.shape == c.shape) or mv.ndim != 1:
+        raise ValueError(
+            f"moving, stroke and counts must all be (n,), got {mv.shape}, {st.shape}, {c.shape}"
+        )
+    seen = np.zeros(mv.shape, dtype=bool)
+    for k in np.unique(st[st >= 0]):
+        idx = np.flatnonzero(st == k)
+        seen[idx] = np.maximum.accumulate(np.abs(c[idx] - c[idx[0]]) >= threshold)
+    return mv & seen
 
 
 def moving_recall(

@@ -71,6 +71,7 @@ __all__ = [
     "PISTOL",
     "SIX_DOF",
     "SPEED_TARGETS",
+    "SPEED_TARGET_FRAMES",
     "SUBJECT_SETS",
     "SWEEPS",
     "EvalConfig",
@@ -94,6 +95,7 @@ __all__ = [
     "session_counted",
     "session_metrics",
     "speed_target",
+    "speed_target_frames",
     "sweep_tables",
     "trace_master",
     "truth_metrics",
@@ -113,6 +115,14 @@ SUBJECT_SETS: tuple[str, ...] = ("held-out", "design", "all")
 #: Recall a manipulation needs on its stroke frames, by mean stroke speed (issue 13):
 #: (from, to, recall), counts/s, ``from <= v < to`` (the last band includes ``to``).
 SPEED_TARGETS: tuple[tuple[float, float, float], ...] = ((20.0, 40.0, 0.75), (40.0, 300.0, 0.90))
+#: Per band of :data:`SPEED_TARGETS`, the frames its recall is judged on: ``moving`` (every
+#: stroke frame at the motion floor or faster) or ``visible`` (those on which the glove
+#: already shows the stroke, :func:`handyman.evaluation.visible_frames`). On moving frames
+#: 0.90 is above what the glove can show at 40-150 counts/s (its ceiling, the share of
+#: visible frames, is 0.77-0.89 there: ``docs/results.md``, "The glove's ceiling"), so the
+#: faster band is judged on the frames a causal recogniser can see; the table also gives
+#: recall on every moving frame.
+SPEED_TARGET_FRAMES: tuple[str, ...] = ("moving", "visible")
 #: A command that moved a DoF before the first stroke by more than this many link
 #: quantizer steps entered with an offset.
 ENTRY_TARGET_STEPS = 1.0
@@ -161,9 +171,20 @@ SWEEPS: dict[str, Sweep] = {
 def speed_target(speed: float) -> float | None:
     """The recall :data:`SPEED_TARGETS` asks for at mean stroke speed ``speed`` (counts/s),
     None outside the bands."""
-    for lo, hi, recall in SPEED_TARGETS:
+    band = _speed_band(speed)
+    return None if band is None else SPEED_TARGETS[band][2]
+
+
+def speed_target_frames(speed: float) -> str | None:
+    """The frames (:data:`SPEED_TARGET_FRAMES`) the target at ``speed`` is judged on."""
+    band = _speed_band(speed)
+    return None if band is None else SPEED_TARGET_FRAMES[band]
+
+
+def _speed_band(speed: float) -> int | None:
+    for i, (lo, hi, _) in enumerate(SPEED_TARGETS):
         if lo <= speed < hi or (speed == hi and hi == SPEED_TARGETS[-1][1]):
-            return recall
+            return i
     return None
 
 
@@ -294,6 +315,8 @@ class Trace:
             displacement processor's input), or None.
         events: the guard's reports, (frame index, event name) in order
             (:class:`~handyman.guard.GuardEvent`: ``armed``, ``glove_mismatch``, ...).
+        engaged: (n,) the manipulation whose command followed its joint on the frame
+            (the guard's clutch engaged), None on other frames.
     """
 
     t: NDArray[np.float64]
@@ -309,6 +332,7 @@ class Trace:
     latency: NDArray[np.float64] | None = None
     measured: NDArray[np.float64] | None = None
     events: tuple[tuple[int, str], ...] = ()
+    engaged: tuple[str | None, ...] = ()
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -345,6 +369,7 @@ def trace_master(
     gestures: list[str | None] = []
     states: list[str] = []
     manip: list[str | None] = []
+    engaged: list[str | None] = []
     task = np.zeros((n, len(dofs)))  # (n, 7)
     sent = np.zeros((n, len(dofs)))
     out_bytes = np.zeros(n, dtype=np.uint8)
@@ -362,6 +387,7 @@ def trace_master(
         gestures.append(out.gesture)
         states.append(status.state.value)
         manip.append(None if status.manipulation is None else status.manipulation.value)
+        engaged.append(None if out.engaged is None else out.engaged.value)
         proc = session.processor.task
         task[i] = [proc[d] for d in dofs]
         sent[i] = [out.task[d] for d in dofs]
@@ -384,6 +410,7 @@ def trace_master(
             [recording.raw[:, index[d]] if d in index else np.zeros(n) for d in dofs], axis=1
         ).astype(np.float64),
         events=tuple(events),
+        engaged=tuple(engaged),
     )
 
 
@@ -434,18 +461,19 @@ def truth_metrics(
         settle=round(SETTLE_S * trace.rate),
         min_change=STEP[dof],
     )
-    # a frame counts as recognised when the master also runs the manipulation on it: a
-    # gesture reported but not (yet) committed to, by a dwell say, commands nothing
-    committed = [
-        g if g == t else None for g, t in zip(trace.gestures, trace.manipulation, strict=True)
-    ]
+    # a frame counts as recognised when the master's command follows the manipulation's
+    # joint on it (the guard's clutch engaged): a gesture reported but not (yet) committed
+    # to, by a dwell say, commands nothing
+    committed = list(trace.engaged)
+    moving = moving_frames(truth, manipulation, library, trace.rate)
+    visible = ev.visible_frames(moving & (trace.labels == manipulation), stroke,
+                                trace.measured[:, k])  # fmt: skip
     return {
         "moving_recall": ev.moving_recall(
-            committed,
-            trace.labels,
-            truth.phase,
-            manipulation,
-            moving_frames(truth, manipulation, library, trace.rate),
+            committed, trace.labels, truth.phase, manipulation, moving
+        ).as_dict(),
+        "visible_recall": ev.moving_recall(
+            committed, trace.labels, truth.phase, manipulation, visible
         ).as_dict(),
         "follow": fol.as_dict(),
         "entry_offset_steps": ev.entry_offset(
@@ -981,6 +1009,7 @@ def _run_sweep(
     for m, mode_name, sim_mode, amp, v in cells:
         row: dict[str, Any] = {"mode": mode_name, "type": m, "amplitude": amp, "speed": v}
         recall = {e: ev.MovingRecall(0, 0, 0, 0, 0, 0) for e in recognizers}
+        visible = {e: ev.MovingRecall(0, 0, 0, 0, 0, 0) for e in recognizers}
         follows: dict[str, list[dict[str, Any]]] = {e: [] for e in recognizers}
         for subject in config.subjects:
             rec, truth = simulate(
@@ -996,6 +1025,7 @@ def _run_sweep(
                     trace_master(rec, recognizer, lib, guard=config.guard), truth, m, lib
                 )
                 recall[e] += ev.MovingRecall(*(got["moving_recall"][k] for k in _RECALL_FIELDS))
+                visible[e] += ev.MovingRecall(*(got["visible_recall"][k] for k in _RECALL_FIELDS))
                 follows[e].append(got["follow"])
             progress.step(f"sweep {m} mode {mode_name} {amp:g} counts at {v:g}/s subject {subject}")
         for e in recognizers:
@@ -1009,10 +1039,16 @@ def _run_sweep(
                 "hits_out": recall[e].hits_out,
                 "frames_back": recall[e].frames_back,
                 "hits_back": recall[e].hits_back,
+                "visible": {k: getattr(visible[e], k) for k in _RECALL_FIELDS},
+                "visible_recall": visible[e].recall,
+                "visible_recall_out": visible[e].recall_out,
+                "visible_recall_back": visible[e].recall_back,
+                "visible_share": visible[e].frames / recall[e].frames if recall[e].frames else None,
                 "follow_fraction": _pooled_follow(follows[e]),
                 "strokes_saturated": int(sum(f["saturated"] for f in follows[e])),
             }
         row["target"] = speed_target(v)
+        row["target_frames"] = speed_target_frames(v)
         rows.append(row)
     result = {
         "preset": config.sweep,
@@ -1021,70 +1057,92 @@ def _run_sweep(
         "modes": sorted({r["mode"] for r in rows}, key=lambda x: (x == PISTOL, x)),
         "repetitions": preset.repetitions,
         "subjects": list(config.subjects),
-        "targets": [{"from": lo, "to": hi, "recall": r} for lo, hi, r in SPEED_TARGETS],
+        "targets": [
+            {"from": lo, "to": hi, "recall": r, "frames": f}
+            for (lo, hi, r), f in zip(SPEED_TARGETS, SPEED_TARGET_FRAMES, strict=True)
+        ],
         "rows": rows,
     }
     result.update(sweep_tables(rows, list(recognizers), list(preset.speeds)))
     return result
 
 
+def _worse(row: dict[str, Any], engine: str, frames: str) -> float | None:
+    """The worse direction's recall of one sweep row on ``frames`` (moving or visible)."""
+    pre = "" if frames == "moving" else "visible_"
+    dirs = [row[engine][f"{pre}recall_{d}"] for d in ("out", "back")]
+    got = [x for x in dirs if x is not None]
+    return min(got) if got else None
+
+
+def _sweep_verdict(
+    rows: list[dict[str, Any]], engine: str, judged: Callable[[dict[str, Any]], str]
+) -> dict[str, Any]:
+    """Rows below target for ``engine``, each judged on the frames ``judged(row)``."""
+    scored = [
+        (r, w) for r in rows if r["target"] is not None
+        for w in [_worse(r, engine, judged(r))] if w is not None
+    ]  # fmt: skip
+    below = [r for r, w in scored if w < r["target"]]
+    worst = min(scored, key=lambda rw: rw[1] - rw[0]["target"], default=None)
+    out: dict[str, Any] = {"rows": len(scored), "below_target": len(below), "worst": None}
+    if worst is not None:
+        r, _ = worst
+        pre = "" if judged(r) == "moving" else "visible_"
+        out["worst"] = {
+            "mode": r["mode"],
+            "type": r["type"],
+            "amplitude": r["amplitude"],
+            "speed": r["speed"],
+            "frames": judged(r),
+            "recall_out": r[engine][f"{pre}recall_out"],
+            "recall_back": r[engine][f"{pre}recall_back"],
+            "target": r["target"],
+        }
+    return out
+
+
 def sweep_tables(
     rows: list[dict[str, Any]], engines: list[str], speeds: list[float]
 ) -> dict[str, Any]:
     """The sweep pooled over modes and amplitudes, per type and engine, one value per
-    speed (``by_speed``), and per engine the rows below target (``verdict``)."""
+    speed (``by_speed``: recall on moving frames, on visible frames, and the glove's
+    ceiling, the share of moving frames that are visible), and per engine the rows below
+    target (``verdict``: each band judged on its :data:`SPEED_TARGET_FRAMES`;
+    ``verdict_moving``: every band on moving frames, as issue 13 states it)."""
     by_speed: dict[str, dict[str, dict[str, list[float | None]]]] = {}
     for m in dict.fromkeys(r["type"] for r in rows):
         by_speed[m] = {}
         for e in engines:
             cols: dict[str, list[float | None]] = {
-                "recall": [],
-                "recall_out": [],
-                "recall_back": [],
-                "recall_worse_direction": [],
-            }
+                k: []
+                for k in (
+                    "recall", "recall_out", "recall_back", "recall_worse_direction",
+                    "visible_recall", "visible_worse_direction", "ceiling",
+                )
+            }  # fmt: skip
             for v in speeds:
                 sel = [r[e] for r in rows if r["type"] == m and r["speed"] == v]
                 pooled = ev.MovingRecall(*(sum(x[k] for x in sel) for k in _RECALL_FIELDS))
+                seen = ev.MovingRecall(*(sum(x["visible"][k] for x in sel) for k in _RECALL_FIELDS))
                 cols["recall"].append(pooled.recall)
                 cols["recall_out"].append(pooled.recall_out)
                 cols["recall_back"].append(pooled.recall_back)
                 dirs = [x for x in (pooled.recall_out, pooled.recall_back) if x is not None]
                 cols["recall_worse_direction"].append(min(dirs) if dirs else None)
+                cols["visible_recall"].append(seen.recall)
+                vdirs = [x for x in (seen.recall_out, seen.recall_back) if x is not None]
+                cols["visible_worse_direction"].append(min(vdirs) if vdirs else None)
+                cols["ceiling"].append(seen.frames / pooled.frames if pooled.frames else None)
             by_speed[m][e] = cols
-    verdict: dict[str, dict[str, Any]] = {}
-    for e in engines:
-        scored = [r for r in rows if r["target"] is not None and r[e]["recall"] is not None]
-        below = [
-            r
-            for r in scored
-            if min(x for x in (r[e]["recall_out"], r[e]["recall_back"]) if x is not None)
-            < r["target"]
-        ]
-        worst = min(
-            scored,
-            key=lambda r: (
-                min(x for x in (r[e]["recall_out"], r[e]["recall_back"]) if x is not None)
-                - r["target"]
-            ),
-            default=None,
-        )
-        verdict[e] = {
-            "rows": len(scored),
-            "below_target": len(below),
-            "worst": None
-            if worst is None
-            else {
-                "mode": worst["mode"],
-                "type": worst["type"],
-                "amplitude": worst["amplitude"],
-                "speed": worst["speed"],
-                "recall_out": worst[e]["recall_out"],
-                "recall_back": worst[e]["recall_back"],
-                "target": worst["target"],
-            },
-        }
-    return {"by_speed": by_speed, "verdict": verdict}
+    return {
+        "by_speed": by_speed,
+        "verdict": {
+            e: _sweep_verdict(rows, e, lambda r: r.get("target_frames") or "moving")
+            for e in engines
+        },
+        "verdict_moving": {e: _sweep_verdict(rows, e, lambda r: "moving") for e in engines},
+    }
 
 
 # -- mixed sessions ----------------------------------------------------------------------
@@ -1108,8 +1166,13 @@ def session_metrics(trace: Trace, truth: Truth, library: GestureLibrary) -> dict
     moving = np.zeros(len(trace), dtype=bool)  # (n,)
     for m in performed:
         moving |= (labels == m) & moving_frames(truth, m, library, trace.rate)
+    # static frames: the gesture recognised; moving frames: the command follows the
+    # manipulation's joint (:func:`truth_metrics`)
     hit = np.fromiter(
-        (g == lab for g, lab in zip(trace.gestures, labels, strict=True)),
+        (
+            (e if lab in manips else g) == lab
+            for g, e, lab in zip(trace.gestures, trace.engaged, labels, strict=True)
+        ),
         dtype=bool,
         count=len(trace),
     )
@@ -1697,34 +1760,62 @@ def check_targets(results: dict[str, Any]) -> list[dict[str, Any]]:
     if "fuzzy" not in engines:
         return out
     summary = results["manipulation"]["summary"]
-    bands = ", ".join(f">= {r:.2f} at {lo:g}-{hi:g} counts/s" for lo, hi, r in SPEED_TARGETS)
+    bands = ", ".join(
+        f">= {r:.2f} at {lo:g}-{hi:g} counts/s on {f} frames"
+        for (lo, hi, r), f in zip(SPEED_TARGETS, SPEED_TARGET_FRAMES, strict=True)
+    )
+    stated = ", ".join(f">= {r:.2f} at {lo:g}-{hi:g} counts/s" for lo, hi, r in SPEED_TARGETS)
 
     sweep = results.get("sweep")
     if sweep:
 
-        def sweep_text(e: str) -> str:
-            v = sweep["verdict"][e]
+        def sweep_text(e: str, key: str) -> str:
+            v = sweep[key][e]
             w = v["worst"]
             worst = (
                 ""
                 if w is None
                 else f"; worst {w['type']} mode {w['mode']}, {w['amplitude']:g} counts at "
-                f"{w['speed']:g} counts/s: out {_fmt(w['recall_out'])}, back "
-                f"{_fmt(w['recall_back'])} (target {w['target']:.2f})"
+                f"{w['speed']:g} counts/s ({w['frames']} frames): out {_fmt(w['recall_out'])}, "
+                f"back {_fmt(w['recall_back'])} (target {w['target']:.2f})"
             )
             return f"{e}: {v['below_target']} of {v['rows']} cells below target{worst}"
 
+        ceilings = [
+            c
+            for row in sweep["by_speed"].values()
+            for c, v in zip(row["fuzzy"]["ceiling"], sweep["speeds"], strict=True)
+            if c is not None and speed_target_frames(v) == "visible"
+        ]
+        ceiling = (
+            f" The glove shows {min(ceilings):.2f}-{max(ceilings):.2f} of the moving frames in "
+            "the visible band's cells (its ceiling)."
+            if ceilings
+            else ""
+        )
         out.append(
             _target(
                 "speed-sweep",
-                f"Recall on moving frames, each direction, every type and amplitude: {bands}.",
-                "; ".join(sweep_text(e) for e in engines) + f" (sweep {sweep['preset']}).",
+                "Recall, each direction, every type and amplitude: "
+                f"{bands} (visible: the glove's reading has left the stroke's start).",
+                "; ".join(sweep_text(e, "verdict") for e in engines)
+                + f" (sweep {sweep['preset']}).",
                 sweep["verdict"]["fuzzy"]["below_target"] == 0,
                 where,
             )
         )
+        if "verdict_moving" in sweep:
+            out.append(
+                _target(
+                    "speed-sweep-moving",
+                    f"As issue 13 states it, on every moving frame: {stated}.",
+                    "; ".join(sweep_text(e, "verdict_moving") for e in engines) + "." + ceiling,
+                    sweep["verdict_moving"]["fuzzy"]["below_target"] == 0,
+                    where,
+                )
+            )
     else:
-        out.append(_target("speed-sweep", f"Recall on moving frames: {bands}.", "not run", None))
+        out.append(_target("speed-sweep", f"Recall: {bands}.", "not run", None))
 
     six = [(mode, m, cells[m]) for mode, cells in summary.items() if mode != PISTOL
            for m in cells]  # fmt: skip

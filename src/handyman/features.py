@@ -72,6 +72,7 @@ __all__ = [
     "RELEASE_WINDOW",
     "SPIKE_JUMP",
     "THESIS_SENSORS",
+    "Despiker",
     "FeatureExtractor",
     "compute_features",
     "despike",
@@ -192,6 +193,37 @@ def despike(x: ArrayLike, jump: int = SPIKE_JUMP) -> NDArray[np.int64]:
     p2 = np.concatenate([xr[:1], p1[:-1]])
     med = np.maximum(np.minimum(p2, p1), np.minimum(np.maximum(p2, p1), xr))
     return np.where(np.abs(xr - p1) > jump, med, xr)
+
+
+class Despiker:
+    """:func:`despike` one whole frame at a time: the master's displacement and guard read
+    the same counts the rate estimator does, so a one-sample spike moves no command."""
+
+    def __init__(self, jump: int = SPIKE_JUMP) -> None:
+        self.jump = jump
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the last two samples."""
+        self._p1: list[int] | None = None
+        self._p2: list[int] | None = None
+
+    def push(self, raw_frame: ArrayLike) -> ArrayLike:
+        """One frame of raw counts (sensors,) → the frame with spikes replaced (the same
+        object when nothing jumped)."""
+        arr = np.asarray(raw_frame)
+        x: list[int] = arr.tolist()
+        p1 = x if self._p1 is None else self._p1
+        p2 = p1 if self._p2 is None else self._p2
+        self._p2, self._p1 = p1, x
+        jump = self.jump
+        if max(map(abs, map(int.__sub__, x, p1))) <= jump:
+            return raw_frame
+        out = [
+            max(min(b, a), min(max(b, a), v)) if abs(v - a) > jump else v
+            for v, a, b in zip(x, p1, p2, strict=True)
+        ]
+        return np.asarray(out, dtype=arr.dtype)
 
 
 def compute_features(

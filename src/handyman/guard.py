@@ -27,6 +27,14 @@ decides, frame by frame, which gesture the table gets (``docs/state-machines.md`
   joint's motion since the stroke began counts too: a lookback of the rate estimator's
   delay (:func:`handyman.features.rate_delay_frames`), never before the posture was held,
   the button pressed, or the last engaged frame.
+* **Follow.** In a manipulation state, on frames the recogniser reports nothing while
+  the running type's posture is held (a pause between strokes, a dropout within one),
+  the command keeps following: a stroke that was engaged stays engaged until its joint
+  is still; a joint at rest engages again as soon as its count leaves the count it rested
+  on by :data:`FOLLOW_COUNTS` while the other finger angles stay within
+  :data:`FOLLOW_OTHERS` (a displacement detector: the glove shows a slow stroke's start
+  well before any rate estimate can rise above the noise). The recogniser still decides
+  which type runs; the detector only continues it.
 * **No stuck states.** In a grasp or manipulation state, ``stuck_timeout`` seconds in which
   nothing is recognised (no gesture, no posture admissible there) return the master to
   standby, disarmed; the task position holds until then.
@@ -46,7 +54,7 @@ from enum import Enum
 from operator import itemgetter
 from typing import TYPE_CHECKING, Any
 
-from .features import ANGLE_INPUTS, RATE_WINDOW, rate_delay_frames
+from .features import ANGLE_INPUTS, RATE_WINDOW, RATE_WINDOWS, RELEASE_WINDOW, rate_delay_frames
 from .master import MANIPULATION_GESTURES, TRANSITIONS, MasterState, MasterStatus
 from .posture import PostureMatcher
 from .taskspace import Dof
@@ -55,6 +63,9 @@ if TYPE_CHECKING:
     from .gestures import GestureLibrary
 
 __all__ = [
+    "FOLLOW_COUNTS",
+    "FOLLOW_OTHERS",
+    "FOLLOW_WINDOW",
     "GAP",
     "MAX_ARM",
     "MAX_DWELL",
@@ -78,7 +89,20 @@ GAP = 0.05
 #: more than this over the estimator's shortest window (``RATE_WINDOW`` frames, where that
 #: window reads 0) is the estimator's lag after a motion (its longer windows keep a joint
 #: moving for up to 0.5 s), not a stroke: the still hold goes on.
-STILL_SPAN = 0
+STILL_SPAN = 1
+#: Counts: in a manipulation state, with its posture held and nothing recognised, the
+#: measured joint leaving the count it rested on by this much is a stroke (the
+#: displacement detector of "Follow"): a held joint's read-out toggles between two
+#: adjacent counts (hysteresis and tremor, docs/gestures.md), so 2 is the smallest move
+#: the glove shows that its noise does not.
+FOLLOW_COUNTS = 2
+#: Counts: ... while no other finger angle moved more than this from where it rested (a
+#: transition out of the posture moves several joints at once).
+FOLLOW_OTHERS = 3
+#: Frames: a stroke the detector engaged stays engaged until its joint's count has
+#: spanned at most :data:`STILL_SPAN` over this many frames (the estimator's release
+#: window: a slow stroke moves a count only every few frames).
+FOLLOW_WINDOW = RATE_WINDOWS[RELEASE_WINDOW]
 
 
 class Clutch(Enum):
@@ -237,6 +261,12 @@ class Guard:
             if g.motion is not None
         }
         self._angles = itemgetter(*[sensor_index(j, sensors) for j in ANGLE_INPUTS])
+        # Per manipulation gesture (index): its measured joint's place among ANGLE_INPUTS.
+        self._measured_angle = {
+            self._index[n]: ANGLE_INPUTS.index(g.motion.measured_on)
+            for n, g in library.gestures.items()
+            if g.motion is not None and g.motion.measured_on in ANGLE_INPUTS
+        }
         self._button = c.clutch is Clutch.BUTTON
         self.standby_seen = False  # standby recognised since the start
         self.button_missing = False  # reported that the source has no wrist button
@@ -259,18 +289,27 @@ class Guard:
         self._engaged: Dof | None = None  # engaged on the previous frame
         self._last_engaged: dict[Dof, int] = {}  # last frame each DoF was engaged
         self._pressed_since: int | None = None
-        self._ring: list[Any] = [None] * (max(self.lookback, RATE_WINDOW - 1) + 1)
+        self._ring: list[Any] = [None] * (max(self.lookback, FOLLOW_WINDOW - 1) + 1)
         self._held = (-1, -1)  # the postures held on the previous frame (hysteresis)
+        self._rest: Any = None  # follow: the counts of the frame the hand rested on
 
     def decide(
-        self, gesture: str | None, raw: Any, button: bool | None, status: MasterStatus
+        self,
+        gesture: str | None,
+        raw: Any,
+        button: bool | None,
+        status: MasterStatus,
+        counts: Any = None,
     ) -> Decision:
         """One frame: the recognised ``gesture`` (in ``status``), its raw counts (sensors,)
         and the wrist button (None: unknown) → what the state machine and the displacement
-        processor get."""
+        processor get. ``counts``: the frame despiked
+        (:class:`~handyman.features.Despiker`), which the joint tests and the lookback
+        read (default ``raw``); postures are matched on ``raw``."""
         n = self.frame
         self.frame = n + 1
-        self._ring[n % len(self._ring)] = raw
+        counts = raw if counts is None else counts
+        self._ring[n % len(self._ring)] = counts
         state = status.state
         manipulating_gesture = gesture is not None and gesture not in self._static
         # Postures, only where they are used: the static one on frames without a gesture
@@ -380,20 +419,72 @@ class Guard:
             held_back = gesture is not None and gesture != "standby"  # standby is a no-op here
             return self._done(Decision(None, deferred=held_back, events=tuple(events)))
 
-        decision = self._armed(gesture, status, state, manipulating_gesture, steady_before, n)
+        running = status.manipulation
+        # Follow on frames without a gesture, and on frames of the static posture nested in
+        # the running manipulation's (the pistol grasp's still index is PG's pause).
+        if running is not None and (
+            gesture is None or self._nested.get(static_i, -1) == self._index[running.value]
+        ):
+            if manip_i < 0 and gesture is not None:
+                manip_i = self._nested[static_i]
+            decision = self._follow(running, manip_i, counts, n)
+            if gesture is not None and decision.engaged is None:
+                decision = self._armed(
+                    gesture, status, state, manipulating_gesture, steady_before, n
+                )
+        else:
+            self._rest = None
+            decision = self._armed(gesture, status, state, manipulating_gesture, steady_before, n)
         if events:
             decision = Decision(
                 decision.applied, decision.engaged, decision.since, decision.deferred, tuple(events)
             )
         return self._done(decision)
 
-    def _joint_still(self, g: int, n: int) -> bool:
+    def _follow(self, dof: Dof, manip_i: int, raw: Any, n: int) -> Decision:
+        """A frame without a gesture in a manipulation of ``dof`` (module docstring,
+        "Follow"); ``raw``: the frame's despiked counts."""
+        name = dof.value
+        if (
+            manip_i < 0
+            or self._names[manip_i] != name
+            or (self._button and self._pressed_since is None)
+        ):
+            self._rest = None
+            return _NOTHING
+        if self._engaged is dof:
+            if not self._joint_still(manip_i, n, FOLLOW_WINDOW):
+                return Decision(name, engaged=dof)
+            self._rest = None
+        col = self._measured[manip_i]
+        if self._rest is None:
+            self._rest = raw
+            return _NOTHING
+        rest = self._rest
+        # The other fingers moved: the hand is settling or leaving, not stroking; the
+        # rest is where it is now.
+        before = self._angles(rest.tolist() if hasattr(rest, "tolist") else list(rest))
+        angles = self._angles(raw.tolist() if hasattr(raw, "tolist") else list(raw))
+        skip = self._measured_angle.get(manip_i, -1)
+        if any(
+            abs(a - b) > FOLLOW_OTHERS
+            for i, (a, b) in enumerate(zip(angles, before, strict=True))
+            if i != skip
+        ):
+            self._rest = raw
+            return _NOTHING
+        if abs(int(raw[col]) - int(rest[col])) < FOLLOW_COUNTS:
+            return _NOTHING
+        self._rest = None
+        return Decision(name, engaged=dof, since=rest)
+
+    def _joint_still(self, g: int, n: int, window: int = RATE_WINDOW) -> bool:
         """Manipulation ``g``'s measured joint spanned at most :data:`STILL_SPAN` counts
-        over the ``RATE_WINDOW`` frames up to frame ``n``."""
-        if n < RATE_WINDOW - 1:
+        over the ``window`` frames up to frame ``n``."""
+        if n < window - 1:
             return False
         col, ring = self._measured[g], self._ring
-        counts = [int(ring[(n - k) % len(ring)][col]) for k in range(RATE_WINDOW)]
+        counts = [int(ring[(n - k) % len(ring)][col]) for k in range(window)]
         return max(counts) - min(counts) <= STILL_SPAN
 
     def _run_length(self, n: int) -> int:

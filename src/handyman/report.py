@@ -397,15 +397,23 @@ def _sweep_figure(path: Path, sweep: Mapping[str, Any], engines: Sequence[str]) 
         for lo, hi, r in ((t["from"], t["to"], t["recall"]) for t in sweep["targets"]):
             ax.fill_between([lo, hi], 0, r, color="#cf222e", alpha=0.10, lw=0, label="below target")
             ax.hlines(r, lo, hi, color="#cf222e", lw=1.0, ls="--")
+
+        def arr(values: Sequence[float | None]) -> Any:
+            return np.array([np.nan if v is None else v for v in values])
+
+        first = sweep["by_speed"][m][engines[0]]
+        if "ceiling" in first:
+            ax.plot(speeds, arr(first["ceiling"]), "-", color="#888888", lw=1.0,
+                    label="the glove's ceiling (share of moving frames it shows)")  # fmt: skip
         for j, e in enumerate(engines):
             cols_e = sweep["by_speed"][m][e]
-            y = np.array([np.nan if v is None else v for v in cols_e["recall"]])
-            w = np.array([np.nan if v is None else v for v in cols_e["recall_worse_direction"]])
             c = colors[j % 2]
-            ax.plot(speeds, y, "o-", color=c, lw=1.8, ms=3.5, label=_ENGINE_LABEL.get(e, e))
-            ax.plot(
-                speeds, w, ":", color=c, lw=1.2, label=f"{_ENGINE_LABEL.get(e, e)}, worse direction"
-            )
+            name = _ENGINE_LABEL.get(e, e)
+            ax.plot(speeds, arr(cols_e["recall"]), "o-", color=c, lw=1.8, ms=3.5,
+                    label=f"{name}, moving frames")  # fmt: skip
+            if "visible_recall" in cols_e:
+                ax.plot(speeds, arr(cols_e["visible_recall"]), "s--", color=c, lw=1.2, ms=3,
+                        label=f"{name}, visible frames")  # fmt: skip
         ax.set_xscale("log")
         ax.set_xticks(speeds, [f"{v:g}" for v in speeds], rotation=60, fontsize="x-small")
         ax.minorticks_off()
@@ -417,13 +425,14 @@ def _sweep_figure(path: Path, sweep: Mapping[str, Any], engines: Sequence[str]) 
     for ax in axes[-1]:
         ax.set_xlabel("mean stroke speed (counts/s)")
     for ax in axes[:, 0]:
-        ax.set_ylabel("recall on moving frames")
+        ax.set_ylabel("recall")
     handles, labels = axes[0, 0].get_legend_handles_labels()
     seen = dict(zip(labels, handles, strict=True))
     fig.legend(seen.values(), seen.keys(), loc="outside lower center", ncol=3, fontsize="small")
     fig.suptitle(
-        "Recall on the frames where the manipulating joint moves, by mean stroke speed: "
-        "a line inside the shaded band misses the target",
+        "Recall on the frames where the manipulating joint moves (solid) and on those the "
+        "glove already shows (dashed), by mean stroke speed: below the dashed target line "
+        "misses it",
         fontsize="medium",
     )
     return save_figure(fig, path)
@@ -804,7 +813,9 @@ def _following_section(page: Page, summary: Mapping[str, Any], engines: Sequence
 def _sweep_section(page: Page, out: Path, sweep: Mapping[str, Any], engines: Sequence[str]) -> None:
     page.heading("Speed sweep: recall against mean stroke speed", anchor="sweep")
     targets = "; ".join(
-        f">= {t['recall']:.2f} from {t['from']:g} to {t['to']:g} counts/s" for t in sweep["targets"]
+        f">= {t['recall']:.2f} from {t['from']:g} to {t['to']:g} counts/s"
+        + (f" on {t['frames']} frames" if "frames" in t else "")
+        for t in sweep["targets"]
     )
     page.para(
         f"Sweep {sweep['preset']}: every type at mean stroke speeds "
@@ -814,8 +825,12 @@ def _sweep_section(page: Page, out: Path, sweep: Mapping[str, Any], engines: Seq
         f"{', '.join(sweep['modes'])}, subjects {', '.join(map(str, sweep['subjects']))}, "
         "both recognisers on the same frames through the master's per-frame path. Recall is "
         "taken on the frames the operator's ground truth says the joint moves (labelled "
-        "with the manipulation, stroke out or back): recognised as the manipulation while "
-        f"the master runs it. Target: {targets}, in each direction. "
+        "with the manipulation, stroke out or back): recognised when the master's command "
+        "follows its joint. Visible frames are those on which the glove already shows the "
+        "stroke: its reading has left the stroke's first reading by 2 counts (a held joint "
+        "toggles between two adjacent counts); no causal recogniser can see the frames "
+        "before, and the share of visible frames is the glove's ceiling. "
+        f"Target: {targets}, in each direction. "
         "At the glove's 0.6-1.6 deg per count, 20 counts/s is about 12-32 deg/s."
     )
     src = _sweep_figure(out / "sweep.png", sweep, engines)
@@ -824,7 +839,16 @@ def _sweep_section(page: Page, out: Path, sweep: Mapping[str, Any], engines: Seq
     rows = []
     for m in sweep["by_speed"]:
         for e in engines:
-            for key, label in (("recall", ""), ("recall_worse_direction", ", worse direction")):
+            keys = (
+                ("recall", ", moving"),
+                ("recall_worse_direction", ", moving, worse direction"),
+                ("visible_recall", ", visible"),
+                ("visible_worse_direction", ", visible, worse direction"),
+                ("ceiling", ": the glove's ceiling"),
+            )
+            for key, label in keys:
+                if key not in sweep["by_speed"][m][e]:
+                    continue
                 rows.append(
                     [
                         f"{m} {e}{label}",
@@ -1386,7 +1410,8 @@ def _markdown_truth(results: Mapping[str, Any]) -> list[str]:
             f"Speed sweep ({sweep['preset']}; amplitudes "
             f"{', '.join(f'{a:g}' for a in sweep['amplitudes'])} counts; modes "
             f"{', '.join(sweep['modes'])}): recall on moving frames (worse direction in "
-            "brackets) by mean stroke speed, counts/s.",
+            "brackets) / on visible frames (worse direction) / the glove's ceiling, by mean "
+            "stroke speed, counts/s.",
             "",
             "| type | engine | " + " | ".join(f"{v:g}" for v in speeds) + " |",
             "|---|---|" + "---|" * len(speeds),
@@ -1398,6 +1423,14 @@ def _markdown_truth(results: Mapping[str, Any]) -> list[str]:
                     f"{f(r, 2)} ({f(w, 2)})"
                     for r, w in zip(c["recall"], c["recall_worse_direction"], strict=True)
                 ]
+                if "visible_recall" in c:
+                    vals = [
+                        f"{v} / {f(r, 2)} ({f(w, 2)}) / {f(k, 2)}"
+                        for v, r, w, k in zip(
+                            vals, c["visible_recall"], c["visible_worse_direction"],
+                            c["ceiling"], strict=True,
+                        )
+                    ]  # fmt: skip
                 lines.append(f"| {m} | {e} | " + " | ".join(vals) + " |")
     summary = results["manipulation"]["summary"]
     first = next(iter(next(iter(summary.values())).values()))

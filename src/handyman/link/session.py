@@ -29,6 +29,7 @@ from types import MappingProxyType
 from typing import TYPE_CHECKING
 
 from ..displacement import DisplacementConfig, DisplacementProcessor
+from ..features import Despiker
 from ..guard import Guard, GuardConfig, GuardEvent
 from ..master import MasterMachine, MasterStatus, MasterStep
 from ..taskspace import MODE_DOFS, Dof, TaskPosition
@@ -240,6 +241,10 @@ class MasterSession:
                     f"the link's range [{lo:g}, {hi:g}] {dof.unit}"
                 )
         self.guard = guard
+        # With the guard (every front end), the displacement and the guard's joint counts
+        # are despiked, as the rate estimator's are: a one-sample glove spike commands
+        # nothing. Postures are matched on the raw frame.
+        self._despiker = Despiker()
         self.quantizer = Quantizer(self.link.hysteresis)
         self.scheduler = LinkScheduler(self.link)
         self._sent = TaskPosition.ZERO
@@ -287,6 +292,7 @@ class MasterSession:
         again before anything is commanded)."""
         self.machine.status = MasterStatus()
         self.processor.reset()
+        self._despiker.reset()
         if self.guard is not None:
             self.guard.reset()
 
@@ -299,10 +305,12 @@ class MasterSession:
             engaged, since, events = step.performing, None, _NO_EVENTS
             deferred = False
         else:
-            decision = guard.decide(gesture, raw, button, self.machine.status)
+            counts = self._despiker.push(raw)
+            decision = guard.decide(gesture, raw, button, self.machine.status, counts)
             step = self.machine.step(decision.applied)
             engaged, since, events = decision.engaged, decision.since, decision.events
             deferred = decision.deferred
+            raw = counts
         task = self.processor.step(step.status, engaged, raw, since)
         if step.status.kind == "manipulation":
             levels = self.quantizer.update(task)
