@@ -246,3 +246,19 @@ def test_bad_input():
         compute_features(np.zeros((5, 22)), rate_hz=0)
     with pytest.raises(ValueError, match=r"shape \(22,\)"):
         FeatureExtractor().push(np.zeros(18))
+
+
+def test_the_despiker_holds_a_spike_and_passes_a_step_one_frame_late():
+    from handyman.features import SPIKE_JUMP, Despiker
+
+    d = Despiker()
+    frames = [np.array([100, 50], dtype=np.uint8) for _ in range(3)]
+    assert all(d.push(f) is f for f in frames)  # nothing jumped: the very same frame
+    spike = np.array([100 + SPIKE_JUMP + 1, 50], dtype=np.uint8)
+    assert d.push(spike).tolist() == [100, 50]  # held
+    assert d.push(frames[0]).tolist() == [100, 50]  # and back: still the held value
+    step = np.array([100, 50 + SPIKE_JUMP], dtype=np.uint8)  # within the jump: passes
+    assert d.push(step) is step
+    high = np.array([200, 50 + SPIKE_JUMP], dtype=np.uint8)
+    assert d.push(high).tolist() == [100, 50 + SPIKE_JUMP]  # a real jump: one frame late
+    assert d.push(high) is high

@@ -238,13 +238,11 @@ def test_each_stroke_is_followed_both_ways_and_motion_off_the_posture_counts_not
     m.run(None, off_posture(118), 10)
     assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=22.0), True)
     assert all(o.engaged is None for o in m.outs[-10:])
-    # Back in the posture, resting at 118; the stroke back is followed from its second
-    # count, before the recogniser sees it.
-    m.run(None, xr(118), 30).run(None, xr(117))
+    # Back in the posture: having left it, nothing is followed until the recogniser sees
+    # the manipulation again; its lookback then counts the stroke from where it began.
+    m.run(None, xr(118), 30).run(None, xr(117)).run(None, xr(116))
     assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=22.0), True)
-    m.run(None, xr(116))
-    assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=20.0), True)
-    assert m.outs[-1].engaged is Dof.XR
+    assert all(o.engaged is None for o in m.outs[-32:])
     for c in range(115, 95, -1):
         m.run("XR", xr(c))
     # 22 counts back from where the joint rested (118) to 96.
@@ -292,7 +290,7 @@ def test_a_one_count_toggle_in_a_pause_commands_nothing():
 def test_the_joint_moving_with_other_fingers_is_a_transition_not_a_stroke():
     m = rested_xr(110)
     moved = xr(113)
-    moved[sensor_index("IBase", 22)] += FOLLOW_OTHERS + 1
+    moved[sensor_index("IBase", 22)] += 2 * FOLLOW_OTHERS + 1
     m.run(None, moved, 5)
     assert m.whole() == (S.MANIPULATION3, Dof.XR, TaskPosition(XR=9.0), True)
     assert all(o.engaged is None for o in m.outs[-5:])
@@ -588,3 +586,13 @@ def test_replay_carries_the_button_column(tmp_path):
     write_recording(path, Recording.from_frames(frames, rate=RATE))
     with open_glove(f"replay://{path}", paced=False) as src:
         assert [f.button for f in src] == pressed
+
+
+def test_a_one_sample_spike_in_a_pause_moves_nothing():
+    m = rested_xr(110)
+    held = m.whole()
+    spike = xr(110)
+    spike[sensor_index("TProx", 22)] = 60  # one sample, 50 counts off
+    m.run(None, spike).run(None, xr(110), 5)
+    assert m.whole() == held
+    assert all(o.engaged is None for o in m.outs[-6:])

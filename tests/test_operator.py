@@ -102,8 +102,9 @@ def test_manipulation_scenarios_repeat_their_gesture(name):
     rec = simulate(resolve_scenario(name), seed=1)
     runs = np.flatnonzero(np.r_[True, rec.labels[1:] != rec.labels[:-1]])
     labels = [str(rec.labels[i]) for i in runs]
-    if name == "PG":  # the pistol grip's grasp is entered from standby (thesis 2.1)
-        lead = ["standby", TRANSITION, "grasp_pistol", TRANSITION, name]
+    if name == "PG":  # the pistol grip's grasp is entered from standby (thesis 2.1), and
+        # its posture is PG's: the pulls start from it without a move
+        lead = ["standby", TRANSITION, "grasp_pistol", name]
     else:
         lead = ["standby", TRANSITION, "formation3", TRANSITION, "grasp3", TRANSITION, name]
     assert labels[: len(lead)] == lead

@@ -196,34 +196,36 @@ def despike(x: ArrayLike, jump: int = SPIKE_JUMP) -> NDArray[np.int64]:
 
 
 class Despiker:
-    """:func:`despike` one whole frame at a time: the master's displacement and guard read
-    the same counts the rate estimator does, so a one-sample spike moves no command."""
+    """Suspected one-sample spikes out of whole frames, one frame at a time, for the
+    master's displacement and guard: a sensor that jumps more than ``jump`` counts from
+    the previous raw sample keeps its previous value for that frame (what
+    :func:`despike` calls a spike; holding, not the median, because the command must
+    never go beyond what the hand did). A genuine jump that fast comes one frame later.
+    """
 
     def __init__(self, jump: int = SPIKE_JUMP) -> None:
         self.jump = jump
         self.reset()
 
     def reset(self) -> None:
-        """Forget the last two samples."""
-        self._p1: list[int] | None = None
-        self._p2: list[int] | None = None
+        """Forget the last sample."""
+        self._last: list[int] | None = None  # the last raw sample
+        self._out: list[int] | None = None  # the last frame given out
 
     def push(self, raw_frame: ArrayLike) -> ArrayLike:
-        """One frame of raw counts (sensors,) → the frame with spikes replaced (the same
-        object when nothing jumped)."""
+        """One frame of raw counts (sensors,) → the frame with suspected spikes held: the
+        very same object when nothing jumped, a new array when something did."""
         arr = np.asarray(raw_frame)
         x: list[int] = arr.tolist()
-        p1 = x if self._p1 is None else self._p1
-        p2 = p1 if self._p2 is None else self._p2
-        self._p2, self._p1 = p1, x
+        last, out = self._last, self._out
+        self._last = x
         jump = self.jump
-        if max(map(abs, map(int.__sub__, x, p1))) <= jump:
+        if last is None or out is None or max(map(abs, map(int.__sub__, x, last))) <= jump:
+            self._out = x
             return raw_frame
-        out = [
-            max(min(b, a), min(max(b, a), v)) if abs(v - a) > jump else v
-            for v, a, b in zip(x, p1, p2, strict=True)
-        ]
-        return np.asarray(out, dtype=arr.dtype)
+        held = [o if abs(v - p) > jump else v for v, p, o in zip(x, last, out, strict=True)]
+        self._out = held
+        return np.asarray(held, dtype=arr.dtype)
 
 
 def compute_features(

@@ -96,8 +96,10 @@ STILL_SPAN = 1
 #: adjacent counts (hysteresis and tremor, docs/gestures.md), so 2 is the smallest move
 #: the glove shows that its noise does not.
 FOLLOW_COUNTS = 2
-#: Counts: ... while no other finger angle moved more than this from where it rested (a
-#: transition out of the posture moves several joints at once).
+#: Counts: ... while no finger angle outside the stroke's joints moved more than this (plus
+#: half the stroke joint's travel, up to this much again: neighbouring fingers move with
+#: it) from where the last recognised frame left it: a transition out of the posture
+#: moves several joints at once.
 FOLLOW_OTHERS = 3
 #: Frames: a stroke the detector engaged stays engaged until its joint's count has
 #: spanned at most :data:`STILL_SPAN` over this many frames (the estimator's release
@@ -261,11 +263,16 @@ class Guard:
             if g.motion is not None
         }
         self._angles = itemgetter(*[sensor_index(j, sensors) for j in ANGLE_INPUTS])
-        # Per manipulation gesture (index): its measured joint's place among ANGLE_INPUTS.
-        self._measured_angle = {
-            self._index[n]: ANGLE_INPUTS.index(g.motion.measured_on)
+        # Per manipulation gesture (index): the places among ANGLE_INPUTS of the joints its
+        # strokes move (the follow detector's "other fingers" are the rest).
+        self._stroke_angles = {
+            self._index[n]: frozenset(
+                ANGLE_INPUTS.index(j)
+                for j in (g.motion.measured_on, *(j for j, _ in g.motion.joints))
+                if j in ANGLE_INPUTS
+            )
             for n, g in library.gestures.items()
-            if g.motion is not None and g.motion.measured_on in ANGLE_INPUTS
+            if g.motion is not None
         }
         self._button = c.clutch is Clutch.BUTTON
         self.standby_seen = False  # standby recognised since the start
@@ -292,6 +299,7 @@ class Guard:
         self._ring: list[Any] = [None] * (max(self.lookback, FOLLOW_WINDOW - 1) + 1)
         self._held = (-1, -1)  # the postures held on the previous frame (hysteresis)
         self._rest: Any = None  # follow: the counts of the frame the hand rested on
+        self._ref: Any = None  # follow: the counts of the running manipulation's last frame
 
     def decide(
         self,
@@ -420,20 +428,22 @@ class Guard:
             return self._done(Decision(None, deferred=held_back, events=tuple(events)))
 
         running = status.manipulation
+        if running is None:
+            self._ref = self._rest = None
+        elif gesture == running.value:
+            self._ref, self._rest = counts, None  # the hand as the running stroke left it
         # Follow on frames without a gesture, and on frames of the static posture nested in
         # the running manipulation's (the pistol grasp's still index is PG's pause).
         if running is not None and (
             gesture is None or self._nested.get(static_i, -1) == self._index[running.value]
         ):
-            if manip_i < 0 and gesture is not None:
-                manip_i = self._nested[static_i]
-            decision = self._follow(running, manip_i, counts, n)
+            # a frame the despiker changed (a suspected spike) starts no stroke
+            decision = self._follow(running, counts, n, suspect=counts is not raw)
             if gesture is not None and decision.engaged is None:
                 decision = self._armed(
                     gesture, status, state, manipulating_gesture, steady_before, n
                 )
         else:
-            self._rest = None
             decision = self._armed(gesture, status, state, manipulating_gesture, steady_before, n)
         if events:
             decision = Decision(
@@ -441,39 +451,42 @@ class Guard:
             )
         return self._done(decision)
 
-    def _follow(self, dof: Dof, manip_i: int, raw: Any, n: int) -> Decision:
-        """A frame without a gesture in a manipulation of ``dof`` (module docstring,
-        "Follow"); ``raw``: the frame's despiked counts."""
-        name = dof.value
-        if (
-            manip_i < 0
-            or self._names[manip_i] != name
-            or (self._button and self._pressed_since is None)
-        ):
+    def _follow(self, dof: Dof, raw: Any, n: int, suspect: bool = False) -> Decision:
+        """A frame without the running manipulation ``dof`` recognised (no gesture, or the
+        static posture nested in its) (module docstring, "Follow"); ``raw``: the frame's
+        despiked counts."""
+        ref = self._ref
+        if ref is None or (self._button and self._pressed_since is None):
             self._rest = None
             return _NOTHING
+        name = dof.value
+        g = self._index[name]
+        # A finger outside the stroke's joints moved away from where the last recognised
+        # frame left it: the hand is leaving or re-forming, not stroking. Nothing more is
+        # followed until the recogniser sees the manipulation again.
+        before = self._angles(ref.tolist() if hasattr(ref, "tolist") else list(ref))
+        angles = self._angles(raw.tolist() if hasattr(raw, "tolist") else list(raw))
+        skip = self._stroke_angles[g]
+        col = self._measured[g]
+        # Neighbouring fingers move with the stroke's (enslaving): they may have moved half
+        # the stroke joint's own travel since the reference more, up to twice FOLLOW_OTHERS.
+        allowed = FOLLOW_OTHERS + min(abs(int(raw[col]) - int(ref[col])) / 2, FOLLOW_OTHERS)
+        if any(
+            abs(a - b) > allowed
+            for i, (a, b) in enumerate(zip(angles, before, strict=True))
+            if i not in skip
+        ):
+            self._ref = self._rest = None
+            return _NOTHING
         if self._engaged is dof:
-            if not self._joint_still(manip_i, n, FOLLOW_WINDOW):
+            if not self._joint_still(g, n, FOLLOW_WINDOW):
                 return Decision(name, engaged=dof)
             self._rest = None
-        col = self._measured[manip_i]
         if self._rest is None:
             self._rest = raw
             return _NOTHING
         rest = self._rest
-        # The other fingers moved: the hand is settling or leaving, not stroking; the
-        # rest is where it is now.
-        before = self._angles(rest.tolist() if hasattr(rest, "tolist") else list(rest))
-        angles = self._angles(raw.tolist() if hasattr(raw, "tolist") else list(raw))
-        skip = self._measured_angle.get(manip_i, -1)
-        if any(
-            abs(a - b) > FOLLOW_OTHERS
-            for i, (a, b) in enumerate(zip(angles, before, strict=True))
-            if i != skip
-        ):
-            self._rest = raw
-            return _NOTHING
-        if abs(int(raw[col]) - int(rest[col])) < FOLLOW_COUNTS:
+        if suspect or abs(int(raw[col]) - int(rest[col])) < FOLLOW_COUNTS:
             return _NOTHING
         self._rest = None
         return Decision(name, engaged=dof, since=rest)

@@ -670,6 +670,17 @@ def _prototype(lib: Any, name: str) -> NDArray[np.float64]:
 _HOLD, _MOVE, _OUT, _BACK = 0, 1, 2, 3  # timeline phases: held, transition, stroke out/back
 
 
+def _within(lib: Any, current: str, name: str) -> bool:
+    """Whether gesture ``current``'s posture lies inside manipulation ``name``'s: every
+    joint ``name`` constrains, ``current`` constrains to the same label (the pistol grasp
+    in PG's, whose index is free). A person holding ``current`` is then already in
+    ``name``'s posture and starts its strokes from there."""
+    new, held = lib.gestures[name], lib.gestures.get(current)
+    if held is None or new.motion is None or not new.posture:
+        return False
+    return all(held.posture.get(joint) == labels for joint, labels in new.posture.items())
+
+
 def _timeline(
     scenario: Scenario,
     subject: Subject,
@@ -711,6 +722,8 @@ def _timeline(
                 line=step.line,
                 column="amplitude",
             )
+        if name != current and current and _within(lib, current, name):
+            current = name  # already in the posture (the pistol grasp is PG's): no move
         if name != current:
             target = subject.posture(lib, name)
             target[: len(ANGLE_INPUTS)] += rng.normal(0.0, TRIAL_SIGMA, len(ANGLE_INPUTS))
