@@ -10,6 +10,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from _helpers import same_library
 from handyman import evaluation as ev
 from handyman.calibration import (
     COVER,
@@ -58,11 +59,6 @@ def misfit(base):
     """Subject 1 with a loose glove (fit 3), calibrated on one session."""
     rec = _calibration_recording(1, 3.0)
     return calibrate(base, samples_from_recording(rec, plan(base), seconds=SECONDS))
-
-
-def _same(a, b):
-    """Library equality on every field but where it was read from."""
-    return dataclasses.replace(a, source="x") == dataclasses.replace(b, source="x")
 
 
 # ---------------------------------------------------------------------- the glove fit
@@ -457,14 +453,14 @@ def test_dumps_round_trips_the_shipped_and_a_calibrated_library(base, misfit, tm
     for lib in (base, misfit.library):
         text = dumps_library(lib, header=["made here", "second line"])
         again = loads_library(text)
-        assert _same(again, lib)
+        assert same_library(again, lib)
         assert dumps_library(again, header=["made here", "second line"]) == text
     path = tmp_path / "user.toml"
     fis_path = save_library(misfit.library, path, header=["x"])
     assert fis_path == tmp_path / "user.fis"
     assert fis_path.read_text(encoding="utf-8") == dumps_fis(misfit.library.fis())
-    assert _same(load_library(path), misfit.library)
-    assert _same(load_user_library(path, base), misfit.library)
+    assert same_library(load_library(path), misfit.library)
+    assert same_library(load_user_library(path, base), misfit.library)
 
 
 _text = st.text(
@@ -503,7 +499,7 @@ def test_dumps_round_trips_any_sets_and_text(base, data, description, gesture_te
     lib = dataclasses.replace(
         base, inputs=tuple(inputs), description=description, gestures=gestures
     )
-    assert _same(loads_library(dumps_library(lib)), lib)
+    assert same_library(loads_library(dumps_library(lib)), lib)
 
 
 # ---------------------------------------------------------------------- user-library errors

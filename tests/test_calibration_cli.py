@@ -12,6 +12,7 @@ import sys
 import numpy as np
 import pytest
 
+from _helpers import run_cli, same_library
 from handyman.calibration import calibrate, load_user_library, plan, samples_from_recording
 from handyman.cli import main
 from handyman.gestures import load_library
@@ -36,16 +37,6 @@ def session(tmp_path_factory):
     return d, out, rec, code, stdout.getvalue(), stderr.getvalue()
 
 
-def _run(args, capsys):
-    code = main(args)
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
-
-
-def _same(a, b):
-    return dataclasses.replace(a, source="x") == dataclasses.replace(b, source="x")
-
-
 def test_unattended_session_writes_the_user_library_and_its_fis(session):
     d, out, rec, code, stdout, stderr = session
     assert code == 0, stderr
@@ -65,7 +56,7 @@ def test_unattended_session_writes_the_user_library_and_its_fis(session):
     # The CLI's frames are the pure path's: the same scenario, the first 2 s of each.
     raw = simulate(resolve_scenario("calibration"), subject=1, fit=3.0)
     direct = calibrate(base, samples_from_recording(raw, names, seconds=2.0), who=URL)
-    assert _same(user, direct.library)
+    assert same_library(user, direct.library)
     # Every frame read was kept; each prompted gesture labels exactly its 2 s.
     kept = read_recording(rec)
     assert kept.meta["source"] == URL and kept.meta["calibration"] == "mode 3, 2 s each"
@@ -79,18 +70,20 @@ def test_the_saved_recording_calibrates_again_to_the_same_library(session, capsy
     d, out, rec, *_ = session
     again = d / "again.toml"
     args = ["calibrate", "--glove", f"replay://{rec}?speed=0", "--out", str(again), "--yes"]
-    code, _, stderr = _run([*args, "--mode", "3", "--seconds", "2"], capsys)
+    code, _, stderr = run_cli(capsys, *args, "--mode", "3", "--seconds", "2", show_warnings=False)
     assert code == 0, stderr
     a, b = load_library(again), load_library(out)
     assert a.description.endswith(f"calibrated for replay://{rec}?speed=0")
-    assert _same(dataclasses.replace(a, description=b.description), b)
+    assert same_library(dataclasses.replace(a, description=b.description), b)
 
 
 def test_a_recording_without_a_gesture_is_a_clear_error_and_keeps_the_frames(session, capsys):
     d, _, rec, *_ = session
     kept = d / "kept.csv"
     args = ["calibrate", "--glove", f"replay://{rec}?speed=0", "--out", str(d / "x.toml")]
-    code, _, stderr = _run([*args, "--yes", "--save-recording", str(kept)], capsys)
+    code, _, stderr = run_cli(
+        capsys, *args, "--yes", "--save-recording", str(kept), show_warnings=False
+    )
     assert code == 1
     lines = stderr.splitlines()
     n = len(read_recording(kept))
@@ -105,7 +98,7 @@ def test_a_recording_without_a_gesture_is_a_clear_error_and_keeps_the_frames(ses
 
 def test_check_accepts_the_user_library_and_names_the_line_of_a_broken_one(session, capsys):
     d, out, *_ = session
-    code, stdout, _ = _run(["calibrate", "--check", str(out)], capsys)
+    code, stdout, _ = run_cli(capsys, "calibrate", "--check", str(out), show_warnings=False)
     assert code == 0
     assert stdout.startswith(f"{out}: fits ") and "largest shared overlap 0.103 <= 0.15" in stdout
     text = out.read_text(encoding="utf-8").replace(
@@ -114,7 +107,7 @@ def test_check_accepts_the_user_library_and_names_the_line_of_a_broken_one(sessi
     bad = d / "bad.toml"
     bad.write_text(text, encoding="utf-8")
     line = text.splitlines().index("code = 530") + 1
-    code, _, stderr = _run(["calibrate", "--check", str(bad)], capsys)
+    code, _, stderr = run_cli(capsys, "calibrate", "--check", str(bad), show_warnings=False)
     assert code == 1
     assert stderr == (
         f"handyman: error: {bad}:{line}: gestures.ZT.code: 530 differs from the base library "
@@ -142,14 +135,14 @@ def test_without_yes_it_waits_for_enter(monkeypatch, capsys, tmp_path):
     out = tmp_path / "u.toml"
     args = ["calibrate", "--glove", URL, "--out", str(out), "--mode", "5", "--seconds", "1"]
     monkeypatch.setattr(sys, "stdin", io.StringIO(""))
-    code, _, stderr = _run(args, capsys)
+    code, _, stderr = run_cli(capsys, *args, show_warnings=False)
     assert code == 1 and not out.exists()
     assert stderr.splitlines()[-1] == (
         "handyman: error: no answer on standard input; use --yes to run unattended"
     )
     assert not (tmp_path / "u.recording.csv").exists()  # no frame was read: none to keep
     monkeypatch.setattr(sys, "stdin", io.StringIO("\n" * 20))
-    code, _, stderr = _run(args, capsys)
+    code, _, stderr = run_cli(capsys, *args, show_warnings=False)
     assert code == 0, stderr
     assert stderr.count("press Enter when ready") == len(plan(load_library(), 5))
 
@@ -162,7 +155,7 @@ def test_an_unlabelled_source_is_followed_by_the_clock(capsys, tmp_path):
     kept = tmp_path / "kept.csv"
     args = ["calibrate", "--glove", f"replay://{path}?speed=0", "--out", str(tmp_path / "u.toml")]
     args += ["--yes", "--mode", "5", "--seconds", "1", "--countdown", "2"]
-    code, _, stderr = _run([*args, "--save-recording", str(kept)], capsys)
+    code, _, stderr = run_cli(capsys, *args, "--save-recording", str(kept), show_warnings=False)
     assert code == 0, stderr
     rec = read_recording(kept)
     names = plan(load_library(), 5)
@@ -184,7 +177,9 @@ def test_eval_measures_the_user_library_on_the_same_misfitted_subject(session, c
     accuracy = {}
     for name, extra in (("default", []), ("user", ["--library", str(out)])):
         args = ["eval", "--out", str(d / name), "--subject", "1", "--fit", "3", "--trials", "1"]
-        code, _, err = _run([*args, "--modes", "3", "--seed", "11", *extra], capsys)
+        code, _, err = run_cli(
+            capsys, *args, "--modes", "3", "--seed", "11", *extra, show_warnings=False
+        )
         assert code == 0, err
         results = json.loads((d / name / "results.json").read_text())
         assert results["config"]["subjects"] == [1] and results["config"]["fit"] == 3.0
@@ -199,7 +194,9 @@ FAST = ["--yes", "--mode", "5", "--seconds", "1"]
 
 def test_the_session_is_kept_next_to_out_and_refits_to_the_same_library(tmp_path, capsys):
     out = tmp_path / "me.toml"
-    code, _, stderr = _run(["calibrate", "--glove", URL, "--out", str(out), *FAST], capsys)
+    code, _, stderr = run_cli(
+        capsys, "calibrate", "--glove", URL, "--out", str(out), *FAST, show_warnings=False
+    )
     assert code == 0, stderr
     kept = tmp_path / "me.recording.csv"
     assert stderr.splitlines()[0].endswith(f"; every frame is kept in {kept}")
@@ -207,20 +204,20 @@ def test_the_session_is_kept_next_to_out_and_refits_to_the_same_library(tmp_path
     assert rec.meta["calibration"] == "mode 5, 1 s each"
     # --mode and --seconds come from the recording.
     again = tmp_path / "again.toml"
-    code, _, stderr = _run(
-        ["calibrate", "--from-recording", str(kept), "--out", str(again)], capsys
+    code, _, stderr = run_cli(
+        capsys, "calibrate", "--from-recording", str(kept), "--out", str(again), show_warnings=False
     )
     assert code == 0, stderr
     assert f"{len(plan(load_library(), 5))} gestures" in stderr and "from " in stderr
     a, b = load_library(again), load_library(out)
     assert a.description == b.description  # the glove URL, from the recording's meta
-    assert _same(a, b)
+    assert same_library(a, b)
     assert not (tmp_path / "again.recording.csv").exists()  # nothing new to keep
     # An existing library is refused unless --force.
     args = ["calibrate", "--from-recording", str(kept), "--out", str(again)]
-    code, _, stderr = _run(args, capsys)
+    code, _, stderr = run_cli(capsys, *args, show_warnings=False)
     assert code == 1 and stderr == f"handyman: error: {again}: exists; pass --force to replace it\n"
-    code, _, stderr = _run([*args, "--force"], capsys)
+    code, _, stderr = run_cli(capsys, *args, "--force", show_warnings=False)
     assert code == 0, stderr
 
 
@@ -256,8 +253,8 @@ def test_a_bad_out_is_refused_before_recording(case, reason, tmp_path, capsys):
     else:
         named.write_text("keep me", encoding="utf-8")
     before = sorted(tmp_path.rglob("*"))
-    code, stdout, stderr = _run(
-        ["calibrate", "--glove", URL, "--out", str(out), *FAST, *extra], capsys
+    code, stdout, stderr = run_cli(
+        capsys, "calibrate", "--glove", URL, "--out", str(out), *FAST, *extra, show_warnings=False
     )
     assert code == 1 and stdout == ""
     assert stderr.startswith(f"handyman: error: {named}: {reason}") and stderr.count("\n") == 1
@@ -295,7 +292,9 @@ def test_a_failed_write_keeps_the_session_and_says_how_to_refit(tmp_path, capsys
 
     with monkeypatch.context() as m:
         m.setattr(calibration, "save_library", full)
-        code, _, stderr = _run(["calibrate", "--glove", URL, "--out", str(out), *FAST], capsys)
+        code, _, stderr = run_cli(
+            capsys, "calibrate", "--glove", URL, "--out", str(out), *FAST, show_warnings=False
+        )
     kept = tmp_path / "me.recording.csv"
     assert code == 1
     assert stderr.splitlines()[-1] == (
@@ -303,7 +302,9 @@ def test_a_failed_write_keeps_the_session_and_says_how_to_refit(tmp_path, capsys
         f"handyman calibrate --from-recording {kept} --out USER.toml"
     )
     assert not out.exists() and kept.is_file()
-    code, _, stderr = _run(["calibrate", "--from-recording", str(kept), "--out", str(out)], capsys)
+    code, _, stderr = run_cli(
+        capsys, "calibrate", "--from-recording", str(kept), "--out", str(out), show_warnings=False
+    )
     assert code == 0, stderr
     assert load_user_library(out, load_library()).names == load_library().names
 

@@ -13,11 +13,9 @@ from __future__ import annotations
 import hashlib
 import io
 import os
-import socket
 import sys
 import tempfile
 import warnings
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -309,14 +307,6 @@ def inputs(tmp_path_factory) -> dict[str, str]:
     return paths
 
 
-@pytest.fixture
-def busy_port() -> Iterator[int]:
-    """A UDP port on 127.0.0.1 that is taken."""
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        yield s.getsockname()[1]
-
-
 def _unwritable() -> bool:
     try:
         fd, path = tempfile.mkstemp(dir=UNWRITABLE)
@@ -338,7 +328,7 @@ def _snapshot(root: Path) -> dict[str, str]:
 
 @pytest.mark.parametrize("bad", CASES)
 def test_a_bad_input_is_one_line_and_leaves_nothing(
-    bad: Case, inputs, busy_port, tmp_path, monkeypatch, capsys
+    bad: Case, inputs, udp_listener, tmp_path, monkeypatch, capsys
 ):
     if "{ro}" in bad.argv and not _unwritable():
         pytest.skip(f"needs a folder where no file can be created ({UNWRITABLE}, as on Linux)")
@@ -355,7 +345,7 @@ def test_a_bad_input_is_one_line_and_leaves_nothing(
         "fis_copy": "tipper-copy.fis",
         "full_folder": "full",
         "ro": UNWRITABLE,
-        "port": str(busy_port),
+        "port": str(udp_listener.getsockname()[1]),  # a taken port
     }
     before = _snapshot(work)
     if bad.stdin is not None:

@@ -5,33 +5,22 @@ master talking to nobody, a library calibrated for another subject, a taken view
 from __future__ import annotations
 
 import errno
-import io
 import json
 import os
 import socket
 import stat
-import sys
 import warnings
 from pathlib import Path
 
 import pytest
 
+from _helpers import closed_udp_port, run_cli
 from handyman.cli import main
 from handyman.cli.eval import calibrated_subject, warn_subject
 from handyman.errors import HandymanError, HandymanWarning
 
 TIPPER = Path(__file__).parents[1] / "examples" / "tipper.fis"
 INPUTS = "service,food\n2,1\n4,5\n"
-
-
-def run(capsys, *argv: str, stdin: bytes | None = None, monkeypatch=None) -> tuple[int, str, str]:
-    if stdin is not None:
-        monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(stdin)))
-    with warnings.catch_warnings():
-        warnings.simplefilter("always", HandymanWarning)
-        code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture(scope="module")
@@ -49,13 +38,13 @@ def recording(tmp_path_factory) -> Path:
 
 def test_dash_is_stdin_for_inputs(capsys, monkeypatch, tmp_path):
     fis = TIPPER.read_bytes()
-    code, out, _ = run(capsys, "fis", "check", "-", stdin=fis, monkeypatch=monkeypatch)
+    code, out, _ = run_cli(capsys, "fis", "check", "-", stdin=fis, monkeypatch=monkeypatch)
     assert code == 0 and out.startswith("-: valid mamdani FIS 'tipper'")
     (tmp_path / "in.csv").write_text(INPUTS, encoding="utf-8")
-    by_file = run(
+    by_file = run_cli(
         capsys, "fis", "eval", str(TIPPER), "--inputs", str(tmp_path / "in.csv"), "--out", "-"
     )
-    by_stdin = run(
+    by_stdin = run_cli(
         capsys,
         "fis",
         "eval",
@@ -69,7 +58,7 @@ def test_dash_is_stdin_for_inputs(capsys, monkeypatch, tmp_path):
     )
     assert by_file[0] == by_stdin[0] == 0 and by_file[1] == by_stdin[1]
     assert by_file[1].splitlines()[0] == "tip" and len(by_file[1].splitlines()) == 3
-    code, out, _ = run(
+    code, out, _ = run_cli(
         capsys, "fis", "convert", "-", "--out", "-", stdin=fis, monkeypatch=monkeypatch
     )
     assert code == 0 and out.startswith("[System]")
@@ -82,15 +71,15 @@ def test_dash_is_stdin_for_a_recording_and_stdout_for_record(
 
     from handyman.glove.recording import read_recording
 
-    code, rec, _ = run(
+    code, rec, _ = run_cli(
         capsys, "record", "--glove", f"replay://{recording}?speed=0", "--seconds", "5", "--out", "-"
     )
     assert code == 0
     (tmp_path / "copy.csv").write_text(rec, encoding="utf-8")
     copy, original = read_recording(tmp_path / "copy.csv"), read_recording(recording)
     assert np.array_equal(copy.raw, original.raw) and np.allclose(copy.t, original.t)
-    by_file = run(capsys, "recognize", str(recording), "--out", "-")
-    by_stdin = run(
+    by_file = run_cli(capsys, "recognize", str(recording), "--out", "-")
+    by_stdin = run_cli(
         capsys,
         "recognize",
         "-",
@@ -108,9 +97,11 @@ def test_force_replaces_in_place_atomically_with_an_ordinary_mode(capsys, tmp_pa
     target.write_bytes(TIPPER.read_bytes().replace(b"\n", b"\r\n"))
     old = os.umask(0o022)
     try:
-        assert run(capsys, "fis", "convert", str(target), "--out", str(target))[0] == 1
+        assert run_cli(capsys, "fis", "convert", str(target), "--out", str(target))[0] == 1
         assert target.read_bytes().count(b"\r\n") > 0  # refused: untouched
-        assert run(capsys, "fis", "convert", str(target), "--out", str(target), "--force")[0] == 0
+        assert (
+            run_cli(capsys, "fis", "convert", str(target), "--out", str(target), "--force")[0] == 0
+        )
     finally:
         os.umask(old)
     assert b"\r\n" not in target.read_bytes() and target.read_bytes().startswith(b"[System]")
@@ -130,7 +121,7 @@ def test_a_write_that_fails_half_way_keeps_the_old_file(capsys, monkeypatch, tmp
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))  # as write() does: no name
 
     monkeypatch.setattr(fis_cli, "write_outputs", half)
-    code, _, err = run(
+    code, _, err = run_cli(
         capsys,
         "fis",
         "eval",
@@ -150,12 +141,12 @@ def test_a_write_that_fails_half_way_keeps_the_old_file(capsys, monkeypatch, tmp
 def test_batch_folders_are_reused_only_with_force(capsys, tmp_path):
     pytest.importorskip("matplotlib")
     plots = tmp_path / "plots"
-    assert run(capsys, "fis", "plot", str(TIPPER), "--out", str(plots))[0] == 0
+    assert run_cli(capsys, "fis", "plot", str(TIPPER), "--out", str(plots))[0] == 0
     first = sorted(p.name for p in plots.iterdir())
     assert first == ["input1-service.png", "input2-food.png", "output1-tip.png"]
-    code, _, err = run(capsys, "fis", "plot", str(TIPPER), "--out", str(plots))
+    code, _, err = run_cli(capsys, "fis", "plot", str(TIPPER), "--out", str(plots))
     assert code == 1 and "folder exists and is not empty; pass --force" in err
-    assert run(capsys, "fis", "plot", str(TIPPER), "--out", str(plots), "--force")[0] == 0
+    assert run_cli(capsys, "fis", "plot", str(TIPPER), "--out", str(plots), "--force")[0] == 0
     assert sorted(p.name for p in plots.iterdir()) == first
 
 
@@ -163,22 +154,18 @@ def test_gestures_take_library_as_an_option_and_positionally(capsys, tmp_path):
     from handyman.gestures import load_library
 
     lib = str(load_library().source)
-    assert run(capsys, "gestures", "list", "--library", lib) == run(capsys, "gestures", "list", lib)
+    assert run_cli(capsys, "gestures", "list", "--library", lib) == run_cli(
+        capsys, "gestures", "list", lib
+    )
     out = tmp_path / "g.fis"
-    assert run(capsys, "gestures", "export-fis", "--library", lib, "--out", str(out))[0] == 0
-    assert run(capsys, "gestures", "export-fis", lib, "--out", str(out))[0] == 1
-    assert run(capsys, "gestures", "export-fis", lib, "--out", str(out), "--force")[0] == 0
-
-
-def _closed_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+    assert run_cli(capsys, "gestures", "export-fis", "--library", lib, "--out", str(out))[0] == 0
+    assert run_cli(capsys, "gestures", "export-fis", lib, "--out", str(out))[0] == 1
+    assert run_cli(capsys, "gestures", "export-fis", lib, "--out", str(out), "--force")[0] == 0
 
 
 def test_the_master_says_when_nothing_listens(capsys, tmp_path, recording):
     log = tmp_path / "m.jsonl"
-    code, _, err = run(
+    code, _, err = run_cli(
         capsys,
         "master",
         "--glove",
@@ -186,7 +173,7 @@ def test_the_master_says_when_nothing_listens(capsys, tmp_path, recording):
         "--speed",
         "0",
         "--slave",
-        f"udp://127.0.0.1:{_closed_port()}",
+        f"udp://127.0.0.1:{closed_udp_port()}",
         "--log",
         str(log),
     )
@@ -199,19 +186,17 @@ def test_the_master_says_when_nothing_listens(capsys, tmp_path, recording):
     assert events[-1]["event"] == "final" and events[-1]["stats"]["refused"] > 0
 
 
-def test_the_master_is_quiet_when_something_listens(capsys, recording):
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as slave:
-        slave.bind(("127.0.0.1", 0))
-        code, _, err = run(
-            capsys,
-            "master",
-            "--glove",
-            f"replay://{recording}",
-            "--speed",
-            "0",
-            "--slave",
-            f"udp://127.0.0.1:{slave.getsockname()[1]}",
-        )
+def test_the_master_is_quiet_when_something_listens(capsys, recording, udp_listener):
+    code, _, err = run_cli(
+        capsys,
+        "master",
+        "--glove",
+        f"replay://{recording}",
+        "--speed",
+        "0",
+        "--slave",
+        f"udp://127.0.0.1:{udp_listener.getsockname()[1]}",
+    )
     assert code == 0 and "listening" not in err and "warning" not in err
 
 

@@ -5,28 +5,18 @@ from __future__ import annotations
 import argparse
 import csv
 import sys
-import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from _helpers import run_cli
 from handyman.cli import build_parser, main
-from handyman.errors import HandymanWarning
 from handyman.fuzzy import load_fis
 
 DATA = Path(__file__).parent / "data" / "fis"
 TIPPER = DATA / "tipper.fis"
 GAPS = Path(__file__).parent / "data" / "octave" / "gaps.fis"  # frames can fire no rule
-
-
-def run(capsys, *argv: str) -> tuple[int, str, str]:
-    """Exit code, stdout and stderr of ``handyman ARGV``, with warnings printed by the CLI."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("always", HandymanWarning)
-        code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def assert_one_line_error(err: str, *fragments: str) -> None:
@@ -50,7 +40,7 @@ def read_csv(text: str) -> tuple[list[str], np.ndarray]:
 
 # ---------------------------------------------------------------------- check
 def test_check_valid_prints_summary(capsys):
-    code, out, err = run(capsys, "fis", "check", str(TIPPER))
+    code, out, err = run_cli(capsys, "fis", "check", str(TIPPER))
     assert (code, err) == (0, "")
     assert out.splitlines() == [
         f"{TIPPER}: valid mamdani FIS 'tipper' (Version=2.0)",
@@ -66,7 +56,7 @@ def test_check_valid_prints_summary(capsys):
 def test_check_reports_unused_sets_inputs_and_repeated_rules(capsys, tmp_path):
     path = tmp_path / "unused.fis"
     path.write_text(TIPPER.read_text().replace("3 2, 3 (1) : 2", "2 0, 2 (1) : 1"))
-    code, out, _ = run(capsys, "fis", "check", str(path))
+    code, out, _ = run_cli(capsys, "fis", "check", str(path))
     assert code == 0
     assert [line for line in out.splitlines() if line.startswith("warning")] == [
         "warning: input 'service' MF 'excellent' is used by no rule",
@@ -78,17 +68,17 @@ def test_check_reports_unused_sets_inputs_and_repeated_rules(capsys, tmp_path):
     path.write_text(
         TIPPER.read_text().replace(rules, "1 0, 1 (1) : 2\n2 0, 2 (1) : 1\n3 0, 3 (1) : 2\n")
     )
-    code, out, _ = run(capsys, "fis", "check", str(path))
+    code, out, _ = run_cli(capsys, "fis", "check", str(path))
     assert [line for line in out.splitlines() if line.startswith("warning")] == [
         "warning: input 'food' is used by no rule"
     ]
 
 
 def test_check_old_layout_and_stale_key_warnings(capsys):
-    code, out, err = run(capsys, "fis", "check", str(DATA / "tipper_old.fis"))
+    code, out, err = run_cli(capsys, "fis", "check", str(DATA / "tipper_old.fis"))
     assert code == 0
     assert "(old format, no Version line)" in out.splitlines()[0]
-    code, out, err = run(capsys, "fis", "check", str(DATA / "stale_keys.fis"))
+    code, out, err = run_cli(capsys, "fis", "check", str(DATA / "stale_keys.fis"))
     assert code == 0
     assert "methods: and='' or='' imp=min agg=max defuzz=centroid" in out
     lines = err.splitlines()
@@ -102,7 +92,7 @@ def test_check_old_layout_and_stale_key_warnings(capsys):
 def test_check_invalid_exits_1_naming_file_and_line(capsys, tmp_path):
     path = tmp_path / "bad.fis"
     path.write_text(TIPPER.read_text().replace("3 2, 3 (1) : 2", "3 3, 3 (1) : 2"))
-    code, out, err = run(capsys, "fis", "check", str(path))
+    code, out, err = run_cli(capsys, "fis", "check", str(path))
     assert (code, out) == (1, "")
     assert_one_line_error(err, f"{path}:40: rule 3: input 'food' has 2 MFs, rule names MF 3")
 
@@ -110,7 +100,7 @@ def test_check_invalid_exits_1_naming_file_and_line(capsys, tmp_path):
 def test_check_binary_file(capsys, tmp_path):
     path = tmp_path / "blob.fis"
     path.write_bytes(bytes(range(256)))
-    code, _, err = run(capsys, "fis", "check", str(path))
+    code, _, err = run_cli(capsys, "fis", "check", str(path))
     assert code == 1
     assert_one_line_error(err, f"{path}:", "not a .fis")
 
@@ -122,7 +112,7 @@ def test_missing_file_is_one_line_error(capsys, tmp_path):
         ("fis", "eval", str(missing), "--inputs", "x.csv", "--out", "-"),
         ("fis", "convert", str(missing), "--out", "-"),
     ):
-        code, _, err = run(capsys, *argv)
+        code, _, err = run_cli(capsys, *argv)
         assert code == 1
         assert_one_line_error(err, f"{missing}: no such file")
 
@@ -133,7 +123,7 @@ def test_eval_matches_fis_evaluate(capsys, tmp_path):
     # Columns in another order than the FIS inputs: matched by name.
     inputs = write_csv(tmp_path / "in.csv", [["food", "service"], *X[:, ::-1].tolist()])
     out_path = tmp_path / "out.csv"
-    code, out, err = run(capsys, "fis", "eval", str(TIPPER), "--inputs", str(inputs),
+    code, out, err = run_cli(capsys, "fis", "eval", str(TIPPER), "--inputs", str(inputs),
                          "--out", str(out_path))  # fmt: skip
     assert (code, out, err) == (0, "", "")
     header, Y = read_csv(out_path.read_text())
@@ -145,7 +135,7 @@ def test_eval_matches_fis_evaluate(capsys, tmp_path):
 
 def test_eval_to_stdout_and_points(capsys, tmp_path):
     inputs = write_csv(tmp_path / "in.csv", [["service", "food"], [2, 1]])
-    code, out, _ = run(capsys, "fis", "eval", str(TIPPER), "--inputs", str(inputs),
+    code, out, _ = run_cli(capsys, "fis", "eval", str(TIPPER), "--inputs", str(inputs),
                        "--out", "-", "--points", "11")  # fmt: skip
     assert code == 0
     _, Y = read_csv(out)
@@ -155,7 +145,7 @@ def test_eval_to_stdout_and_points(capsys, tmp_path):
 
 def test_eval_example_files(capsys):
     root = Path(__file__).parent.parent / "examples"
-    code, out, _ = run(capsys, "fis", "eval", str(root / "tipper.fis"), "--inputs",
+    code, out, _ = run_cli(capsys, "fis", "eval", str(root / "tipper.fis"), "--inputs",
                        str(root / "tipper-inputs.csv"), "--out", "-")  # fmt: skip
     assert code == 0
     _, Y = read_csv(out)
@@ -165,13 +155,13 @@ def test_eval_example_files(capsys):
 def test_eval_no_rule_policies(capsys, tmp_path):
     inputs = write_csv(tmp_path / "in.csv", [["a", "b"], [5, 5], [2, 2]])  # row 2: no rule
     base = ("fis", "eval", str(GAPS), "--inputs", str(inputs), "--out", "-")
-    code, out, err = run(capsys, *base)
+    code, out, err = run_cli(capsys, *base)
     assert code == 0
     assert err.startswith("handyman: warning: output 'z': no rule fired in 1 of 2")
     assert read_csv(out)[1][0, 0] == 10.0  # mid-range of [-10 30]
-    code, out, err = run(capsys, *base, "--on-no-rule", "ignore")
+    code, out, err = run_cli(capsys, *base, "--on-no-rule", "ignore")
     assert (code, err) == (0, "")
-    code, out, err = run(capsys, *base, "--on-no-rule", "error")
+    code, out, err = run_cli(capsys, *base, "--on-no-rule", "error")
     assert code == 1
     assert_one_line_error(err, "no rule fired")
 
@@ -191,7 +181,7 @@ def test_eval_no_rule_policies(capsys, tmp_path):
 )
 def test_eval_bad_inputs_name_file_line_column(capsys, tmp_path, rows, fragment):
     inputs = write_csv(tmp_path / "in.csv", rows)
-    code, out, err = run(capsys, "fis", "eval", str(TIPPER), "--inputs", str(inputs),
+    code, out, err = run_cli(capsys, "fis", "eval", str(TIPPER), "--inputs", str(inputs),
                          "--out", "-")  # fmt: skip
     assert (code, out) == (1, "")
     assert_one_line_error(err, f"{inputs}{fragment}")
@@ -200,7 +190,7 @@ def test_eval_bad_inputs_name_file_line_column(capsys, tmp_path, rows, fragment)
 def test_eval_blank_lines_are_skipped(capsys, tmp_path):
     path = tmp_path / "in.csv"
     path.write_text("service,food\n2,1\n\n4,5\n")
-    code, out, _ = run(capsys, "fis", "eval", str(TIPPER), "--inputs", str(path), "--out", "-")
+    code, out, _ = run_cli(capsys, "fis", "eval", str(TIPPER), "--inputs", str(path), "--out", "-")
     assert code == 0
     assert len(read_csv(out)[1]) == 2
 
@@ -209,7 +199,7 @@ def test_eval_blank_lines_are_skipped(capsys, tmp_path):
 def test_plot_writes_one_png_per_variable(capsys, tmp_path):
     pytest.importorskip("matplotlib")
     out_dir = tmp_path / "plots"
-    code, out, err = run(capsys, "fis", "plot", str(DATA / "sugeno.fis"), "--out", str(out_dir))
+    code, out, err = run_cli(capsys, "fis", "plot", str(DATA / "sugeno.fis"), "--out", str(out_dir))
     assert (code, err) == (0, "")
     names = sorted(p.name for p in out_dir.iterdir())
     assert names == ["input1-service.png", "input2-food.png", "output1-tip.png"]
@@ -222,7 +212,7 @@ def test_plot_writes_one_png_per_variable(capsys, tmp_path):
 def test_plot_without_matplotlib_is_a_clear_error(capsys, tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "matplotlib.figure", None)
     monkeypatch.setitem(sys.modules, "matplotlib.backends.backend_agg", None)
-    code, _, err = run(capsys, "fis", "plot", str(TIPPER), "--out", str(tmp_path))
+    code, _, err = run_cli(capsys, "fis", "plot", str(TIPPER), "--out", str(tmp_path))
     assert code == 1
     assert_one_line_error(err, "plotting needs matplotlib: pip install 'handyman[plots]'")
 
@@ -230,10 +220,14 @@ def test_plot_without_matplotlib_is_a_clear_error(capsys, tmp_path, monkeypatch)
 # ---------------------------------------------------------------------- convert
 def test_convert_old_layout_to_version_2(capsys, tmp_path):
     out_path = tmp_path / "new.fis"
-    code, _, _ = run(capsys, "fis", "convert", str(DATA / "tipper_old.fis"), "--out", str(out_path))
+    code, _, _ = run_cli(
+        capsys, "fis", "convert", str(DATA / "tipper_old.fis"), "--out", str(out_path)
+    )
     assert code == 0
     assert out_path.read_bytes() == TIPPER.read_bytes()
-    code, out, _ = run(capsys, "fis", "convert", str(DATA / "tipper_fuzzylite.fis"), "--out", "-")
+    code, out, _ = run_cli(
+        capsys, "fis", "convert", str(DATA / "tipper_fuzzylite.fis"), "--out", "-"
+    )
     assert code == 0
     assert out == TIPPER.read_text()
 
@@ -243,7 +237,7 @@ def test_convert_writes_names_with_blanks_and_warns_that_octave_cannot_read_them
     path = tmp_path / "blank.fis"
     path.write_text(TIPPER.read_text().replace("'poor'", "'very poor'"))
     out_path = tmp_path / "out.fis"
-    code, out, err = run(capsys, "fis", "convert", str(path), "--out", str(out_path))
+    code, out, err = run_cli(capsys, "fis", "convert", str(path), "--out", str(out_path))
     assert (code, out) == (0, "")
     assert err == (
         f"handyman: warning: {out_path}:18: MF label 'very poor' of input 'service' contains "
@@ -256,7 +250,7 @@ def test_convert_writes_names_with_blanks_and_warns_that_octave_cannot_read_them
 def test_convert_refuses_names_matlab_cannot_read(capsys, tmp_path):
     path = tmp_path / "colon.fis"
     path.write_text(TIPPER.read_text().replace("Name='service'", "Name='a:b'"))
-    code, _, err = run(capsys, "fis", "convert", str(path), "--out", "-")
+    code, _, err = run_cli(capsys, "fis", "convert", str(path), "--out", "-")
     assert code == 1
     assert_one_line_error(err, f"{path}: cannot write input name 'a:b'")
 
@@ -270,7 +264,7 @@ def test_eval_matches_headers_as_a_user_types_them(capsys, tmp_path, header):
     inputs = tmp_path / "in.csv"
     inputs.write_text(f"{header}\n2,0.3\n7,0.9\n")
     fis = MATLAB / "trailing_blank.fis"
-    code, out, err = run(capsys, "fis", "eval", str(fis), "--inputs", str(inputs), "--out", "-")
+    code, out, err = run_cli(capsys, "fis", "eval", str(fis), "--inputs", str(inputs), "--out", "-")
     assert (code, err) == (0, "")
     names, Y = read_csv(out)
     assert names == ["rank"]
@@ -282,7 +276,9 @@ def test_eval_refuses_a_header_that_could_name_two_inputs(capsys, tmp_path):
     text = (MATLAB / "trailing_blank.fis").read_text().replace("Name='score'", "Name='user'")
     fis_path.write_text(text)  # inputs 'User ' and 'user'
     inputs = write_csv(tmp_path / "in.csv", [["USER", "user"], [1, 0.5]])
-    code, _, err = run(capsys, "fis", "eval", str(fis_path), "--inputs", str(inputs), "--out", "-")
+    code, _, err = run_cli(
+        capsys, "fis", "eval", str(fis_path), "--inputs", str(inputs), "--out", "-"
+    )
     assert code == 1
     assert_one_line_error(
         err,
@@ -291,13 +287,17 @@ def test_eval_refuses_a_header_that_could_name_two_inputs(capsys, tmp_path):
     )
     # Written exactly, each names its own input.
     inputs.write_text("User ,user\n1,0.5\n")
-    code, out, _ = run(capsys, "fis", "eval", str(fis_path), "--inputs", str(inputs), "--out", "-")
+    code, out, _ = run_cli(
+        capsys, "fis", "eval", str(fis_path), "--inputs", str(inputs), "--out", "-"
+    )
     assert code == 0 and out.startswith("rank\n")
 
 
 def test_eval_two_columns_for_one_input_are_duplicates(capsys, tmp_path):
     inputs = write_csv(tmp_path / "in.csv", [["service", "Service", "food"], [1, 2, 3]])
-    code, _, err = run(capsys, "fis", "eval", str(TIPPER), "--inputs", str(inputs), "--out", "-")
+    code, _, err = run_cli(
+        capsys, "fis", "eval", str(TIPPER), "--inputs", str(inputs), "--out", "-"
+    )
     assert code == 1
     assert_one_line_error(
         err, f"{inputs}:1: duplicate columns ['Service', 'service'] (both name the input 'service')"
@@ -307,7 +307,7 @@ def test_eval_two_columns_for_one_input_are_duplicates(capsys, tmp_path):
 def test_eval_same_name_input_and_output(capsys, tmp_path):
     inputs = write_csv(tmp_path / "in.csv", [["power", "error"], [20, -5], [80, 3]])
     fis = MATLAB / "same_name.fis"
-    code, out, err = run(capsys, "fis", "eval", str(fis), "--inputs", str(inputs), "--out", "-")
+    code, out, err = run_cli(capsys, "fis", "eval", str(fis), "--inputs", str(inputs), "--out", "-")
     assert (code, err) == (0, "")
     names, Y = read_csv(out)
     assert names == ["power"]
@@ -322,7 +322,7 @@ def test_eval_same_name_input_and_output(capsys, tmp_path):
     ],
 )
 def test_check_prints_reader_warnings_one_line_each(capsys, name, warning):
-    code, out, err = run(capsys, "fis", "check", str(MATLAB / name))
+    code, out, err = run_cli(capsys, "fis", "check", str(MATLAB / name))
     assert code == 0 and "valid mamdani FIS" in out
     lines = err.splitlines()
     assert lines[0].startswith(f"handyman: warning: {MATLAB / name}{warning}")
@@ -331,7 +331,7 @@ def test_check_prints_reader_warnings_one_line_each(capsys, name, warning):
 
 def test_check_reports_the_type_before_a_later_mf_problem(capsys):
     path = MATLAB / "fundamental_first.fis"
-    code, _, err = run(capsys, "fis", "check", str(path))
+    code, _, err = run_cli(capsys, "fis", "check", str(path))
     assert code == 1
     assert_one_line_error(err, f"{path}:5: Type must be 'mamdani' or 'sugeno', got 'tsukamoto'")
 
@@ -361,6 +361,6 @@ def test_bad_points_is_usage_error(capsys):
 
 
 def test_quiet_hides_reader_warnings(capsys):
-    code, out, err = run(capsys, "-q", "fis", "check", str(DATA / "stale_keys.fis"))
+    code, out, err = run_cli(capsys, "-q", "fis", "check", str(DATA / "stale_keys.fis"))
     assert (code, err) == (0, "")
     assert out.startswith(f"{DATA / 'stale_keys.fis'}: valid mamdani FIS 'dimmer'")

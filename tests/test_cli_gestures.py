@@ -9,9 +9,10 @@ from pathlib import Path
 
 import pytest
 
+from _helpers import overlapping_library_text
 from handyman.cli import main
 from handyman.cli.recognize import COLUMNS
-from handyman.gestures import default_library_path, load_library
+from handyman.gestures import load_library
 from handyman.glove import write_recording
 from handyman.glove.operator import simulate
 from handyman.glove.scenarios import resolve_scenario
@@ -20,19 +21,11 @@ SHIPPED_FIS = Path(__file__).parents[1] / "src" / "handyman" / "data" / "fis" / 
 HEADER = ["t", "output", "gesture", "state", "XR", "XT", "YR", "YT", "ZR", "ZT", "PG"]
 
 
-@pytest.fixture(scope="module")
-def text():
-    return Path(default_library_path()).read_text(encoding="utf-8")
-
-
 @pytest.fixture
-def overlapping(tmp_path, text):
+def overlapping(tmp_path, library_text):
     """The shipped library with XT given XR's posture."""
-    block = re.search(r"\[gestures\.XR\.posture\]\n(.*?)\n\n", text, re.S).group(1)
-    start = text.index("[gestures.XT.posture]\n")
-    end = text.index("\n\n", start)
     p = tmp_path / "overlap.toml"
-    p.write_text(text[:start] + "[gestures.XT.posture]\n" + block + text[end:], encoding="utf-8")
+    p.write_text(overlapping_library_text(library_text), encoding="utf-8")
     return p
 
 
@@ -68,9 +61,9 @@ def test_check_threshold_option(capsys):
         main(["gestures", "check", "--threshold", "2"])
 
 
-def test_check_reports_a_broken_file_as_one_line(capsys, tmp_path, text):
+def test_check_reports_a_broken_file_as_one_line(capsys, tmp_path, library_text):
     p = tmp_path / "bad.toml"
-    broken = text.replace(
+    broken = library_text.replace(
         'PProx = "5"\n\n[gestures.formation2]', 'PProx = "6"\n\n[gestures.formation2]'
     )
     p.write_text(broken, encoding="utf-8")

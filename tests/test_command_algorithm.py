@@ -8,7 +8,6 @@ import pytest
 
 from handyman.command_algorithm import CommandRecognizer, classify_rates, rate_patterns
 from handyman.features import ANGLE_INPUTS, FEATURE_NAMES, compute_features
-from handyman.gestures import load_library
 from handyman.glove.operator import DESIGN_SUBJECTS, simulate
 from handyman.glove.scenarios import resolve_scenario
 from handyman.recognizer import FuzzyRecognizer
@@ -19,11 +18,6 @@ DRIFT_MIN = 0.005  # the baseline reports another manipulation on at least 0.5 %
 FUZZY_DRIFT_MAX = 5e-4  # the fuzzy recogniser on at most 0.05 % (measured: 13 of 56,045, 0.02 %:
 # subject 4's pause after a YR extension that leaves IProx at 47, below YR's "45" and in XR's
 # "5", while TProx still reads 7-14 counts/s; docs/gestures.md, "Limits")
-
-
-@pytest.fixture(scope="module")
-def lib():
-    return load_library()
 
 
 @pytest.fixture(scope="module")

@@ -33,7 +33,6 @@ from handyman.experiments import (
     trace_master,
 )
 from handyman.features import SPIKE_JUMP
-from handyman.gestures import load_library
 from handyman.glove import operator
 from handyman.glove.operator import DESIGN_SUBJECTS, simulate, simulate_with_truth
 from handyman.glove.scenarios import loads_scenario, resolve_scenario
@@ -51,11 +50,6 @@ TINY = EvalConfig(
     subjects=(1,), trials=1, modes=(3,), seed=7, sweep="quick", everyday=EVERYDAY,
     everyday_minutes=0.25,
 )  # fmt: skip
-
-
-@pytest.fixture(scope="module")
-def lib():
-    return load_library()
 
 
 @pytest.fixture(scope="module")

@@ -24,6 +24,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from _helpers import key_file
 from handyman.errors import (
     FisFormatError,
     HandymanWarning,
@@ -224,9 +225,7 @@ def test_link_key_file(tmp_path, data):
     from handyman.errors import DataFileError
     from handyman.link.auth import MIN_KEY_BYTES, load_key
 
-    path = tmp_path / "link.key"
-    path.write_bytes(data)
-    path.chmod(0o600)
+    path = key_file(tmp_path / "link.key", data)
     try:
         key = load_key(str(path))
     except DataFileError as exc:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import itertools
-import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -13,6 +12,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from _helpers import overlapping_library_text
 from handyman.errors import LibraryError
 from handyman.features import ANGLE_INPUTS, FEATURE_NAMES, RATE_INPUTS
 from handyman.fuzzy import MembershipFunction, dumps_fis, load_fis
@@ -20,7 +20,6 @@ from handyman.gestures import (
     DEFAULT_THRESHOLD,
     MASTER_STATES,
     check_uniqueness,
-    default_library_path,
     load_library,
     loads_library,
     overlap_point,
@@ -45,16 +44,6 @@ MEASURED_ON = {"XR": "TProx", "XT": "MProx", "YR": "MProx", "YT": "P3", "ZR": "M
                "ZT": "P2", "PG": "IProx"}  # fmt: skip
 # Largest overlap in the shipped library (standby/YT, the IProx "5"/"45" crossing).
 SHIPPED_MAX_OVERLAP = 0.1028
-
-
-@pytest.fixture(scope="module")
-def lib():
-    return load_library()
-
-
-@pytest.fixture(scope="module")
-def text():
-    return Path(default_library_path()).read_text(encoding="utf-8")
 
 
 # ---------------------------------------------------------------------- the shipped data
@@ -201,13 +190,13 @@ def test_shipped_fis_is_generated_from_the_library(lib):
     assert load_fis(SHIPPED_FIS) == lib.fis()
 
 
-def test_loading_is_cached_per_unchanged_file(lib, tmp_path, text):
+def test_loading_is_cached_per_unchanged_file(lib, tmp_path, library_text):
     assert load_library() is lib
     p = tmp_path / "lib.toml"
-    p.write_text(text, encoding="utf-8")
+    p.write_text(library_text, encoding="utf-8")
     first = load_library(p)
     assert load_library(p) is first
-    p.write_text(text.replace('name = "handyman"', 'name = "other"'), encoding="utf-8")
+    p.write_text(library_text.replace('name = "handyman"', 'name = "other"'), encoding="utf-8")
     assert load_library(p).name == "other"
 
 
@@ -277,9 +266,9 @@ SCHEMA_ERRORS = [
 
 
 @pytest.mark.parametrize(("old", "new", "field", "problem", "table", "at"), SCHEMA_ERRORS)
-def test_schema_errors_name_file_line_and_field(text, old, new, field, problem, table, at):
-    assert old in text
-    broken = text.replace(old, new, 1)
+def test_schema_errors_name_file_line_and_field(library_text, old, new, field, problem, table, at):
+    assert old in library_text
+    broken = library_text.replace(old, new, 1)
     err = _error(broken)
     assert err.source == "lib.toml"
     assert err.problem.startswith(f"{field}: ") and problem in err.problem
@@ -287,16 +276,16 @@ def test_schema_errors_name_file_line_and_field(text, old, new, field, problem, 
     assert str(err).startswith(f"lib.toml:{err.line}: ")
 
 
-def test_error_line_points_at_the_key(text):
-    broken = text.replace(
+def test_error_line_points_at_the_key(library_text):
+    broken = library_text.replace(
         'PProx = "45"\n\n[gestures.XR.motion]', 'PProx = "50"\n\n[gestures.XR.motion]'
     )
     err = _error(broken)
     assert err.line == _line_of(broken, 'PProx = "50"')
 
 
-def test_toml_syntax_error_has_line_and_column(text):
-    broken = text.replace("code = 516", "code = = 516")
+def test_toml_syntax_error_has_line_and_column(library_text):
+    broken = library_text.replace("code = 516", "code = = 516")
     err = _error(broken)
     assert err.line == _line_of(broken, "code = = 516")
     assert err.column is not None
@@ -310,26 +299,29 @@ def test_toml_syntax_error_has_line_and_column(text):
         ("TBase = { ", "missing field 'TBase'"),
     ],
 )
-def test_missing_parts(text, cut, problem):
-    start = text.index(cut)
-    end = text.index("\n\n", start)
-    assert problem in _error(text[:start] + text[end:]).problem
+def test_missing_parts(library_text, cut, problem):
+    start = library_text.index(cut)
+    end = library_text.index("\n\n", start)
+    assert problem in _error(library_text[:start] + library_text[end:]).problem
 
 
-def test_motion_on_a_static_gesture_and_wrong_input_order(text):
-    broken = text.replace("[gestures.grasp2.posture]",
-                          '[gestures.grasp2.motion]\njoints = [["P2", 1]]\ndof = "ZT"\n'
-                          'measured_on = "P2"\n\n[gestures.grasp2.posture]')  # fmt: skip
+def test_motion_on_a_static_gesture_and_wrong_input_order(library_text):
+    broken = library_text.replace("[gestures.grasp2.posture]",
+                                  '[gestures.grasp2.motion]\njoints = [["P2", 1]]\ndof = "ZT"\n'
+                                  'measured_on = "P2"\n\n[gestures.grasp2.posture]')  # fmt: skip
     assert "only manipulation gestures move" in _error(broken).problem
-    lines = text.splitlines(keepends=True)
+    lines = library_text.splitlines(keepends=True)
     i = next(k for k, ln in enumerate(lines) if ln.startswith("TBase = {"))
     swapped = "".join([*lines[:i], lines[i + 1], lines[i], *lines[i + 2 :]])
     assert "FIS input order" in _error(swapped).problem
-    assert "must be exactly" in _error(text.replace('"D_P2", "D_P3"', '"D_P3", "D_P2"')).problem
+    assert (
+        "must be exactly"
+        in _error(library_text.replace('"D_P2", "D_P3"', '"D_P3", "D_P2"')).problem
+    )
 
 
-def test_prototype_override_only_for_dont_care_joints(text):
-    broken = text.replace("RProx = 175.0  # folded", "PProx = 175.0  # folded")
+def test_prototype_override_only_for_dont_care_joints(library_text):
+    broken = library_text.replace("RProx = 175.0  # folded", "PProx = 175.0  # folded")
     assert "overrides are for don't-care joints" in _error(broken).problem
 
 
@@ -422,14 +414,10 @@ def test_every_bound_is_attained_by_its_witness_frame(lib):
         assert both == pytest.approx(w.value, abs=EXACT), (a, b)
 
 
-def test_overlapping_library_fails_the_check(text):
+def test_overlapping_library_fails_the_check(library_text):
     """XT given XR's posture: both fire on any frame where the thumb proximal moves with
     the index base (XT's rates include XR's), so the check must reject the library."""
-    block = re.search(r"\[gestures\.XR\.posture\]\n(.*?)\n\n", text, re.S).group(1)
-    start = text.index("[gestures.XT.posture]\n")
-    end = text.index("\n\n", start)
-    overlapping = text[:start] + "[gestures.XT.posture]\n" + block + text[end:]
-    lib = loads_library(overlapping, source="overlap.toml")
+    lib = loads_library(overlapping_library_text(library_text), source="overlap.toml")
     report = check_uniqueness(lib)
     assert not report.ok
     assert ("XR", "XT", 1.0) in report.violations
@@ -444,7 +432,7 @@ def test_threshold_is_a_parameter(lib):
     assert check_uniqueness(lib, threshold=SHIPPED_MAX_OVERLAP + 1e-3).ok
 
 
-def test_disjoint_pair_has_no_witness(lib, text):
+def test_disjoint_pair_has_no_witness(lib, library_text):
     # PG and the pistol grasp share a posture; the index rate "still" against PG's moving
     # sets keeps them apart: no shared frame.
     report = check_uniqueness(lib)
@@ -452,7 +440,7 @@ def test_disjoint_pair_has_no_witness(lib, text):
     with pytest.raises(ValueError, match="cannot fire on the same frame"):
         witness_frame(lib, report, "PG", "grasp_pistol")
     # Without the "still" requirement the two fire together at full strength.
-    loose = check_uniqueness(loads_library(text.replace('still = ["IProx"]\n', "")))
+    loose = check_uniqueness(loads_library(library_text.replace('still = ["IProx"]\n', "")))
     assert loose.value("grasp_pistol", "PG") == 1.0 and not loose.ok
 
 

@@ -16,6 +16,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from _helpers import key_file
 from handyman.cli import main
 from handyman.errors import DataFileError, HandymanWarning, LinkError
 from handyman.glove.frame import GloveFrame
@@ -232,8 +233,7 @@ def test_key_files_hex_raw_and_env(tmp_path, monkeypatch):
     write_key(str(hexfile), key)
     assert stat.S_IMODE(hexfile.stat().st_mode) == 0o600
     assert hexfile.read_text() == key.hex() + "\n"
-    rawfile.write_bytes(key)
-    rawfile.chmod(0o600)
+    key_file(rawfile, key)
     assert load_key(str(hexfile)) == load_key(str(rawfile)) == key
     monkeypatch.setenv("HANDYMAN_LINK_KEY", " " + key.hex().upper() + "\n")
     assert load_key("env:HANDYMAN_LINK_KEY") == load_key("env:") == key
@@ -244,9 +244,7 @@ def test_key_files_hex_raw_and_env(tmp_path, monkeypatch):
 
 
 def test_key_problems_name_the_file(tmp_path, monkeypatch):
-    short = tmp_path / "short.key"
-    short.write_text("00112233")
-    short.chmod(0o600)
+    short = key_file(tmp_path / "short.key", "00112233")
     with pytest.raises(DataFileError, match=r"short\.key: the key is 4 bytes; at least 16"):
         load_key(str(short))
     with pytest.raises(DataFileError, match=r"missing\.key: cannot read the key file"):
@@ -263,9 +261,7 @@ def test_key_problems_name_the_file(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("mode", [0o644, 0o640, 0o604, 0o620, 0o602, 0o660])
 def test_a_key_file_others_can_read_or_write_is_refused(tmp_path, mode):
-    path = tmp_path / "open.key"
-    path.write_text(KEY.hex())
-    path.chmod(mode)
+    path = key_file(tmp_path / "open.key", KEY.hex(), mode)
     with pytest.raises(DataFileError, match=rf"mode {mode:03o}\).*chmod 600 .*--insecure-key-ok"):
         load_key(str(path))
     with pytest.warns(HandymanWarning, match="chmod 600"):
@@ -458,9 +454,7 @@ def test_keygen_cli(tmp_path, capsys):
 
 
 def test_cli_key_errors_are_one_line(tmp_path, capsys):
-    bad = tmp_path / "bad.key"
-    bad.write_text("abc")
-    bad.chmod(0o600)
+    bad = key_file(tmp_path / "bad.key", "abc")
     for verb in (["slave", "--idle-exit", "0.1"], ["master", "--glove", "sim://XT?mode=3"]):
         assert main([*verb, "--auth", str(bad)]) == 1
         err = capsys.readouterr().err

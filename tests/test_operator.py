@@ -45,11 +45,6 @@ ANGLE_COLS = [sensor_index(j) for j in ANGLE_INPUTS]
 
 
 @pytest.fixture(scope="module")
-def lib():
-    return load_library()
-
-
-@pytest.fixture(scope="module")
 def session():
     return resolve_scenario("session")
 

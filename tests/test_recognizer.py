@@ -34,11 +34,6 @@ MOTION_RATE = 4.0  # counts/s: the foot of the library's slowest moving rate set
 
 
 @pytest.fixture(scope="module")
-def lib():
-    return load_library()
-
-
-@pytest.fixture(scope="module")
 def rec(lib):
     return FuzzyRecognizer(lib, prepare=False)
 
