@@ -48,12 +48,13 @@ def wait_until(
 
 
 def fetch_when_ready(url: str, timeout: float = WAIT) -> bytes:
-    """GET ``url``, repeated while the server answers 503 (nothing to serve yet)."""
+    """GET ``url``, repeated while the server answers 503 (nothing to serve yet) for up
+    to ``timeout`` seconds."""
     got: list[bytes] = []
 
     def ready() -> bool:
         try:
-            got.append(urllib.request.urlopen(url, timeout=timeout).read())
+            got.append(urllib.request.urlopen(url, timeout=10).read())
         except urllib.error.HTTPError as exc:
             assert exc.code == 503, exc
             return False

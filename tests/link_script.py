@@ -1,5 +1,6 @@
 """Shared by the link tests: scripted operator sessions, a seeded lossy relay (in
-process), the fault-injecting UDP relay in a thread and ``handyman slave`` as a process.
+process), the fault-injecting UDP relay in a thread, a robot that records its targets,
+``run_slave`` in a thread and ``handyman slave`` as a process.
 
 A script is a list of ``(gesture, raw)`` frames: the gesture the recognizer would report
 and the raw glove counts behind it, with the measured joint moving during manipulations.
@@ -18,16 +19,24 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from _helpers import wait_until
 from handyman.gestures import load_library
+from handyman.glove.frame import GloveFrame
 from handyman.link.faults import FaultModel
 from handyman.link.relay import UdpRelay
-from handyman.link.runner import sensor_index_from_library
-from handyman.link.udp import parse_address
+from handyman.link.runner import JsonLog, run_slave, sensor_index_from_library
+from handyman.link.udp import UdpReceiver, parse_address
+from handyman.slave import SlaveConfig, SlaveMachine, TaskTarget
 from handyman.taskspace import Dof
 
 #: Per DoF, the frame position of the joint the shipped library measures it on.
 INDEX = sensor_index_from_library(load_library())
 NEUTRAL = 120
+LOOPBACK = ("127.0.0.1", 0)
+WAIT = 15.0  # s: bounds every wait here; the tests' datagrams arrive in milliseconds
+# Threads in these tests may be starved for a while on a busy machine; a watchdog that
+# fired then would test the machine, not the link (test_slave.py tests the watchdog).
+CALM = 5.0
 
 Frame = tuple[str | None, np.ndarray]
 
@@ -52,6 +61,14 @@ class Script:
             self.raw[joint] = start + round(delta * (i + 1) / n)
             self.frames.append((None if i in skip else dof.value, self.raw.copy()))
         return self
+
+
+def scripted(frames: list[Frame], dt: float = 0.001):
+    """Glove frames ``dt`` apart and a recognizer that reports the script's gesture for
+    each: the (gloves, recognize) a :class:`MasterLoop` and ``run_master`` take."""
+    gloves = [GloveFrame(i * dt, raw) for i, (_, raw) in enumerate(frames)]
+    gestures = {f.t: g for f, (g, _) in zip(gloves, frames, strict=True)}
+    return gloves, lambda frame, status: gestures[frame.t]
 
 
 def three_finger_manipulation() -> Script:
@@ -140,10 +157,83 @@ class LossyRelay:
         return out
 
 
+class Robot:
+    """A robot that remembers every target it is given, with the monotonic time it came."""
+
+    def __init__(self) -> None:
+        self.timed: list[tuple[float, TaskTarget]] = []
+
+    def update(self, target: TaskTarget, t: float) -> None:
+        self.timed.append((time.monotonic(), target))
+
+    @property
+    def targets(self) -> list[TaskTarget]:
+        """Every target, in order (the slave gives one per datagram and per poll)."""
+        return [x for _, x in self.timed]
+
+    @property
+    def changes(self) -> list[TaskTarget]:
+        """The targets without repeats: what the robot was told to do, however often the
+        slave ticked meanwhile."""
+        out: list[TaskTarget] = []
+        for x in self.targets:
+            if not out or out[-1] != x:
+                out.append(x)
+        return out
+
+
+class SlaveThread:
+    """``run_slave`` in a thread on a real UDP socket on 127.0.0.1 (a free port).
+
+    ``config`` goes to :class:`SlaveConfig`; ``opener`` (authenticated mode) to
+    ``run_slave``. :attr:`summary` is the run's summary once it ended.
+    """
+
+    def __init__(self, log_path=None, watchdog: float = CALM, *, opener=None, **config) -> None:
+        self.receiver = UdpReceiver(LOOPBACK)
+        self.start = time.monotonic()
+        self.machine = SlaveMachine(SlaveConfig(watchdog=watchdog, **config), start=self.start)
+        self.robot = Robot()
+        self.opener = opener
+        self._stop = threading.Event()
+        self.log = JsonLog(log_path)
+        self.summary = None
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self) -> None:
+        self.summary = run_slave(
+            self.receiver,
+            self.machine,
+            log=self.log,
+            stop=self._stop,
+            start=self.start,
+            robot=self.robot,
+            opener=self.opener,
+        )
+
+    @property
+    def address(self):
+        return self.receiver.address
+
+    def close(self) -> None:
+        """Stop the slave, wait for its thread and release the socket and the log."""
+        self._stop.set()
+        self.thread.join(WAIT)
+        self.log.close()
+        self.receiver.close()
+
+    def finish(self, expect_received: int):
+        """Wait until the slave has received ``expect_received`` datagrams (the callers
+        check the count), stop it; its summary."""
+        wait_until(lambda: self.machine.stats.received >= expect_received, WAIT)
+        self.close()
+        assert not self.thread.is_alive()
+        return self.summary
+
+
 class RelayThread:
     """The core's fault-injecting UDP relay on 127.0.0.1, run in a thread."""
-
-    WAIT = 15.0  # s: bounds every wait; the tests' datagrams arrive in milliseconds
 
     def __init__(self, destination, model: FaultModel, *, record: bool = False) -> None:
         self.relay = UdpRelay(("127.0.0.1", 0), destination, model, record=record)
@@ -161,11 +251,9 @@ class RelayThread:
 
     def close(self, expect_seen: int) -> None:
         """Wait until the relay has seen ``expect_seen`` datagrams, then stop it."""
-        deadline = time.monotonic() + self.WAIT
-        while self.relay.stats.seen < expect_seen and time.monotonic() < deadline:
-            time.sleep(0.005)
+        wait_until(lambda: self.relay.stats.seen >= expect_seen, WAIT)  # the callers count
         self.stop.set()
-        self.thread.join(self.WAIT)
+        self.thread.join(WAIT)
         assert not self.thread.is_alive()
         self.relay.close()
 
@@ -173,8 +261,6 @@ class RelayThread:
 class SlaveProcess:
     """``handyman slave`` as a process (on 127.0.0.1:0 unless ``listen`` says otherwise),
     logging to ``log``; as a context manager it is always reaped and its pipe closed."""
-
-    WAIT = 15.0  # s: bounds every wait for the process
 
     def __init__(self, log, *extra: str, listen: str = "udp://127.0.0.1:0") -> None:
         self.log = log
@@ -197,7 +283,7 @@ class SlaveProcess:
 
     def wait(self) -> int:
         """Wait for the process to exit by itself; keeps what it wrote to stderr."""
-        code = self.proc.wait(self.WAIT)
+        code = self.proc.wait(WAIT)
         self.stderr = self.proc.stderr.read()
         return code
 
@@ -205,7 +291,7 @@ class SlaveProcess:
         """Kill the process if it still runs, and close its pipe."""
         if self.proc.poll() is None:
             self.proc.kill()
-        self.proc.wait(self.WAIT)
+        self.proc.wait(WAIT)
         self.proc.stderr.close()
 
     def events(self) -> list[dict]:

@@ -6,11 +6,11 @@ import subprocess
 import sys
 import threading
 import time
-import urllib.error
 import urllib.request
 
 import pytest
 
+from _helpers import fetch_when_ready
 from handyman.cli import main
 from handyman.link.codec import StateWord, encode
 from handyman.link.udp import UdpSender, parse_address
@@ -61,13 +61,8 @@ def test_browser_view_of_a_running_slave():
         heartbeat.start()
         page = urllib.request.urlopen(url, timeout=10).read().decode()
         assert "frame.png" in page
-        png = b""
-        while not png and time.monotonic() < deadline:  # 503 until the first frame is drawn
-            try:
-                png = urllib.request.urlopen(url.rstrip("/") + "/frame.png", timeout=10).read()
-            except urllib.error.HTTPError as exc:
-                assert exc.code == 503
-                time.sleep(0.05)
+        # 503 until the first frame is drawn
+        png = fetch_when_ready(url.rstrip("/") + "/frame.png", max(deadline - time.monotonic(), 1))
         assert png[:8] == b"\x89PNG\r\n\x1a\n"
         seen.set()
         assert proc.wait(timeout=TIMEOUT) == 0  # idles out by itself

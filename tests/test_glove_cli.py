@@ -4,11 +4,11 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
 
+from _helpers import wait_until
 from handyman.cli import main
 from handyman.glove import Recording, read_recording, write_recording
 
@@ -150,9 +150,7 @@ def test_emulate_ends_with_its_source(tmp_path):
     link = tmp_path / "glove"
     port, proc = run_emulate(["--from", f"replay://{src}", "--link", str(link)])
     try:
-        deadline = time.monotonic() + PROC_TIMEOUT
-        while not link.exists() and time.monotonic() < deadline:
-            time.sleep(0.01)
+        assert wait_until(link.exists, PROC_TIMEOUT, interval=0.01)
         assert os.path.realpath(link) == port
         with SerialGlove("cli", str(link), rate=1000.0, timeout=2.0) as glove:
             got = []

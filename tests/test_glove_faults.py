@@ -12,7 +12,6 @@ index, and eight sensors jitter like real ones.
 
 import json
 import signal
-import socket
 import subprocess
 import sys
 import threading
@@ -23,6 +22,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
+from _helpers import wait_until
 
 pytest.importorskip("serial", reason="the serial driver needs pyserial (extra 'serial')")
 
@@ -134,7 +135,7 @@ def until(items, end_at):
 
 
 def run(tmp_path, url, *, during=None, faults=None, frames=None, end_at=N_FRAMES - 1, config=None):
-    """Run the master on the emulator at ``url``; ``during(emulator)`` runs alongside."""
+    """Run the master on the emulator at ``url``; ``during(emulator, guard)`` runs alongside."""
     notices = []
     log_path = tmp_path / "master.jsonl"
     src = frames or script_frames()
@@ -145,7 +146,7 @@ def run(tmp_path, url, *, during=None, faults=None, frames=None, end_at=N_FRAMES
         guard = GuardedGlove(
             open_glove(full), lambda: open_glove(full), probe, backoff=(0.05, 0.2), stop=stop
         )
-        side = threading.Thread(target=during, args=(emu,), daemon=True) if during else None
+        side = threading.Thread(target=during, args=(emu, guard), daemon=True) if during else None
         if side:
             side.start()
         sender = Recorder()
@@ -313,41 +314,47 @@ def test_few_broken_frames_are_no_fault(tmp_path):
 # -- disconnects ----------------------------------------------------------------------------
 
 
-def unplug_for(seconds):
-    def during(emu):
-        time.sleep(F0 / RATE)
-        emu.unplug()
+def away(guard, since, seconds):
+    """Whether the glove has been away ``seconds`` since ``since`` and the guard has found
+    it so (at least one reopen refused). The outage's length is the scenario
+    docs/reliability.md measures (a glove back after 0.5 s, 0.6 s, 0.4 s), so it stays;
+    the refused reopen makes "refused while away" certain however late the guard runs."""
+    return guard.attempts >= 1 and time.monotonic() - since >= seconds
+
+
+def outage(start, end, seconds):
+    """``start(emulator)`` once the glove has sent F0 frames (the operator is moving XT),
+    ``end(emulator)`` once it has been away ``seconds`` and the guard has noticed."""
+
+    def during(emu, guard):
+        assert wait_until(lambda: emu.core.sent >= F0, STARTUP, interval=0.001)
+        start(emu)
         during.at = time.monotonic()
-        time.sleep(seconds)
-        emu.replug()
+        assert wait_until(lambda: away(guard, during.at, seconds), STARTUP)
+        end(emu)
+        during.back = time.monotonic()
 
     return during
 
 
 def test_unplugged_and_replugged(tmp_path):
-    during = unplug_for(0.5)
+    during = outage(GloveEmulator.unplug, GloveEmulator.replug, 0.5)
     r = run(tmp_path, str(tmp_path / "g"), during=during)
     t_fault, t_ok = check_safe_and_recovered(r, "disconnected")
     assert "'e g'" in r.notices[0][1]
     assert r.guard.reopens >= 1 and r.guard.attempts >= 1  # refused while unplugged
     FIGURES["unplug: detect s"] = round(t_fault - during.at, 3)
-    FIGURES["unplug: replug to recovery s"] = round(t_ok - during.at - 0.5, 3)
+    FIGURES["unplug: replug to recovery s"] = round(t_ok - during.back, 3)
 
 
 def test_glove_switched_off_and_on(tmp_path):
-    def during(emu):
-        time.sleep(F0 / RATE)
-        emu.mute()
-        during.at = time.monotonic()
-        time.sleep(0.6)
-        emu.unmute()
-
+    during = outage(GloveEmulator.mute, GloveEmulator.unmute, 0.6)
     r = run(tmp_path, str(tmp_path / "g"), during=during)
     t_fault, t_ok = check_safe_and_recovered(r, "disconnected")
     assert f"within {TIMEOUT:g} s" in r.notices[0][1]
     assert TIMEOUT - 0.05 <= t_fault - during.at <= TIMEOUT + 0.3
     FIGURES["mute: detect s"] = round(t_fault - during.at, 3)
-    FIGURES["mute: unmute to recovery s"] = round(t_ok - during.at - 0.6, 3)
+    FIGURES["mute: unmute to recovery s"] = round(t_ok - during.back, 3)
 
 
 def test_cable_pulled_and_port_back(tmp_path):
@@ -356,12 +363,13 @@ def test_cable_pulled_and_port_back(tmp_path):
     src = script_frames()
     gap = 0.4
 
-    def during(first):
+    def during(first, guard):
         first.wait(10.0)  # the first emulator hung up after F0 frames
         first.stop()
         during.at = time.monotonic()
-        time.sleep(gap)
+        assert wait_until(lambda: away(guard, during.at, gap), STARTUP)
         during.second = GloveEmulator(src[F0:], rate=RATE, link=link).start()
+        during.back = time.monotonic()
 
     faults = Faults(hangup_after=F0)
     try:
@@ -371,7 +379,7 @@ def test_cable_pulled_and_port_back(tmp_path):
             during.second.stop()
     _, t_ok = check_safe_and_recovered(r, "disconnected")
     assert r.guard.reopens == 1 and r.guard.attempts >= 1
-    FIGURES["hangup: port back to recovery s"] = round(t_ok - during.at - gap, 3)
+    FIGURES["hangup: port back to recovery s"] = round(t_ok - during.back, 3)
 
 
 # -- the monitor alone ------------------------------------------------------------------------
@@ -519,7 +527,7 @@ def test_guard_without_reopen_ends_after_a_disconnect(tmp_path):
 # -- the command line -------------------------------------------------------------------------
 
 
-def test_master_command_says_why_and_reconnects(tmp_path):
+def test_master_command_says_why_and_reconnects(tmp_path, udp_listener):
     """``handyman master`` on a live glove: each fault and recovery is one stderr line, and
     so is the first failure to reopen the port after the disconnect."""
     link = str(tmp_path / "glove")
@@ -527,11 +535,8 @@ def test_master_command_says_why_and_reconnects(tmp_path):
     faults = Faults(freeze_after=F0, freeze_frames=F1 - F0)
     # Something listens where the master sends: to a port where nothing does, the master
     # would (rightly) also warn that nothing is listening; here only the glove speaks.
-    with (
-        socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as slave,
-        GloveEmulator(script_frames(300), rate=RATE, faults=faults, link=link) as emu,
-    ):
-        slave.bind(("127.0.0.1", 0))
+    slave = udp_listener
+    with GloveEmulator(script_frames(300), rate=RATE, faults=faults, link=link) as emu:
         proc = subprocess.Popen(
             [sys.executable, "-m", "handyman", "master", "--glove",
              f"serial://{link}?rate={RATE:g}&timeout={TIMEOUT}", "--slave",
@@ -545,15 +550,18 @@ def test_master_command_says_why_and_reconnects(tmp_path):
         try:
             # The master's start-up (interpreter, imports) is not the glove's to wait on: on a
             # loaded machine it alone can take most of 20 s. Streaming begins at its ``S``.
-            deadline = time.monotonic() + STARTUP
-            while not (emu.core.streaming or emu.finished.is_set()):
-                assert time.monotonic() < deadline and proc.poll() is None, "master never started"
-                time.sleep(0.05)
+            def started():
+                assert proc.poll() is None, "the master ended before streaming"
+                return emu.core.streaming or emu.finished.is_set()
+
+            assert wait_until(started, STARTUP, interval=0.05), "master never started"
             assert emu.wait(20.0)  # the source ended: the port closed
-            deadline = time.monotonic() + 20.0
-            while not any("glove reopen failed" in line for line in received):
-                assert time.monotonic() < deadline and proc.poll() is None
-                time.sleep(0.05)
+
+            def retrying():
+                assert proc.poll() is None, "the master ended before retrying"
+                return any("glove reopen failed" in line for line in received)
+
+            assert wait_until(retrying, 20.0, interval=0.05)
             proc.send_signal(signal.SIGTERM)  # it would keep trying to reopen the port
             code = proc.wait(20.0)
         finally:

@@ -9,6 +9,7 @@ import pytest
 
 pytest.importorskip("serial", reason="the serial driver needs pyserial (extra 'serial')")
 
+from _helpers import wait_until
 from handyman.errors import GloveDisconnected, GloveError
 from handyman.glove import open_glove
 from handyman.glove.emulator import Faults, GloveEmulator
@@ -184,10 +185,7 @@ def test_close_stops_the_stream():
         next(glove)
         assert emu.core.streaming
         glove.close()
-        deadline = time.monotonic() + SLACK
-        while emu.core.streaming and time.monotonic() < deadline:
-            time.sleep(0.01)
-        assert not emu.core.streaming
+        assert wait_until(lambda: not emu.core.streaming, SLACK, interval=0.01)
         glove.close()  # twice is harmless
         with pytest.raises(StopIteration):
             next(glove)

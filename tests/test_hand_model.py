@@ -3,12 +3,12 @@ steps under noise without a MuJoCo warning or an instability."""
 
 import os
 import sys
-import time
 import zlib
 
 import numpy as np
 import pytest
 
+from _helpers import fetch_when_ready
 from handyman.errors import HandymanError
 from handyman.hand.kinematics import FingerKinematics, rpy_matrix
 from handyman.hand.model import (
@@ -276,7 +276,6 @@ def test_snapshot_writes_a_png(tmp_path):
 
 def test_browser_view_serves_frames_on_loopback():
     import json
-    import urllib.error
     import urllib.request
 
     _mujoco()
@@ -295,14 +294,8 @@ def test_browser_view_serves_frames_on_loopback():
             robot.run_until(0.2)  # the observer hands frames to the render thread
             page = urllib.request.urlopen(view.url, timeout=5).read()
             assert b"frame.png" in page
-            png = b""
-            for _ in range(100):  # 503 until the render thread has drawn the first frame
-                try:
-                    png = urllib.request.urlopen(view.url + "frame.png", timeout=5).read()
-                    break
-                except urllib.error.HTTPError as exc:
-                    assert exc.code == 503
-                    time.sleep(0.05)
+            # 503 until the render thread has drawn the first frame
+            png = fetch_when_ready(view.url + "frame.png", 10.0)
             assert png[:8] == b"\x89PNG\r\n\x1a\n"
             state = json.loads(urllib.request.urlopen(view.url + "state.json", timeout=5).read())
             assert state["phase"] == "standby" and state["t"] > 0.0

@@ -16,10 +16,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from _helpers import key_file
+from _helpers import key_file, wait_until
 from handyman.cli import main
 from handyman.errors import DataFileError, HandymanWarning, LinkError
-from handyman.glove.frame import GloveFrame
 from handyman.link.auth import (
     DATAGRAM_SIZE,
     MIN_KEY_BYTES,
@@ -41,7 +40,7 @@ from handyman.link.runner import JsonLog, MasterLoop, run_master, run_slave
 from handyman.link.session import MasterSession
 from handyman.link.transport import Loopback
 from handyman.slave import SlaveConfig, SlaveMachine, SlaveState, SlaveStats
-from link_script import INDEX, three_finger_manipulation
+from link_script import INDEX, Robot, scripted, three_finger_manipulation
 
 KEY = bytes(range(32))
 OTHER_KEY = bytes(range(1, 33))
@@ -188,7 +187,9 @@ def test_a_restarted_master_is_accepted_and_the_old_session_is_stale():
     first_session = [old.seal(0xE0) for _ in range(200)]
     opener = Opener(KEY)
     assert all(isinstance(opener.open(d), Opened) for d in first_session)
-    time.sleep(0.001)  # a restart takes longer than 200 datagrams' worth of microseconds
+    # A restart takes longer than 200 datagrams' worth of microseconds: the new session
+    # starts once the clock has passed the old one's sequence numbers.
+    assert wait_until(lambda: Sealer(KEY).next_sequence > old.next_sequence, WAIT)
     new = Sealer(KEY)
     assert new.next_sequence > old.next_sequence
     assert isinstance(opener.open(new.seal(0xE4)), Opened)
@@ -198,7 +199,9 @@ def test_a_restarted_master_is_accepted_and_the_old_session_is_stale():
 def test_a_restarted_slave_refuses_sessions_older_than_itself():
     before = Sealer(KEY)
     recorded = [before.seal(0xE4) for _ in range(10)]
-    time.sleep(1.2)  # START_GRACE is 1 s
+    # The slave starts more than START_GRACE (1 s) after that session began: its floor is
+    # above the recording's sequence numbers.
+    assert wait_until(lambda: session_floor() > before.next_sequence, WAIT, interval=0.02)
     opener = Opener(KEY, floor=session_floor())
     assert all(opener.open(d) is Rejected.STALE for d in recorded)
     assert isinstance(opener.open(Sealer(KEY).seal(0xE4)), Opened)
@@ -273,15 +276,9 @@ def test_a_key_file_others_can_read_or_write_is_refused(tmp_path, mode):
 # -- the runners -------------------------------------------------------------------------
 
 
-def _scripted(frames, dt=0.001):
-    gloves = [GloveFrame(i * dt, raw) for i, (_, raw) in enumerate(frames)]
-    gestures = {f.t: g for f, (g, _) in zip(gloves, frames, strict=True)}
-    return gloves, lambda frame, status: gestures[frame.t]
-
-
 def test_authenticated_session_in_process(tmp_path):
     link = Loopback()
-    gloves, recognize = _scripted(three_finger_manipulation().frames)
+    gloves, recognize = scripted(three_finger_manipulation().frames)
     opener = Opener(KEY, floor=session_floor())
     loop = MasterLoop(recognize, MasterSession(INDEX), SealedSender(link, Sealer(KEY)))
     summary = run_master(gloves, loop, speed=0)
@@ -313,10 +310,13 @@ def test_rejected_datagrams_never_keep_a_lost_link_alive():
     for _ in range(3):
         link.send(sealer.seal(0xE4))  # grasp3, confirmed
     machine = SlaveMachine(SlaveConfig(watchdog=0.05), start=time.monotonic())
+    opener = Opener(KEY)
     done = threading.Event()
     sent = 0
 
     def forge():
+        """Two forgeries at a time, the next as soon as the slave has rejected them: a
+        flood as fast as the slave drains, however the threads are scheduled."""
         nonlocal sent
         fake = Sealer(OTHER_KEY, sealer.next_sequence)
         deadline = time.monotonic() + WAIT
@@ -325,13 +325,13 @@ def test_rejected_datagrams_never_keep_a_lost_link_alive():
             real = sealer.seal(0xE4)  # what the master would send next, then altered
             link.send(real[:-1] + bytes((real[-1] ^ 1,)))
             sent += 2
-            time.sleep(0.0005)
+            wait_until(lambda n=sent: done.is_set() or opener.stats.forged >= n, WAIT, 0.0005)
 
     forger = threading.Thread(target=forge, daemon=True)
     forger.start()
     started = time.monotonic()
     try:
-        summary = run_slave(link, machine, idle_exit=0.3, opener=Opener(KEY))
+        summary = run_slave(link, machine, idle_exit=0.3, opener=opener)
     finally:
         done.set()
         forger.join(WAIT)
@@ -365,14 +365,6 @@ def test_a_copy_from_another_sender_is_not_opened():
     assert machine.peer == MASTER and summary.target.state is SlaveState.GRASP
 
 
-class Recorder:
-    def __init__(self):
-        self.targets = []
-
-    def update(self, target, t):
-        self.targets.append(target)
-
-
 def test_a_failing_checkpoint_holds_the_robot_and_writes_the_final_line(tmp_path):
     def checkpoint(seq: int) -> None:
         if seq >= 2:
@@ -383,7 +375,7 @@ def test_a_failing_checkpoint_holds_the_robot_and_writes_the_final_line(tmp_path
     for _ in range(3):
         link.send(sealer.seal(0xE4))  # grasp3, confirmed; the third needs a checkpoint
     opener = Opener(KEY, checkpoint=checkpoint, checkpoint_every=2)
-    robot = Recorder()
+    robot = Robot()
     log = JsonLog(str(tmp_path / "s.jsonl"))
     machine = SlaveMachine(SlaveConfig(watchdog=WAIT), start=time.monotonic())
     with pytest.raises(LinkError, match="disk full"):
@@ -492,10 +484,9 @@ def test_master_and_slave_processes_with_auth(tmp_path):
         assert master.returncode == 0, master.stderr
         assert "sealed datagrams" in master.stderr
         sent = json.loads((tmp_path / "m.jsonl").read_text().splitlines()[-1])["stats"]["sent"]
-        deadline = time.monotonic() + WAIT
-        while f'"received": {sent},' not in (tmp_path / "s.jsonl").read_text():
-            assert time.monotonic() < deadline  # a stats line within a second of the last
-            time.sleep(0.1)
+        assert wait_until(  # a stats line within a second of the last datagram
+            lambda: f'"received": {sent},' in (tmp_path / "s.jsonl").read_text(), WAIT, 0.1
+        )
         slave.terminate()
         assert slave.wait(WAIT) == 0
         rest = slave.stderr.read()

@@ -15,28 +15,25 @@ import contextlib
 import json
 import subprocess
 import sys
-import threading
-import time
 from pathlib import Path
 
 import pytest
 
+from _helpers import wait_until
 from handyman.errors import NoListenerError
-from handyman.glove.frame import GloveFrame
 from handyman.link.auth import Opener, SealedSender, Sealer, generate_key, session_floor
 from handyman.link.codec import ValueWord
-from handyman.link.runner import MasterLoop, run_master, run_slave
+from handyman.link.runner import MasterLoop, run_master
 from handyman.link.session import LinkConfig, MasterSession
-from handyman.link.udp import UdpReceiver, UdpSender
-from handyman.slave import SlaveConfig, SlaveMachine, SlaveState
+from handyman.link.udp import UdpSender
+from handyman.slave import SlaveState
 from handyman.taskspace import Dof
-from link_script import INDEX, full_session
+from link_script import INDEX, SlaveThread, full_session, scripted
 
 pytestmark = pytest.mark.skipif(
     not Path("/proc/net/udp").exists(), reason="reads socket drop counts from /proc/net/udp"
 )
 
-LOOPBACK = ("127.0.0.1", 0)
 FRAME_DT = 0.004  # 348 scripted frames + the tail: about 1.7 s of session to attack
 WAIT = 20.0
 CALM = 5.0  # watchdog: a starved thread on a busy machine must not look like link loss
@@ -91,7 +88,7 @@ while sent < count and time.monotonic() - start < seconds:
     counts[kind] += 1
     sent += 1
     if sent % 25 == 0:
-        time.sleep(0.005)  # about 5000 datagrams/s: high, yet within what the slave drains
+        time.sleep(0.005)  # the attack's rate (the scenario, not a wait): about 5000/s
 counts["captured"] = len(captured)
 counts["seconds"] = time.monotonic() - start
 print(json.dumps(counts), flush=True)
@@ -126,35 +123,14 @@ class Tee:
                 self.tap.send(data)
 
 
-class Recorder:
-    def __init__(self):
-        self.targets = []
-
-    def update(self, target, t):
-        if not self.targets or self.targets[-1] != target:
-            self.targets.append(target)
-
-
 def session(key, old_path=None):
     """One authenticated session over UDP, with an attacker if ``old_path`` is given."""
-    receiver = UdpReceiver(LOOPBACK)
-    port = receiver.address[1]
-    start = time.monotonic()
     opener = Opener(key, floor=session_floor())
     # A host-only peer: the attacker's own port passes the address check, as a sender
     # forging the master's source address would, so every attack datagram meets the
     # opener (from an address the slave does not accept, it would not even be opened).
-    machine = SlaveMachine(SlaveConfig(watchdog=CALM, peer=("127.0.0.1", 0)), start=start)
-    robot = Recorder()
-    stop = threading.Event()
-    result = {}
-    slave = threading.Thread(
-        target=lambda: result.update(
-            summary=run_slave(receiver, machine, stop=stop, start=start, robot=robot, opener=opener)
-        ),
-        daemon=True,
-    )
-    slave.start()
+    slave = SlaveThread(watchdog=CALM, peer=("127.0.0.1", 0), opener=opener)
+    port = slave.address[1]
     attacker = None
     tap = None
     try:
@@ -168,18 +144,12 @@ def session(key, old_path=None):
                 text=True,
             )
             tap = UdpSender(("127.0.0.1", int(attacker.stdout.readline())))
-        frames = full_session().frames
-        gloves = [GloveFrame(i * FRAME_DT, raw) for i, (_, raw) in enumerate(frames)]
-        gestures = {f.t: g for f, (g, _) in zip(gloves, frames, strict=True)}
+        gloves, recognize = scripted(full_session().frames, FRAME_DT)
         sent_values = {d: {0.0} for d in Dof}
         moved = set()
-        with UdpSender(receiver.address) as udp:
+        with UdpSender(slave.address) as udp:
             tee = Tee(udp, tap)
-            loop = MasterLoop(
-                lambda frame, status: gestures[frame.t],
-                MasterSession(INDEX),
-                SealedSender(tee, Sealer(key)),
-            )
+            loop = MasterLoop(recognize, MasterSession(INDEX), SealedSender(tee, Sealer(key)))
             plain_send = loop.send
 
             def watch(out):
@@ -198,17 +168,13 @@ def session(key, old_path=None):
             attack = json.loads(attacker.stdout.readline())
             assert attacker.wait(WAIT) == 0
         total = loop.sent + sum(v for k, v in attack.items() if k not in ("captured", "seconds"))
-        deadline = time.monotonic() + WAIT
-        while time.monotonic() < deadline:
-            a = opener.stats
-            if a.accepted + a.rejected + _drops(port) >= total:
-                break
-            time.sleep(0.01)
+        # Until every datagram is accounted for (the assertions check the sum).
+        wait_until(
+            lambda: opener.stats.accepted + opener.stats.rejected + _drops(port) >= total, WAIT
+        )
         drops = _drops(port)
     finally:
-        stop.set()
-        slave.join(WAIT)
-        receiver.close()
+        slave.close()
         if tap is not None:
             tap.close()
         if attacker is not None:
@@ -216,12 +182,12 @@ def session(key, old_path=None):
                 attacker.kill()
             attacker.wait(WAIT)
             attacker.stdout.close()
-    assert not slave.is_alive()
+    assert not slave.thread.is_alive()
     return {
         "master": master,
         "loop": loop,
-        "slave": result["summary"],
-        "targets": robot.targets,
+        "slave": slave.summary,
+        "targets": slave.robot.changes,
         "sent": tee.sent,
         "attack": attack,
         "drops": drops,

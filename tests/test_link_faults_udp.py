@@ -12,6 +12,7 @@ import time
 
 import pytest
 
+from _helpers import wait_until
 from handyman.link.auth import (
     CHECKPOINT_EVERY,
     Opened,
@@ -22,14 +23,12 @@ from handyman.link.auth import (
     write_key,
 )
 from handyman.link.faults import FaultModel, FaultyChannel
-from handyman.link.runner import run_slave
 from handyman.link.session import LinkConfig
 from handyman.link.udp import UdpReceiver, UdpSender, format_address, parse_address
-from handyman.slave import SlaveConfig, SlaveMachine, SlaveState
+from handyman.slave import SlaveState
 from handyman.taskspace import Dof
-from link_script import RelayThread, SlaveProcess
+from link_script import LOOPBACK, RelayThread, SlaveProcess, SlaveThread
 
-LOOPBACK = ("127.0.0.1", 0)
 WAIT = 15.0
 FRAMES = 2153  # frames of sim://XT?mode=3 (the master's own count, stats.frames)
 TAIL = LinkConfig().resync_frames  # the master's default --tail
@@ -52,19 +51,32 @@ class Reader:
                 self.got.append(d[0])
 
     def finish(self, expect):
-        deadline = time.monotonic() + WAIT
-        while len(self.got) < expect and time.monotonic() < deadline:
-            time.sleep(0.01)
-        time.sleep(0.05)  # nothing more than expected arrives
+        """What came, once ``expect`` datagrams did (all the relay sent: so nothing more
+        can come) or the wait ran out (the callers compare)."""
+        wait_until(lambda: len(self.got) >= expect, WAIT)
         self.stop.set()
         self.thread.join(WAIT)
         return self.got
 
 
-def send_paced(tx, datagrams, gap=0.0002):
-    for data in datagrams:
+#: Datagrams in flight at most, before the relay and before the reader: far below what the
+#: kernel's default receive buffer holds (a few hundred), so none is dropped for space.
+WINDOW = 64
+
+
+def send_paced(tx, datagrams, relay, reader):
+    """Send ``datagrams`` to ``relay`` with at most WINDOW not yet read by the relay, and
+    at most WINDOW that the relay forwarded not yet read by ``reader``."""
+    for i, data in enumerate(datagrams):
+        assert wait_until(
+            lambda i=i: (
+                relay.relay.stats.seen >= i - WINDOW
+                and len(reader.got) >= relay.relay.forwarded - WINDOW
+            ),
+            WAIT,
+            interval=0.001,
+        ), "the relay or the reader stopped reading"
         tx.send(data)
-        time.sleep(gap)
 
 
 def test_relay_does_what_the_in_process_channel_does():
@@ -78,9 +90,9 @@ def test_relay_does_what_the_in_process_channel_does():
         reader = Reader(rx)
         relay = RelayThread(rx.address, model, record=True)
         with UdpSender(relay.relay.address) as tx:
-            send_paced(tx, sent)
+            send_paced(tx, sent, relay, reader)
         relay.close(len(sent))
-        got = reader.finish(len(expected))
+        got = reader.finish(relay.relay.forwarded)
     assert relay.relay.stats == ch.stats
     assert got == expected  # same losses, flips, copies and order, datagram for datagram
 
@@ -94,10 +106,10 @@ def test_sealed_datagrams_pass_the_relay_and_faults_are_rejected_by_reason():
         reader = Reader(rx)
         relay = RelayThread(rx.address, model, record=True)
         with UdpSender(relay.relay.address) as tx:
-            send_paced(tx, sent)
+            send_paced(tx, sent, relay, reader)
         relay.close(len(sent))
         log = relay.relay.log
-        got = reader.finish(len(log))
+        got = reader.finish(relay.relay.forwarded)
     assert len(got) == len(log) and all(len(d) == 17 for d in got)
     verdicts = [opener.open(d) for d in got]
     opened = [v for v in verdicts if isinstance(v, Opened)]
@@ -112,14 +124,6 @@ def test_sealed_datagrams_pass_the_relay_and_faults_are_rejected_by_reason():
     replays = sum(v is Rejected.REPLAYED for v in verdicts)
     assert replays == sum(d.duplicate and not d.corrupted for d in log)
     assert s.corrupted > 0 and replays > 0 and s.reordered > 0
-
-
-class Recorder:
-    def __init__(self):
-        self.targets = []  # (monotonic time, target)
-
-    def update(self, target, t):
-        self.targets.append((time.monotonic(), target))
 
 
 def master_process(slave, *extra):
@@ -142,39 +146,41 @@ def master_process(slave, *extra):
 
 @pytest.mark.slow
 def test_master_killed_mid_manipulation_the_slave_holds_and_never_moves():
-    rx = UdpReceiver(LOOPBACK)
-    machine = SlaveMachine(SlaveConfig(watchdog=0.1), start=time.monotonic())
-    robot, stop = Recorder(), threading.Event()
-    thread = threading.Thread(
-        target=run_slave, args=(rx, machine), kwargs={"stop": stop, "robot": robot}, daemon=True
-    )
-    thread.start()
-    master = master_process(rx.address, "--speed", "4")
+    slave = SlaveThread(watchdog=0.1)
+    machine, robot = slave.machine, slave.robot
+    master = master_process(slave.address, "--speed", "4")
+
+    def xt_at(values):
+        assert master.poll() is None, "the master ended before the kill"
+        return machine.target.manipulation is Dof.XT and machine.target.task.XT not in values
+
     try:
         # The master process's start-up is inside this wait: a liveness limit, not a timing.
-        deadline = time.monotonic() + WAIT * 6
-        while not (machine.target.manipulation is Dof.XT and machine.target.task.XT != 0):
-            assert time.monotonic() < deadline and master.poll() is None
-            time.sleep(0.002)
-        time.sleep(0.05)  # the DoF is moving
+        assert wait_until(lambda: xt_at({0.0}), WAIT * 6, interval=0.002)
+        moved_to = machine.target.task.XT
+        assert wait_until(lambda: xt_at({0.0, moved_to}), WAIT, interval=0.002)  # XT moves
         master.send_signal(signal.SIGKILL)
         killed = time.monotonic()
         master.wait(WAIT)
-        time.sleep(0.6)
+        # The watchdog fires: the slave holds, the link lost; then 50 more of its polls
+        # (10 ms each) in which nothing may move.
+        assert wait_until(
+            lambda: any(t > killed and x.holding and x.link_lost for t, x in robot.timed), WAIT
+        )
+        polls = len(robot.timed)
+        assert wait_until(lambda: len(robot.timed) >= polls + 50, WAIT)
     finally:
         if master.poll() is None:
             master.kill()
             master.wait(WAIT)
-        stop.set()
-        thread.join(WAIT)
-        rx.close()
-    after = [(t, x) for t, x in robot.targets if t > killed + 0.02]  # last datagrams landed
+        slave.close()
+    after = [(t, x) for t, x in robot.timed if t > killed + 0.02]  # last datagrams landed
     assert after and after[-1][1].holding and after[-1][1].link_lost
     assert {x.task for _, x in after} == {after[0][1].task}  # never moved after the kill
     assert after[0][1].state is SlaveState.MANIPULATION and after[0][1].task.XT != 0
-    held = next(t for t, x in robot.targets if t > killed and x.holding)
+    held = next(t for t, x in robot.timed if t > killed and x.holding)
     assert held - killed < 0.1 + 0.1  # the watchdog, plus one poll and a busy machine
-    for _, x in robot.targets:  # only XT ever moved
+    for x in robot.targets:  # only XT ever moved
         assert x.task.moved() in ((), (Dof.XT,))
 
 
@@ -195,12 +201,15 @@ def test_slave_restarted_mid_session_resyncs(tmp_path, auth):
         first.address, "--speed", "8", "--tail", str(TAIL), "--log", str(tmp_path / "m.jsonl"),
         *key_args,
     )  # fmt: skip
+
+    def manipulating():
+        assert master.poll() is None, "the master ended before the slave's restart"
+        return any(e.get("state") == "manipulation" for e in first.events())
+
     try:
-        deadline = time.monotonic() + WAIT
-        while not any(e.get("state") == "manipulation" for e in first.events()):
-            assert time.monotonic() < deadline and master.poll() is None
-            time.sleep(0.01)
-        time.sleep(0.2)
+        assert wait_until(manipulating, WAIT, interval=0.01)
+        if auth:  # a checkpoint the restarted slave can rejoin from (saved before accepting)
+            assert (tmp_path / "replay").exists()
         os.kill(first.proc.pid, signal.SIGKILL)
         first.reap()
         second = SlaveProcess(
@@ -255,10 +264,11 @@ def test_relay_verb_between_master_and_slave_processes(tmp_path):
         # The scenario's frames through the faults, then the tail (the resync bound) runs clean.
         master = master_process(address, "--speed", "8", "--log", str(tmp_path / "m.jsonl"))
         assert master.wait(WAIT * 6) == 0  # a liveness limit: 42 s seen on a loaded machine
-        time.sleep(0.2)
-        relay.send_signal(signal.SIGTERM)  # it forwards what is in flight, then exits
-        assert relay.wait(WAIT) == 0
+        # The slave idles out 2 s after the last datagram reached it: the relay has passed
+        # on everything by then, so stopping it now loses nothing in flight.
         assert slave.proc.wait(WAIT) == 0
+        relay.send_signal(signal.SIGTERM)
+        assert relay.wait(WAIT) == 0
         report = relay.stderr.read()
     finally:
         for p in (master, relay):

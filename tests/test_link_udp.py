@@ -8,93 +8,34 @@ import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 
 import pytest
 
+from _helpers import wait_until
 from handyman.errors import LinkError, NoListenerError
-from handyman.glove.frame import GloveFrame
 from handyman.link.codec import ValueWord
 from handyman.link.faults import FaultModel
 from handyman.link.runner import JsonLog, MasterLoop, run_master, run_slave
 from handyman.link.session import LinkConfig, MasterSession
 from handyman.link.transport import Loopback
 from handyman.link.udp import UdpReceiver, UdpSender, format_address, parse_address
-from handyman.slave import SlaveConfig, SlaveMachine, SlaveState, TaskTarget
+from handyman.slave import SlaveMachine, SlaveState
 from handyman.taskspace import Dof, Mode
 from link_script import (
     INDEX,
+    LOOPBACK,
     RelayThread,
     SlaveProcess,
+    SlaveThread,
     full_session,
+    scripted,
     three_finger_manipulation,
 )
 
-LOOPBACK = ("127.0.0.1", 0)
 BOUND = LinkConfig().resync_frames
 FRAME_DT = 0.001  # scripted frames 1 ms apart: fast, yet paced so no socket buffer overflows
 WAIT = 10.0  # longest any test waits for a thread or process
-# Threads in these tests may be starved for a while on a busy machine; a watchdog that
-# fired then would test the machine, not the link (test_slave.py tests the watchdog).
-CALM = 5.0
-
-
-class Recorder:
-    """A robot that remembers every target it was given."""
-
-    def __init__(self):
-        self.targets: list[TaskTarget] = []
-
-    def update(self, target, t):
-        self.targets.append(target)
-
-
-def scripted(frames):
-    """Glove frames and a recognizer that reports the script's gesture for each."""
-    gloves = [GloveFrame(i * FRAME_DT, raw) for i, (_, raw) in enumerate(frames)]
-    gestures = {f.t: g for f, (g, _) in zip(gloves, frames, strict=True)}
-    return gloves, lambda frame, status: gestures[frame.t]
-
-
-class SlaveThread:
-    """run_slave in a thread on a real UDP socket."""
-
-    def __init__(self, log_path=None, watchdog=CALM, **config):
-        self.receiver = UdpReceiver(LOOPBACK)
-        self.start = time.monotonic()
-        self.machine = SlaveMachine(SlaveConfig(watchdog=watchdog, **config), start=self.start)
-        self.robot = Recorder()
-        self.stop = threading.Event()
-        self.log = JsonLog(log_path)
-        self.summary = None
-        self.thread = threading.Thread(target=self._run, daemon=True)
-        self.thread.start()
-
-    def _run(self):
-        self.summary = run_slave(
-            self.receiver,
-            self.machine,
-            log=self.log,
-            stop=self.stop,
-            start=self.start,
-            robot=self.robot,
-        )
-
-    @property
-    def address(self):
-        return self.receiver.address
-
-    def finish(self, expect_received: int):
-        deadline = time.monotonic() + WAIT
-        while self.machine.stats.received < expect_received and time.monotonic() < deadline:
-            time.sleep(0.005)
-        self.stop.set()
-        self.thread.join(WAIT)
-        assert not self.thread.is_alive()
-        self.log.close()
-        self.receiver.close()
-        return self.summary
 
 
 # -- addresses and sockets ---------------------------------------------------------------
@@ -158,7 +99,7 @@ def test_bind_failure_is_a_link_error():
 
 
 def run_session(frames, sender, *, tail=0):
-    gloves, recognize = scripted(frames)
+    gloves, recognize = scripted(frames, FRAME_DT)
     loop = MasterLoop(recognize, MasterSession(INDEX), sender)
     summary = run_master(gloves, loop, speed=1.0, rate=1 / FRAME_DT, tail=tail)
     return loop, summary
@@ -212,7 +153,7 @@ def test_lossy_relay_over_udp(seed):
     sent_values = {d: {0.0} for d in Dof}
     master_moved = set()
     with UdpSender(relay.address) as tx:
-        gloves, recognize = scripted(script)
+        gloves, recognize = scripted(script, FRAME_DT)
         loop = MasterLoop(recognize, MasterSession(INDEX), tx)
         original = loop.send
 
@@ -247,7 +188,8 @@ def test_strangers_and_junk_are_counted_and_change_nothing():
     slave = SlaveThread()
     with UdpSender(slave.address) as tx, UdpSender(slave.address, bind=LOOPBACK) as stranger:
         stranger.send(b"\x10")  # a value word: cannot pair the stranger
-        time.sleep(0.02)
+        # ... counted before the master's first datagram can pair the master
+        assert wait_until(lambda: slave.machine.stats.unknown_peer == 1, WAIT)
         loop, summary = run_session(full_session().frames[:200], tx)
         for data in (b"\xe0", b"\xe3\xe3", b"", bytes(range(256))):
             stranger.send(data)
@@ -265,7 +207,8 @@ def test_idle_exit_and_in_process_loopback(tmp_path):
     link = Loopback()
     machine = SlaveMachine(start=time.monotonic())  # watchdog 0.1 s < idle_exit 0.2 s
     log = tmp_path / "s.jsonl"
-    gloves, recognize = scripted(three_finger_manipulation().frames[:30])  # ends in grasp3
+    # ends in grasp3
+    gloves, recognize = scripted(three_finger_manipulation().frames[:30], FRAME_DT)
     loop = MasterLoop(recognize, MasterSession(INDEX), link)
     run_master(gloves, loop, speed=0)
     started = time.monotonic()
@@ -289,10 +232,9 @@ def test_slave_process_stops_cleanly_on_signals(tmp_path, sig):
         with UdpSender(slave.address) as tx:
             for _ in range(3):
                 tx.send(b"\xe4")  # grasp3
-        deadline = time.monotonic() + WAIT
-        while '"grasp"' not in (slave.log.read_text() if slave.log.exists() else ""):
-            assert time.monotonic() < deadline
-            time.sleep(0.02)
+        assert wait_until(
+            lambda: '"grasp"' in (slave.log.read_text() if slave.log.exists() else ""), WAIT
+        )
         slave.proc.send_signal(sig)
         assert slave.wait() == 0
         final = slave.events()[-1]
@@ -379,10 +321,10 @@ def test_master_and_slave_processes_end_to_end(tmp_path):
         assert out.returncode == 0, out.stderr
         master = [json.loads(x) for x in (tmp_path / "master.jsonl").read_text().splitlines()]
         sent = master[-1]["stats"]["sent"]
-        deadline = time.monotonic() + WAIT
-        while not any(e["event"] == "stats" and e["received"] == sent for e in slave.events()):
-            assert time.monotonic() < deadline
-            time.sleep(0.1)
+        assert wait_until(  # a stats line comes every second
+            lambda: any(e["event"] == "stats" and e["received"] == sent for e in slave.events()),
+            WAIT,
+        )
         os.kill(slave.proc.pid, signal.SIGTERM)
         assert slave.wait() == 0
         events = slave.events()
@@ -408,16 +350,18 @@ def test_slave_process_drives_the_simulated_hand(tmp_path):
         tmp_path / "slave.jsonl", "--robot", "sim", "--snapshots", str(shots)
     ) as slave:
         with UdpSender(slave.address) as tx:
-            for _ in range(30):  # grasp3 for a third of a second, then standby
+            # A master's frames at its 90 Hz (the pacing is the scenario, not a wait):
+            # grasp3 for a third of a second, then standby.
+            for _ in range(30):
                 tx.send(b"\xe4")
                 time.sleep(1 / 90)
             for _ in range(10):
                 tx.send(b"\xe0")
                 time.sleep(1 / 90)
-        deadline = time.monotonic() + WAIT
-        while '"standby", "mode": null' not in slave.log.read_text().split("grasp", 1)[-1]:
-            assert time.monotonic() < deadline
-            time.sleep(0.05)
+        assert wait_until(
+            lambda: '"standby", "mode": null' in slave.log.read_text().split("grasp", 1)[-1],
+            WAIT,
+        )
         slave.proc.send_signal(signal.SIGTERM)
         assert slave.wait() == 0
         states = [e["state"] for e in slave.events() if e["event"] == "state"]
