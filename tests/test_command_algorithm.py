@@ -81,7 +81,8 @@ def test_ties_take_the_first_maximum_like_matlab(lib, cmd):
 def test_min_weight_and_admissibility(lib, cmd):
     assert cmd.step(_rates(TProx=150.0, P2=150.0), "manipulation3").gesture is None  # fw 0
     lenient = CommandRecognizer(lib, min_weight=0, prepare=False)
-    assert lenient.step(_rates(TProx=150.0, P2=150.0), "manipulation3").gesture is not None
+    r = lenient.step(_rates(TProx=150.0, P2=150.0), "manipulation3")
+    assert (r.gesture, r.ambiguous) == ("XR", True)  # weight 0 counts now: XR ties XT, first
     # PG's pattern in a 3-finger state: PG is not admissible, YR- (IProx up) is.
     assert cmd.step(_rates(IProx=150.0), "manipulation3").gesture == "YR"
     assert cmd.step(_rates(IProx=150.0), "manipulation_pistol").gesture == "PG"

@@ -179,11 +179,37 @@ def test_latency_percentiles():
 
 
 def test_results_are_json_ready():
+    """Each result's dict survives JSON unchanged (plain types, no NaN) and holds the
+    metric's values, worked out by hand."""
     import json
 
-    d = ev.drift(task(YR=[0, 1]), "XT").as_dict()
-    r = ev.range_of_motion(np.array([0.0, 1.0]), [(0, 2)], 2.0).as_dict()
-    json.dumps([d, r, ev.repeatability([[1.0, 2.0]]).as_dict(), ev.latency([1e-6]).as_dict()])
+    zero = dict.fromkeys(("XR", "YR", "YT", "ZR", "ZT", "PG"), 0.0)
+    cases = [
+        (
+            ev.drift(task(YR=[0, 1]), "XT").as_dict(),  # YR moves 1 on one frame of two
+            {"intended": "XT", "total": {**zero, "YR": 1.0}, "peak": {**zero, "YR": 1.0},
+             "fraction": 0.5, "frames": 2},
+        ),
+        (
+            ev.range_of_motion(np.array([0.0, 1.0]), [(0, 2)], 2.0).as_dict(),
+            {"peak": 1.0, "mean": 1.0, "limit": 2.0, "reach": 0.5, "strokes": 1,
+             "peaks": [1.0], "excursions": [1.0]},
+        ),
+        (
+            ev.repeatability([[1.0, 2.0]]).as_dict(),  # sd of (1, 2) with ddof=1: sqrt(1/2)
+            {"stroke_sd": 0.5**0.5, "trial_sd": None, "mean": 1.5, "cv": 0.5**0.5 / 1.5,
+             "trials": 1},
+        ),
+        (
+            ev.latency([1e-6]).as_dict(),
+            {"samples": 1, "p50_us": 1.0, "p99_us": 1.0, "max_us": 1.0},
+        ),
+    ]  # fmt: skip
+    for got, want in cases:
+        assert json.loads(json.dumps(got, allow_nan=False)) == got
+        assert got.keys() == want.keys()
+        for key, value in want.items():
+            assert got[key] == (value if value is None else pytest.approx(value, abs=EXACT)), key
 
 
 # -- against the operator's ground truth -------------------------------------------------

@@ -147,7 +147,7 @@ def test_claims_are_stated_with_verdicts(experiment):
     assert ids[:2] == ["fuzzy-no-drift", "command-drift"]
     assert "pistol-grip" in ids and "link-bandwidth" in ids
     assert {c["verdict"] for c in claims} <= {"agrees", "partly", "differs"}
-    json.dumps(claims)
+    assert json.loads(json.dumps(claims, allow_nan=False)) == claims  # results.json-ready
     # the fuzzy claim's verdict follows the measurement
     any_drift = sum(cell(experiment, m, "fuzzy")["trials_with_drift"] for m in SIX_DOF)
     assert claims[0]["verdict"] == ("agrees" if any_drift == 0 else "partly")
@@ -386,4 +386,4 @@ def test_targets_follow_the_numbers(tiny):
     assert targets["everyday"]["verdict"] == "not met"
     if tiny["config"]["subject_set"] != "held-out":
         assert "not held-out" in targets["speed-sweep"]["note"]
-    json.dumps(targets, allow_nan=False)
+    assert json.loads(json.dumps(targets, allow_nan=False)) == targets

@@ -147,8 +147,8 @@ def test_our_files_import_into_fuzzylite(path, tmp_path):
     assert len(fll.rules) == len(fis.rules)
     for i, text in enumerate(fll.rules):
         want, weight = rule_text(fis, i)
-        m = re.fullmatch(r"(.*?)(?: with (\S+))?", text)
-        assert m is not None
+        m = re.fullmatch(r"(if .+ then .+?)(?: with (\S+))?", text)
+        assert m is not None, text
         assert m.group(1) == want
         assert float(m.group(2) or 1.0) == pytest.approx(weight, abs=FLL_ATOL)
 

@@ -288,7 +288,7 @@ def test_toml_syntax_error_has_line_and_column(library_text):
     broken = library_text.replace("code = 516", "code = = 516")
     err = _error(broken)
     assert err.line == _line_of(broken, "code = = 516")
-    assert err.column is not None
+    assert err.column == len("code = =")  # the second "="
     assert "invalid TOML" in err.problem
 
 
