@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import io
+import json
 import os
 import re
 import socket
@@ -85,6 +86,13 @@ def run_cli(
         code = main(list(argv))
     out, err = capsys.readouterr()
     return code, out, err
+
+
+def read_jsonl(path: Path) -> list[dict[str, Any]]:
+    """The events of a JSON-lines log (the master's and the slave's ``--log``); of a log
+    still being written, the complete lines so far."""
+    lines = Path(path).read_text().split("\n")
+    return [json.loads(line) for line in lines[:-1]]  # after the last "\n": "" or partial
 
 
 def same_library(a, b) -> bool:

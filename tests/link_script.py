@@ -8,7 +8,6 @@ and the raw glove counts behind it, with the measured joint moving during manipu
 
 from __future__ import annotations
 
-import json
 import random
 import subprocess
 import sys
@@ -19,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from _helpers import wait_until
+from _helpers import read_jsonl, wait_until
 from handyman.gestures import load_library
 from handyman.glove.frame import GloveFrame
 from handyman.link.faults import FaultModel
@@ -298,4 +297,4 @@ class SlaveProcess:
         """The log's events so far ([] before the log exists)."""
         if not self.log.exists():
             return []
-        return [json.loads(x) for x in self.log.read_text().splitlines()]
+        return read_jsonl(self.log)

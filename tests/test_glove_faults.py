@@ -10,7 +10,6 @@ recognizer reads (the recognizer is not under test here), sensors 0 and 1 the fr
 index, and eight sensors jitter like real ones.
 """
 
-import json
 import signal
 import subprocess
 import sys
@@ -23,7 +22,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from _helpers import wait_until
+from _helpers import read_jsonl, wait_until
 
 pytest.importorskip("serial", reason="the serial driver needs pyserial (extra 'serial')")
 
@@ -170,7 +169,7 @@ def run(tmp_path, url, *, during=None, faults=None, frames=None, end_at=N_FRAMES
             guard.close()
         if side:
             side.join(5.0)
-    events = [json.loads(line) for line in log_path.read_text().splitlines()]
+    events = read_jsonl(log_path)
     return Run(summary, sender.sent, notices, events, probe, guard)
 
 
@@ -586,7 +585,7 @@ def test_master_command_says_why_and_reconnects(tmp_path, udp_listener):
     assert all(r.startswith("handyman: master: glove reopen failed, retrying: ") for r in retries)
     assert lines[-1].endswith("(interrupted), 2 glove faults")
     assert "Traceback" not in err
-    final = json.loads(log.read_text().splitlines()[-1])
+    final = read_jsonl(log)[-1]
     assert final["event"] == "final" and final["stats"]["glove_faults"] == 2
 
 

@@ -3,7 +3,6 @@
 The attacker process on real UDP is in ``test_link_auth_attack.py``.
 """
 
-import json
 import os
 import stat
 import subprocess
@@ -16,7 +15,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from _helpers import key_file, wait_until
+from _helpers import key_file, read_jsonl, wait_until
 from handyman.cli import main
 from handyman.errors import DataFileError, HandymanWarning, LinkError
 from handyman.link.auth import (
@@ -294,7 +293,7 @@ def test_authenticated_session_in_process(tmp_path):
         False,
     )
     assert got.auth == AuthStats(accepted=loop.sent) == opener.stats
-    final = json.loads((tmp_path / "s.jsonl").read_text().splitlines()[-1])
+    final = read_jsonl(tmp_path / "s.jsonl")[-1]
     assert final["stats"] == {
         "received": loop.sent,
         "invalid": 0,
@@ -384,7 +383,7 @@ def test_a_failing_checkpoint_holds_the_robot_and_writes_the_final_line(tmp_path
     grasping = machine.target
     assert grasping.state is SlaveState.GRASP and not grasping.holding
     assert robot.targets[-2:] == [grasping, replace(grasping, holding=True)]
-    final = json.loads((tmp_path / "s.jsonl").read_text().splitlines()[-1])
+    final = read_jsonl(tmp_path / "s.jsonl")[-1]
     assert final["event"] == "final" and final["state"] == "grasp"
     assert final["stats"] == {
         "received": 2,
@@ -414,7 +413,7 @@ def test_mismatched_modes_are_explained(tmp_path):
     assert len(notes) == 2  # once per reason
     assert "1-byte" in notes[0] and "without --auth" in notes[0]
     assert "wrong tag" in notes[1] and "another key" in notes[1]
-    events = [json.loads(x) for x in (tmp_path / "a.jsonl").read_text().splitlines()]
+    events = read_jsonl(tmp_path / "a.jsonl")
     auth = [e for e in events if e["event"] == "auth"]
     assert [(e["rejected"], e["length"], e["source"]) for e in auth] == [
         ("malformed", 1, "loopback:1"),
@@ -483,7 +482,7 @@ def test_master_and_slave_processes_with_auth(tmp_path):
         )
         assert master.returncode == 0, master.stderr
         assert "sealed datagrams" in master.stderr
-        sent = json.loads((tmp_path / "m.jsonl").read_text().splitlines()[-1])["stats"]["sent"]
+        sent = read_jsonl(tmp_path / "m.jsonl")[-1]["stats"]["sent"]
         assert wait_until(  # a stats line within a second of the last datagram
             lambda: f'"received": {sent},' in (tmp_path / "s.jsonl").read_text(), WAIT, 0.1
         )
@@ -495,7 +494,7 @@ def test_master_and_slave_processes_with_auth(tmp_path):
             slave.kill()
             slave.wait(WAIT)
         slave.stderr.close()
-    final = json.loads((tmp_path / "s.jsonl").read_text().splitlines()[-1])
+    final = read_jsonl(tmp_path / "s.jsonl")[-1]
     assert final["stats"]["received"] == sent
     assert final["stats"]["auth"] == {
         "accepted": sent,

@@ -2,7 +2,6 @@
 restarted slave. Everything on 127.0.0.1 with port 0 (or a port just freed), bounded waits.
 """
 
-import json
 import os
 import signal
 import subprocess
@@ -12,7 +11,7 @@ import time
 
 import pytest
 
-from _helpers import wait_until
+from _helpers import read_jsonl, wait_until
 from handyman.link.auth import (
     CHECKPOINT_EVERY,
     Opened,
@@ -229,7 +228,7 @@ def test_slave_restarted_mid_session_resyncs(tmp_path, auth):
         if master.poll() is None:
             master.kill()
             master.wait(WAIT)
-    m_final = json.loads((tmp_path / "m.jsonl").read_text().splitlines()[-1])
+    m_final = read_jsonl(tmp_path / "m.jsonl")[-1]
     final = events[-1]
     assert final["event"] == "final" and final["stats"]["invalid"] == 0
     assert (final["state"], final["task"]) == (
@@ -277,7 +276,7 @@ def test_relay_verb_between_master_and_slave_processes(tmp_path):
                 p.wait(WAIT)
         relay.stderr.close()
         slave.reap()
-    m_final = json.loads((tmp_path / "m.jsonl").read_text().splitlines()[-1])
+    m_final = read_jsonl(tmp_path / "m.jsonl")[-1]
     final = slave.events()[-1]
     assert m_final["stats"]["frames"] == FRAMES
     assert m_final["stats"]["sent"] == FRAMES + TAIL

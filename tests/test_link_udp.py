@@ -3,7 +3,6 @@
 Every socket binds 127.0.0.1 with port 0; every wait is bounded; threads are joined.
 """
 
-import json
 import os
 import signal
 import subprocess
@@ -12,7 +11,7 @@ import time
 
 import pytest
 
-from _helpers import wait_until
+from _helpers import read_jsonl, wait_until
 from handyman.errors import LinkError, NoListenerError
 from handyman.link.codec import ValueWord
 from handyman.link.faults import FaultModel
@@ -120,7 +119,7 @@ def test_scripted_session_over_udp_ends_where_the_master_is(tmp_path):
         False,
     )
     assert slave.summary.stats.received == loop.sent and slave.summary.stats.invalid == 0
-    events = [json.loads(line) for line in (tmp_path / "slave.jsonl").read_text().splitlines()]
+    events = read_jsonl(tmp_path / "slave.jsonl")
     final = events[-1]
     assert final == {
         "event": "final",
@@ -219,7 +218,7 @@ def test_idle_exit_and_in_process_loopback(tmp_path):
     assert time.monotonic() - started < WAIT
     assert summary.stats.received == 30 and summary.target.state is SlaveState.GRASP
     assert summary.target.link_lost and summary.target.holding  # idle 0.2 s > watchdog 0.1 s
-    lines = [json.loads(x) for x in log.read_text().splitlines()]
+    lines = read_jsonl(log)
     assert lines[-1]["event"] == "final" and lines[-1]["state"] == "grasp"
 
 
@@ -319,7 +318,7 @@ def test_master_and_slave_processes_end_to_end(tmp_path):
             timeout=WAIT * 6,
         )
         assert out.returncode == 0, out.stderr
-        master = [json.loads(x) for x in (tmp_path / "master.jsonl").read_text().splitlines()]
+        master = read_jsonl(tmp_path / "master.jsonl")
         sent = master[-1]["stats"]["sent"]
         assert wait_until(  # a stats line comes every second
             lambda: any(e["event"] == "stats" and e["received"] == sent for e in slave.events()),
