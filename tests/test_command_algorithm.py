@@ -8,7 +8,6 @@ import pytest
 
 from handyman.command_algorithm import CommandRecognizer, classify_rates, rate_patterns
 from handyman.features import ANGLE_INPUTS, FEATURE_NAMES, compute_features
-from handyman.gestures import load_library
 from handyman.glove.operator import DESIGN_SUBJECTS, simulate
 from handyman.glove.scenarios import resolve_scenario
 from handyman.recognizer import FuzzyRecognizer
@@ -19,11 +18,6 @@ DRIFT_MIN = 0.005  # the baseline reports another manipulation on at least 0.5 %
 FUZZY_DRIFT_MAX = 5e-4  # the fuzzy recogniser on at most 0.05 % (measured: 13 of 56,045, 0.02 %:
 # subject 4's pause after a YR extension that leaves IProx at 47, below YR's "45" and in XR's
 # "5", while TProx still reads 7-14 counts/s; docs/gestures.md, "Limits")
-
-
-@pytest.fixture(scope="module")
-def lib():
-    return load_library()
 
 
 @pytest.fixture(scope="module")
@@ -87,7 +81,8 @@ def test_ties_take_the_first_maximum_like_matlab(lib, cmd):
 def test_min_weight_and_admissibility(lib, cmd):
     assert cmd.step(_rates(TProx=150.0, P2=150.0), "manipulation3").gesture is None  # fw 0
     lenient = CommandRecognizer(lib, min_weight=0, prepare=False)
-    assert lenient.step(_rates(TProx=150.0, P2=150.0), "manipulation3").gesture is not None
+    r = lenient.step(_rates(TProx=150.0, P2=150.0), "manipulation3")
+    assert (r.gesture, r.ambiguous) == ("XR", True)  # weight 0 counts now: XR ties XT, first
     # PG's pattern in a 3-finger state: PG is not admissible, YR- (IProx up) is.
     assert cmd.step(_rates(IProx=150.0), "manipulation3").gesture == "YR"
     assert cmd.step(_rates(IProx=150.0), "manipulation_pistol").gesture == "PG"

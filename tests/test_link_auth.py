@@ -3,7 +3,6 @@
 The attacker process on real UDP is in ``test_link_auth_attack.py``.
 """
 
-import json
 import os
 import stat
 import subprocess
@@ -16,9 +15,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from _helpers import key_file, read_jsonl, wait_until
 from handyman.cli import main
 from handyman.errors import DataFileError, HandymanWarning, LinkError
-from handyman.glove.frame import GloveFrame
 from handyman.link.auth import (
     DATAGRAM_SIZE,
     MIN_KEY_BYTES,
@@ -40,7 +39,7 @@ from handyman.link.runner import JsonLog, MasterLoop, run_master, run_slave
 from handyman.link.session import MasterSession
 from handyman.link.transport import Loopback
 from handyman.slave import SlaveConfig, SlaveMachine, SlaveState, SlaveStats
-from link_script import INDEX, three_finger_manipulation
+from link_script import INDEX, Robot, scripted, three_finger_manipulation
 
 KEY = bytes(range(32))
 OTHER_KEY = bytes(range(1, 33))
@@ -187,7 +186,9 @@ def test_a_restarted_master_is_accepted_and_the_old_session_is_stale():
     first_session = [old.seal(0xE0) for _ in range(200)]
     opener = Opener(KEY)
     assert all(isinstance(opener.open(d), Opened) for d in first_session)
-    time.sleep(0.001)  # a restart takes longer than 200 datagrams' worth of microseconds
+    # A restart takes longer than 200 datagrams' worth of microseconds: the new session
+    # starts once the clock has passed the old one's sequence numbers.
+    assert wait_until(lambda: Sealer(KEY).next_sequence > old.next_sequence, WAIT)
     new = Sealer(KEY)
     assert new.next_sequence > old.next_sequence
     assert isinstance(opener.open(new.seal(0xE4)), Opened)
@@ -197,7 +198,9 @@ def test_a_restarted_master_is_accepted_and_the_old_session_is_stale():
 def test_a_restarted_slave_refuses_sessions_older_than_itself():
     before = Sealer(KEY)
     recorded = [before.seal(0xE4) for _ in range(10)]
-    time.sleep(1.2)  # START_GRACE is 1 s
+    # The slave starts more than START_GRACE (1 s) after that session began: its floor is
+    # above the recording's sequence numbers.
+    assert wait_until(lambda: session_floor() > before.next_sequence, WAIT, interval=0.02)
     opener = Opener(KEY, floor=session_floor())
     assert all(opener.open(d) is Rejected.STALE for d in recorded)
     assert isinstance(opener.open(Sealer(KEY).seal(0xE4)), Opened)
@@ -232,8 +235,7 @@ def test_key_files_hex_raw_and_env(tmp_path, monkeypatch):
     write_key(str(hexfile), key)
     assert stat.S_IMODE(hexfile.stat().st_mode) == 0o600
     assert hexfile.read_text() == key.hex() + "\n"
-    rawfile.write_bytes(key)
-    rawfile.chmod(0o600)
+    key_file(rawfile, key)
     assert load_key(str(hexfile)) == load_key(str(rawfile)) == key
     monkeypatch.setenv("HANDYMAN_LINK_KEY", " " + key.hex().upper() + "\n")
     assert load_key("env:HANDYMAN_LINK_KEY") == load_key("env:") == key
@@ -244,9 +246,7 @@ def test_key_files_hex_raw_and_env(tmp_path, monkeypatch):
 
 
 def test_key_problems_name_the_file(tmp_path, monkeypatch):
-    short = tmp_path / "short.key"
-    short.write_text("00112233")
-    short.chmod(0o600)
+    short = key_file(tmp_path / "short.key", "00112233")
     with pytest.raises(DataFileError, match=r"short\.key: the key is 4 bytes; at least 16"):
         load_key(str(short))
     with pytest.raises(DataFileError, match=r"missing\.key: cannot read the key file"):
@@ -263,9 +263,7 @@ def test_key_problems_name_the_file(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("mode", [0o644, 0o640, 0o604, 0o620, 0o602, 0o660])
 def test_a_key_file_others_can_read_or_write_is_refused(tmp_path, mode):
-    path = tmp_path / "open.key"
-    path.write_text(KEY.hex())
-    path.chmod(mode)
+    path = key_file(tmp_path / "open.key", KEY.hex(), mode)
     with pytest.raises(DataFileError, match=rf"mode {mode:03o}\).*chmod 600 .*--insecure-key-ok"):
         load_key(str(path))
     with pytest.warns(HandymanWarning, match="chmod 600"):
@@ -277,15 +275,9 @@ def test_a_key_file_others_can_read_or_write_is_refused(tmp_path, mode):
 # -- the runners -------------------------------------------------------------------------
 
 
-def _scripted(frames, dt=0.001):
-    gloves = [GloveFrame(i * dt, raw) for i, (_, raw) in enumerate(frames)]
-    gestures = {f.t: g for f, (g, _) in zip(gloves, frames, strict=True)}
-    return gloves, lambda frame, status: gestures[frame.t]
-
-
 def test_authenticated_session_in_process(tmp_path):
     link = Loopback()
-    gloves, recognize = _scripted(three_finger_manipulation().frames)
+    gloves, recognize = scripted(three_finger_manipulation().frames)
     opener = Opener(KEY, floor=session_floor())
     loop = MasterLoop(recognize, MasterSession(INDEX), SealedSender(link, Sealer(KEY)))
     summary = run_master(gloves, loop, speed=0)
@@ -301,7 +293,7 @@ def test_authenticated_session_in_process(tmp_path):
         False,
     )
     assert got.auth == AuthStats(accepted=loop.sent) == opener.stats
-    final = json.loads((tmp_path / "s.jsonl").read_text().splitlines()[-1])
+    final = read_jsonl(tmp_path / "s.jsonl")[-1]
     assert final["stats"] == {
         "received": loop.sent,
         "invalid": 0,
@@ -317,10 +309,13 @@ def test_rejected_datagrams_never_keep_a_lost_link_alive():
     for _ in range(3):
         link.send(sealer.seal(0xE4))  # grasp3, confirmed
     machine = SlaveMachine(SlaveConfig(watchdog=0.05), start=time.monotonic())
+    opener = Opener(KEY)
     done = threading.Event()
     sent = 0
 
     def forge():
+        """Two forgeries at a time, the next as soon as the slave has rejected them: a
+        flood as fast as the slave drains, however the threads are scheduled."""
         nonlocal sent
         fake = Sealer(OTHER_KEY, sealer.next_sequence)
         deadline = time.monotonic() + WAIT
@@ -329,13 +324,13 @@ def test_rejected_datagrams_never_keep_a_lost_link_alive():
             real = sealer.seal(0xE4)  # what the master would send next, then altered
             link.send(real[:-1] + bytes((real[-1] ^ 1,)))
             sent += 2
-            time.sleep(0.0005)
+            wait_until(lambda n=sent: done.is_set() or opener.stats.forged >= n, WAIT, 0.0005)
 
     forger = threading.Thread(target=forge, daemon=True)
     forger.start()
     started = time.monotonic()
     try:
-        summary = run_slave(link, machine, idle_exit=0.3, opener=Opener(KEY))
+        summary = run_slave(link, machine, idle_exit=0.3, opener=opener)
     finally:
         done.set()
         forger.join(WAIT)
@@ -369,14 +364,6 @@ def test_a_copy_from_another_sender_is_not_opened():
     assert machine.peer == MASTER and summary.target.state is SlaveState.GRASP
 
 
-class Recorder:
-    def __init__(self):
-        self.targets = []
-
-    def update(self, target, t):
-        self.targets.append(target)
-
-
 def test_a_failing_checkpoint_holds_the_robot_and_writes_the_final_line(tmp_path):
     def checkpoint(seq: int) -> None:
         if seq >= 2:
@@ -387,7 +374,7 @@ def test_a_failing_checkpoint_holds_the_robot_and_writes_the_final_line(tmp_path
     for _ in range(3):
         link.send(sealer.seal(0xE4))  # grasp3, confirmed; the third needs a checkpoint
     opener = Opener(KEY, checkpoint=checkpoint, checkpoint_every=2)
-    robot = Recorder()
+    robot = Robot()
     log = JsonLog(str(tmp_path / "s.jsonl"))
     machine = SlaveMachine(SlaveConfig(watchdog=WAIT), start=time.monotonic())
     with pytest.raises(LinkError, match="disk full"):
@@ -396,7 +383,7 @@ def test_a_failing_checkpoint_holds_the_robot_and_writes_the_final_line(tmp_path
     grasping = machine.target
     assert grasping.state is SlaveState.GRASP and not grasping.holding
     assert robot.targets[-2:] == [grasping, replace(grasping, holding=True)]
-    final = json.loads((tmp_path / "s.jsonl").read_text().splitlines()[-1])
+    final = read_jsonl(tmp_path / "s.jsonl")[-1]
     assert final["event"] == "final" and final["state"] == "grasp"
     assert final["stats"] == {
         "received": 2,
@@ -426,7 +413,7 @@ def test_mismatched_modes_are_explained(tmp_path):
     assert len(notes) == 2  # once per reason
     assert "1-byte" in notes[0] and "without --auth" in notes[0]
     assert "wrong tag" in notes[1] and "another key" in notes[1]
-    events = [json.loads(x) for x in (tmp_path / "a.jsonl").read_text().splitlines()]
+    events = read_jsonl(tmp_path / "a.jsonl")
     auth = [e for e in events if e["event"] == "auth"]
     assert [(e["rejected"], e["length"], e["source"]) for e in auth] == [
         ("malformed", 1, "loopback:1"),
@@ -458,9 +445,7 @@ def test_keygen_cli(tmp_path, capsys):
 
 
 def test_cli_key_errors_are_one_line(tmp_path, capsys):
-    bad = tmp_path / "bad.key"
-    bad.write_text("abc")
-    bad.chmod(0o600)
+    bad = key_file(tmp_path / "bad.key", "abc")
     for verb in (["slave", "--idle-exit", "0.1"], ["master", "--glove", "sim://XT?mode=3"]):
         assert main([*verb, "--auth", str(bad)]) == 1
         err = capsys.readouterr().err
@@ -497,11 +482,10 @@ def test_master_and_slave_processes_with_auth(tmp_path):
         )
         assert master.returncode == 0, master.stderr
         assert "sealed datagrams" in master.stderr
-        sent = json.loads((tmp_path / "m.jsonl").read_text().splitlines()[-1])["stats"]["sent"]
-        deadline = time.monotonic() + WAIT
-        while f'"received": {sent},' not in (tmp_path / "s.jsonl").read_text():
-            assert time.monotonic() < deadline  # a stats line within a second of the last
-            time.sleep(0.1)
+        sent = read_jsonl(tmp_path / "m.jsonl")[-1]["stats"]["sent"]
+        assert wait_until(  # a stats line within a second of the last datagram
+            lambda: f'"received": {sent},' in (tmp_path / "s.jsonl").read_text(), WAIT, 0.1
+        )
         slave.terminate()
         assert slave.wait(WAIT) == 0
         rest = slave.stderr.read()
@@ -510,7 +494,7 @@ def test_master_and_slave_processes_with_auth(tmp_path):
             slave.kill()
             slave.wait(WAIT)
         slave.stderr.close()
-    final = json.loads((tmp_path / "s.jsonl").read_text().splitlines()[-1])
+    final = read_jsonl(tmp_path / "s.jsonl")[-1]
     assert final["stats"]["received"] == sent
     assert final["stats"]["auth"] == {
         "accepted": sent,
