@@ -49,7 +49,7 @@ import numpy as np
 
 from . import evaluation as ev
 from .errors import HandymanError
-from .features import ANGLE_INPUTS, FEATURE_NAMES, FeatureExtractor, compute_features
+from .features import ANGLE_INPUTS, FEATURE_NAMES, FeatureExtractor, compute_features, despike
 from .guard import GuardConfig
 from .link.runner import MasterLoop, recognize_with, sensor_index_from_library
 from .link.session import MasterSession
@@ -450,9 +450,11 @@ def truth_metrics(
     mine = (truth.stroke >= 0) & (trace.labels == manipulation)  # (n,)
     stroke = np.where(mine, truth.stroke, -1)
     first = np.flatnonzero(mine)
+    # the joint's counts without the glove's one-sample spikes: a spike is no joint motion
+    counts = despike(trace.measured[:, k : k + 1])[:, 0].astype(np.float64)  # (n,)
     fol = ev.follow(
         trace.sent[:, k],
-        trace.measured[:, k],
+        counts,
         stroke,
         truth.phase,
         gain=s.gain,
@@ -466,8 +468,7 @@ def truth_metrics(
     # to, by a dwell say, commands nothing
     committed = list(trace.engaged)
     moving = moving_frames(truth, manipulation, library, trace.rate)
-    visible = ev.visible_frames(moving & (trace.labels == manipulation), stroke,
-                                trace.measured[:, k])  # fmt: skip
+    visible = ev.visible_frames(moving & (trace.labels == manipulation), stroke, counts)
     return {
         "moving_recall": ev.moving_recall(
             committed, trace.labels, truth.phase, manipulation, moving
@@ -1170,7 +1171,9 @@ def session_metrics(trace: Trace, truth: Truth, library: GestureLibrary) -> dict
         moving |= mine
         if trace.measured is not None:
             stroke = np.where(labels == m, truth.stroke, -1)
-            visible |= ev.visible_frames(mine, stroke, trace.measured[:, ev.DOF_NAMES.index(m)])
+            k = ev.DOF_NAMES.index(m)
+            counts = despike(trace.measured[:, k : k + 1])[:, 0]  # (n,) without spikes
+            visible |= ev.visible_frames(mine, stroke, counts)
     # static frames: the gesture recognised; moving frames: the command follows the
     # manipulation's joint (:func:`truth_metrics`)
     hit = np.fromiter(

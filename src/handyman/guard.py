@@ -64,6 +64,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "FOLLOW_COUNTS",
+    "FOLLOW_ENSLAVED",
     "FOLLOW_OTHERS",
     "FOLLOW_WINDOW",
     "GAP",
@@ -97,10 +98,15 @@ STILL_SPAN = 1
 #: the glove shows that its noise does not.
 FOLLOW_COUNTS = 2
 #: Counts: ... while no finger angle outside the stroke's joints moved more than this (plus
-#: half the stroke joint's travel, up to this much again: neighbouring fingers move with
-#: it) from where the last recognised frame left it: a transition out of the posture
-#: moves several joints at once.
+#: half the stroke joint's travel, up to :data:`FOLLOW_ENSLAVED`: neighbouring fingers
+#: move with it) from where the last recognised frame left it: a transition out of the
+#: posture moves several joints at once.
 FOLLOW_OTHERS = 3
+#: Counts: how far beyond FOLLOW_OTHERS neighbouring fingers may have moved with the
+#: stroke's joint (half its travel, up to this): finger enslaving moves them up to about
+#: half as far (docs/glove.md), and a transition out of the posture moves them tens of
+#: counts.
+FOLLOW_ENSLAVED = 9
 #: Frames: a stroke the detector engaged stays engaged until its joint's count has
 #: spanned at most :data:`STILL_SPAN` over this many frames (the estimator's release
 #: window: a slow stroke moves a count only every few frames).
@@ -469,8 +475,9 @@ class Guard:
         skip = self._stroke_angles[g]
         col = self._measured[g]
         # Neighbouring fingers move with the stroke's (enslaving): they may have moved half
-        # the stroke joint's own travel since the reference more, up to twice FOLLOW_OTHERS.
-        allowed = FOLLOW_OTHERS + min(abs(int(raw[col]) - int(ref[col])) / 2, FOLLOW_OTHERS)
+        # the stroke joint's own travel since the reference more, up to FOLLOW_ENSLAVED.
+        travel = abs(int(raw[col]) - int(ref[col]))
+        allowed = FOLLOW_OTHERS + min(travel / 2, FOLLOW_ENSLAVED)
         if any(
             abs(a - b) > allowed
             for i, (a, b) in enumerate(zip(angles, before, strict=True))
