@@ -892,19 +892,22 @@ def _sessions_section(page: Page, sessions: Mapping[str, Any], engines: Sequence
         "The session scenario per finger mode: whether the master reached every "
         "manipulation the session performs (in a manipulation state with that type), and "
         "recall pooled over the frames of static gestures and the frames on which the "
-        "operator's ground truth says a manipulation's joint moves."
+        "operator's ground truth says a manipulation's joint moves (recall), or only those "
+        "of them the glove already shows (recall, visible; the speed sweep's visible "
+        "frames). A moving frame counts when the master's command follows the joint."
     )
     modes = list(sessions["summary"][engines[0]])
+    keys = [("sessions", 0), ("reaching_all", 0), ("recall", 3)]
+    if "recall_visible" in sessions["summary"][engines[0]][modes[0]]:
+        keys.append(("recall_visible", 3))
+    names = {"sessions": "sessions", "reaching_all": "reaching all", "recall": "recall",
+             "recall_visible": "recall, visible"}  # fmt: skip
     page.table(
-        ["mode", *[f"{e} {w}" for e in engines for w in ("sessions", "reaching all", "recall")]],
+        ["mode", *[f"{e} {names[k]}" for e in engines for k, _ in keys]],
         [
             [
                 m,
-                *[
-                    page.cell(f"sessions.summary.{e}.{m}.{k}", d)
-                    for e in engines
-                    for k, d in (("sessions", 0), ("reaching_all", 0), ("recall", 3))
-                ],
+                *[page.cell(f"sessions.summary.{e}.{m}.{k}", d) for e in engines for k, d in keys],
             ]
             for m in modes
         ],
@@ -1462,14 +1465,15 @@ def _markdown_truth(results: Mapping[str, Any]) -> list[str]:
     if sessions:
         lines += [
             "",
-            "| mode | engine | sessions | reaching every manipulation | pooled recall |",
-            "|---|---|---|---|---|",
+            "| mode | engine | sessions | reaching every manipulation | pooled recall | "
+            "pooled recall, visible frames |",
+            "|---|---|---|---|---|---|",
         ]
         for e in engines:
             for mode, x in sessions["summary"][e].items():
                 lines.append(
                     f"| {mode} | {e} | {x['sessions']} | {x['reaching_all']} | "
-                    f"{f(x['recall'], 3)} |"
+                    f"{f(x['recall'], 3)} | {f(x.get('recall_visible'), 3)} |"
                 )
     everyday = results.get("everyday") or {}
     if "summary" in everyday:
