@@ -3,12 +3,12 @@
 Run: ``python benchmarks/bench_auth.py``.
 
 * **Bandwidth**: the virtual operator's whole session (``sim://session?mode=3``) through
-  the master twice, plain and sealed (:class:`handyman.link.auth.SealedSender`), counting
+  the master twice, plain and sealed (:class:`handyman.edges.net.auth.SealedSender`), counting
   the datagrams and bytes handed to the transport, per second of glove time; on the wire
   adds 28 B of IPv4 and UDP headers per datagram.
 * **Cost**: the time per call of :meth:`Sealer.seal` and :meth:`Opener.open` (accepting a
   fresh datagram, and rejecting forged, replayed and malformed ones), and of the plain
-  link's :func:`handyman.link.codec.decode` for comparison, in µs: calls timed in batches
+  link's :func:`handyman.core.link.codec.decode` for comparison, in µs: calls timed in batches
   of ``BATCH``, ``BATCHES`` batches; p50 and p99 over the batches' per-call means.
 """
 
@@ -20,15 +20,15 @@ from collections.abc import Callable
 
 import numpy as np
 
-from handyman.features import FeatureExtractor
-from handyman.gestures import load_library
-from handyman.glove import open_glove
-from handyman.glove.frame import GloveFrame
-from handyman.link.auth import DATAGRAM_SIZE, Opener, SealedSender, Sealer
-from handyman.link.codec import decode
-from handyman.link.runner import MasterLoop, recognize_with, sensor_index_from_library
-from handyman.link.session import MasterSession
-from handyman.recognizer import FuzzyRecognizer
+from handyman.core.features import FeatureExtractor
+from handyman.core.frame import GloveFrame
+from handyman.core.gestures import load_library
+from handyman.core.link.codec import decode
+from handyman.core.master.session import MasterSession, sensor_index_from_library
+from handyman.core.recognizers.fuzzy import FuzzyRecognizer
+from handyman.edges.glove import open_glove
+from handyman.edges.loops.runner import MasterLoop, recognize_with
+from handyman.edges.net.auth import DATAGRAM_SIZE, Opener, SealedSender, Sealer
 
 SESSION = "sim://session?mode=3"
 IPV4_UDP_HEADERS = 28

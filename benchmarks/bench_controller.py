@@ -23,11 +23,11 @@ from collections.abc import Callable
 
 import numpy as np
 
-from handyman.hand.controller import HandController
-from handyman.hand.model import GRASPS, OBJECT_HOME, STANDBY_Q
-from handyman.hand.pose import Pose
-from handyman.slave import SlaveState, TaskTarget
-from handyman.taskspace import Dof, Mode, TaskPosition
+from handyman.core.hand.controller import HandController
+from handyman.core.hand.model import GRASPS, OBJECT_HOME, STANDBY_Q
+from handyman.core.hand.pose import Pose
+from handyman.core.slave import SlaveState, TaskTarget
+from handyman.core.taskspace import Dof, Mode, TaskPosition
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -86,7 +86,7 @@ def bench_controller(mode: Mode) -> None:
 
 
 def bench_sim() -> None:
-    from handyman.hand.sim import SimRobot
+    from handyman.edges.mujoco.sim import SimRobot
 
     with SimRobot() as robot:
         import mujoco
@@ -163,7 +163,7 @@ def bench_ik() -> None:
     except ImportError:
         print("IK solve, mink: not installed")
         return
-    from handyman.hand.model import FINGERS, JOINT_NAMES, hand_path
+    from handyman.core.hand.model import FINGERS, JOINT_NAMES, hand_path
 
     model = mujoco.MjModel.from_xml_path(str(hand_path()))
     config = mink.Configuration(model)
@@ -207,8 +207,8 @@ def bench_ik() -> None:
 
 
 def bench_render() -> None:
-    from handyman.hand.render import RenderWorker, Snapshotter
-    from handyman.hand.sim import SimRobot
+    from handyman.edges.mujoco.render import RenderWorker, Snapshotter
+    from handyman.edges.mujoco.sim import SimRobot
 
     with SimRobot() as robot:
         start = time.perf_counter()

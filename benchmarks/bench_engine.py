@@ -33,7 +33,7 @@ sys.path.insert(0, str(HERE))
 
 import peers  # noqa: E402
 from gesture_system import build_gesture_fis, make_frames  # noqa: E402
-from handyman.fuzzy import Engine  # noqa: E402
+from handyman.core.fuzzy import Engine  # noqa: E402
 
 DOCS = HERE.parent / "docs" / "performance.md"
 BEGIN = "<!-- bench_engine:begin -->"
@@ -83,7 +83,7 @@ def single_str(ts: np.ndarray) -> str:
 COLD = """
 import time, numpy as np
 from gesture_system import build_gesture_fis
-from handyman.fuzzy import Engine
+from handyman.core.fuzzy import Engine
 eng = Engine(build_gesture_fis(), backend="numba")
 t0 = time.perf_counter()
 eng.evaluate(np.full((1, 22), 100.0), on_no_rule="ignore", on_out_of_range="ignore")
@@ -346,7 +346,7 @@ def machine() -> list[str]:
             versions.append(f"{pkg} {metadata.version(pkg)}")
         except metadata.PackageNotFoundError:
             versions.append(f"{pkg} (absent)")
-    from handyman.fuzzy.engine import _workers
+    from handyman.core.fuzzy.engine import _workers
 
     return [
         f"- CPU: {cpu}, {os.cpu_count()} logical cores; handyman batch threads: {_workers()}",

@@ -12,11 +12,11 @@ from collections.abc import Callable
 
 import numpy as np
 
-from handyman.features import FeatureExtractor, compute_features
-from handyman.glove.emulator import GloveEmulator
-from handyman.glove.operator import simulate
-from handyman.glove.protocol import FrameLayout, FrameParser, encode_frame
-from handyman.glove.scenarios import resolve_scenario
+from handyman.core.features import FeatureExtractor, compute_features
+from handyman.edges.glove.emulator import GloveEmulator
+from handyman.edges.glove.protocol import FrameLayout, FrameParser, encode_frame
+from handyman.sim.operator import simulate
+from handyman.sim.scenarios import resolve_scenario
 
 REPEATS = 5
 
@@ -65,7 +65,7 @@ def main() -> None:
     print(f"FrameParser.feed, a frame per call: {t / n * 1e6:.2f} µs/frame")
 
     try:
-        from handyman.glove.serial import SerialGlove
+        from handyman.edges.glove.serial import SerialGlove
     except ImportError:  # pragma: no cover
         return
     polls = 500

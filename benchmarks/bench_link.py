@@ -3,7 +3,7 @@
 Run: ``python benchmarks/bench_link.py [--write docs/performance.md]``.
 
 * **Latency**: from a glove frame entering the master to its byte leaving the socket:
-  :meth:`handyman.link.runner.MasterLoop.process`, the code path ``handyman master`` runs
+  :meth:`handyman.edges.loops.runner.MasterLoop.process`, the code path ``handyman master`` runs
   (features, recognizer, guard with its posture matcher, state machine, displacement,
   quantizer, schedule, codec,
   ``sendto`` to a UDP socket on 127.0.0.1 that another process drains). Over the virtual
@@ -28,16 +28,16 @@ from pathlib import Path
 
 import numpy as np
 
-from handyman.features import FeatureExtractor
-from handyman.gestures import GestureLibrary, load_library
-from handyman.glove import open_glove
-from handyman.glove.frame import GloveFrame
-from handyman.link.runner import MasterLoop, Recognize, recognize_with, sensor_index_from_library
-from handyman.link.session import LinkConfig, MasterSession
-from handyman.link.udp import UdpSender
-from handyman.recognizer import Recognizer
-from handyman.slave import SlaveMachine, SlaveState
-from handyman.taskspace import MODE_DOFS, Dof, Mode
+from handyman.core.features import FeatureExtractor
+from handyman.core.frame import GloveFrame
+from handyman.core.gestures import GestureLibrary, load_library
+from handyman.core.master.session import LinkConfig, MasterSession, sensor_index_from_library
+from handyman.core.recognizers.fuzzy import Recognizer
+from handyman.core.slave import SlaveMachine, SlaveState
+from handyman.core.taskspace import MODE_DOFS, Dof, Mode
+from handyman.edges.glove import open_glove
+from handyman.edges.loops.runner import MasterLoop, Recognize, recognize_with
+from handyman.edges.net.udp import UdpSender
 
 SESSION = "sim://session?mode=3"
 RUNS = 3  # unpaced passes over the session
@@ -49,10 +49,10 @@ TARGET_P99_US = 200.0
 
 def _recognizer(engine: str, lib: GestureLibrary) -> Recognizer:
     if engine == "command":
-        from handyman.command_algorithm import CommandRecognizer
+        from handyman.core.recognizers.command import CommandRecognizer
 
         return CommandRecognizer(lib)
-    from handyman.recognizer import FuzzyRecognizer
+    from handyman.core.recognizers.fuzzy import FuzzyRecognizer
 
     return FuzzyRecognizer(lib)
 

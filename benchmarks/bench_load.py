@@ -25,17 +25,17 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-from handyman.features import FeatureExtractor
-from handyman.gestures import load_library
-from handyman.glove import open_glove
-from handyman.glove.frame import GloveFrame
-from handyman.glove.operator import simulate
-from handyman.glove.recording import write_recording
-from handyman.glove.scenarios import resolve_scenario
-from handyman.link.runner import MasterLoop, recognize_with, run_master, sensor_index_from_library
-from handyman.link.session import MasterSession
-from handyman.link.udp import UdpReceiver, UdpSender, format_address, parse_address
-from handyman.recognizer import make_recognizer
+from handyman.core.features import FeatureExtractor
+from handyman.core.frame import GloveFrame
+from handyman.core.gestures import load_library
+from handyman.core.master.session import MasterSession, sensor_index_from_library
+from handyman.core.recognizers import make_recognizer
+from handyman.edges.glove import open_glove
+from handyman.edges.glove.recording import write_recording
+from handyman.edges.loops.runner import MasterLoop, recognize_with, run_master
+from handyman.edges.net.udp import UdpReceiver, UdpSender, format_address, parse_address
+from handyman.sim.operator import simulate
+from handyman.sim.scenarios import resolve_scenario
 
 
 def rss_kib(pid: int | str = "self") -> int:

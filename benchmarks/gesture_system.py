@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from handyman.fuzzy import FIS, Rule, Variable
-from handyman.fuzzy import MembershipFunction as MF
+from handyman.core.fuzzy import FIS, Rule, Variable
+from handyman.core.fuzzy import MembershipFunction as MF
 
 N_ANGLES = 10
 N_RATES = 12

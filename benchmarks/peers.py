@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from handyman.fuzzy import FIS, Rule
-from handyman.fuzzy.fisfile import dumps_fis
+from handyman.core.fuzzy import FIS, Rule
+from handyman.core.fuzzy.fisfile import dumps_fis
 
 Evaluate = Callable[[np.ndarray], np.ndarray]
 

@@ -1,20 +1,20 @@
 """Per-user calibration, measured: default against calibrated library on fresh sessions.
 
-For each simulated subject with a poorly fitted glove (``fit``, handyman.glove.operator),
+For each simulated subject with a poorly fitted glove (``fit``, handyman.sim.operator),
 by default the held-out subjects (``HELD_OUT_SUBJECTS``) or, while there are none, the
 design subjects (``DESIGN_SUBJECTS``; ``--subjects`` picks others):
 
 1. the virtual operator performs the built-in ``calibration`` scenario (seed
    ``--cal-seed``); the first ``--seconds`` of every gesture are taken, as
    ``handyman calibrate --glove "sim://calibration?subject=K&fit=F" --yes`` takes them, and
-   :func:`handyman.calibration.calibrate` fits the user library (timed);
+   :func:`handyman.apps.calibration.calibrate` fits the user library (timed);
 2. on FRESH recordings of the same subject (seeds ``--seed`` + trial, never the
    calibration seed) both libraries run through the master's per-frame path
-   (:func:`handyman.experiments.trace_master`), with the metrics ``handyman eval`` uses:
+   (:func:`handyman.apps.experiments.trace_master`), with the metrics ``handyman eval`` uses:
    recognition accuracy over the mixed ``session`` scenario in modes 2, 3 and 5
-   (:func:`handyman.experiments.session_counted`, :func:`handyman.evaluation.confusion`)
+   (:func:`handyman.apps.experiments.session_counted`, :func:`handyman.apps.evaluation.confusion`)
    and, for every single-manipulation scenario, drift in the unintended DoFs and reach of
-   the intended one (:func:`handyman.experiments.manipulation_metrics`) and the recall of
+   the intended one (:func:`handyman.apps.experiments.manipulation_metrics`) and the recall of
    the manipulation on the frames where the operator's joint moves (ground truth, whatever
    either library's motion floor).
 
@@ -46,22 +46,22 @@ from typing import Any
 
 import numpy as np
 
-from handyman import evaluation as ev
-from handyman.calibration import calibrate, plan, samples_from_recording
-from handyman.experiments import (
+from handyman.apps import evaluation as ev
+from handyman.apps.calibration import calibrate, plan, samples_from_recording
+from handyman.apps.experiments import (
     EvalConfig,
     eval_cells,
     manipulation_metrics,
     session_counted,
     trace_master,
 )
-from handyman.features import ANGLE_INPUTS
-from handyman.gestures import GestureLibrary, load_library
-from handyman.glove.operator import DESIGN_SUBJECTS, HELD_OUT_SUBJECTS, simulate_with_truth
-from handyman.glove.recording import Recording
-from handyman.glove.scenarios import resolve_scenario
-from handyman.glove.sensors import RAW_MAX, RAW_MIN
-from handyman.recognizer import FuzzyRecognizer
+from handyman.core.features import ANGLE_INPUTS
+from handyman.core.gestures import GestureLibrary, load_library
+from handyman.core.recognizers.fuzzy import FuzzyRecognizer
+from handyman.core.sensors import RAW_MAX, RAW_MIN
+from handyman.edges.glove.recording import Recording
+from handyman.sim.operator import DESIGN_SUBJECTS, HELD_OUT_SUBJECTS, simulate_with_truth
+from handyman.sim.scenarios import resolve_scenario
 
 # handyman eval's grid (manipulation, simulator mode).
 CELLS = [(m, sim_mode) for m, _, sim_mode in eval_cells(EvalConfig())]

@@ -8,7 +8,7 @@ and at the pre-grasp. Its score is the kinematic range of motion: for each DoF o
 how far (in steps of 1.5 mm / 3°, up to the link's ±15 mm / ±30°) the rod can be moved each
 way before a rule breaks, the worse side counting most. The search is random restarts,
 each hill-climbed into feasibility and then scored; the best is printed in the form of
-``handyman.hand.model.GRASPS``.
+``handyman.core.hand.model.GRASPS``.
 
 Run: ``python scripts/design_grasps.py --check`` (the shipped grasps, a few
 seconds) or ``... --mode 3 --restarts 200 --seed 4`` (a search, minutes). No MuJoCo needed.
@@ -20,8 +20,8 @@ import argparse
 
 import numpy as np
 
-from handyman.hand.controller import HandController
-from handyman.hand.model import (
+from handyman.core.hand.controller import HandController
+from handyman.core.hand.model import (
     GRASPS,
     OBJECT_HOME,
     ROD_HALF_LENGTH,
@@ -30,8 +30,8 @@ from handyman.hand.model import (
     STANDBY_Q,
     TIP_RADIUS,
 )
-from handyman.hand.pose import DOFS, Pose, task_pose
-from handyman.taskspace import MODE_DOFS, Dof, Mode
+from handyman.core.hand.pose import DOFS, Pose, task_pose
+from handyman.core.taskspace import MODE_DOFS, Dof, Mode
 
 CTL = HandController()
 KIN = CTL.kin

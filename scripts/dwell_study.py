@@ -3,14 +3,14 @@
 Run: ``python scripts/dwell_study.py [--seeds N] [--engine fuzzy|command]``.
 
 The virtual operator performs the mixed session (``sim://session``) in modes 2, 3 and 5
-for every design subject (:data:`handyman.glove.operator.DESIGN_SUBJECTS`), and the master
+for every design subject (:data:`handyman.sim.operator.DESIGN_SUBJECTS`), and the master
 runs with its guard at each candidate dwell (0.2, 0.25, 0.3 s). For every run of a static
 gesture (a formation, a grasp, standby) that the recogniser reports on frames labelled
 otherwise, the hand on its way between two other postures, the run's length is a
 *glimpse*. A run on the transition into or out of its own gesture (the labelled gesture
 just before or just after it, transitions skipped) is the posture reached early or left
 late, not a shape passed through, and is no glimpse. A dropout of up to
-:data:`handyman.guard.GAP` does not end a run, as in the guard. A session that never
+:data:`handyman.core.master.guard.GAP` does not end a run, as in the guard. A session that never
 enters one of its manipulations (the label's frames never in that manipulation) is what a
 dwell too long for the operator's holds costs. The dwell chosen is the longest candidate
 that exceeds every glimpse and with which every session still enters every manipulation.
@@ -22,11 +22,11 @@ import argparse
 
 import numpy as np
 
-from handyman.gestures import load_library
-from handyman.glove.operator import DESIGN_SUBJECTS, simulate
-from handyman.glove.scenarios import resolve_scenario
-from handyman.guard import GAP, GuardConfig
-from handyman.recognizer import make_recognizer
+from handyman.core.gestures import load_library
+from handyman.core.master.guard import GAP, GuardConfig
+from handyman.core.recognizers import make_recognizer
+from handyman.sim.operator import DESIGN_SUBJECTS, simulate
+from handyman.sim.scenarios import resolve_scenario
 
 LO = 0.2  # s: the shortest dwell considered
 CANDIDATES = (0.2, 0.25, 0.3)  # s
@@ -78,7 +78,7 @@ def main() -> None:
         help="candidate dwells, s (default 0.2 0.25 0.3)",
     )
     args = ap.parse_args()
-    from handyman.experiments import trace_master
+    from handyman.apps.experiments import trace_master
 
     lib = load_library()
     static = {n for n, g in lib.gestures.items() if g.motion is None}

@@ -5,17 +5,17 @@ Run: ``python scripts/follow_study.py [--subjects 0 3 6] [--seed 7] [--engine fu
 
 The virtual operator performs each single-manipulation scenario (``sim://XR`` ...
 ``sim://PG``; six-DoF types in mode 3, XR also in mode 2, XT in mode 5, PG in its own mode)
-with ground truth (:func:`handyman.glove.operator.simulate_with_truth`); the master runs
-with its default guard (:func:`handyman.experiments.trace_master`).
+with ground truth (:func:`handyman.sim.operator.simulate_with_truth`); the master runs
+with its default guard (:func:`handyman.apps.experiments.trace_master`).
 
 * **Entry offset**: the largest command (as sent) of the intended DoF while the master is
   in manipulation before the first stroke begins, in link quantizer steps
-  (:data:`handyman.link.codec.STEP`).
+  (:data:`handyman.core.link.codec.STEP`).
 * **Follow**: per stroke half (out, back), the command's change (before quantisation,
   12 frames after the half ends) over gain × the measured joint's change during the half,
   both clipped to the DoF's limits from where the command started.
 
-Which subjects are design subjects: :data:`handyman.glove.operator.DESIGN_SUBJECTS`.
+Which subjects are design subjects: :data:`handyman.sim.operator.DESIGN_SUBJECTS`.
 """
 
 from __future__ import annotations
@@ -24,16 +24,16 @@ import argparse
 
 import numpy as np
 
-from handyman import evaluation as ev
-from handyman.displacement import DEFAULT_DOF_SETTINGS
-from handyman.experiments import trace_master
-from handyman.gestures import load_library
-from handyman.glove.operator import simulate_with_truth
-from handyman.glove.scenarios import resolve_scenario
-from handyman.glove.sensors import sensor_index
-from handyman.link.codec import STEP
-from handyman.recognizer import make_recognizer
-from handyman.taskspace import Dof
+from handyman.apps import evaluation as ev
+from handyman.apps.experiments import trace_master
+from handyman.core.gestures import load_library
+from handyman.core.link.codec import STEP
+from handyman.core.master.displacement import DEFAULT_DOF_SETTINGS
+from handyman.core.recognizers import make_recognizer
+from handyman.core.sensors import sensor_index
+from handyman.core.taskspace import Dof
+from handyman.sim.operator import simulate_with_truth
+from handyman.sim.scenarios import resolve_scenario
 
 CELLS = (("XR", 3), ("XT", 3), ("YR", 3), ("YT", 3), ("ZR", 3), ("ZT", 3), ("XR", 2), ("XT", 5))
 CELLS += (("PG", 5),)

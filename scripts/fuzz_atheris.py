@@ -29,6 +29,11 @@ except ImportError:
 import scipy.io  # before instrumenting, so that only handyman is traced
 
 with atheris.instrument_imports(include=["handyman"]):
+    from handyman.core.fuzzy.fisfile import loads_fis
+    from handyman.core.gestures import default_library_path, loads_library
+    from handyman.edges.glove.ninapro import load_ninapro
+    from handyman.edges.glove.protocol import FrameLayout, FrameParser
+    from handyman.edges.glove.recording import read_recording
     from handyman.errors import (
         FisFormatError,
         HandymanWarning,
@@ -36,12 +41,7 @@ with atheris.instrument_imports(include=["handyman"]):
         RecordingError,
         ScenarioError,
     )
-    from handyman.fuzzy.fisfile import loads_fis
-    from handyman.gestures import default_library_path, loads_library
-    from handyman.glove.ninapro import load_ninapro
-    from handyman.glove.protocol import FrameLayout, FrameParser
-    from handyman.glove.recording import read_recording
-    from handyman.glove.scenarios import loads_scenario
+    from handyman.sim.scenarios import loads_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "src" / "handyman" / "data"

@@ -1,7 +1,7 @@
 """Link faults, measured: what the slave does under each fault, and how fast it resyncs.
 
 Runs the virtual operator's whole session (``sim://session``) through the master once,
-then plays the master's bytes through a seeded :class:`~handyman.link.faults.FaultModel`
+then plays the master's bytes through a seeded :class:`~handyman.core.link.faults.FaultModel`
 into the slave, in process, many times per fault: with different seeds, and with the
 fault ending at different frames of the session's manipulations (so the resync is
 measured while the operator is moving). Prints one Markdown table row per fault.
@@ -18,16 +18,16 @@ from dataclasses import replace
 
 import numpy as np
 
-from handyman.experiments import trace_master
-from handyman.gestures import load_library
-from handyman.glove.operator import simulate
-from handyman.glove.scenarios import resolve_scenario
-from handyman.link.codec import StateWord, ValueWord
-from handyman.link.faults import FaultModel, LinkRun, run_link
-from handyman.link.session import LinkConfig
-from handyman.recognizer import make_recognizer
-from handyman.slave import SlaveMachine, SlaveState, TaskTarget
-from handyman.taskspace import MODE_DOFS, Dof
+from handyman.apps.experiments import trace_master
+from handyman.core.gestures import load_library
+from handyman.core.link.codec import StateWord, ValueWord
+from handyman.core.link.faults import FaultModel, LinkRun, run_link
+from handyman.core.master.session import LinkConfig
+from handyman.core.recognizers import make_recognizer
+from handyman.core.slave import SlaveMachine, SlaveState, TaskTarget
+from handyman.core.taskspace import MODE_DOFS, Dof
+from handyman.sim.operator import simulate
+from handyman.sim.scenarios import resolve_scenario
 
 BOUND = LinkConfig().resync_frames
 

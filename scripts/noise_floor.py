@@ -1,7 +1,7 @@
 """The glove's noise model, and the rate estimator's noise floor and delay derived from it.
 
 A sensor model written from the figures in docs/gestures.md ("Noise model and motion
-floor"), sharing no code or parameters with ``handyman.glove.operator``:
+floor"), sharing no code or parameters with ``handyman.sim.operator``:
 
 * the bend: a held posture (anywhere in 40..200 counts) plus physiological tremor
   (band-limited noise centred anywhere in 6-12 Hz, 2 Hz wide, 0.1-0.4 count rms) and
@@ -13,8 +13,8 @@ floor"), sharing no code or parameters with ``handyman.glove.operator``:
 
 For every still trial it runs the estimator's despiking stage and each least-squares
 window, and prints the percentiles and the maximum of |slope| per window (the basis of
-``handyman.features.RATE_THRESHOLDS``); ``--strokes`` then runs minimum-jerk out-and-back
-strokes through the same model and ``handyman.features.compute_features`` and prints the
+``handyman.core.features.RATE_THRESHOLDS``); ``--strokes`` then runs minimum-jerk out-and-back
+strokes through the same model and ``handyman.core.features.compute_features`` and prints the
 fraction of stroke frames with a non-zero rate and the onset delay (frames from stroke
 onset to the first non-zero rate), per mean speed and amplitude.
 
@@ -27,7 +27,7 @@ import argparse
 
 import numpy as np
 
-from handyman.features import (
+from handyman.core.features import (
     RATE_RELEASE,
     RATE_THRESHOLDS,
     RATE_WINDOWS,

@@ -16,11 +16,11 @@ import time
 
 import numpy as np
 
-from handyman.hand.pose import DOFS, task_vector
-from handyman.hand.sim import SimRobot
-from handyman.link.codec import LEVELS, STEP
-from handyman.slave import SlaveState, TaskTarget
-from handyman.taskspace import MODE_DOFS, Dof, Mode, TaskPosition
+from handyman.core.hand.pose import DOFS, task_vector
+from handyman.core.link.codec import LEVELS, STEP
+from handyman.core.slave import SlaveState, TaskTarget
+from handyman.core.taskspace import MODE_DOFS, Dof, Mode, TaskPosition
+from handyman.edges.mujoco.sim import SimRobot
 
 RATE = 90.0  # Hz, the slave's target rate
 GRASP_S = 1.5  # s to approach, close and settle

@@ -37,12 +37,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from handyman.command_algorithm import CommandRecognizer
-from handyman.features import compute_features
-from handyman.gestures import GestureLibrary, load_library
-from handyman.glove.operator import DESIGN_SUBJECTS, TRANSITION, simulate_with_truth
-from handyman.glove.scenarios import resolve_scenario
-from handyman.recognizer import FuzzyRecognizer, Recognizer
+from handyman.core.features import compute_features
+from handyman.core.gestures import GestureLibrary, load_library
+from handyman.core.recognizers.command import CommandRecognizer
+from handyman.core.recognizers.fuzzy import FuzzyRecognizer, Recognizer
+from handyman.sim.operator import DESIGN_SUBJECTS, TRANSITION, simulate_with_truth
+from handyman.sim.scenarios import resolve_scenario
 
 SPEEDS = (20.0, 25.0, 30.0, 40.0, 60.0, 100.0, 150.0, 200.0, 300.0)
 AMPLITUDES = (15.0, 30.0, 60.0)

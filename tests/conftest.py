@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from handyman.gestures import default_library_path, load_library
+from handyman.core.gestures import default_library_path, load_library
 
 
 @pytest.fixture(scope="module")

@@ -19,14 +19,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from _helpers import read_jsonl, wait_until
-from handyman.gestures import load_library
-from handyman.glove.frame import GloveFrame
-from handyman.link.faults import FaultModel
-from handyman.link.relay import UdpRelay
-from handyman.link.runner import JsonLog, run_slave, sensor_index_from_library
-from handyman.link.udp import UdpReceiver, parse_address
-from handyman.slave import SlaveConfig, SlaveMachine, TaskTarget
-from handyman.taskspace import Dof
+from handyman.core.frame import GloveFrame
+from handyman.core.gestures import load_library
+from handyman.core.link.faults import FaultModel
+from handyman.core.master.session import sensor_index_from_library
+from handyman.core.slave import SlaveConfig, SlaveMachine, TaskTarget
+from handyman.core.taskspace import Dof
+from handyman.edges.loops.runner import JsonLog, run_slave
+from handyman.edges.net.relay import UdpRelay
+from handyman.edges.net.udp import UdpReceiver, parse_address
 
 #: Per DoF, the frame position of the joint the shipped library measures it on.
 INDEX = sensor_index_from_library(load_library())

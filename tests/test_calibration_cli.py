@@ -13,12 +13,12 @@ import numpy as np
 import pytest
 
 from _helpers import run_cli, same_library
-from handyman.calibration import calibrate, load_user_library, plan, samples_from_recording
+from handyman.apps.calibration import calibrate, load_user_library, plan, samples_from_recording
 from handyman.cli import main
-from handyman.gestures import load_library
-from handyman.glove.operator import simulate
-from handyman.glove.recording import read_recording, write_recording
-from handyman.glove.scenarios import resolve_scenario
+from handyman.core.gestures import load_library
+from handyman.edges.glove.recording import read_recording, write_recording
+from handyman.sim.operator import simulate
+from handyman.sim.scenarios import resolve_scenario
 
 URL = "sim://calibration?subject=1&fit=3"
 
@@ -283,7 +283,7 @@ def test_argument_mistakes_exit_2(tmp_path, capsys):
 
 
 def test_a_failed_write_keeps_the_session_and_says_how_to_refit(tmp_path, capsys, monkeypatch):
-    import handyman.calibration as calibration
+    import handyman.apps.calibration as calibration
 
     out = tmp_path / "me.toml"
 
@@ -310,7 +310,7 @@ def test_a_failed_write_keeps_the_session_and_says_how_to_refit(tmp_path, capsys
 
 
 def test_save_library_leaves_nothing_behind_when_a_write_fails(tmp_path):
-    from handyman.calibration import save_library
+    from handyman.apps.calibration import save_library
 
     (tmp_path / "me.fis").mkdir()  # the .fis cannot be opened: the .toml it wrote goes
     with pytest.raises(IsADirectoryError):

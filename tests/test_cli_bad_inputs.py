@@ -22,8 +22,8 @@ from pathlib import Path
 import pytest
 
 from handyman.cli import main
+from handyman.core.sensors import sensor_names
 from handyman.errors import HandymanWarning
-from handyman.glove.sensors import sensor_names
 
 EXAMPLES = Path(__file__).parents[1] / "examples"
 BINARY = bytes(range(256)) * 4  # NULs, and its first non-UTF-8 byte (0x80) is on line 2

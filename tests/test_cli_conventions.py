@@ -69,7 +69,7 @@ def test_dash_is_stdin_for_a_recording_and_stdout_for_record(
 ):
     import numpy as np
 
-    from handyman.glove.recording import read_recording
+    from handyman.edges.glove.recording import read_recording
 
     code, rec, _ = run_cli(
         capsys, "record", "--glove", f"replay://{recording}?speed=0", "--seconds", "5", "--out", "-"
@@ -151,7 +151,7 @@ def test_batch_folders_are_reused_only_with_force(capsys, tmp_path):
 
 
 def test_gestures_take_library_as_an_option_and_positionally(capsys, tmp_path):
-    from handyman.gestures import load_library
+    from handyman.core.gestures import load_library
 
     lib = str(load_library().source)
     assert run_cli(capsys, "gestures", "list", "--library", lib) == run_cli(
@@ -234,7 +234,7 @@ class _FakeSim:
 
 
 def test_the_browser_view_falls_back_to_a_free_port_only_for_the_default():
-    from handyman.hand.viewer import BrowserView
+    from handyman.edges.mujoco.viewer import BrowserView
 
     with socket.socket() as taken:
         taken.bind(("127.0.0.1", 0))
@@ -250,7 +250,7 @@ def test_the_browser_view_falls_back_to_a_free_port_only_for_the_default():
 
 
 def test_the_native_view_without_a_display_says_what_to_do(monkeypatch):
-    from handyman.hand.viewer import NativeView
+    from handyman.edges.mujoco.viewer import NativeView
 
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)

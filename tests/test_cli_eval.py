@@ -5,9 +5,9 @@ one that records the configuration it was given and stops."""
 
 import pytest
 
-from handyman import experiments
+from handyman.apps import experiments
 from handyman.cli import main
-from handyman.glove import operator
+from handyman.sim import operator
 
 
 class Stop(Exception):

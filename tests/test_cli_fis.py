@@ -12,7 +12,7 @@ import pytest
 
 from _helpers import run_cli
 from handyman.cli import build_parser, main
-from handyman.fuzzy import load_fis
+from handyman.core.fuzzy import load_fis
 
 DATA = Path(__file__).parent / "data" / "fis"
 TIPPER = DATA / "tipper.fis"

@@ -12,10 +12,10 @@ import pytest
 from _helpers import overlapping_library_text
 from handyman.cli import main
 from handyman.cli.recognize import COLUMNS
-from handyman.gestures import load_library
-from handyman.glove import write_recording
-from handyman.glove.operator import simulate
-from handyman.glove.scenarios import resolve_scenario
+from handyman.core.gestures import load_library
+from handyman.edges.glove import write_recording
+from handyman.sim.operator import simulate
+from handyman.sim.scenarios import resolve_scenario
 
 SHIPPED_FIS = Path(__file__).parents[1] / "src" / "handyman" / "data" / "fis" / "handyman.fis"
 HEADER = ["t", "output", "gesture", "state", "XR", "XT", "YR", "YT", "ZR", "ZT", "PG"]
@@ -198,7 +198,7 @@ def test_recognize_keeps_the_frames_read_before_ctrl_c(tmp_path, monkeypatch):
             yield from list(rec.frames())[:n_read]
             raise KeyboardInterrupt
 
-    monkeypatch.setattr("handyman.glove.open_glove", lambda url, paced=False: Interrupted())
+    monkeypatch.setattr("handyman.edges.glove.open_glove", lambda url, paced=False: Interrupted())
     out = tmp_path / "live.csv"
     assert main(["recognize", "serial:///dev/null", "--out", str(out)]) == 130
     assert len(_rows(out)) == 1 + n_read

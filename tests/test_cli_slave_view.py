@@ -12,11 +12,11 @@ import pytest
 
 from _helpers import fetch_when_ready
 from handyman.cli import main
-from handyman.link.codec import StateWord, encode
-from handyman.link.udp import UdpSender, parse_address
-from handyman.master import MasterStatus
+from handyman.core.link.codec import StateWord, encode
+from handyman.core.master.machine import MasterStatus
+from handyman.edges.net.udp import UdpSender, parse_address
 
-# Not importorskip: importing mujoco here, before handyman.hand.sim picks the headless GL
+# Not importorskip: importing mujoco here, before handyman.edges.mujoco.sim picks the headless GL
 # backend, would bind it to a display this machine does not have.
 pytestmark = pytest.mark.skipif(
     importlib.util.find_spec("mujoco") is None, reason="needs the sim extra (MuJoCo)"

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from handyman.coach import (
+from handyman.apps.coach import (
     Coach,
     Practice,
     Task,
@@ -14,9 +14,9 @@ from handyman.coach import (
     render,
     summary_lines,
 )
+from handyman.core.features import ANGLE_INPUTS, FEATURE_NAMES
+from handyman.core.gestures import check_uniqueness, load_library, witness_frame
 from handyman.errors import LibraryError
-from handyman.features import ANGLE_INPUTS, FEATURE_NAMES
-from handyman.gestures import check_uniqueness, load_library, witness_frame
 
 LIB = load_library()
 COACH = Coach(LIB)

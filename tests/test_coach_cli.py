@@ -12,7 +12,7 @@ import pytest
 
 from handyman.cli import main
 from handyman.cli.coach import _coach, _tasks
-from handyman.gestures import load_library
+from handyman.core.gestures import load_library
 
 LIB = load_library()
 
@@ -188,12 +188,12 @@ def test_recognize_explain_usage_errors(capsys, extra, message):
 
 def test_report_section_of_missed_frames():
     pytest.importorskip("matplotlib", reason="reports need matplotlib (extra 'plots')")
-    from handyman.demo import missed_frames
-    from handyman.experiments import session_counted, trace_master
-    from handyman.glove import open_glove
-    from handyman.glove.recording import Recording
-    from handyman.recognizer import make_recognizer
-    from handyman.report import Page, _missed_section, format_value, lookup
+    from handyman.apps.demo import missed_frames
+    from handyman.apps.experiments import session_counted, trace_master
+    from handyman.apps.report import Page, _missed_section, format_value, lookup
+    from handyman.core.recognizers import make_recognizer
+    from handyman.edges.glove import open_glove
+    from handyman.edges.glove.recording import Recording
     from test_report import PageParser
 
     with open_glove("sim://session?subject=3", paced=False) as src:

@@ -8,8 +8,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from handyman.errors import CodecError
-from handyman.link.codec import (
+from handyman.core.link.codec import (
     LEVELS,
     STATE_TAG,
     STATE_WORDS,
@@ -22,8 +21,9 @@ from handyman.link.codec import (
     encode,
     quantize,
 )
-from handyman.master import MasterState, MasterStatus
-from handyman.taskspace import MODE_DOFS, Dof
+from handyman.core.master.machine import MasterState, MasterStatus
+from handyman.core.taskspace import MODE_DOFS, Dof
+from handyman.errors import CodecError
 
 PROTOCOL_MD = Path(__file__).parent.parent / "docs" / "protocol.md"
 

@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from handyman.command_algorithm import CommandRecognizer, classify_rates, rate_patterns
-from handyman.features import ANGLE_INPUTS, FEATURE_NAMES, compute_features
-from handyman.glove.operator import DESIGN_SUBJECTS, simulate
-from handyman.glove.scenarios import resolve_scenario
-from handyman.recognizer import FuzzyRecognizer
+from handyman.core.features import ANGLE_INPUTS, FEATURE_NAMES, compute_features
+from handyman.core.recognizers.command import CommandRecognizer, classify_rates, rate_patterns
+from handyman.core.recognizers.fuzzy import FuzzyRecognizer
+from handyman.sim.operator import DESIGN_SUBJECTS, simulate
+from handyman.sim.scenarios import resolve_scenario
 
 THRESHOLD = 4.0  # counts/s: the shipped library's slowest moving rate set, the default threshold
 SEED = 5

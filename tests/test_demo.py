@@ -11,8 +11,8 @@ import pytest
 
 pytest.importorskip("matplotlib", reason="reports need matplotlib (extra 'plots')")
 
-from handyman.demo import expected_slave, read_log, slave_state_name, snapshot_label
-from handyman.link.session import LinkConfig
+from handyman.apps.demo import expected_slave, read_log, slave_state_name, snapshot_label
+from handyman.core.master.session import LinkConfig
 from test_report import check_report
 
 # A short session: formation, grasp, two manipulation types, release.

@@ -5,15 +5,15 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from handyman.displacement import (
+from handyman.core.master.displacement import (
     DEFAULT_DOF_SETTINGS,
     DisplacementConfig,
     DisplacementProcessor,
     DofSettings,
     shrink,
 )
-from handyman.master import MasterState, MasterStatus
-from handyman.taskspace import Dof, TaskPosition
+from handyman.core.master.machine import MasterState, MasterStatus
+from handyman.core.taskspace import Dof, TaskPosition
 
 S = MasterState
 ATOL = 1e-12  # the arithmetic is a handful of float operations on small integers

@@ -7,6 +7,8 @@ import importlib.util
 import numpy as np
 import pytest
 
+from handyman.core.fuzzy import FIS, Engine, Explanation, Rule, Variable
+from handyman.core.fuzzy import MembershipFunction as MF
 from handyman.errors import (
     FisError,
     HandymanError,
@@ -14,8 +16,6 @@ from handyman.errors import (
     NoRuleFiredError,
     NoRuleFiredWarning,
 )
-from handyman.fuzzy import FIS, Engine, Explanation, Rule, Variable
-from handyman.fuzzy import MembershipFunction as MF
 
 GOLDEN_TOL = 1e-4  # MATLAB values are published with 4 decimals
 HAND_TOL = 1e-12  # values computed by hand from the fis.c formulas
@@ -661,8 +661,8 @@ def test_numba_equals_numpy_on_random_systems():
 
 @pytest.mark.skipif(not HAVE_NUMBA, reason="numba not installed (extra 'fast')")
 def test_kernel_codes_match_engine():
-    from handyman.fuzzy import _kernel
-    from handyman.fuzzy import engine as engine_module
+    from handyman.core.fuzzy import _kernel
+    from handyman.core.fuzzy import engine as engine_module
 
     assert _kernel.FLAG_NO_RULE == engine_module._FLAG_NO_RULE
     assert _kernel.FLAG_EMPTY_SET == engine_module._FLAG_EMPTY_SET

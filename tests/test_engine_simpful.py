@@ -14,8 +14,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from handyman.fuzzy import FIS, Engine, Rule, Variable
-from handyman.fuzzy import MembershipFunction as MF
+from handyman.core.fuzzy import FIS, Engine, Rule, Variable
+from handyman.core.fuzzy import MembershipFunction as MF
 
 simpful = pytest.importorskip("simpful", reason="simpful not installed (extra 'oracles')")
 

@@ -1,9 +1,9 @@
-"""Every metric of handyman.evaluation on hand-made sequences with known answers."""
+"""Every metric of handyman.apps.evaluation on hand-made sequences with known answers."""
 
 import numpy as np
 import pytest
 
-from handyman import evaluation as ev
+from handyman.apps import evaluation as ev
 
 EXACT = 1e-12  # metrics are sums and ratios of small exact numbers
 RATE = 90.0

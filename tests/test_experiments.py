@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from handyman import evaluation as ev
-from handyman.experiments import (
+from handyman.apps import evaluation as ev
+from handyman.apps.experiments import (
     MANIPULATIONS,
     PISTOL,
     SIX_DOF,
@@ -32,12 +32,12 @@ from handyman.experiments import (
     speed_target,
     trace_master,
 )
-from handyman.features import SPIKE_JUMP
-from handyman.glove import operator
-from handyman.glove.operator import DESIGN_SUBJECTS, simulate, simulate_with_truth
-from handyman.glove.scenarios import loads_scenario, resolve_scenario
-from handyman.guard import GuardConfig
-from handyman.recognizer import make_recognizer
+from handyman.core.features import SPIKE_JUMP
+from handyman.core.master.guard import GuardConfig
+from handyman.core.recognizers import make_recognizer
+from handyman.sim import operator
+from handyman.sim.operator import DESIGN_SUBJECTS, simulate, simulate_with_truth
+from handyman.sim.scenarios import loads_scenario, resolve_scenario
 
 STROKES = 10  # every built-in single-manipulation scenario performs ten strokes
 CONFIG = EvalConfig(

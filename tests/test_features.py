@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from handyman.features import (
+from handyman.core.features import (
     ANGLE_INPUTS,
     FEATURE_NAMES,
     RATE_INPUTS,
@@ -22,7 +22,7 @@ from handyman.features import (
     motion_floor,
     rate_delay_frames,
 )
-from handyman.glove.sensors import SENSORS_18, SENSORS_22
+from handyman.core.sensors import SENSORS_18, SENSORS_22
 
 RATE_HZ = 90.0
 K = RATE_WINDOW
@@ -249,7 +249,7 @@ def test_bad_input():
 
 
 def test_the_despiker_holds_a_spike_and_passes_a_step_one_frame_late():
-    from handyman.features import SPIKE_JUMP, Despiker
+    from handyman.core.features import SPIKE_JUMP, Despiker
 
     d = Despiker()
     frames = [np.array([100, 50], dtype=np.uint8) for _ in range(3)]

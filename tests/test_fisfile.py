@@ -11,9 +11,9 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
+from handyman.core.fuzzy import FIS, MembershipFunction, Rule, Variable
+from handyman.core.fuzzy.fisfile import dumps_fis, load_fis, loads_fis, save_fis
 from handyman.errors import FisFormatError, FisFormatWarning
-from handyman.fuzzy import FIS, MembershipFunction, Rule, Variable
-from handyman.fuzzy.fisfile import dumps_fis, load_fis, loads_fis, save_fis
 
 DATA = Path(__file__).parent / "data" / "fis"
 TIPPER_TEXT = (DATA / "tipper.fis").read_text()

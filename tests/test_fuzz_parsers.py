@@ -25,6 +25,20 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from _helpers import key_file
+from handyman.core.frame import GloveFrame
+from handyman.core.fuzzy.fisfile import load_fis, loads_fis
+from handyman.core.gestures import default_library_path, loads_library
+from handyman.core.link.codec import InvalidWord, StateWord, ValueWord, decode
+from handyman.core.slave import SlaveMachine
+from handyman.edges.glove.emulator import EmulatorCore, Faults
+from handyman.edges.glove.protocol import (
+    FrameLayout,
+    FrameParser,
+    GloveUnplugged,
+    Sample,
+    SampleError,
+)
+from handyman.edges.glove.recording import read_recording
 from handyman.errors import (
     FisFormatError,
     HandymanWarning,
@@ -32,15 +46,7 @@ from handyman.errors import (
     RecordingError,
     ScenarioError,
 )
-from handyman.fuzzy.fisfile import load_fis, loads_fis
-from handyman.gestures import default_library_path, loads_library
-from handyman.glove.emulator import EmulatorCore, Faults
-from handyman.glove.frame import GloveFrame
-from handyman.glove.protocol import FrameLayout, FrameParser, GloveUnplugged, Sample, SampleError
-from handyman.glove.recording import read_recording
-from handyman.glove.scenarios import load_scenario, loads_scenario
-from handyman.link.codec import InvalidWord, StateWord, ValueWord, decode
-from handyman.slave import SlaveMachine
+from handyman.sim.scenarios import load_scenario, loads_scenario
 
 EXAMPLES = int(os.environ.get("HANDYMAN_FUZZ_EXAMPLES", "60"))
 FUZZ = settings(
@@ -169,8 +175,8 @@ def test_library_text(text):
 
 def _user_library() -> str:
     """A calibration's output file: a user library as ``handyman calibrate`` writes it."""
-    from handyman.calibration import dumps_library
-    from handyman.gestures import load_library
+    from handyman.apps.calibration import dumps_library
+    from handyman.core.gestures import load_library
 
     return dumps_library(load_library(), header=["user library (fuzzing seed)"])
 
@@ -187,7 +193,7 @@ def test_user_library_text(text):
 @FUZZ
 @given(data=any_bytes(VALID_USER_LIBRARIES))
 def test_user_library_file(tmp_path, data):
-    from handyman.gestures import load_library
+    from handyman.core.gestures import load_library
 
     path = tmp_path / f"user-{hash(data) & 0xFFFFFFFF:08x}.toml"  # a new file: no cache hit
     path.write_bytes(data)
@@ -202,8 +208,8 @@ def test_user_library_file(tmp_path, data):
 def test_user_library_checked_against_the_base(tmp_path, data):
     """``handyman calibrate --check`` / ``load_user_library``: parsing, then the check that
     the user library fits the base one (same gestures, sane sets)."""
-    from handyman.calibration import load_user_library
-    from handyman.gestures import load_library
+    from handyman.apps.calibration import load_user_library
+    from handyman.core.gestures import load_library
 
     path = tmp_path / "me.toml"
     path.write_bytes(data)
@@ -222,8 +228,8 @@ def test_user_library_checked_against_the_base(tmp_path, data):
     )
 )
 def test_link_key_file(tmp_path, data):
+    from handyman.edges.net.auth import MIN_KEY_BYTES, load_key
     from handyman.errors import DataFileError
-    from handyman.link.auth import MIN_KEY_BYTES, load_key
 
     path = key_file(tmp_path / "link.key", data)
     try:
@@ -237,8 +243,8 @@ def test_link_key_file(tmp_path, data):
 @FUZZ
 @given(data=st.one_of(st.binary(max_size=40), st.integers(-5, 2**70).map(lambda n: b"%d\n" % n)))
 def test_link_replay_state_file(tmp_path, data):
+    from handyman.edges.net.auth import ReplayState
     from handyman.errors import DataFileError
-    from handyman.link.auth import ReplayState
 
     path = tmp_path / "replay"
     path.write_bytes(data)
@@ -319,7 +325,7 @@ def mat_bytes(draw) -> bytes:
 @FUZZ
 @given(data=mat_bytes())
 def test_ninapro_file(tmp_path, data):
-    from handyman.glove.ninapro import load_ninapro
+    from handyman.edges.glove.ninapro import load_ninapro
 
     path = tmp_path / "fuzz.mat"
     path.write_bytes(data)
@@ -328,7 +334,7 @@ def test_ninapro_file(tmp_path, data):
 
 def test_valid_mat_reads(tmp_path):
     """The fuzzer's seed file is valid, so its mutations start from a real file."""
-    from handyman.glove.ninapro import load_ninapro
+    from handyman.edges.glove.ninapro import load_ninapro
 
     for compress in (False, True):
         path = tmp_path / f"seed-{compress}.mat"
@@ -376,7 +382,7 @@ def _patched_mat(tmp_path, name: bytes, element: int, offset: int, value: int, e
 def test_damaged_mat_files_found_by_fuzzing(tmp_path, name, element, offset, value, problem):
     """Inputs the fuzzers found: scipy.io.loadmat crashed the interpreter or allocated
     gigabytes on them; load_ninapro rejects them before scipy reads a byte."""
-    from handyman.glove.ninapro import load_ninapro
+    from handyman.edges.glove.ninapro import load_ninapro
 
     extra = {"c": np.array([np.arange(2)], dtype=object), "subject": np.array([[1]])}
     path = _patched_mat(tmp_path, name, element, offset, value, extra)
@@ -412,7 +418,7 @@ def test_text_files_found_by_fuzzing(tmp_path):
         loads_library(text, source="lib.toml")
     path = tmp_path / "short.mat"
     path.write_bytes(b"MATLAB 5.0 MAT-file ")  # scipy: IndexError
-    from handyman.glove.ninapro import load_ninapro
+    from handyman.edges.glove.ninapro import load_ninapro
 
     with pytest.raises(RecordingError, match="IndexError"):
         load_ninapro(path)

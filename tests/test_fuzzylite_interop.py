@@ -16,8 +16,8 @@ from pathlib import Path
 
 import pytest
 
-from handyman.fuzzy import FIS, Rule, load_fis
-from handyman.fuzzy.fisfile import dumps_fis
+from handyman.core.fuzzy import FIS, Rule, load_fis
+from handyman.core.fuzzy.fisfile import dumps_fis
 
 pytestmark = pytest.mark.skipif(
     shutil.which("fuzzylite") is None, reason="the fuzzylite CLI is not on PATH"

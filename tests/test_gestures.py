@@ -13,10 +13,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from _helpers import overlapping_library_text
-from handyman.errors import LibraryError
-from handyman.features import ANGLE_INPUTS, FEATURE_NAMES, RATE_INPUTS
-from handyman.fuzzy import MembershipFunction, dumps_fis, load_fis
-from handyman.gestures import (
+from handyman.core.features import ANGLE_INPUTS, FEATURE_NAMES, RATE_INPUTS
+from handyman.core.fuzzy import MembershipFunction, dumps_fis, load_fis
+from handyman.core.gestures import (
     DEFAULT_THRESHOLD,
     MASTER_STATES,
     check_uniqueness,
@@ -26,6 +25,7 @@ from handyman.gestures import (
     set_overlap,
     witness_frame,
 )
+from handyman.errors import LibraryError
 
 SHIPPED_FIS = Path(__file__).parents[1] / "src" / "handyman" / "data" / "fis" / "handyman.fis"
 EXACT = 1e-12  # exact computations: float rounding only

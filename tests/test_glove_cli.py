@@ -10,7 +10,7 @@ import pytest
 
 from _helpers import wait_until
 from handyman.cli import main
-from handyman.glove import Recording, read_recording, write_recording
+from handyman.edges.glove import Recording, read_recording, write_recording
 
 PROC_TIMEOUT = 30.0  # s: longest any subprocess here may live
 
@@ -88,8 +88,8 @@ def test_glove_info_bad_url(capsys):
 
 def test_glove_info_and_record_on_the_emulator(tmp_path, capsys):
     pytest.importorskip("serial", reason="needs pyserial")
-    from handyman.glove.emulator import Faults, GloveEmulator
-    from handyman.glove.frame import GloveFrame
+    from handyman.core.frame import GloveFrame
+    from handyman.edges.glove.emulator import Faults, GloveEmulator
 
     frames = [GloveFrame(i / 90, np.full(22, 1 + i % 200), button=i % 2 == 0) for i in range(400)]
     with GloveEmulator(frames, faults=Faults(hangup_after=300)) as emu:
@@ -122,7 +122,7 @@ def run_emulate(args):
 
 def test_emulate_serves_until_interrupted():
     pytest.importorskip("serial", reason="needs pyserial")
-    from handyman.glove.serial import SerialGlove
+    from handyman.edges.glove.serial import SerialGlove
 
     port, proc = run_emulate(["--from", "sim://session?seed=2", "--faults", "garbage=0.1,seed=1"])
     try:
@@ -142,8 +142,8 @@ def test_emulate_serves_until_interrupted():
 
 def test_emulate_ends_with_its_source(tmp_path):
     pytest.importorskip("serial", reason="needs pyserial")
+    from handyman.edges.glove.serial import SerialGlove
     from handyman.errors import GloveDisconnected
-    from handyman.glove.serial import SerialGlove
 
     src = tmp_path / "src.csv"
     write_recording(src, Recording(np.arange(30) / 90, np.full((30, 22), 7, dtype=np.uint8)))

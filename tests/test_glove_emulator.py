@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
+from handyman.core.frame import GloveFrame
+from handyman.edges.glove.emulator import EmulatorCore, Faults
+from handyman.edges.glove.protocol import FrameLayout, FrameParser, Sample, SampleError
 from handyman.errors import GloveError
-from handyman.glove.emulator import EmulatorCore, Faults
-from handyman.glove.frame import GloveFrame
-from handyman.glove.protocol import FrameLayout, FrameParser, Sample, SampleError
 
 N_FRAMES = 50
 

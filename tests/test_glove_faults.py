@@ -26,23 +26,23 @@ from _helpers import read_jsonl, wait_until
 
 pytest.importorskip("serial", reason="the serial driver needs pyserial (extra 'serial')")
 
-from handyman.errors import GloveDisconnected
-from handyman.glove import open_glove
-from handyman.glove.emulator import Faults, GloveEmulator
-from handyman.glove.frame import GloveFrame
-from handyman.glove.health import (
+from handyman.core.frame import GloveFrame
+from handyman.core.master.session import MasterSession
+from handyman.core.sensors import RAW_MAX, RAW_MIN
+from handyman.core.slave import SlaveConfig, SlaveMachine, SlaveState
+from handyman.core.taskspace import Dof, TaskPosition
+from handyman.edges.glove import open_glove
+from handyman.edges.glove.emulator import Faults, GloveEmulator
+from handyman.edges.glove.health import (
     GloveFault,
     GloveMonitor,
     GloveRecovered,
     GuardedGlove,
     HealthConfig,
 )
-from handyman.glove.sensors import RAW_MAX, RAW_MIN
-from handyman.glove.source import GloveSource
-from handyman.link.runner import JsonLog, MasterLoop, MasterSummary, run_master
-from handyman.link.session import MasterSession
-from handyman.slave import SlaveConfig, SlaveMachine, SlaveState
-from handyman.taskspace import Dof, TaskPosition
+from handyman.edges.glove.source import GloveSource
+from handyman.edges.loops.runner import JsonLog, MasterLoop, MasterSummary, run_master
+from handyman.errors import GloveDisconnected
 
 RATE = 750.0  # Hz the emulator streams at: a test takes under a second
 TIMEOUT = 0.3  # s, the driver's read timeout

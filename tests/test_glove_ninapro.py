@@ -5,9 +5,9 @@ import pytest
 
 sio = pytest.importorskip("scipy.io", reason="NinaPro import needs scipy (extra 'ninapro')")
 
+from handyman.edges.glove import open_glove  # noqa: E402
+from handyman.edges.glove.ninapro import load_ninapro  # noqa: E402
 from handyman.errors import RecordingError  # noqa: E402
-from handyman.glove import open_glove  # noqa: E402
-from handyman.glove.ninapro import load_ninapro  # noqa: E402
 
 ROWS = 300  # 3 s at 100 Hz
 

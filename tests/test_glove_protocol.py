@@ -4,8 +4,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from handyman.errors import GloveError
-from handyman.glove.protocol import (
+from handyman.edges.glove.protocol import (
     ERROR_GLOVE_UNPLUGGED,
     ERROR_SAMPLE,
     FrameLayout,
@@ -22,6 +21,7 @@ from handyman.glove.protocol import (
     parse_set_reply,
     query_reply_length,
 )
+from handyman.errors import GloveError
 
 PLAIN_LAYOUTS = [
     FrameLayout(22, "stream"),

@@ -5,10 +5,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from handyman.core.frame import GloveFrame
+from handyman.core.sensors import SENSORS_18, SENSORS_22
+from handyman.edges.glove.recording import (
+    Recording,
+    RecordingWriter,
+    read_recording,
+    write_recording,
+)
 from handyman.errors import RecordingError
-from handyman.glove.frame import GloveFrame
-from handyman.glove.recording import Recording, RecordingWriter, read_recording, write_recording
-from handyman.glove.sensors import SENSORS_18, SENSORS_22
 
 DATA = Path(__file__).parent / "data"
 T_RESOLUTION = 5e-7  # s: t is written with 6 decimals

@@ -2,10 +2,10 @@
 
 import pytest
 
+from handyman.core.gestures import load_library
 from handyman.errors import ScenarioError, SourceURLError
-from handyman.gestures import load_library
-from handyman.glove.operator import simulate
-from handyman.glove.scenarios import (
+from handyman.sim.operator import simulate
+from handyman.sim.scenarios import (
     EVERYDAY,
     MODES,
     Step,

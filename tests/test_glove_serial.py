@@ -10,11 +10,11 @@ import pytest
 pytest.importorskip("serial", reason="the serial driver needs pyserial (extra 'serial')")
 
 from _helpers import wait_until
+from handyman.core.frame import GloveFrame
+from handyman.edges.glove import open_glove
+from handyman.edges.glove.emulator import Faults, GloveEmulator
+from handyman.edges.glove.serial import SerialGlove
 from handyman.errors import GloveDisconnected, GloveError
-from handyman.glove import open_glove
-from handyman.glove.emulator import Faults, GloveEmulator
-from handyman.glove.frame import GloveFrame
-from handyman.glove.serial import SerialGlove
 
 N_FRAMES = 120
 FAST = 1000.0  # Hz: the emulator streams a frame per ms, so a test takes ~0.1 s

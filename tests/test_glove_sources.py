@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
+from handyman.edges.glove import GloveFrame, GloveSource, Recording, open_glove, write_recording
 from handyman.errors import SourceURLError
-from handyman.glove import GloveFrame, GloveSource, Recording, open_glove, write_recording
-from handyman.glove.scenarios import builtin_scenarios
+from handyman.sim.scenarios import builtin_scenarios
 
 PACE_TOL = 1e-9  # s: the fake clock is exact
 
@@ -94,8 +94,8 @@ def test_sim_source_is_deterministic_and_takes_a_scenario_file(tmp_path):
 
 
 def test_sim_source_takes_the_operators_knobs():
-    from handyman.glove.operator import simulate_with_truth
-    from handyman.glove.scenarios import resolve_scenario
+    from handyman.sim.operator import simulate_with_truth
+    from handyman.sim.scenarios import resolve_scenario
 
     url = "sim://XT?subject=20&seed=2&button=1&stroke_speed=40&amplitude=25"
     with open_glove(url) as src:

@@ -6,13 +6,20 @@ import math
 import numpy as np
 import pytest
 
-from handyman.features import RATE_WINDOW, rate_delay_frames
-from handyman.gestures import load_library
-from handyman.glove.sensors import sensor_index
-from handyman.guard import FOLLOW_OTHERS, FOLLOW_WINDOW, Clutch, Guard, GuardConfig, GuardEvent
-from handyman.link.session import MasterSession
-from handyman.master import MasterState
-from handyman.taskspace import Dof, TaskPosition
+from handyman.core.features import RATE_WINDOW, rate_delay_frames
+from handyman.core.gestures import load_library
+from handyman.core.master.guard import (
+    FOLLOW_OTHERS,
+    FOLLOW_WINDOW,
+    Clutch,
+    Guard,
+    GuardConfig,
+    GuardEvent,
+)
+from handyman.core.master.machine import MasterState
+from handyman.core.master.session import MasterSession
+from handyman.core.sensors import sensor_index
+from handyman.core.taskspace import Dof, TaskPosition
 
 S = MasterState
 LIB = load_library()
@@ -442,8 +449,8 @@ class _Null:
 def test_run_master_logs_the_guard_events_and_reports_the_mismatch_once(tmp_path):
     import json
 
-    from handyman.glove.frame import GloveFrame
-    from handyman.link.runner import JsonLog, MasterLoop, run_master
+    from handyman.core.frame import GloveFrame
+    from handyman.edges.loops.runner import JsonLog, MasterLoop, run_master
 
     script = [("grasp5", posture("grasp5"))] * (MISMATCH + 10)  # never standby: a misfit
     script += [("standby", posture("standby"))] * ARM  # then standby: armed
@@ -497,8 +504,8 @@ def test_with_every_timer_off_the_guard_passes_the_table_every_gesture():
 
 def test_recognize_says_once_that_the_glove_does_not_match(tmp_path, capsys):
     from handyman.cli import main
-    from handyman.glove.frame import GloveFrame
-    from handyman.glove.recording import Recording, write_recording
+    from handyman.core.frame import GloveFrame
+    from handyman.edges.glove.recording import Recording, write_recording
 
     frames = [GloveFrame(i / RATE, posture("grasp5")) for i in range(MISMATCH + 90)]
     path = tmp_path / "misfit.csv"
@@ -556,10 +563,10 @@ def test_the_entry_gate_stops_the_command_algorithm_s_drift():
     """The command algorithm's rate-only patterns take another type for a few frames while
     one is performed; the bare table switches to it and the other DoF moves. With the
     guard, a type switch needs that type's posture held still first: no other DoF moves."""
-    from handyman.experiments import trace_master
-    from handyman.glove.operator import simulate
-    from handyman.glove.scenarios import resolve_scenario
-    from handyman.recognizer import make_recognizer
+    from handyman.apps.experiments import trace_master
+    from handyman.core.recognizers import make_recognizer
+    from handyman.sim.operator import simulate
+    from handyman.sim.scenarios import resolve_scenario
 
     rec = simulate(resolve_scenario("ZT"), subject=0, seed=7, mode=3)
     command = make_recognizer("command", LIB)
@@ -576,9 +583,9 @@ def test_the_entry_gate_stops_the_command_algorithm_s_drift():
 
 
 def test_replay_carries_the_button_column(tmp_path):
-    from handyman.glove import open_glove
-    from handyman.glove.frame import GloveFrame
-    from handyman.glove.recording import Recording, write_recording
+    from handyman.core.frame import GloveFrame
+    from handyman.edges.glove import open_glove
+    from handyman.edges.glove.recording import Recording, write_recording
 
     pressed = [False, True, True, False]
     frames = [GloveFrame(i / RATE, NOTHING, button=b) for i, b in enumerate(pressed)]

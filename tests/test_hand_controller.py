@@ -6,13 +6,13 @@ import os
 import numpy as np
 import pytest
 
+from handyman.core.hand.controller import ControllerConfig, HandController, Phase
+from handyman.core.hand.kinematics import FingerKinematics
+from handyman.core.hand.model import GRASPS, JOINT_LOWER, JOINT_UPPER, OBJECT_HOME, STANDBY_Q
+from handyman.core.hand.pose import DOFS, Pose, matrix_rotvec, rotvec_matrix, task_pose, task_vector
+from handyman.core.slave import SlaveState, TaskTarget
+from handyman.core.taskspace import MODE_DOFS, Dof, Mode, TaskPosition
 from handyman.errors import HandymanError
-from handyman.hand.controller import ControllerConfig, HandController, Phase
-from handyman.hand.kinematics import FingerKinematics
-from handyman.hand.model import GRASPS, JOINT_LOWER, JOINT_UPPER, OBJECT_HOME, STANDBY_Q
-from handyman.hand.pose import DOFS, Pose, matrix_rotvec, rotvec_matrix, task_pose, task_vector
-from handyman.slave import SlaveState, TaskTarget
-from handyman.taskspace import MODE_DOFS, Dof, Mode, TaskPosition
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -205,7 +205,7 @@ def test_holding_and_link_loss_freeze_the_command():
 @pytest.fixture(scope="module")
 def sim_robot():
     pytest.importorskip("mujoco", reason="needs the sim extra (MuJoCo)")
-    from handyman.hand.sim import SimRobot
+    from handyman.edges.mujoco.sim import SimRobot
 
     return SimRobot
 

@@ -9,9 +9,8 @@ import numpy as np
 import pytest
 
 from _helpers import fetch_when_ready
-from handyman.errors import HandymanError
-from handyman.hand.kinematics import FingerKinematics, rpy_matrix
-from handyman.hand.model import (
+from handyman.core.hand.kinematics import FingerKinematics, rpy_matrix
+from handyman.core.hand.model import (
     BASE_POS,
     BASE_RPY,
     FINGERS,
@@ -30,7 +29,8 @@ from handyman.hand.model import (
     hand_path,
     scene_path,
 )
-from handyman.hand.render import encode_png
+from handyman.edges.mujoco.render import encode_png
+from handyman.errors import HandymanError
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -59,7 +59,7 @@ def _set_hand(mujoco, model, data, q):
 
 
 def test_missing_mujoco_names_the_sim_extra(monkeypatch):
-    from handyman.hand import sim
+    from handyman.edges.mujoco import sim
 
     monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco → ImportError
     with pytest.raises(HandymanError, match=r"pip install 'handyman\[sim\]'"):
@@ -261,7 +261,7 @@ def test_standby_pose_is_at_rest_and_touches_nothing(scene):
 
 def test_snapshot_writes_a_png(tmp_path):
     _mujoco()
-    from handyman.hand.sim import SimRobot
+    from handyman.edges.mujoco.sim import SimRobot
 
     with SimRobot() as robot:
         try:
@@ -279,8 +279,8 @@ def test_browser_view_serves_frames_on_loopback():
     import urllib.request
 
     _mujoco()
-    from handyman.hand.sim import SimRobot
-    from handyman.hand.viewer import BrowserView
+    from handyman.edges.mujoco.sim import SimRobot
+    from handyman.edges.mujoco.viewer import BrowserView
 
     with SimRobot(snapshot_size=(160, 120)) as robot:
         with pytest.raises(HandymanError, match="loopback"):

@@ -17,8 +17,11 @@ from hypothesis import strategies as st
 
 from _helpers import key_file, read_jsonl, wait_until
 from handyman.cli import main
-from handyman.errors import DataFileError, HandymanWarning, LinkError
-from handyman.link.auth import (
+from handyman.core.link.transport import Loopback
+from handyman.core.master.session import MasterSession
+from handyman.core.slave import SlaveConfig, SlaveMachine, SlaveState, SlaveStats
+from handyman.edges.loops.runner import JsonLog, MasterLoop, run_master, run_slave
+from handyman.edges.net.auth import (
     DATAGRAM_SIZE,
     MIN_KEY_BYTES,
     SEQUENCE_BYTES,
@@ -35,10 +38,7 @@ from handyman.link.auth import (
     session_floor,
     write_key,
 )
-from handyman.link.runner import JsonLog, MasterLoop, run_master, run_slave
-from handyman.link.session import MasterSession
-from handyman.link.transport import Loopback
-from handyman.slave import SlaveConfig, SlaveMachine, SlaveState, SlaveStats
+from handyman.errors import DataFileError, HandymanWarning, LinkError
 from link_script import INDEX, Robot, scripted, three_finger_manipulation
 
 KEY = bytes(range(32))

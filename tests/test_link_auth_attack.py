@@ -20,14 +20,14 @@ from pathlib import Path
 import pytest
 
 from _helpers import wait_until
+from handyman.core.link.codec import ValueWord
+from handyman.core.master.session import LinkConfig, MasterSession
+from handyman.core.slave import SlaveState
+from handyman.core.taskspace import Dof
+from handyman.edges.loops.runner import MasterLoop, run_master
+from handyman.edges.net.auth import Opener, SealedSender, Sealer, generate_key, session_floor
+from handyman.edges.net.udp import UdpSender
 from handyman.errors import NoListenerError
-from handyman.link.auth import Opener, SealedSender, Sealer, generate_key, session_floor
-from handyman.link.codec import ValueWord
-from handyman.link.runner import MasterLoop, run_master
-from handyman.link.session import LinkConfig, MasterSession
-from handyman.link.udp import UdpSender
-from handyman.slave import SlaveState
-from handyman.taskspace import Dof
 from link_script import INDEX, SlaveThread, full_session, scripted
 
 pytestmark = pytest.mark.skipif(

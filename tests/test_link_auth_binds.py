@@ -17,8 +17,8 @@ import pytest
 
 import handyman
 from handyman.cli import build_parser
+from handyman.edges.net.udp import UdpReceiver, UdpSender
 from handyman.errors import HandymanError, LinkError
-from handyman.link.udp import UdpReceiver, UdpSender
 
 SRC = Path(handyman.__file__).parent
 WAIT = 60.0  # a slave with the simulated hand loads MuJoCo first
@@ -108,7 +108,7 @@ def test_udp_sender_to_loopback_sends_from_loopback():
 
 
 def test_browser_view_binds_loopback_unless_allowed():
-    from handyman.hand.viewer import BrowserView, open_view
+    from handyman.edges.mujoco.viewer import BrowserView, open_view
 
     assert inspect.signature(BrowserView).parameters["host"].default == "127.0.0.1"
     assert inspect.signature(BrowserView).parameters["allow_remote"].default is False

@@ -11,8 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from handyman.cli import main
+from handyman.edges.net.auth import CHECKPOINT_EVERY, Opened, Opener, Rejected, ReplayState, Sealer
 from handyman.errors import DataFileError, LinkError
-from handyman.link.auth import CHECKPOINT_EVERY, Opened, Opener, Rejected, ReplayState, Sealer
 
 KEY = bytes(range(32))
 

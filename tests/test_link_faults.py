@@ -3,7 +3,7 @@
 The sessions are the virtual operator's whole session (``sim://session``, mode 3) through
 the master once (module fixture), then the master's bytes through a seeded fault model
 into the slave, next to a reference slave that hears everything
-(:func:`handyman.link.faults.run_link`). ``scripts/link_faults.py`` prints the same
+(:func:`handyman.core.link.faults.run_link`). ``scripts/link_faults.py`` prints the same
 measurements over more runs.
 """
 
@@ -18,18 +18,18 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from handyman.apps.experiments import trace_master
 from handyman.cli import main
-from handyman.experiments import trace_master
-from handyman.gestures import load_library
-from handyman.glove.operator import simulate
-from handyman.glove.scenarios import resolve_scenario
-from handyman.link.codec import InvalidWord, StateWord, ValueWord, decode, encode
-from handyman.link.faults import FaultModel, FaultyChannel, run_link
-from handyman.link.session import LinkConfig, MasterSession
-from handyman.master import MasterState, MasterStatus
-from handyman.recognizer import make_recognizer
-from handyman.slave import SlaveMachine, SlaveState
-from handyman.taskspace import MODE_DOFS, Dof, Mode
+from handyman.core.gestures import load_library
+from handyman.core.link.codec import InvalidWord, StateWord, ValueWord, decode, encode
+from handyman.core.link.faults import FaultModel, FaultyChannel, run_link
+from handyman.core.master.machine import MasterState, MasterStatus
+from handyman.core.master.session import LinkConfig, MasterSession
+from handyman.core.recognizers import make_recognizer
+from handyman.core.slave import SlaveMachine, SlaveState
+from handyman.core.taskspace import MODE_DOFS, Dof, Mode
+from handyman.sim.operator import simulate
+from handyman.sim.scenarios import resolve_scenario
 
 sys.path.insert(0, str(Path(__file__).parent.parent / "scripts"))
 from link_faults import MedianRule, PreviousRule  # the comparison rules, with the script

@@ -12,7 +12,11 @@ import time
 import pytest
 
 from _helpers import read_jsonl, wait_until
-from handyman.link.auth import (
+from handyman.core.link.faults import FaultModel, FaultyChannel
+from handyman.core.master.session import LinkConfig
+from handyman.core.slave import SlaveState
+from handyman.core.taskspace import Dof
+from handyman.edges.net.auth import (
     CHECKPOINT_EVERY,
     Opened,
     Opener,
@@ -21,11 +25,7 @@ from handyman.link.auth import (
     generate_key,
     write_key,
 )
-from handyman.link.faults import FaultModel, FaultyChannel
-from handyman.link.session import LinkConfig
-from handyman.link.udp import UdpReceiver, UdpSender, format_address, parse_address
-from handyman.slave import SlaveState
-from handyman.taskspace import Dof
+from handyman.edges.net.udp import UdpReceiver, UdpSender, format_address, parse_address
 from link_script import LOOPBACK, RelayThread, SlaveProcess, SlaveThread
 
 WAIT = 15.0

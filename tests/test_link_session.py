@@ -6,12 +6,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from handyman.displacement import DisplacementConfig, DofSettings
-from handyman.link.codec import StateWord, ValueWord
-from handyman.link.session import LinkConfig, LinkScheduler, MasterSession, Quantizer
-from handyman.master import GESTURES, MasterState, MasterStatus
-from handyman.slave import SlaveMachine, SlaveState, TaskTarget
-from handyman.taskspace import MODE_DOFS, Dof, Mode, TaskPosition
+from handyman.core.link.codec import StateWord, ValueWord
+from handyman.core.master.displacement import DisplacementConfig, DofSettings
+from handyman.core.master.machine import GESTURES, MasterState, MasterStatus
+from handyman.core.master.session import LinkConfig, LinkScheduler, MasterSession, Quantizer
+from handyman.core.slave import SlaveMachine, SlaveState, TaskTarget
+from handyman.core.taskspace import MODE_DOFS, Dof, Mode, TaskPosition
 from link_script import INDEX, LossyRelay, Script, full_session, three_finger_manipulation
 
 M = MasterState

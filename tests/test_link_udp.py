@@ -12,15 +12,15 @@ import time
 import pytest
 
 from _helpers import read_jsonl, wait_until
+from handyman.core.link.codec import ValueWord
+from handyman.core.link.faults import FaultModel
+from handyman.core.link.transport import Loopback
+from handyman.core.master.session import LinkConfig, MasterSession
+from handyman.core.slave import SlaveMachine, SlaveState
+from handyman.core.taskspace import Dof, Mode
+from handyman.edges.loops.runner import JsonLog, MasterLoop, run_master, run_slave
+from handyman.edges.net.udp import UdpReceiver, UdpSender, format_address, parse_address
 from handyman.errors import LinkError, NoListenerError
-from handyman.link.codec import ValueWord
-from handyman.link.faults import FaultModel
-from handyman.link.runner import JsonLog, MasterLoop, run_master, run_slave
-from handyman.link.session import LinkConfig, MasterSession
-from handyman.link.transport import Loopback
-from handyman.link.udp import UdpReceiver, UdpSender, format_address, parse_address
-from handyman.slave import SlaveMachine, SlaveState
-from handyman.taskspace import Dof, Mode
 from link_script import (
     INDEX,
     LOOPBACK,

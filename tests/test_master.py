@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from handyman.gestures import load_library
-from handyman.master import (
+from handyman.core.gestures import load_library
+from handyman.core.master.machine import (
     GESTURES,
     MANIPULATION_GESTURES,
     TRANSITIONS,
@@ -17,7 +17,7 @@ from handyman.master import (
     MasterStatus,
     transition,
 )
-from handyman.taskspace import MODE_DOFS, Dof, Mode
+from handyman.core.taskspace import MODE_DOFS, Dof, Mode
 
 S = MasterState
 STATE_MACHINES_MD = Path(__file__).parent.parent / "docs" / "state-machines.md"

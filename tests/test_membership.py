@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from handyman.fuzzy.membership import MF_TYPES, PARAM_COUNTS, check_params, evaluate_mf
+from handyman.core.fuzzy.membership import MF_TYPES, PARAM_COUNTS, check_params, evaluate_mf
 
 EXACT = 0.0  # piecewise-linear MFs at these points are exact in binary floating point
 TOL = 1e-12  # transcendental MFs: formula vs library, a few ulp

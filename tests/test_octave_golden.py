@@ -24,9 +24,9 @@ from types import ModuleType
 import numpy as np
 import pytest
 
+from handyman.core.fuzzy import FIS, load_fis
+from handyman.core.fuzzy.fisfile import dumps_fis
 from handyman.errors import FisFormatWarning, NoRuleFiredWarning
-from handyman.fuzzy import FIS, load_fis
-from handyman.fuzzy.fisfile import dumps_fis
 
 OCTAVE = Path(__file__).parent / "data" / "octave"
 MANIFEST = json.loads((OCTAVE / "manifest.json").read_text())

@@ -7,10 +7,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from handyman.core.features import ANGLE_INPUTS, compute_features
+from handyman.core.gestures import load_library
+from handyman.core.sensors import RAW_MAX, RAW_MIN, SENSORS_22, THESIS_SENSORS, sensor_index
 from handyman.errors import ScenarioError
-from handyman.features import ANGLE_INPUTS, compute_features
-from handyman.gestures import load_library
-from handyman.glove.operator import (
+from handyman.sim.operator import (
     AB_TO_FLEX,
     DESIGN_SUBJECTS,
     EVERYDAY,
@@ -33,8 +34,7 @@ from handyman.glove.operator import (
     spikes,
     tremor,
 )
-from handyman.glove.scenarios import loads_scenario, resolve_scenario
-from handyman.glove.sensors import RAW_MAX, RAW_MIN, SENSORS_22, THESIS_SENSORS, sensor_index
+from handyman.sim.scenarios import loads_scenario, resolve_scenario
 
 RATE = 90.0
 SETTLE = 10  # frames after a label change before a posture counts as held (filter + transient)

@@ -5,9 +5,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from handyman.features import ANGLE_INPUTS
-from handyman.gestures import MASTER_STATES, load_library, loads_library
-from handyman.posture import HELD_STRENGTH, PostureMatcher
+from handyman.core.features import ANGLE_INPUTS
+from handyman.core.gestures import MASTER_STATES, load_library, loads_library
+from handyman.core.posture import HELD_STRENGTH, PostureMatcher
 
 LIB = load_library()
 PM = PostureMatcher(LIB)

@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from handyman.features import ANGLE_INPUTS, FEATURE_NAMES, compute_features
-from handyman.gestures import check_uniqueness, load_library, witness_frame
-from handyman.glove.operator import DESIGN_SUBJECTS, TRANSITION, simulate, simulate_with_truth
-from handyman.glove.scenarios import load_scenario, resolve_scenario
-from handyman.recognizer import CODE_TOLERANCE, Debouncer, FuzzyRecognizer, decide
+from handyman.core.features import ANGLE_INPUTS, FEATURE_NAMES, compute_features
+from handyman.core.gestures import check_uniqueness, load_library, witness_frame
+from handyman.core.recognizers.fuzzy import CODE_TOLERANCE, Debouncer, FuzzyRecognizer, decide
+from handyman.sim.operator import DESIGN_SUBJECTS, TRANSITION, simulate, simulate_with_truth
+from handyman.sim.scenarios import load_scenario, resolve_scenario
 
 DATA = Path(__file__).parent / "data" / "gestures"
 SEED = 11  # session seed of the virtual-operator tests (any seed; fixed for repeatability)

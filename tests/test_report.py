@@ -9,15 +9,15 @@ import pytest
 
 pytest.importorskip("matplotlib", reason="reports need matplotlib (extra 'plots')")
 
-from handyman import experiments
-from handyman.experiments import (
+from handyman.apps import experiments
+from handyman.apps.experiments import (
     EvalConfig,
     Sweep,
     check_targets,
     compare_with_thesis,
     run_experiments,
 )
-from handyman.report import Page, format_value, lookup, provenance, write_eval_report
+from handyman.apps.report import Page, format_value, lookup, provenance, write_eval_report
 
 
 class PageParser(HTMLParser):

@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from handyman.link.codec import StateWord, ValueWord, encode
-from handyman.master import MasterState, MasterStatus
-from handyman.slave import (
+from handyman.core.link.codec import StateWord, ValueWord, encode
+from handyman.core.master.machine import MasterState, MasterStatus
+from handyman.core.slave import (
     TRANSITIONS,
     SlaveConfig,
     SlaveMachine,
@@ -18,7 +18,7 @@ from handyman.slave import (
     SlaveStatus,
     TaskTarget,
 )
-from handyman.taskspace import Dof, Mode, TaskPosition
+from handyman.core.taskspace import Dof, Mode, TaskPosition
 
 M = MasterState
 T = SlaveState

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
+from .core.fuzzy import FIS, MembershipFunction, Rule, Variable, load_fis, save_fis
 from .errors import HandymanError
-from .fuzzy import FIS, MembershipFunction, Rule, Variable, load_fis, save_fis
 
 __all__ = [
     "FIS",

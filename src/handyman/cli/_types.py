@@ -81,7 +81,7 @@ def add_virtual_operator_options(parser: Any) -> None:
     (possibly calibrated) recogniser (``demo``, ``eval``): the operator performs the
     shipped gestures with a glove that fits as badly as ``--fit`` says, and the master
     recognises with ``--library``."""
-    from ..glove.operator import MAX_FIT
+    from ..sim.operator import MAX_FIT
 
     parser.add_argument(
         "--fit",
@@ -130,7 +130,7 @@ def scenario_option(parser: argparse.ArgumentParser, option: str, text: str) -> 
     (:class:`~handyman.errors.ScenarioError`, exit 1).
     """
     from ..errors import SourceURLError
-    from ..glove.scenarios import builtin_scenarios, resolve_scenario
+    from ..sim.scenarios import builtin_scenarios, resolve_scenario
 
     suffix = text.rpartition(".")[2] if "." in text.rpartition("/")[2] else ""
     if suffix and suffix != "toml":
@@ -147,8 +147,8 @@ def udp_address(what: str, *, port_required: bool = True) -> Callable[[str], tup
     unknown host is an argument mistake naming the option ``what`` (exit 2)."""
 
     def parse(text: str) -> tuple[str, int]:
+        from ..edges.net.udp import parse_address
         from ..errors import LinkError
-        from ..link.udp import parse_address
 
         try:
             return parse_address(text, what=what, port_required=port_required)
@@ -162,7 +162,7 @@ def require_loopback(parser: argparse.ArgumentParser, option: str, address: Any)
     """Refuse (exit 2) a non-loopback ``address`` for ``option`` without ``--allow-remote``."""
     import ipaddress
 
-    from ..link.udp import format_address
+    from ..edges.net.udp import format_address
 
     if not ipaddress.ip_address(address[0]).is_loopback:
         parser.error(
@@ -174,7 +174,14 @@ def require_loopback(parser: argparse.ArgumentParser, option: str, address: Any)
 def add_guard_options(parser: Any) -> None:
     """The master guard's options (``docs/state-machines.md``, "Guard"), as every verb that
     runs the master offers them (``master``, ``recognize``, ``demo``, ``eval``)."""
-    from ..guard import MAX_ARM, MAX_DWELL, MAX_MISMATCH, MAX_STUCK_TIMEOUT, Clutch, GuardConfig
+    from ..core.master.guard import (
+        MAX_ARM,
+        MAX_DWELL,
+        MAX_MISMATCH,
+        MAX_STUCK_TIMEOUT,
+        Clutch,
+        GuardConfig,
+    )
 
     d = GuardConfig()
     group = parser.add_argument_group(
@@ -222,9 +229,9 @@ def add_guard_options(parser: Any) -> None:
 
 
 def guard_config(args: argparse.Namespace) -> Any:
-    """The :class:`~handyman.guard.GuardConfig` of the options :func:`add_guard_options`
+    """The :class:`~handyman.core.master.guard.GuardConfig` of the options :func:`add_guard_options`
     added."""
-    from ..guard import Clutch, GuardConfig
+    from ..core.master.guard import Clutch, GuardConfig
 
     return GuardConfig(
         dwell=args.dwell,

@@ -3,12 +3,12 @@
 ``handyman calibrate --glove URL --out USER.toml [--library BASE] [--mode 2|3|5|all]
 [--seconds S] [--countdown S] [--yes] [--save-recording FILE.csv] [--force]``
 
-For every gesture of the plan (:func:`handyman.calibration.plan`: standby, formations,
+For every gesture of the plan (:func:`handyman.apps.calibration.plan`: standby, formations,
 grasps, manipulations) it prompts on standard error, waits for Enter (not with ``--yes``),
 counts down while the hand moves into the posture, and records ``--seconds`` of frames
 while a live line shows what the base library recognises now and how strongly the target
 gesture fires. For a manipulation it asks for the motion back and forth. Then it fits
-(:func:`handyman.calibration.calibrate`), writes ``USER.toml`` and ``USER.fis`` next to it,
+(:func:`handyman.apps.calibration.calibrate`), writes ``USER.toml`` and ``USER.fis`` next to it,
 and prints the summary table on standard output.
 
 Nothing of a session is lost: before the glove is opened every output is checked (its
@@ -48,11 +48,11 @@ from ._types import number
 from .glove import LiveLine
 
 if TYPE_CHECKING:
-    from ..gestures import GestureLibrary
-    from ..glove.frame import GloveFrame
-    from ..glove.recording import Recording, RecordingWriter
-    from ..glove.source import GloveSource
-    from ..recognizer import Recognizer
+    from ..core.frame import GloveFrame
+    from ..core.gestures import GestureLibrary
+    from ..core.recognizers.fuzzy import Recognizer
+    from ..edges.glove.recording import Recording, RecordingWriter
+    from ..edges.glove.source import GloveSource
 
 __all__ = ["register"]
 
@@ -124,7 +124,7 @@ def register(subparsers: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..gestures import load_library
+    from ..core.gestures import load_library
 
     if args.check is not None:
         return _check(args.check, load_library(args.library))
@@ -165,8 +165,8 @@ def recording_path(out: Path) -> Path:
 
 
 def _check(path: str, base: GestureLibrary) -> int:
-    from ..calibration import load_user_library
-    from ..gestures import check_uniqueness
+    from ..apps.calibration import load_user_library
+    from ..core.gestures import check_uniqueness
 
     user = load_user_library(path, base)
     report = check_uniqueness(user)
@@ -183,10 +183,10 @@ def _check(path: str, base: GestureLibrary) -> int:
 
 
 def _calibrate(args: argparse.Namespace, base: GestureLibrary) -> int:
-    from ..calibration import plan
-    from ..glove import open_glove
-    from ..glove.recording import Recording
-    from ..recognizer import FuzzyRecognizer
+    from ..apps.calibration import plan
+    from ..core.recognizers.fuzzy import FuzzyRecognizer
+    from ..edges.glove import open_glove
+    from ..edges.glove.recording import Recording
 
     args.mode = args.mode or DEFAULT_MODE
     args.seconds = args.seconds or DEFAULT_SECONDS
@@ -224,8 +224,8 @@ def _calibrate(args: argparse.Namespace, base: GestureLibrary) -> int:
 
 def _refit(args: argparse.Namespace, base: GestureLibrary) -> int:
     """``--from-recording``: the fit of a session, from its recording."""
-    from ..calibration import plan
-    from ..glove.recording import read_recording
+    from ..apps.calibration import plan
+    from ..edges.glove.recording import read_recording
 
     recording = read_recording(args.from_recording)
     m = _SESSION_META.fullmatch(recording.meta.get("calibration", ""))
@@ -261,7 +261,7 @@ def _fit_and_write(
     names: tuple[str, ...],
     who: str,
 ) -> int:
-    from ..calibration import calibrate, samples_from_recording, save_library
+    from ..apps.calibration import calibrate, samples_from_recording, save_library
 
     err = sys.stderr
     samples = samples_from_recording(recording, names, seconds=args.seconds)
@@ -307,7 +307,7 @@ class _Session:
         args: argparse.Namespace,
         err: TextIO,
     ) -> None:
-        from ..features import FeatureExtractor
+        from ..core.features import FeatureExtractor
 
         self.source = source
         self.frames_in = iter(source)
@@ -345,8 +345,8 @@ class _Session:
 
     def _take(self, gesture: str, label: str, text: str) -> None:
         """Keep the pending frame with ``label`` and show the live line for it."""
-        from ..glove.frame import GloveFrame
-        from ..glove.recording import RecordingWriter
+        from ..core.frame import GloveFrame
+        from ..edges.glove.recording import RecordingWriter
 
         frame = self._pending
         assert frame is not None
@@ -377,7 +377,7 @@ class _Session:
     # ------------------------------------------------------------------ steps
     def gesture(self, name: str, counter: str) -> None:
         """Prompt for gesture ``name``, wait, count down, record."""
-        from ..calibration import TIME_EPS
+        from ..apps.calibration import TIME_EPS
 
         g = self.lib.gestures[name]
         if g.motion is None:

@@ -8,7 +8,7 @@
 recognised for ``--hold`` seconds or ``--step-time`` runs out; at the end a summary per
 gesture. ``handyman coach --list`` describes every gesture in words.
 
-Features are computed on every glove frame; the display (:func:`handyman.coach.render`)
+Features are computed on every glove frame; the display (:func:`handyman.apps.coach.render`)
 is refreshed ``--rate`` times per second of glove time: redrawn in place on a terminal,
 one block per refresh otherwise (a pipe or a file). ``docs/coach.md`` explains it.
 """
@@ -20,14 +20,14 @@ import sys
 from typing import TYPE_CHECKING, Any, TextIO
 from urllib.parse import parse_qs, urlsplit
 
-from ..gestures import MASTER_STATES, load_library
+from ..core.gestures import MASTER_STATES, load_library
 from ._types import number, scenario_option
 
 if TYPE_CHECKING:
     import argparse
 
-    from ..coach import Practice, Task
-    from ..gestures import GestureLibrary
+    from ..apps.coach import Practice, Task
+    from ..core.gestures import GestureLibrary
 
 __all__ = ["register", "sim_mode"]
 
@@ -109,7 +109,7 @@ def register(subparsers: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..coach import describe_gesture
+    from ..apps.coach import describe_gesture
 
     lib = load_library(args.library)
     if args.list:
@@ -134,9 +134,9 @@ def sim_mode(url: str, default: int = 3) -> int:
 
 
 def _tasks(args: argparse.Namespace, lib: GestureLibrary) -> list[Task]:
-    from ..coach import Task, check_gesture, practice_state
+    from ..apps.coach import Task, check_gesture, practice_state
     from ..errors import ScenarioError
-    from ..glove.scenarios import resolve_gesture
+    from ..sim.scenarios import resolve_gesture
 
     def state_for(name: str) -> str | None:
         if args.state is not None:
@@ -168,9 +168,9 @@ def _tasks(args: argparse.Namespace, lib: GestureLibrary) -> list[Task]:
 
 
 def _coach(args: argparse.Namespace, lib: GestureLibrary, tasks: list[Task], out: TextIO) -> int:
-    from ..coach import Coach, Practice, render, summary_lines
-    from ..features import FeatureExtractor
-    from ..glove import open_glove
+    from ..apps.coach import Coach, Practice, render, summary_lines
+    from ..core.features import FeatureExtractor
+    from ..edges.glove import open_glove
 
     coach = Coach(lib)
     scenario = args.scenario is not None

@@ -7,7 +7,7 @@
 
 Starts the real ``handyman slave`` as a separate process (UDP on 127.0.0.1, the MuJoCo
 hand), runs the real master path here on the virtual operator's session, then writes
-``DIR/index.html``, PNG figures and ``results.json`` (:mod:`handyman.demo`,
+``DIR/index.html``, PNG figures and ``results.json`` (:mod:`handyman.apps.demo`,
 ``docs/demo.md``). Progress goes to standard error, one line at a time; the last line on
 standard output is the report's path. The report folder is checked before anything starts;
 an existing, non-empty one is reused only with ``--force``.
@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from ..glove.operator import N_SUBJECTS
+from ..sim.operator import N_SUBJECTS
 from ._output import add_force, check_folder
 from ._types import (
     SEED,
@@ -40,7 +40,7 @@ DEFAULT_OUT = "handyman-demo"
 
 def register(subparsers: Any) -> None:
     """Add the ``demo`` verb to the top-level parser."""
-    from ..demo import DEFAULT_SPEED
+    from ..apps.demo import DEFAULT_SPEED
 
     p = subparsers.add_parser(
         "demo",
@@ -112,8 +112,8 @@ def register(subparsers: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..demo import DemoConfig, default_robot, demo_results, run_demo
-    from ..report import new_figure, provenance, write_demo_report
+    from ..apps.demo import DemoConfig, default_robot, demo_results, run_demo
+    from ..apps.report import new_figure, provenance, write_demo_report
 
     start = time.monotonic()
 
@@ -126,8 +126,8 @@ def _run(args: argparse.Namespace) -> int:
 
     scenario_option(args.parser, "--scenario", args.scenario)  # a wrong name fails now
     if args.library:
-        from ..calibration import load_user_library
-        from ..gestures import load_library
+        from ..apps.calibration import load_user_library
+        from ..core.gestures import load_library
         from .eval import warn_subject
 
         user = load_user_library(args.library, load_library())

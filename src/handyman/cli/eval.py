@@ -17,7 +17,7 @@ one; the virtual operator still performs the shipped gestures, as a person would
 ``handyman eval --library me.toml --subject 4 --fit 2`` measures what calibrating
 simulated subject 4's ill-fitting glove bought.
 
-Runs :func:`handyman.experiments.run_experiments` and writes the report folder
+Runs :func:`handyman.apps.experiments.run_experiments` and writes the report folder
 (``index.html``, PNG figures, ``results.json``). The folder is checked before the run (an
 existing, non-empty one is reused only with ``--force``). A user library calibrated on a
 simulated subject (``sim://...?subject=K``) that the run does not evaluate gives a
@@ -36,7 +36,7 @@ from typing import Any
 from urllib.parse import parse_qs, urlsplit
 
 from ..errors import HandymanWarning
-from ..glove.operator import N_SUBJECTS
+from ..sim.operator import N_SUBJECTS
 from ._output import add_force, check_folder
 from ._types import (
     SEED,
@@ -149,7 +149,7 @@ def register(subparsers: Any) -> None:
 
 
 def _subjects(text: str) -> Any:
-    from ..experiments import select_subjects
+    from ..apps.experiments import select_subjects
 
     try:
         return select_subjects(text)
@@ -198,8 +198,8 @@ def warn_subject(path: str, description: str, subjects: tuple[int, ...]) -> None
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..experiments import EvalConfig, check_targets, compare_with_thesis, run_experiments
-    from ..report import new_figure, provenance, write_eval_report
+    from ..apps.experiments import EvalConfig, check_targets, compare_with_thesis, run_experiments
+    from ..apps.report import new_figure, provenance, write_eval_report
 
     check_folder(args.out, force=args.force)
     for path in args.ninapro:
@@ -210,14 +210,14 @@ def _run(args: argparse.Namespace) -> int:
     new_figure(1, 1)  # fail now, not after the run, when matplotlib is missing
     library = operator = None
     if args.library:
-        from ..calibration import load_user_library
-        from ..gestures import load_library
+        from ..apps.calibration import load_user_library
+        from ..core.gestures import load_library
 
         # Scored against the shipped gestures: a library that does not fit them is a
         # file:line error now, not a KeyError after the run.
         operator = load_library()
         library = load_user_library(args.library, operator)
-    from ..experiments import SubjectSet, select_subjects
+    from ..apps.experiments import SubjectSet, select_subjects
 
     chosen: SubjectSet = (
         select_subjects(str(args.subject))

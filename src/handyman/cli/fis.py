@@ -28,15 +28,15 @@ from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..core.fuzzy.fisfile import dumps_fis, load_fis, loads_fis
 from ..errors import DataFileError, FisFormatError, HandymanError
-from ..fuzzy.fisfile import dumps_fis, load_fis, loads_fis
 from ._output import STDIO, add_force, atomic_output, check_folder, check_output, read_input
 from ._types import integer
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
-    from ..fuzzy.system import FIS, Variable
+    from ..core.fuzzy.system import FIS, Variable
 
 __all__ = ["findings", "read_inputs", "register", "write_outputs"]
 

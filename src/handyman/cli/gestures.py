@@ -22,8 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from ..features import ANGLE_INPUTS, FEATURE_NAMES
-from ..gestures import (
+from ..core.features import ANGLE_INPUTS, FEATURE_NAMES
+from ..core.gestures import (
     DEFAULT_THRESHOLD,
     MASTER_STATES,
     GestureLibrary,
@@ -128,7 +128,7 @@ def prototype_failures(lib: GestureLibrary) -> list[str]:
     frame is tried with all gestures admissible (state None) and in every state where
     the gesture is admissible. Returns one description per failure.
     """
-    from ..recognizer import FuzzyRecognizer
+    from ..core.recognizers.fuzzy import FuzzyRecognizer
 
     rec = FuzzyRecognizer(lib)
     rate_var = lib.inputs[len(ANGLE_INPUTS)]
@@ -262,7 +262,7 @@ def _show(args: argparse.Namespace) -> int:
 
 # ---------------------------------------------------------------------- export
 def _export(args: argparse.Namespace) -> int:
-    from ..fuzzy.fisfile import dumps_fis, save_fis
+    from ..core.fuzzy.fisfile import dumps_fis, save_fis
 
     check_output(args.out, force=args.force)
     lib = _library(args)

@@ -20,7 +20,7 @@ from ._output import add_force, check_output
 from ._types import integer
 
 if TYPE_CHECKING:
-    from ..glove.source import GloveSource
+    from ..edges.glove.source import GloveSource
 
 __all__ = ["LiveLine", "register"]
 
@@ -63,7 +63,7 @@ class LiveLine:
 
 
 def _describe(source: GloveSource) -> str:
-    from ..glove.serial import SerialGlove
+    from ..edges.glove.serial import SerialGlove
 
     text = f"{source.url}: {source.sensors} sensors, {source.rate:g} Hz"
     if isinstance(source, SerialGlove):
@@ -76,8 +76,8 @@ def _describe(source: GloveSource) -> str:
 
 
 def _info(args: argparse.Namespace) -> int:
-    from ..glove import open_glove
-    from ..glove.sensors import sensor_names
+    from ..core.sensors import sensor_names
+    from ..edges.glove import open_glove
 
     out = sys.stdout
     with open_glove(args.url) as source:
@@ -106,7 +106,7 @@ def _info(args: argparse.Namespace) -> int:
 
 
 def _faults(text: str) -> object:
-    from ..glove.emulator import Faults
+    from ..edges.glove.emulator import Faults
 
     try:
         return Faults.parse(text)
@@ -126,8 +126,8 @@ def _check_link(path: str, *, force: bool) -> None:
 
 
 def _emulate(args: argparse.Namespace) -> int:
-    from ..glove import open_glove
-    from ..glove.emulator import GloveEmulator
+    from ..edges.glove import open_glove
+    from ..edges.glove.emulator import GloveEmulator
 
     if args.link is not None:
         _check_link(args.link, force=args.force)

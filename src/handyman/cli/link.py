@@ -26,7 +26,7 @@ __all__ = ["register"]
 
 def register(subparsers: Any) -> None:
     """Add the ``link`` verb to the top-level parser."""
-    from ..link.auth import MAX_KEY_BYTES, MIN_KEY_BYTES
+    from ..edges.net.auth import MAX_KEY_BYTES, MIN_KEY_BYTES
 
     p = subparsers.add_parser(
         "link",
@@ -55,7 +55,7 @@ def register(subparsers: Any) -> None:
 
 
 def _keygen(args: argparse.Namespace) -> int:
-    from ..link.auth import generate_key, write_key
+    from ..edges.net.auth import generate_key, write_key
 
     check_output(args.out, force=args.force, stdout="the key is a secret")
     with AtomicPath(args.out, mode=0o600) as out:

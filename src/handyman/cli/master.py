@@ -15,7 +15,7 @@ the log's last line is the ``final`` event. A live glove (``serial://``) is watc
 it disconnects, freezes, saturates or its line turns corrupt the master sends nothing (the
 slave holds), says why, reopens the port with backoff, and once the glove is healthy
 again waits for the operator's standby before anything moves. With ``--auth`` every
-datagram is sealed with the shared key (:mod:`handyman.link.auth`); the slave must be
+datagram is sealed with the shared key (:mod:`handyman.edges.net.auth`); the slave must be
 given the same key; a key file others may read is refused unless ``--insecure-key-ok``.
 When the slave's host answers "port unreachable" (nothing listens there; a loopback or LAN
 host does), the master says so once on stderr and logs a ``no_listener`` event; the link
@@ -36,7 +36,7 @@ import sys
 import threading
 from typing import Any
 
-from ..link.session import LinkConfig
+from ..core.master.session import LinkConfig
 from ._output import add_force, check_output
 from ._types import (
     add_guard_options,
@@ -138,22 +138,22 @@ def add_insecure_key_ok(p: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..features import FeatureExtractor
-    from ..gestures import load_library
-    from ..glove import open_glove
-    from ..glove.health import GuardedGlove
-    from ..glove.serial import SerialGlove
-    from ..link.auth import SealedSender, Sealer, load_key
-    from ..link.runner import (
+    from ..core.features import FeatureExtractor
+    from ..core.gestures import load_library
+    from ..core.master.session import MasterSession
+    from ..core.recognizers import make_recognizer
+    from ..edges.glove import open_glove
+    from ..edges.glove.health import GuardedGlove
+    from ..edges.glove.serial import SerialGlove
+    from ..edges.loops.runner import (
         JsonLog,
         MasterLoop,
         handle_signals,
         recognize_with,
         run_master,
     )
-    from ..link.session import MasterSession
-    from ..link.udp import UdpSender, format_address
-    from ..recognizer import make_recognizer
+    from ..edges.net.auth import SealedSender, Sealer, load_key
+    from ..edges.net.udp import UdpSender, format_address
 
     destination, bind = args.slave, args.bind
     check_auth(args)

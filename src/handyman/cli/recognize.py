@@ -19,7 +19,7 @@ so the state did not follow it) and, when the source's first frame carries one, 
 (ground truth).
 
 With ``--explain missed|all [--explain-out FILE.jsonl] [--target NAME]`` the gesture
-coach's explanation (:class:`handyman.coach.GestureAdvice`) of frames is written as JSON
+coach's explanation (:class:`handyman.apps.coach.GestureAdvice`) of frames is written as JSON
 lines, one object per explained frame: ``missed`` (the default) explains the frames whose
 expected gesture was not recognised, ``all`` every frame with an expected gesture. The
 expected gesture is the frame's label (a manipulation's only while its tested joints
@@ -41,17 +41,17 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
-from ..features import FeatureExtractor
-from ..gestures import DOFS, load_library
+from ..core.features import FeatureExtractor
+from ..core.gestures import DOFS, load_library
 from ._output import STDIO, AtomicPath, add_force, check_output
 from ._types import add_guard_options, add_recognizer_options, guard_config
 
 if TYPE_CHECKING:
     import argparse
 
-    from ..gestures import GestureLibrary
-    from ..glove.frame import GloveFrame
-    from ..recognizer import Recognition, Recognizer
+    from ..core.frame import GloveFrame
+    from ..core.gestures import GestureLibrary
+    from ..core.recognizers.fuzzy import Recognition, Recognizer
 
 __all__ = ["COLUMNS", "explain_path", "register", "source_url"]
 
@@ -121,8 +121,8 @@ def explain_path(out: str, explain_out: str | None) -> str | None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..glove import open_glove
-    from ..recognizer import make_recognizer
+    from ..core.recognizers import make_recognizer
+    from ..edges.glove import open_glove
 
     explain_to: str | None = None
     if args.explain is None and (args.explain_out is not None or args.target is not None):
@@ -143,7 +143,7 @@ def _run(args: argparse.Namespace) -> int:
     lib = load_library(args.library)
     explainer = None
     if args.explain is not None:
-        from ..coach import check_gesture
+        from ..apps.coach import check_gesture
 
         if args.target is not None:
             check_gesture(lib, args.target)
@@ -175,8 +175,8 @@ class _Explainer:
     """Writes the coach's advice for the frames ``--explain`` selects, one JSON line each."""
 
     def __init__(self, lib: GestureLibrary, which: str, target: str | None) -> None:
-        from ..coach import Coach
-        from ..experiments import motion_threshold
+        from ..apps.coach import Coach
+        from ..apps.experiments import motion_threshold
 
         self.coach = Coach(lib)
         self.lib = lib
@@ -188,7 +188,7 @@ class _Explainer:
 
     def frame(self, n: int, fr: GloveFrame, x: Any, state: str, res: Recognition) -> None:
         """Consider frame ``n`` (features ``x``, recognised in ``state`` as ``res``)."""
-        from ..coach import expected_gesture
+        from ..apps.coach import expected_gesture
 
         target = self.target or expected_gesture(self.lib, fr.label, x, self.threshold)
         if target is None or (self.which == "missed" and res.gesture == target):
@@ -209,8 +209,8 @@ def _write(
     explainer: _Explainer | None = None,
     guard: Any = None,
 ) -> tuple[int, int]:
-    from ..link.runner import guard_event
-    from ..link.session import MasterSession
+    from ..core.master.session import MasterSession
+    from ..edges.loops.runner import guard_event
 
     extractor = FeatureExtractor(src.rate, sensors=src.sensors)
     session = MasterSession.for_library(lib, sensors=src.sensors, rate=src.rate, guard=guard)

@@ -24,8 +24,8 @@ __all__ = ["register"]
 
 
 def _record(args: argparse.Namespace) -> int:
-    from ..glove import open_glove
-    from ..glove.recording import RecordingWriter
+    from ..edges.glove import open_glove
+    from ..edges.glove.recording import RecordingWriter
 
     check_output(args.out, force=args.force)
     err = sys.stderr

@@ -8,7 +8,7 @@
 Run it between the two ends (``handyman master --slave`` pointing at the relay's
 ``--listen``, the relay's ``--to`` at the slave) to watch a real session through loss,
 bursts, duplication, reordering, bit flips and delay jitter
-(:class:`handyman.link.faults.FaultModel`, seeded: the same options do the same to the
+(:class:`handyman.core.link.faults.FaultModel`, seeded: the same options do the same to the
 same stream). Datagrams are opaque, so the authenticated mode passes through too. The
 first line on standard error is ``handyman: relay: listening on udp://HOST:PORT``; on
 SIGINT, SIGTERM or ``--idle-exit`` it prints what the faults did and exits.
@@ -120,10 +120,10 @@ def register(subparsers: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..link.faults import FaultModel
-    from ..link.relay import UdpRelay
-    from ..link.runner import handle_signals
-    from ..link.udp import format_address
+    from ..core.link.faults import FaultModel
+    from ..edges.loops.runner import handle_signals
+    from ..edges.net.relay import UdpRelay
+    from ..edges.net.udp import format_address
 
     if args.stop is not None and args.stop < args.first:
         args.parser.error(f"--stop {args.stop} is before --first {args.first}")

@@ -7,7 +7,7 @@
 
 Listens for the master's datagrams, runs the slave state machine (``docs/protocol.md``,
 ``docs/state-machines.md``) and hands every target to the robot: ``none`` (log only) or
-``sim``, the MuJoCo hand (:class:`handyman.hand.sim.SimRobot`, the ``sim`` extra), which
+``sim``, the MuJoCo hand (:class:`handyman.edges.mujoco.sim.SimRobot`, the ``sim`` extra), which
 ``--snapshots DIR`` has write a PNG at the end of every task state. It listens on
 127.0.0.1 unless ``--allow-remote`` permits another address. Its first line on standard
 error, written once the robot is ready, is ``handyman: slave: listening on
@@ -25,7 +25,7 @@ whose sequence number is fresh reach the state machine; the others are counted b
 alive. Without ``--auth-state`` the slave accepts only master sessions started at most
 ``START_GRACE`` seconds before it, so after a slave restart the master must be restarted
 too; with it, the slave saves its replay high-water mark to FILE every second
-(:class:`handyman.link.auth.ReplayState`) and a restarted slave rejoins the running
+(:class:`handyman.edges.net.auth.ReplayState`) and a restarted slave rejoins the running
 master within a second while still refusing every datagram its previous run accepted.
 """
 
@@ -140,10 +140,10 @@ def register(subparsers: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..link.auth import Opener, ReplayState, load_key, session_floor
-    from ..link.runner import JsonLog, Robot, handle_signals, run_slave
-    from ..link.udp import UdpReceiver, format_address
-    from ..slave import SlaveConfig, SlaveMachine
+    from ..core.slave import SlaveConfig, SlaveMachine
+    from ..edges.loops.runner import JsonLog, Robot, handle_signals, run_slave
+    from ..edges.net.auth import Opener, ReplayState, load_key, session_floor
+    from ..edges.net.udp import UdpReceiver, format_address
 
     if args.snapshots and args.robot != "sim":
         args.parser.error("--snapshots needs --robot sim")
@@ -174,12 +174,12 @@ def _run(args: argparse.Namespace) -> int:
     with contextlib.ExitStack() as stack:
         robot: Robot | None = None
         if args.robot == "sim":
-            from ..hand.sim import SimRobot
+            from ..edges.mujoco.sim import SimRobot
 
             sim = stack.enter_context(SimRobot(snapshot_dir=args.snapshots))
             robot = sim
             if args.view != "none":
-                from ..hand.viewer import BrowserView, open_view
+                from ..edges.mujoco.viewer import BrowserView, open_view
 
                 port = DEFAULT_VIEW_PORT if args.view_port is None else args.view_port
                 view = open_view(sim, args.view, port=port, fallback=args.view_port is None)

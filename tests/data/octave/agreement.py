@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from handyman.fuzzy import FIS, load_fis
+from handyman.core.fuzzy import FIS, load_fis
 
 HERE = Path(__file__).resolve().parent
 

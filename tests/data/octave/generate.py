@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from handyman.fuzzy import FIS, MembershipFunction, Rule, Variable, save_fis
+from handyman.core.fuzzy import FIS, MembershipFunction, Rule, Variable, save_fis
 
 HERE = Path(__file__).resolve().parent
 SEED = 20240531

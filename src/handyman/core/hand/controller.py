@@ -1,0 +1,479 @@
+"""The slave's local task-space controller: 90 Hz task targets in, 1 kHz joint targets out.
+
+Pure numpy: the controller sees the world only through the object poses it is given each
+tick and answers with a :class:`HandCommand` (15 joint targets, and where a held object
+should be). :class:`~handyman.edges.mujoco.sim.SimRobot` connects it to MuJoCo; a real hand would
+connect it the same way.
+
+What it does per slave state (``docs/hand.md``, "Controller"):
+
+* ``standby``: move to the open hand (:data:`~handyman.core.hand.model.STANDBY_Q`).
+* ``grasp`` / ``manipulation`` in a mode: the preprogrammed approach (a joint-space move to
+  the mode's pre-grasp posture), the close (the used fingertips move in straight lines onto
+  their contact points on the object as it is now), then hold: the object counts as
+  attached. Unused fingers keep the open posture: out of the way, not retracted into the
+  workspace (thesis 2.2).
+* While held, the object's target pose is its pose at grasp composed with the task
+  displacement (about the grasp centre, in the grasp-time object axes); the fingertip
+  targets are the contact points carried along; per-finger inverse kinematics
+  (:class:`~handyman.core.hand.kinematics.FingerKinematics`) gives the joints. In pistol-grip
+  mode the tool stays put and the trigger travel moves the index fingertip along the
+  trigger's stroke.
+* ``release``: let go at once and open to the pre-grasp posture.
+* ``holding`` or ``link_lost``: repeat the last command exactly.
+
+Smoothness and limits: each new 90 Hz task value is reached by a linear ramp over one
+command period (a first-order hold), then rate-limited per DoF. A DoF whose next step would
+put a fingertip out of reach, or a finger into the object or into another finger, stops
+where it is while the others go on: the object never leaves the fingers, and the reachable
+range is what the hand can really do. Joint targets are rate-limited to the joints'
+velocity limit.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..slave import SlaveState, TaskTarget
+from ..taskspace import MODE_DOFS, Dof, Mode, TaskPosition
+from .kinematics import LINK_DISTAL, FingerKinematics
+from .model import (
+    GRASPS,
+    LINKS,
+    OBJECT_HOME,
+    ROD_HALF_LENGTH,
+    ROD_RADIUS,
+    STANDBY_Q,
+    TIP_RADIUS,
+    TRIGGER_TRAVEL,
+    Grasp,
+)
+from .pose import DOFS, Pose, matrix_rotvec, task_pose
+
+__all__ = ["ControllerConfig", "HandCommand", "HandController", "Phase"]
+
+Array = NDArray[np.float64]
+
+_N = len(DOFS)
+_PG = DOFS.index(Dof.PG)
+# How far (m) a finger's link points can move per radian of [abd, mcp, pip]: the finger's
+# length, twice for the PIP (the coupled DIP turns with it).
+_JOINT_REACH = np.array([1.0, 1.0, 2.0]) * sum(LINKS)
+# The farthest a rod point lies from the rod's origin (m).
+_ROD_EXTENT = math.hypot(ROD_HALF_LENGTH, ROD_RADIUS)
+
+
+class Phase(Enum):
+    """What the hand is doing; the value is its name in logs."""
+
+    STANDBY = "standby"
+    APPROACH = "approach"
+    CLOSE = "close"
+    HOLD = "hold"
+    MISSED = "missed"
+    RELEASE = "release"
+
+
+@dataclass(frozen=True)
+class HandCommand:
+    """The controller's output for one tick.
+
+    Attributes:
+        q: ``(5, 3)`` joint targets [abd, mcp, pip] per finger (rad).
+        phase: the controller's phase.
+        mode: the grasp mode (None in standby).
+        object: body name of the object the phase is about (None in standby).
+        attached: the object is held: it should follow ``object_target``.
+        object_target: where the held object should be (None unless attached).
+        task: the displacement the object has actually been given (deg, mm), after
+            speed limits and reachability; the trigger travel in ``task.PG``.
+        holding: the command was frozen by ``holding`` / ``link_lost``.
+    """
+
+    q: Array
+    phase: Phase
+    mode: Mode | None
+    object: str | None
+    attached: bool
+    object_target: Pose | None
+    task: TaskPosition
+    holding: bool
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Controller settings.
+
+    Attributes:
+        dt: tick (s).
+        command_period: the period of incoming task targets (s): the interpolation ramp.
+        joint_speed: joint-target speed limit (rad/s), hithand.xacro's velocity limit.
+        linear_speed: task translation and trigger speed limit (mm/s).
+        angular_speed: task rotation speed limit (deg/s).
+        close_speed: fingertip speed while closing on the object (m/s).
+        approach_gap: pre-grasp distance of the fingertip surface from the object (m).
+        reach_tol: largest fingertip IK error (m) that still counts as reached.
+        link_gap: least clearance (m) kept between a finger's links and the held object
+            (the touching fingertip and its distal phalanx excepted) and between fingers.
+        ik_iterations: inverse-kinematics iterations per solve (warm-started).
+        missed_after: seconds the close may overrun before the grasp counts as missed.
+    """
+
+    dt: float = 0.001
+    command_period: float = 1.0 / 90.0
+    joint_speed: float = 3.14
+    linear_speed: float = 40.0
+    angular_speed: float = 60.0
+    close_speed: float = 0.05
+    approach_gap: float = 0.015
+    reach_tol: float = 2e-4
+    link_gap: float = 5e-4
+    ik_iterations: int = 6
+    missed_after: float = 0.3
+
+    def __post_init__(self) -> None:
+        for name, value in self.__dict__.items():
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise ValueError(f"ControllerConfig.{name} must be positive, got {value!r}")
+
+
+def _mask(grasp: Grasp) -> NDArray[np.bool_]:
+    mask = np.zeros(5, dtype=bool)
+    mask[list(grasp.fingers)] = True
+    return mask
+
+
+class HandController:
+    """Task targets → joint targets; call :meth:`set_target` at 90 Hz, :meth:`step` at 1 kHz.
+
+    Args:
+        config: speeds, tolerances and the tick.
+        kinematics: finger kinematics (default: the shipped hand's).
+        home: the object pose the preprogrammed approach postures are made for (default:
+            the presenter's home, axes aligned with the palm).
+    """
+
+    def __init__(
+        self,
+        config: ControllerConfig | None = None,
+        kinematics: FingerKinematics | None = None,
+        home: Pose | None = None,
+    ) -> None:
+        self.config = config or ControllerConfig()
+        self.kin = kinematics or FingerKinematics()
+        home = home or Pose(OBJECT_HOME.copy(), np.eye(3))
+        self._vmax = np.array(
+            [self.config.angular_speed if d.rotational else self.config.linear_speed for d in DOFS]
+        )
+        self._open_tips = self.kin.fingertips(STANDBY_Q)  # (5, 3)
+        self._eye = np.eye(5, dtype=bool)
+        self._masks = {Mode(m): _mask(g) for m, g in GRASPS.items()}
+        self._allowed = {
+            mode: np.array([d in MODE_DOFS[mode] for d in DOFS]) for mode in self._masks
+        }
+        self._need = {Mode(m): self._link_need(g) for m, g in GRASPS.items()}
+        #: Per mode, the preprogrammed approach posture ``(5, 3)``.
+        self.pregrasp = {Mode(m): self._pregrasp(g, home) for m, g in GRASPS.items()}
+        self._target: TaskTarget | None = None
+        self._q = STANDBY_Q.copy()  # commanded joints (rate-limited)
+        self._q_des = STANDBY_Q.copy()  # where the phase wants the joints
+        self._phase = Phase.STANDBY
+        self._mode: Mode | None = None
+        self._phase_t = 0.0
+        self._close: tuple[Array, Array] | None = None  # fingertip start and goal (world)
+        self._grasp_pose: Pose | None = None  # the object at grasp (world)
+        self._frame: Pose | None = None  # the grasp frame in the object frame
+        self._task = np.zeros(_N)  # the achieved displacement
+        self._object_pose: Pose | None = None  # the held object's target for _task
+        self._blocked: dict[int, tuple[float, bytes, str]] = {}  # DoF → (direction, _task, why)
+        self._clear_ref: tuple[Array, Pose | None, float] | None = None  # last full check
+        self._ramp = (np.zeros(_N), np.zeros(_N), -math.inf)  # from, to, start time
+        self._last: HandCommand | None = None
+
+    # -- preprogrammed postures and collision rules -----------------------------------
+
+    def _pregrasp(self, grasp: Grasp, home: Pose) -> Array:
+        """The approach posture: used fingertips ``approach_gap`` off their contact points
+        (as near as the joints allow)."""
+        mask = _mask(grasp)
+        target = self._open_tips.copy()
+        target[mask] = home.apply(grasp.tips + grasp.normals * self.config.approach_gap)
+        q0 = STANDBY_Q.copy()
+        q0[:, 1:] += 0.5  # start from a bent finger: the straight one is singular
+        sol = self.kin.solve(target, q0, iterations=200, tol=1e-7, mask=mask)
+        return np.where(mask[:, None], sol.q, STANDBY_Q)
+
+    def _link_need(self, grasp: Grasp) -> Array:
+        """``(5, K)``: the least distance (m) each link point's capsule keeps from the rod:
+        ``link_gap``, but a touching finger's distal phalanx may dip as deep as its squeeze
+        plus ``link_gap``, and its fingertip is the IK's business."""
+        gap = self.config.link_gap
+        need = np.full((5, LINK_DISTAL.size), gap)
+        for f, squeeze in zip(grasp.fingers, grasp.squeeze, strict=True):
+            need[f, LINK_DISTAL] = -(squeeze + gap)
+            need[f, -1] = -np.inf
+        return need
+
+    def clearance(self, q: Array, mode: Mode, rod: Pose | None) -> float:
+        """The smallest margin (m) of the hand at ``q (5, 3)`` over its collision rules;
+        negative means a rule is broken.
+
+        Rules: the fingers' link capsules keep ``link_gap`` from each other; given the
+        rod's pose, every link keeps the distance :meth:`_link_need` sets from it.
+        """
+        pts = self.kin.link_points(q)  # (5, K, 3)
+        k = pts.shape[1]
+        flat = pts.reshape(-1, 3)
+        sq = np.einsum("ij,ij->i", flat, flat)
+        d2 = sq[:, None] + sq[None, :] - 2.0 * (flat @ flat.T)  # (5K, 5K) squared distances
+        pair = d2.reshape(5, k, 5 * k).min(axis=1).reshape(5, 5, k).min(axis=2)  # (5, 5)
+        pair[self._eye] = np.inf
+        worst = math.sqrt(max(float(pair.min()), 0.0)) - 2.0 * TIP_RADIUS - self.config.link_gap
+        if rod is None:
+            return worst
+        loc = (pts - rod.pos) @ rod.rot  # rod frame; its axis is y
+        radial = np.sqrt(loc[..., 0] ** 2 + loc[..., 2] ** 2) - ROD_RADIUS
+        axial = np.abs(loc[..., 1]) - ROD_HALF_LENGTH
+        out_r, out_a = np.maximum(radial, 0.0), np.maximum(axial, 0.0)
+        inside = np.minimum(np.maximum(radial, axial), 0.0)
+        dist = np.sqrt(out_r**2 + out_a**2) + inside - TIP_RADIUS  # (5, K)
+        return min(worst, float((dist - self._need[mode]).min()))
+
+    # -- state -------------------------------------------------------------------------
+
+    @property
+    def phase(self) -> Phase:
+        """The current phase."""
+        return self._phase
+
+    @property
+    def mode(self) -> Mode | None:
+        """The mode of the current or last grasp."""
+        return self._mode
+
+    @property
+    def object_name(self) -> str | None:
+        """The object the current phase is about."""
+        return None if self._mode is None else GRASPS[self._mode.value].object
+
+    @property
+    def grasp_pose(self) -> Pose | None:
+        """The held object's pose at grasp (world); None unless holding it."""
+        return self._grasp_pose if self._phase is Phase.HOLD else None
+
+    @property
+    def grasp_frame(self) -> Pose | None:
+        """The grasp frame (origin at the contact centroid) in the object frame; None
+        unless holding."""
+        return self._frame if self._phase is Phase.HOLD else None
+
+    @property
+    def blocked(self) -> dict[Dof, str]:
+        """The DoFs held at the edge of what the hand can do, and why: ``"reach"`` (a
+        fingertip cannot get there within the joint limits) or ``"collision"`` (a finger
+        would touch the object with more than its fingertip, or another finger)."""
+        return {DOFS[i]: why for i, (_, _, why) in self._blocked.items()}
+
+    # -- inputs ------------------------------------------------------------------------
+
+    def set_target(self, target: TaskTarget, t: float) -> None:
+        """Take the slave's latest target; ``t`` is on the clock :meth:`step` gets."""
+        prev = self._target
+        self._target = target
+        if target.holding or target.link_lost:
+            return
+        if prev is None or prev.task != target.task or prev.holding or prev.link_lost:
+            goal = np.array([target.task[d] for d in DOFS])
+            self._ramp = (self._reference(t), goal, t)
+
+    def _reference(self, t: float) -> Array:
+        start, goal, t0 = self._ramp
+        f = min(1.0, max(0.0, (t - t0) / self.config.command_period))
+        out: Array = start + (goal - start) * f
+        return out
+
+    # -- the tick ----------------------------------------------------------------------
+
+    def step(self, t: float, objects: Mapping[str, Pose]) -> HandCommand:
+        """One tick at time ``t``: the joint targets and the held object's target.
+
+        Args:
+            t: seconds, on the clock of :meth:`set_target`.
+            objects: the measured pose of each object by body name; only the object of
+                the current mode is read, and only while closing on it.
+        """
+        target = self._target
+        if target is not None and (target.holding or target.link_lost) and self._last:
+            return self._command(holding=True)
+        self._transition(target, t)
+        phase = self._phase
+        if phase is Phase.STANDBY:
+            self._q_des = STANDBY_Q
+        elif phase is Phase.APPROACH or phase is Phase.RELEASE:
+            assert self._mode is not None
+            self._q_des = self.pregrasp[self._mode]
+            if phase is Phase.APPROACH and np.array_equal(self._q, self._q_des):
+                self._enter(Phase.CLOSE, t)
+        elif phase is Phase.CLOSE:
+            self._do_close(t, objects)
+        elif phase is Phase.HOLD:
+            self._do_hold(t)
+        limit = self.config.joint_speed * self.config.dt
+        gap = self._q_des - self._q
+        self._q = np.where(np.abs(gap) <= limit, self._q_des, self._q + np.clip(gap, -limit, limit))
+        return self._command(holding=False)
+
+    def _command(self, *, holding: bool) -> HandCommand:
+        held = self._phase is Phase.HOLD
+        idle = self._phase is Phase.STANDBY
+        cmd = HandCommand(
+            q=self._q.copy(),
+            phase=self._phase,
+            mode=None if idle else self._mode,
+            object=None if idle else self.object_name,
+            attached=held,
+            object_target=self._object_pose if held else None,
+            task=TaskPosition(**{d.value: float(v) for d, v in zip(DOFS, self._task, strict=True)}),
+            holding=holding,
+        )
+        self._last = cmd
+        return cmd
+
+    def _enter(self, phase: Phase, t: float) -> None:
+        self._phase = phase
+        self._phase_t = t
+        self._close = None
+        self._grasp_pose = self._frame = self._object_pose = None
+        self._task = np.zeros(_N)
+        self._blocked.clear()
+        self._clear_ref = None
+
+    def _transition(self, target: TaskTarget | None, t: float) -> None:
+        if target is None or target.state is SlaveState.STANDBY:
+            if self._phase is not Phase.STANDBY:
+                self._enter(Phase.STANDBY, t)
+            return
+        if target.state is SlaveState.RELEASE:
+            if self._phase not in (Phase.RELEASE, Phase.STANDBY):
+                self._enter(Phase.RELEASE, t)
+            return
+        mode = target.mode
+        if mode is None:
+            return
+        if self._phase in (Phase.STANDBY, Phase.RELEASE) or mode is not self._mode:
+            self._mode = mode
+            self._enter(Phase.APPROACH, t)
+
+    # -- close -------------------------------------------------------------------------
+
+    def _do_close(self, t: float, objects: Mapping[str, Pose]) -> None:
+        assert self._mode is not None
+        grasp = GRASPS[self._mode.value]
+        mask = self._masks[self._mode]
+        if self._close is None:
+            # The first close tick only plans, from the next observation on: a presenter
+            # may place the object when the approach ends.
+            if t > self._phase_t:
+                start = self.kin.fingertips(self._q)[mask]
+                self._close = (start, objects[grasp.object].apply(grasp.tips))
+                self._phase_t = t
+            return
+        start, goal = self._close
+        span = float(np.max(np.linalg.norm(goal - start, axis=-1)))
+        elapsed = t - self._phase_t
+        f = 1.0 if span == 0.0 else min(1.0, self.config.close_speed * elapsed / span)
+        target = self._open_tips.copy()
+        target[mask] = start + (goal - start) * f
+        sol = self.kin.solve(target, self._q_des, iterations=self.config.ik_iterations, mask=mask)
+        self._q_des = np.where(mask[:, None], sol.q, STANDBY_Q)
+        reached = bool(np.all(sol.error[mask] < self.config.reach_tol))
+        if f >= 1.0 and reached and np.array_equal(self._q, self._q_des):
+            self._phase = Phase.HOLD
+            self._phase_t = t
+            self._grasp_pose = objects[grasp.object]
+            self._frame = Pose(grasp.centre, np.eye(3))
+            self._task = np.zeros(_N)
+            self._object_pose = self._object_target(self._task)
+            self._ramp = (np.zeros(_N), self._ramp[1], t)
+        elif f >= 1.0 and elapsed - span / self.config.close_speed > self.config.missed_after:
+            self._phase = Phase.MISSED
+
+    # -- hold --------------------------------------------------------------------------
+
+    def _object_target(self, task: Array) -> Pose:
+        assert self._grasp_pose is not None and self._frame is not None
+        if self._mode is Mode.PISTOL:
+            return self._grasp_pose
+        return self._grasp_pose @ self._frame @ task_pose(task) @ self._frame.inverse()
+
+    def _do_hold(self, t: float) -> None:
+        assert self._mode is not None and self._target is not None
+        mode = self._mode
+        grasp = GRASPS[mode.value]
+        mask = self._masks[mode]
+        if self._target.state is SlaveState.MANIPULATION:
+            ref = np.where(self._allowed[mode], self._reference(t), 0.0)
+        else:
+            ref = np.zeros(_N)
+        if grasp.trigger is not None:
+            ref[_PG] = min(max(ref[_PG], 0.0), TRIGGER_TRAVEL * 1e3)
+        vmax = self._vmax * self.config.dt
+        step = np.clip(ref - self._task, -vmax, vmax)
+        for i in [i for i in self._blocked if step[i] == 0.0]:
+            del self._blocked[i]  # no longer pressing against the edge
+        for i in np.flatnonzero(step):
+            direction = math.copysign(1.0, step[i])
+            key = self._task.tobytes()
+            seen = self._blocked.get(i)
+            if seen is not None and seen[:2] == (direction, key):
+                continue  # the same step from the same place failed before
+            trial = self._task.copy()
+            trial[i] += step[i]
+            pose = self._object_target(trial)
+            tips = grasp.tips
+            if grasp.trigger is not None:
+                tips = tips.copy()
+                tips[grasp.trigger] -= grasp.normals[grasp.trigger] * (trial[_PG] * 1e-3)
+            target = self._open_tips.copy()
+            target[mask] = pose.apply(tips)
+            sol = self.kin.solve(
+                target, self._q_des, iterations=self.config.ik_iterations, mask=mask
+            )
+            q = np.where(mask[:, None], sol.q, STANDBY_Q)
+            if not np.all(sol.error[mask] < self.config.reach_tol):
+                self._blocked[i] = (direction, key, "reach")
+            elif not self._clear(q, mode, None if grasp.trigger is not None else pose):
+                self._blocked[i] = (direction, key, "collision")
+            else:
+                self._task, self._q_des, self._object_pose = trial, q, pose
+                self._blocked.pop(i, None)
+
+    def _clear(self, q: Array, mode: Mode, rod: Pose | None) -> bool:
+        """Whether ``q`` and the rod at ``rod`` meet the collision rules, computed in full
+        only when the margin left from the last full check might be used up.
+
+        Every rule is a distance between link points (or a point and the rod) minus a
+        constant, so it changes by at most how far the points moved relative to each
+        other since then: a finger's points move at most ``L·(|Δa| + |Δb| + 2|Δc|)`` (L
+        its length, the PIP counted twice for the coupled DIP), the rod's by its
+        translation plus its rotation angle times its half-diagonal.
+        """
+        ref = self._clear_ref
+        if ref is not None:
+            q_ref, rod_ref, margin = ref
+            dq = np.abs(q - q_ref) @ _JOINT_REACH  # (5,)
+            moved = 2.0 * float(dq.max())
+            if rod is not None and rod_ref is not None:
+                turn = float(np.linalg.norm(matrix_rotvec(rod_ref.rot.T @ rod.rot)))
+                moved += float(np.linalg.norm(rod.pos - rod_ref.pos)) + turn * _ROD_EXTENT
+            if margin - moved > 0.0:
+                return True
+        margin = self.clearance(q, mode, rod)
+        self._clear_ref = (q, rod, margin) if margin >= 0.0 else None
+        return margin >= 0.0

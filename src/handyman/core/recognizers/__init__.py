@@ -1,0 +1,42 @@
+"""The recognisers: the fuzzy recogniser (:mod:`~handyman.core.recognizers.fuzzy`, with the
+common :class:`Recognizer` interface, decision rule and debouncing) and the thesis's command
+algorithm (:mod:`~handyman.core.recognizers.command`), made by name with
+:func:`make_recognizer`.
+"""
+
+from __future__ import annotations
+
+from ..gestures import GestureLibrary
+from .command import CommandRecognizer
+from .fuzzy import FuzzyRecognizer, Recognition, Recognizer
+
+__all__ = [
+    "ENGINES",
+    "CommandRecognizer",
+    "FuzzyRecognizer",
+    "Recognition",
+    "Recognizer",
+    "make_recognizer",
+]
+
+#: The recognisers behind the common interface: the library's FIS, and the original
+#: command algorithm (thesis eq. 1), the baseline.
+ENGINES: tuple[str, ...] = ("fuzzy", "command")
+
+
+def make_recognizer(
+    engine: str, library: GestureLibrary | None = None, *, debounce: int = 0, prepare: bool = True
+) -> Recognizer:
+    """The recogniser named ``engine`` (one of :data:`ENGINES`).
+
+    Args:
+        engine: ``"fuzzy"`` or ``"command"``.
+        library: the gesture library (default: the shipped one).
+        debounce: frames a gesture must hold before it is reported (0: off).
+        prepare: build every master state's engine now rather than on first use.
+    """
+    if engine == "fuzzy":
+        return FuzzyRecognizer(library, debounce=debounce, prepare=prepare)
+    if engine == "command":
+        return CommandRecognizer(library, debounce=debounce, prepare=prepare)
+    raise ValueError(f"unknown engine {engine!r}; expected one of {', '.join(ENGINES)}")

@@ -1,0 +1,1 @@
+"""The master and slave loops: clock, glove, logs, signals (:mod:`~handyman.edges.loops.runner`)."""

@@ -1,0 +1,1 @@
+"""The MuJoCo hand: simulation, PNG snapshots and the live view (the ``sim`` extra)."""

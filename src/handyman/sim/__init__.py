@@ -1,0 +1,1 @@
+"""The virtual operator: simulated subjects performing scenarios (the data stay in ``data/``)."""
