@@ -1,0 +1,5 @@
+"""Deprecated path of :mod:`handyman.apps.experiments` (kept for one release)."""
+
+from handyman._moved import moved
+
+moved(globals(), "handyman.apps.experiments")

@@ -1,0 +1,5 @@
+"""Deprecated path of :mod:`handyman.core.link.transport` (kept for one release)."""
+
+from handyman._moved import moved
+
+moved(globals(), "handyman.core.link.transport")
