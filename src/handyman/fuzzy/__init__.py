@@ -1,18 +1,8 @@
-"""MATLAB-compatible fuzzy inference: data model, membership functions, engine, ``.fis`` I/O."""
+"""MATLAB-compatible fuzzy inference: the documented names of :mod:`handyman.core.fuzzy`,
+kept at their old path.
 
-from .engine import Engine, Explanation
-from .fisfile import dumps_fis, load_fis, loads_fis, save_fis
-from .system import FIS, MembershipFunction, Rule, Variable
+The package moved to :mod:`handyman.core.fuzzy`; its submodules here are deprecated shims.
+"""
 
-__all__ = [
-    "FIS",
-    "Engine",
-    "Explanation",
-    "MembershipFunction",
-    "Rule",
-    "Variable",
-    "dumps_fis",
-    "load_fis",
-    "loads_fis",
-    "save_fis",
-]
+from ..core.fuzzy import *  # noqa: F403
+from ..core.fuzzy import __all__ as __all__

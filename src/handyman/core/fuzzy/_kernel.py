@@ -1,4 +1,4 @@
-"""Compiled Mamdani kernels (numba), used by :class:`handyman.fuzzy.engine.Engine`.
+"""Compiled Mamdani kernels (numba), used by :class:`handyman.core.fuzzy.engine.Engine`.
 
 This module imports numba at import time; the engine imports it lazily, only when the
 ``numba`` backend is selected. The kernels compute exactly what the pure-numpy path in
