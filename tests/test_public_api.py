@@ -32,7 +32,7 @@ DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 README_API = {
     "handyman.load_fis",
     "handyman.glove.open_glove",
-    "handyman.recognizer.make_recognizer",
+    "handyman.core.recognizers.make_recognizer",
 }
 
 _FENCE = re.compile(r"^```python\n(.*?)^```", re.S | re.M)
@@ -150,7 +150,7 @@ def test_the_readme_names_are_the_package_s_own():
 
     assert handyman.load_fis is handyman.fuzzy.load_fis
     assert resolve("handyman.glove.open_glove").__name__ == "open_glove"
-    assert resolve("handyman.recognizer.make_recognizer").__name__ == "make_recognizer"
+    assert resolve("handyman.core.recognizers.make_recognizer").__name__ == "make_recognizer"
 
 
 def _public_modules() -> list[str]:
