@@ -190,7 +190,8 @@ def test_report_section_of_missed_frames():
     pytest.importorskip("matplotlib", reason="reports need matplotlib (extra 'plots')")
     from handyman.apps.demo import missed_frames
     from handyman.apps.experiments import session_counted, trace_master
-    from handyman.apps.report import Page, _missed_section, format_value, lookup
+    from handyman.apps.report import Page, format_value, lookup
+    from handyman.apps.report.demo_page import _missed_section
     from handyman.core.recognizers import make_recognizer
     from handyman.edges.glove import open_glove
     from handyman.edges.glove.recording import Recording

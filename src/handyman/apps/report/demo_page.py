@@ -1,0 +1,304 @@
+"""The ``handyman demo`` report: :func:`write_demo_report` and its sections (the run,
+the link, the hand's snapshots, recognition, missed frames)."""
+
+from __future__ import annotations
+
+import html
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from .figures import _demo_engines, _demo_timeline
+from .page import Page, _provenance_table, format_value, lookup, write_json
+
+if TYPE_CHECKING:
+    from ..demo import DemoRun
+
+__all__ = ["write_demo_report"]
+
+
+def write_demo_report(out: Path, run: DemoRun, results: dict[str, Any]) -> Path:
+    """Write ``index.html``, the figures and ``results.json`` of ``handyman demo``.
+
+    ``results`` is :func:`handyman.apps.demo.demo_results` plus ``provenance``. Returns the
+    path of ``index.html``.
+    """
+    from ..demo import slave_per_frame
+
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(out / "results.json", results)
+    lib_names = results["recognition"][next(iter(results["recognition"]))]["classes"]
+    cfg = results["config"]
+    page = Page(
+        "handyman demo: glove → master → one byte per frame over UDP → slave → hand", results
+    )
+    fit = cfg.get("fit", 1.0)
+    page.para(
+        f"The virtual operator (subject {cfg['subject']}, seed {cfg['seed']}, "
+        f"{cfg['mode']}-finger mode"
+        + (f", glove misfit {fit:g}" if fit != 1.0 else "")
+        + f") performs the '{cfg['scenario']}' scenario; the master "
+        f"recognises it with the {cfg['engine']} recogniser"
+        + (f" and the user library {cfg['library']}" if cfg.get("library") else "")
+        + " and sends "
+        + (
+            "one sealed datagram (authenticated mode) per glove frame"
+            if cfg.get("auth")
+            else "one byte per glove frame"
+        )
+        + " over UDP on 127.0.0.1 to a separate slave process driving the "
+        + ("simulated MuJoCo hand" if cfg["robot"] == "sim" else "no robot (--robot none)")
+        + f". Glove frames were played at {cfg['speed']:g}× real time. Every number on this "
+        "page is in results.json.",
+        cls="meta",
+    )
+    page.code(str(results["provenance"]["command"]))
+
+    page.heading("Outcome", anchor="outcome")
+    page.table(
+        ["check", "value"],
+        [
+            ["master's final state", page.cell("consistency.master_final")],
+            ["slave's final state", page.cell("consistency.slave_final")],
+            ["slave in step with the master", page.cell("consistency.state_in_step")],
+            [
+                "slave's final task position equals the master's last sent",
+                page.cell("consistency.task_matches"),
+            ],
+            [
+                "offline replay of the frames equals the live master",
+                page.cell("consistency.offline_matches_live"),
+            ],
+            ["glove frames", page.cell("glove.frames")],
+            ["glove time (s)", page.cell("glove.seconds", 1)],
+            ["datagrams sent", page.cell("link.sent")],
+            ["datagrams received by the slave", page.cell("link.received")],
+        ],
+    )
+
+    page.heading("Per frame: gesture, master and slave state, task position", anchor="timeline")
+    slave_names = slave_per_frame(run)
+    page.figure(
+        _demo_timeline(out / "timeline.png", run, slave_names, lib_names),
+        "Top: the gesture recognised on each frame. Middle: the master's state and the "
+        "slave's (its state and mode on the same scale; the slave has release instead "
+        "of formations). Bottom: the task position of every DoF as sent on the link.",
+    )
+    rows = [
+        [f"{c['t']:.2f} s", page.cell(f"changes.{i}.master")]
+        for i, c in enumerate(results["changes"])
+    ]
+    page.table(["glove time", "master state (and manipulation type) from then on"], rows)
+
+    if results["snapshots"]:
+        page.heading("The simulated hand at key moments", anchor="snapshots")
+        cells = []
+        for i, snap in enumerate(results["snapshots"]):
+            label = str(lookup(results, f"snapshots.{i}.label"))
+            when = snap["glove_t"]
+            caption = (f"glove t ≈ {format_value(when, 1)} s: " if when is not None else "") + label
+            cells.append(
+                f'<figure><img src="{html.escape(snap["file"])}" alt="{html.escape(label)}">'
+                f"<figcaption>{html.escape(caption)}</figcaption></figure>"
+            )
+        page.raw(f'<div class="snaps">{"".join(cells)}</div>')
+        page.para(
+            "Written by the slave process (handyman slave --robot sim --snapshots DIR) at the "
+            "end of every task state, and when it stops. The glove time is that of the last "
+            "frame the master had sent by then."
+        )
+
+    page.heading(
+        "Each manipulation of the session, both recognisers on the same frames",
+        anchor="manipulations",
+    )
+    page.figure(
+        _demo_engines(out / "engines.png", run),
+        "The same glove frames through the master with each recogniser (offline): "
+        "task position of every DoF; dotted lines mark where the operator starts each "
+        "manipulation.",
+    )
+    header = [
+        "type / engine",
+        "frames",
+        "unintended travel (deg/mm)",
+        "unintended recognised",
+        "jitter (/s)",
+        "dropouts (/s)",
+        "recognised",
+        "strokes",
+        "ROM mean",
+        "ROM peak",
+    ]
+    rows = []
+    for m, per in results["manipulations"].items():
+        for e in per:
+            k = f"manipulations.{m}.{e}"
+            rows.append(
+                [
+                    f"{m} {e}",
+                    page.cell(f"{k}.frames"),
+                    page.cell(f"{k}.unintended_travel", 1),
+                    page.cell(f"{k}.unintended_recognition", 3),
+                    page.cell(f"{k}.jitter", 2),
+                    page.cell(f"{k}.dropouts", 2),
+                    page.cell(f"{k}.recognised", 3),
+                    page.cell(f"{k}.strokes"),
+                    page.cell(f"{k}.rom_mean", 1),
+                    page.cell(f"{k}.rom_peak", 1),
+                ]
+            )
+    page.table(header, rows)
+    page.para(
+        "Unintended travel: commanded movement of the other DoFs while the operator performs "
+        "this manipulation. Unintended recognised: share of its frames recognised as another "
+        "manipulation. Jitter: reversals of the commanded displacement per second of steady "
+        "motion. Dropouts: the intended gesture lost per second of steady motion. ROM: each "
+        "stroke's peak command in the direction of motion (deg or mm). Definitions: "
+        "handyman.apps.evaluation."
+    )
+    for i, item in enumerate(results["not_entered"]):
+        states = ", ".join(lookup(results, f"not_entered.{i}.master_states"))
+        page.para(
+            f"The operator performed {item['manipulation']} on {item['frames']} frames, but the "
+            f"live master never entered it: it was in {states} then, where the gestures "
+            "leading to it are not admissible (docs/state-machines.md), so the rows above "
+            "show nothing commanded."
+        )
+    page.heading("Recognition", anchor="recognition")
+    engines = list(results["recognition"])
+    rows = [
+        [g, *[page.cell(f"recognition.{e}.recall.{g}", 3) for e in engines]]
+        for g in results["recognition"][engines[0]]["classes"]
+    ]
+    rows.append(
+        [
+            "all frames counted (accuracy)",
+            *[page.cell(f"recognition.{e}.accuracy", 3) for e in engines],
+        ]
+    )
+    page.table(["gesture", *[f"{e} recall" for e in engines]], rows)
+    page.para(
+        "Labelled frames, closed loop (the recogniser sees the master's state); between "
+        "postures nothing is counted, and a manipulation's frames count while its tested "
+        "joints move."
+    )
+
+    if "missed" in results:
+        _missed_section(page, results)
+
+    page.heading("Link, latency and timing", anchor="link")
+    page.table(
+        ["item", "value"],
+        [
+            ["lost datagrams", page.cell("link.lost")],
+            ["invalid datagrams", page.cell("link.invalid")],
+            ["from unknown peers", page.cell("link.unknown_peer")],
+            ["gaps > 1.5 frames at the slave", page.cell("link.gaps")],
+            ["watchdog link losses (> 0.1 s without a byte)", page.cell("link.link_losses")],
+            ["values ignored by the slave", page.cell("link.ignored")],
+            [
+                "payload bit/s (per second of glove time)",
+                page.cell("link.bandwidth.payload_bps", 0),
+            ],
+            ["wire bit/s with IPv4 + UDP headers", page.cell("link.bandwidth.wire_bps", 0)],
+            ["master per-frame latency p50 (µs)", page.cell("latency.p50_us", 1)],
+            ["master per-frame latency p99 (µs)", page.cell("latency.p99_us", 1)],
+            ["master per-frame latency max (µs)", page.cell("latency.max_us", 1)],
+            ["master state change → slave in step, p50 (ms)", page.cell("link.lag.p50_ms", 1)],
+            ["master state change → slave in step, max (ms)", page.cell("link.lag.max_ms", 1)],
+            ["state changes followed", page.cell("link.lag.changes")],
+            ["slave start-up (s)", page.cell("timings.slave_start_s", 2)],
+            ["master run, wall clock (s)", page.cell("timings.master_s", 2)],
+            ["start to slave stopped (s)", page.cell("timings.live_s", 2)],
+            *(
+                [
+                    [f"authenticated mode: datagrams {k}", page.cell(f"link.auth.{k}")]
+                    for k in results["link"]["auth"]
+                ]
+                if results["link"].get("auth")
+                else []
+            ),
+        ],
+    )
+    page.para(
+        "Latency: a glove frame entering the master's per-frame path (features, recogniser, "
+        "state machine, displacement, schedule) until its byte has left the UDP socket. "
+        "State change → slave in step: from the master's first state word of a change to the "
+        "slave's log event, by wall clock; the slave acts on the second copy, one frame "
+        "later, i.e. 1/(90·speed) s. A gap or watchdog loss is the slave's loop pausing "
+        "(the simulation or a snapshot taking longer than a frame), not the network."
+    )
+    page.heading("Files", anchor="files")
+    page.raw(
+        '<ul><li><a href="results.json">results.json</a>: every number above</li>'
+        '<li><a href="master.jsonl">master.jsonl</a>, <a href="slave.jsonl">slave.jsonl</a>: '
+        "the two processes' logs (docs/protocol.md, Logs)</li></ul>"
+    )
+    _provenance_table(page)
+    index = out / "index.html"
+    index.write_text(page.render(), encoding="utf-8")
+    return index
+
+
+def _missed_section(page: Page, results: Mapping[str, Any]) -> None:
+    """Frames a gesture was expected on but not recognised, with the coach's advice for
+    one frame of each of the longest spans (``results["missed"]``,
+    :func:`handyman.apps.demo.missed_frames`)."""
+    missed = results["missed"]
+    page.heading("Missed frames: what the hand did wrong", anchor="missed")
+    page.table(
+        ["frames", "count"],
+        [
+            ["counted for recognition", page.cell("missed.counted")],
+            ["expected gesture not recognised", page.cell("missed.missed")],
+            ["spans of consecutive missed frames", page.cell("missed.spans")],
+            *[[g, page.cell(f"missed.by_gesture.{g}")] for g in missed["by_gesture"]],
+        ],
+    )
+    if not missed["shown"]:
+        page.para("The fuzzy recogniser recognised every counted frame as its gesture.")
+        return
+    rows = []
+    for i in range(len(missed["shown"])):
+        k = f"missed.shown.{i}"
+        rows.append(
+            [
+                f"span {i + 1}",
+                page.cell(f"{k}.expected"),
+                page.cell(f"{k}.start_t", 2),
+                page.cell(f"{k}.frames"),
+                page.cell(f"{k}.state"),
+                page.cell(f"{k}.recognised"),
+                page.cell(f"{k}.strength", 2),
+                page.cell(f"{k}.posture", 2),
+                page.cell(f"{k}.firing"),
+                page.cell(f"{k}.worst"),
+                page.cell(f"{k}.hint"),
+            ]
+        )
+    page.table(
+        [
+            "span",
+            "expected",
+            "from (s)",
+            "frames",
+            "master state",
+            "recognised",
+            "closeness",
+            "posture",
+            "also firing",
+            "most in the way",
+            "what to change (middle frame)",
+        ],
+        rows,
+    )
+    page.para(
+        "The fuzzy recogniser on the same frames (offline). Counted frames as in the "
+        "recognition table; for each of the longest spans of consecutive missed frames, "
+        "the gesture coach's advice for its middle frame in the state the recogniser saw: "
+        "closeness is the expected gesture's firing strength, posture the same without "
+        "its rate terms, and each input outside its label's range with the move that "
+        "brings it in (handyman coach gives the same advice live; docs/coach.md). The "
+        "full advice is in results.json."
+    )

@@ -1,0 +1,298 @@
+"""The report figures: matplotlib helpers (an Agg figure, PNG saving, task / gesture /
+state plots) and the eval and demo figures built from them.
+
+matplotlib (extra ``plots``) is imported only when a figure is drawn (:func:`new_figure`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ...errors import HandymanError
+from ..evaluation import DOF_NAMES
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+    from numpy.typing import NDArray
+
+    from ..demo import DemoRun
+    from ..experiments import Trace
+
+__all__ = ["DOF_COLORS", "new_figure", "plot_gestures", "plot_states", "plot_task", "save_figure"]
+
+#: One colour per DoF in every figure.
+DOF_COLORS: Mapping[str, str] = {
+    "XR": "#1f77b4",
+    "XT": "#ff7f0e",
+    "YR": "#2ca02c",
+    "YT": "#d62728",
+    "ZR": "#9467bd",
+    "ZT": "#8c564b",
+    "PG": "#e377c2",
+}
+_ENGINE_LABEL = {"fuzzy": "fuzzy logic", "command": "command algorithm"}
+
+
+def new_figure(width: float, height: float) -> Figure:
+    """A matplotlib figure on the Agg canvas (no pyplot, no display)."""
+    try:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+    except ImportError:
+        raise HandymanError("reports need matplotlib: pip install 'handyman[plots]'") from None
+    fig = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def save_figure(fig: Figure, path: Path) -> str:
+    """Save as PNG; returns the file name (for a relative link)."""
+    fig.savefig(path, dpi=90)
+    return path.name
+
+
+def plot_task(
+    ax: Axes,
+    t: NDArray[np.float64],
+    task: NDArray[np.float64],
+    *,
+    intended: str | None = None,
+    title: str | None = None,
+    dofs: Sequence[str] = DOF_NAMES,
+    legend: bool = True,
+) -> None:
+    """Every DoF's task position over time on one axis, the intended DoF bold; the legend
+    goes to the right of the axis."""
+    for i, d in enumerate(dofs):
+        bold = d == intended
+        ax.plot(
+            t,
+            task[:, i],
+            color=DOF_COLORS[d],
+            lw=2.4 if bold else 1.1,
+            zorder=3 if bold else 2,
+            label=f"{d} (intended)" if bold else d,
+        )
+    ax.axhline(0.0, color="#999", lw=0.6, zorder=1)
+    ax.set_ylabel("task position (deg / mm)")
+    ax.grid(alpha=0.3)
+    if legend:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small", frameon=False)
+    if title:
+        ax.set_title(title, fontsize="medium", loc="left")
+
+
+def plot_gestures(
+    ax: Axes, t: NDArray[np.float64], gestures: Sequence[str | None], names: Sequence[str]
+) -> None:
+    """Which gesture was recognised on each frame (one row per name)."""
+    row = {n: i for i, n in enumerate(names)}
+    idx = np.array([row.get(g, -1) if g is not None else -1 for g in gestures])
+    for i, n in enumerate(names):
+        m = idx == i
+        if m.any():
+            ax.scatter(
+                t[m], np.full(int(m.sum()), i), s=4, marker="|", color=DOF_COLORS.get(n, "#444")
+            )
+    ax.set_yticks(range(len(names)), list(names), fontsize="x-small")
+    ax.set_ylim(-0.6, len(names) - 0.4)
+    ax.grid(alpha=0.3, axis="x")
+
+
+def plot_states(
+    ax: Axes,
+    t: NDArray[np.float64],
+    series: Mapping[str, Sequence[str]],
+    order: Sequence[str],
+) -> None:
+    """State names over time as step lines, one series per entry (master, slave)."""
+    row = {n: i for i, n in enumerate(order)}
+    styles = [("#1f4e79", 2.6, "-"), ("#e07b00", 1.4, "--")]
+    for (name, states), (color, lw, ls) in zip(series.items(), styles, strict=False):
+        y = np.array([row[s] for s in states], dtype=float)
+        ax.step(t, y, where="post", color=color, lw=lw, ls=ls, label=name)
+    ax.set_yticks(range(len(order)), list(order), fontsize="x-small")
+    ax.set_ylim(-0.6, len(order) - 0.4)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right", fontsize="x-small")
+
+
+def _thesis_figure(
+    path: Path, manipulation: str, traces: Mapping[str, Trace], names: Sequence[str]
+) -> str:
+    engines = list(traces)
+    fig = new_figure(6.2 * len(engines), 6.0)
+    axes = fig.subplots(
+        2, len(engines), squeeze=False, sharex="col", gridspec_kw={"height_ratios": [2.2, 1]}
+    )
+    lo = min(float(tr.sent.min()) for tr in traces.values())
+    hi = max(float(tr.sent.max()) for tr in traces.values())
+    pad = 0.08 * max(hi - lo, 1.0)
+    for j, engine in enumerate(engines):
+        tr = traces[engine]
+        plot_task(
+            axes[0, j],
+            tr.t,
+            tr.sent,
+            intended=manipulation,
+            title=f"{manipulation} using {_ENGINE_LABEL.get(engine, engine)}",
+            legend=j == len(engines) - 1,
+        )
+        axes[0, j].set_ylim(lo - pad, hi + pad)
+        plot_gestures(axes[1, j], tr.t, tr.gestures, names)
+        axes[1, j].set_xlabel("time (s)")
+        axes[1, j].set_ylabel("recognised")
+    return save_figure(fig, path)
+
+
+def _bars(
+    path: Path,
+    summary: Mapping[str, Any],
+    mode: str,
+    key: str,
+    ylabel: str,
+    engines: Sequence[str],
+    title: str,
+) -> str:
+    cells = summary[mode]
+    types = list(cells)
+    fig = new_figure(7.5, 3.2)
+    ax = fig.add_subplot()
+    width = 0.8 / max(len(engines), 1)
+    for j, e in enumerate(engines):
+        vals = [cells[m][e][key] or 0.0 for m in types]
+        ax.bar(
+            np.arange(len(types)) + (j - (len(engines) - 1) / 2) * width,
+            vals,
+            width,
+            label=_ENGINE_LABEL.get(e, e),
+            color=("#1f4e79", "#e07b00")[j % 2],
+        )
+    ax.set_xticks(range(len(types)), types)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize="medium")
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize="small")
+    return save_figure(fig, path)
+
+
+def _confusion_figure(path: Path, recognition: Mapping[str, Any]) -> str:
+    engines = list(recognition["engines"])
+    fig = new_figure(6.0 * len(engines), 5.4)
+    axes = fig.subplots(1, len(engines), squeeze=False)
+    for j, e in enumerate(engines):
+        r = recognition["engines"][e]
+        m = np.array(r["matrix"], dtype=float)
+        share = m / np.maximum(m.sum(axis=1, keepdims=True), 1.0)
+        ax = axes[0, j]
+        ax.imshow(share, cmap="Blues", vmin=0, vmax=1)
+        ax.set_xticks(range(len(r["predicted"])), r["predicted"], rotation=90, fontsize="x-small")
+        ax.set_yticks(range(len(r["classes"])), r["classes"], fontsize="x-small")
+        ax.set_xlabel("recognised")
+        ax.set_ylabel("performed (label)")
+        ax.set_title(f"{_ENGINE_LABEL.get(e, e)}: share of each row", fontsize="medium")
+    return save_figure(fig, path)
+
+
+def _sweep_figure(path: Path, sweep: Mapping[str, Any], engines: Sequence[str]) -> str:
+    """Recall on moving frames against mean stroke speed, one panel per type: each
+    engine pooled (solid) and its worse direction (dotted), the target band shaded."""
+    speeds = np.asarray(sweep["speeds"], dtype=float)
+    types = list(sweep["by_speed"])
+    cols = min(4, len(types))
+    rows = -(-len(types) // cols)
+    fig = new_figure(3.3 * cols, 2.7 * rows + 0.6)
+    axes = fig.subplots(rows, cols, squeeze=False, sharex=True, sharey=True)
+    colors = ("#1f4e79", "#e07b00")
+    for i, m in enumerate(types):
+        ax = axes[i // cols, i % cols]
+        for lo, hi, r in ((t["from"], t["to"], t["recall"]) for t in sweep["targets"]):
+            ax.fill_between([lo, hi], 0, r, color="#cf222e", alpha=0.10, lw=0, label="below target")
+            ax.hlines(r, lo, hi, color="#cf222e", lw=1.0, ls="--")
+
+        def arr(values: Sequence[float | None]) -> Any:
+            return np.array([np.nan if v is None else v for v in values])
+
+        first = sweep["by_speed"][m][engines[0]]
+        if "ceiling" in first:
+            ax.plot(speeds, arr(first["ceiling"]), "-", color="#888888", lw=1.0,
+                    label="the glove's ceiling (share of moving frames it shows)")  # fmt: skip
+        for j, e in enumerate(engines):
+            cols_e = sweep["by_speed"][m][e]
+            c = colors[j % 2]
+            name = _ENGINE_LABEL.get(e, e)
+            ax.plot(speeds, arr(cols_e["recall"]), "o-", color=c, lw=1.8, ms=3.5,
+                    label=f"{name}, moving frames")  # fmt: skip
+            if "visible_recall" in cols_e:
+                ax.plot(speeds, arr(cols_e["visible_recall"]), "s--", color=c, lw=1.2, ms=3,
+                        label=f"{name}, visible frames")  # fmt: skip
+        ax.set_xscale("log")
+        ax.set_xticks(speeds, [f"{v:g}" for v in speeds], rotation=60, fontsize="x-small")
+        ax.minorticks_off()
+        ax.set_ylim(-0.02, 1.02)
+        ax.set_title(m, fontsize="medium")
+        ax.grid(alpha=0.3, which="both")
+    for k in range(len(types), rows * cols):
+        axes[k // cols, k % cols].set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel("mean stroke speed (counts/s)")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("recall")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    seen = dict(zip(labels, handles, strict=True))
+    fig.legend(seen.values(), seen.keys(), loc="outside lower center", ncol=3, fontsize="small")
+    fig.suptitle(
+        "Recall on the frames where the manipulating joint moves (solid) and on those the "
+        "glove already shows (dashed), by mean stroke speed: below the dashed target line "
+        "misses it",
+        fontsize="medium",
+    )
+    return save_figure(fig, path)
+
+
+def _demo_timeline(
+    path: Path, run: DemoRun, slave_names: Sequence[str], names: Sequence[str]
+) -> str:
+    from ..demo import STATE_ORDER
+
+    tr = run.trace
+    fig = new_figure(12.0, 9.0)
+    axes = fig.subplots(3, 1, sharex=True, gridspec_kw={"height_ratios": [1.5, 1.4, 2.0]})
+    plot_gestures(axes[0], tr.t, tr.gestures, names)
+    axes[0].set_ylabel("recognised")
+    axes[0].set_title(
+        f"{run.config.engine} recogniser, {run.config.url}: gesture, states and task position "
+        "per frame",
+        fontsize="medium",
+    )
+    plot_states(axes[1], tr.t, {"master": tr.states, "slave": slave_names}, STATE_ORDER)
+    axes[1].set_ylabel("state")
+    plot_task(axes[2], tr.t, tr.sent)
+    axes[2].set_xlabel("glove time (s)")
+    return save_figure(fig, path)
+
+
+def _demo_engines(path: Path, run: DemoRun) -> str:
+    traces = run.offline
+    fig = new_figure(12.0, 3.4 * len(traces))
+    axes = fig.subplots(len(traces), 1, sharex=True, sharey=True, squeeze=False)
+    for ax, (engine, tr) in zip(axes[:, 0], traces.items(), strict=True):
+        plot_task(ax, tr.t, tr.sent, title=f"{_ENGINE_LABEL.get(engine, engine)}")
+        for i in range(1, len(tr)):
+            if tr.labels[i] != tr.labels[i - 1] and tr.labels[i] in DOF_NAMES:
+                ax.axvline(tr.t[i], color="#bbb", lw=0.6, ls=":")
+                ax.annotate(
+                    str(tr.labels[i]),
+                    (tr.t[i], 0.98),
+                    xycoords=("data", "axes fraction"),
+                    fontsize="x-small",
+                    va="top",
+                    ha="left",
+                )
+    axes[-1, 0].set_xlabel("glove time (s)")
+    return save_figure(fig, path)
