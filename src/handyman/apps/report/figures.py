@@ -122,6 +122,9 @@ def plot_states(
     ax.legend(loc="upper right", fontsize="x-small")
 
 
+# -- the eval figures ------------------------------------------------------------------
+
+
 def _thesis_figure(
     path: Path, manipulation: str, traces: Mapping[str, Trace], names: Sequence[str]
 ) -> str:
@@ -253,6 +256,9 @@ def _sweep_figure(path: Path, sweep: Mapping[str, Any], engines: Sequence[str]) 
         fontsize="medium",
     )
     return save_figure(fig, path)
+
+
+# -- the demo figures ------------------------------------------------------------------
 
 
 def _demo_timeline(
