@@ -1,5 +1,6 @@
-"""The ``handyman demo`` report: :func:`write_demo_report` and its sections (the run,
-the link, the hand's snapshots, recognition, missed frames)."""
+"""The ``handyman demo`` report: :func:`write_demo_report` (outcome, per-frame timeline,
+the simulated hand's snapshots, each manipulation by both recognisers, recognition, link
+and timing, files, provenance) and its missed-frames section."""
 
 from __future__ import annotations
 

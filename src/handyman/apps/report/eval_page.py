@@ -1,6 +1,7 @@
-"""The ``handyman eval`` report: :func:`write_eval_report` and its sections (claims,
-targets, thesis figures, following, speed sweep, mixed sessions, recognition, everyday
-movement, false activations)."""
+"""The ``handyman eval`` report: :func:`write_eval_report` (targets, the thesis's claims,
+the task-position figures, metrics per finger mode, recognition, false activations, link,
+provenance) and its sections for following, the speed sweep, mixed sessions and everyday
+movement."""
 
 from __future__ import annotations
 
