@@ -188,7 +188,7 @@ def test_recognize_explain_usage_errors(capsys, extra, message):
 
 def test_report_section_of_missed_frames():
     pytest.importorskip("matplotlib", reason="reports need matplotlib (extra 'plots')")
-    from handyman.apps.demo import missed_frames
+    from handyman.apps.demo import MISSED_SHOWN, missed_frames
     from handyman.apps.experiments import session_counted, trace_master
     from handyman.apps.report import Page, format_value, lookup
     from handyman.apps.report.demo_page import _missed_section
@@ -208,7 +208,10 @@ def test_report_section_of_missed_frames():
         1 for c, lbl, g in zip(counted, trace.labels, got, strict=True) if c and g != lbl
     )
     assert missed["missed"] == sum(missed["by_gesture"].values())
-    assert sum(s["frames"] for s in missed["shown"]) == missed["missed"]  # every span shown
+    # the longest spans are shown: those left out are no longer than the shortest shown
+    shown = [s["frames"] for s in missed["shown"]]
+    assert len(shown) == min(missed["spans"], MISSED_SHOWN)
+    assert 0 <= missed["missed"] - sum(shown) <= (missed["spans"] - len(shown)) * min(shown)
     # subject 3's longest miss: the pistol grasp entered while the index still settles
     span = max(missed["shown"], key=lambda s: s["frames"])
     assert span["expected"] == "grasp_pistol" and span["worst"] == "D_IProx"
