@@ -34,10 +34,11 @@ from handyman.apps.experiments import motion_threshold, session_counted, trace_m
 from handyman.core.features import ANGLE_INPUTS, FEATURE_NAMES, compute_features
 from handyman.core.fuzzy.fisfile import dumps_fis
 from handyman.core.fuzzy.system import MembershipFunction, Variable
-from handyman.core.gestures import check_uniqueness, load_library, loads_library, set_overlap
+from handyman.core.gestures import check_uniqueness, loads_library, set_overlap
 from handyman.core.recognizers.fuzzy import FuzzyRecognizer
 from handyman.edges.glove import open_glove
 from handyman.edges.glove.recording import Recording
+from handyman.edges.library import load_library
 from handyman.errors import LibraryError, RecordingError, SourceURLError
 from handyman.sim.operator import get_subject, simulate, simulate_with_truth
 from handyman.sim.scenarios import resolve_scenario
@@ -223,7 +224,7 @@ def test_the_affine_step_alone_keeps_every_overlap():
     ),
 )
 def test_cover_reaches_the_range_and_changes_nothing_it_need_not(params, ends):
-    from handyman.apps.calibration import _cover
+    from handyman.apps.calibration.postures import _cover
 
     lo, hi = ends
     wide = (-1e6, 1e6)  # no clipping: the promise is exact
@@ -404,7 +405,7 @@ def test_a_ladder_ending_inside_the_range_is_stretched_over_the_fastest_stroke(b
 def test_a_rate_fit_that_does_worse_is_dropped_alone(base, monkeypatch):
     """The issue's failure: a lifted rate floor (there, by spikes) lost the moving frames
     and with them the whole fit. Now only the rate sets fall back to the base's."""
-    import handyman.apps.calibration as cal
+    import handyman.apps.calibration.fit as cal
 
     real = cal._rate_fit
 
@@ -665,7 +666,7 @@ def test_a_pair_no_single_joint_can_part_keeps_the_base(base, monkeypatch):
     multi-label postures in a user's own library): if the fit makes that pair overlap,
     calibration keeps the base and says so, rather than fail or write a non-unique
     library. Simulated here: the fitted library reports a violation, no joint separates."""
-    import handyman.apps.calibration as cal
+    import handyman.apps.calibration.fit as cal
 
     real = cal.check_uniqueness
 

@@ -15,8 +15,8 @@ import pytest
 from _helpers import run_cli, same_library
 from handyman.apps.calibration import calibrate, load_user_library, plan, samples_from_recording
 from handyman.cli import main
-from handyman.core.gestures import load_library
 from handyman.edges.glove.recording import read_recording, write_recording
+from handyman.edges.library import load_library
 from handyman.sim.operator import simulate
 from handyman.sim.scenarios import resolve_scenario
 

@@ -12,8 +12,8 @@ import pytest
 from _helpers import overlapping_library_text
 from handyman.cli import main
 from handyman.cli.recognize import COLUMNS
-from handyman.core.gestures import load_library
 from handyman.edges.glove import write_recording
+from handyman.edges.library import load_library
 from handyman.sim.operator import simulate
 from handyman.sim.scenarios import resolve_scenario
 

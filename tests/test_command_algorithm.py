@@ -104,9 +104,9 @@ def test_static_gestures_use_the_posture_rules(lib, cmd):
 def test_default_threshold_is_the_library_motion_threshold(cmd):
     assert cmd.threshold == THRESHOLD
     with pytest.raises(ValueError):
-        CommandRecognizer(threshold=-1.0, prepare=False)
+        CommandRecognizer(cmd.library, threshold=-1.0, prepare=False)
     with pytest.raises(ValueError):
-        CommandRecognizer(on_tie="last", prepare=False)  # type: ignore[arg-type]
+        CommandRecognizer(cmd.library, on_tie="last", prepare=False)  # type: ignore[arg-type]
 
 
 def test_baseline_drifts_and_the_fuzzy_recogniser_does_not(lib, cmd):

@@ -19,12 +19,12 @@ from handyman.core.gestures import (
     DEFAULT_THRESHOLD,
     MASTER_STATES,
     check_uniqueness,
-    load_library,
     loads_library,
     overlap_point,
     set_overlap,
     witness_frame,
 )
+from handyman.edges.library import load_library
 from handyman.errors import LibraryError
 
 SHIPPED_FIS = Path(__file__).parents[1] / "src" / "handyman" / "data" / "fis" / "handyman.fis"

@@ -46,18 +46,15 @@ KNOWN = {
     ("handyman.core.fuzzy.engine", "imports concurrent.futures"),
     # The engine picks its backend from HANDYMAN_ENGINE (should be an Engine argument).
     ("handyman.core.fuzzy.engine", "reads os.environ"),
-    # load_library reads the shipped gestures.toml through importlib.resources.
-    ("handyman.core.gestures", "imports importlib.resources"),
-    # load_library reads a user library file itself (loads_library takes the text).
-    ("handyman.core.gestures", "calls .read_text()"),
+    # load_library and default_library_path moved to edges.library; the old names stay
+    # reachable here (a lazy module __getattr__) for apps.demo and apps.experiments, which
+    # still import them from core.gestures. Goes when they import handyman.edges.library.
+    ("handyman.core.gestures", "imports handyman.edges.library"),
     # load_fis/save_fis read and write .fis files (loads_fis/dumps_fis are text in, text
     # out); they are the documented top-level API, handyman.load_fis.
     ("handyman.core.fuzzy.fisfile", "calls open()"),
     # The hand model names the shipped MJCF files (paths only; MuJoCo reads them).
     ("handyman.core.hand.model", "imports importlib.resources"),
-    # The recognisers load the shipped library when none is given (in the fuzzy one,
-    # which the command algorithm derives from).
-    ("handyman.core.recognizers.fuzzy", "calls load_library()"),
     # The PNG worker asks the simulation for MuJoCo; the simulation owns a render worker.
     ("cycle", "handyman.edges.mujoco.render -> handyman.edges.mujoco.sim"),
 }
@@ -151,7 +148,7 @@ def _scan() -> None:
                 if isinstance(func, ast.Attribute) and func.attr in FORBIDDEN_CALLS:
                     VIOLATIONS.add((name, f"calls .{func.attr}()"))
                 called = getattr(func, "id", None) or getattr(func, "attr", None)
-                if called == "load_library" and name != "handyman.core.gestures":
+                if called == "load_library":
                     VIOLATIONS.add((name, "calls load_library()"))
 
 

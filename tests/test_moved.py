@@ -103,3 +103,23 @@ def test_the_documented_old_names_still_work():
     with pytest.warns(DeprecationWarning, match="handyman.recognizer moved"):
         recognizer = importlib.import_module("handyman.recognizer")
     assert recognizer.make_recognizer is make_recognizer
+
+
+def test_the_library_readers_moved_to_the_edge_and_keep_their_old_names():
+    """``load_library`` and ``default_library_path`` read files, so they live in
+    :mod:`handyman.edges.library`; the old paths give the same functions."""
+    import handyman
+    import handyman.core.gestures as core
+    from handyman.edges import library
+
+    assert "load_library" not in vars(core) and "load_library" not in core.__all__
+    assert core.load_library is library.load_library  # old importers, no warning
+    assert core.default_library_path is library.default_library_path
+    assert handyman.load_library is library.load_library
+    sys.modules.pop("handyman.gestures", None)
+    with pytest.warns(DeprecationWarning, match="handyman.gestures moved"):
+        shim = importlib.import_module("handyman.gestures")
+    for name in library.__all__:
+        assert getattr(shim, name) is getattr(library, name), name
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        core.nothing  # noqa: B018

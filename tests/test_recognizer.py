@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from handyman.core.features import ANGLE_INPUTS, FEATURE_NAMES, compute_features
-from handyman.core.gestures import check_uniqueness, load_library, witness_frame
+from handyman.core.gestures import check_uniqueness, witness_frame
 from handyman.core.recognizers.fuzzy import CODE_TOLERANCE, Debouncer, FuzzyRecognizer, decide
+from handyman.edges.library import load_library
 from handyman.sim.operator import DESIGN_SUBJECTS, TRANSITION, simulate, simulate_with_truth
 from handyman.sim.scenarios import load_scenario, resolve_scenario
 
@@ -130,7 +131,7 @@ def test_input_errors(rec):
     with pytest.raises(ValueError, match="2 states for 3 frames"):
         rec.recognize(np.zeros((3, 22)), ["standby", "standby"])
     with pytest.raises(ValueError, match="tolerance"):
-        FuzzyRecognizer(tolerance=1.5, prepare=False)
+        FuzzyRecognizer(rec.library, tolerance=1.5, prepare=False)
 
 
 # ---------------------------------------------------------------------- debouncing
@@ -372,3 +373,12 @@ def test_held_postures_with_spikes_never_give_a_manipulation(lib, rec):
         assert not np.isin(got[mask], sorted(manipulations)).any(), subject
         held += int(mask.sum())
     assert held > 4 * 5 * 90  # over 5 s of settled holds per subject
+
+
+def test_a_recogniser_needs_its_library():
+    """No recogniser loads the shipped library on its own: the caller passes one."""
+    from handyman.core.recognizers import CommandRecognizer, make_recognizer
+
+    for make in (FuzzyRecognizer, CommandRecognizer, lambda: make_recognizer("fuzzy")):
+        with pytest.raises(TypeError, match="library"):
+            make()  # type: ignore[call-arg]

@@ -11,6 +11,7 @@ from __future__ import annotations
 __version__ = "0.1.0"
 
 from .core.fuzzy import FIS, MembershipFunction, Rule, Variable, load_fis, save_fis
+from .edges.library import load_library
 from .errors import HandymanError
 
 __all__ = [
@@ -21,5 +22,6 @@ __all__ = [
     "Variable",
     "__version__",
     "load_fis",
+    "load_library",
     "save_fis",
 ]

@@ -1,5 +1,5 @@
-"""Deprecated path of :mod:`handyman.core.gestures` (kept for one release)."""
+"""Deprecated path of :mod:`handyman.core.gestures` and :mod:`handyman.edges.library`."""
 
 from handyman._moved import moved
 
-moved(globals(), "handyman.core.gestures")
+moved(globals(), "handyman.core.gestures", "handyman.edges.library")

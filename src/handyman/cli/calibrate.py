@@ -124,7 +124,7 @@ def register(subparsers: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..core.gestures import load_library
+    from ..edges.library import load_library
 
     if args.check is not None:
         return _check(args.check, load_library(args.library))

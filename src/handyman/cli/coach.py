@@ -20,7 +20,8 @@ import sys
 from typing import TYPE_CHECKING, Any, TextIO
 from urllib.parse import parse_qs, urlsplit
 
-from ..core.gestures import MASTER_STATES, load_library
+from ..core.gestures import MASTER_STATES
+from ..edges.library import load_library
 from ._types import number, scenario_option
 
 if TYPE_CHECKING:

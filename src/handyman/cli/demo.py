@@ -127,7 +127,7 @@ def _run(args: argparse.Namespace) -> int:
     scenario_option(args.parser, "--scenario", args.scenario)  # a wrong name fails now
     if args.library:
         from ..apps.calibration import load_user_library
-        from ..core.gestures import load_library
+        from ..edges.library import load_library
         from .eval import warn_subject
 
         user = load_user_library(args.library, load_library())

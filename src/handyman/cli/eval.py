@@ -211,7 +211,7 @@ def _run(args: argparse.Namespace) -> int:
     library = operator = None
     if args.library:
         from ..apps.calibration import load_user_library
-        from ..core.gestures import load_library
+        from ..edges.library import load_library
 
         # Scored against the shipped gestures: a library that does not fit them is a
         # file:line error now, not a KeyError after the run.

@@ -29,8 +29,8 @@ from ..core.gestures import (
     GestureLibrary,
     OverlapReport,
     check_uniqueness,
-    load_library,
 )
+from ..edges.library import load_library
 from ._output import STDIO, AtomicPath, add_force, check_output
 from ._types import number
 

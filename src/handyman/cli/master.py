@@ -139,12 +139,12 @@ def add_insecure_key_ok(p: Any) -> None:
 
 def _run(args: argparse.Namespace) -> int:
     from ..core.features import FeatureExtractor
-    from ..core.gestures import load_library
     from ..core.master.session import MasterSession
     from ..core.recognizers import make_recognizer
     from ..edges.glove import open_glove
     from ..edges.glove.health import GuardedGlove
     from ..edges.glove.serial import SerialGlove
+    from ..edges.library import load_library
     from ..edges.loops.runner import (
         JsonLog,
         MasterLoop,

@@ -42,7 +42,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
 from ..core.features import FeatureExtractor
-from ..core.gestures import DOFS, load_library
+from ..core.gestures import DOFS
+from ..edges.library import load_library
 from ._output import STDIO, AtomicPath, add_force, check_output
 from ._types import add_guard_options, add_recognizer_options, guard_config
 

@@ -3,7 +3,7 @@
 The model, from intention to bytes (each stage vectorised over all frames; the stages
 that are functions of their own are public and tested one by one):
 
-1. **Postures** come from the gesture library (:func:`handyman.core.gestures.load_library`).
+1. **Postures** come from the gesture library (:func:`handyman.edges.library.load_library`).
    Each subject holds each gesture at a fixed **placement** of its own
    (:meth:`Subject.posture`): every joint the gesture constrains is held where the
    subject's own glove (as built in, ``fit=1``) reads a point drawn uniformly inside the
@@ -932,7 +932,7 @@ def simulate_with_truth(
         seed: session seed (timing jitter, noise); the subject stays the same person.
         mode: finger mode 2, 3 or 5 (picks the formation and grasp gestures).
         rate: frame rate, Hz.
-        library: a gesture library; default :func:`handyman.core.gestures.load_library`'s.
+        library: a gesture library; default :func:`handyman.edges.library.load_library`'s.
         url: recorded in the result's metadata.
         fit: glove misfit factor (module docstring, "Glove fit"); 1 is the subject as
             built in.
@@ -971,7 +971,7 @@ def simulate_with_truth(
             raise ValueError(f"{key} must be positive, got {value}")
     subj = get_subject(subject, fit=fit)
     if library is None:
-        from ..core.gestures import load_library
+        from ..edges.library import load_library
 
         library = load_library()
     rng = np.random.default_rng([seed, subject, mode])

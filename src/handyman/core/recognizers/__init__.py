@@ -25,13 +25,14 @@ ENGINES: tuple[str, ...] = ("fuzzy", "command")
 
 
 def make_recognizer(
-    engine: str, library: GestureLibrary | None = None, *, debounce: int = 0, prepare: bool = True
+    engine: str, library: GestureLibrary, *, debounce: int = 0, prepare: bool = True
 ) -> Recognizer:
     """The recogniser named ``engine`` (one of :data:`ENGINES`).
 
     Args:
         engine: ``"fuzzy"`` or ``"command"``.
-        library: the gesture library (default: the shipped one).
+        library: the gesture library (the shipped one:
+            :func:`handyman.edges.library.load_library`).
         debounce: frames a gesture must hold before it is reported (0: off).
         prepare: build every master state's engine now rather than on first use.
     """

@@ -124,7 +124,7 @@ class CommandRecognizer(Recognizer):
     """The original command algorithm, behind the common :class:`Recognizer` interface.
 
     Args:
-        library: the gesture library (default: the shipped one).
+        library: the gesture library.
         debounce: frames a gesture must hold before it is reported (0: off).
         threshold: rate magnitude (counts/s) above which a joint counts as moving; a
             scalar or one value per rate joint (P2, P3 last). Default: the library's
@@ -144,7 +144,7 @@ class CommandRecognizer(Recognizer):
 
     def __init__(
         self,
-        library: GestureLibrary | None = None,
+        library: GestureLibrary,
         *,
         debounce: int = 0,
         threshold: float | None = None,

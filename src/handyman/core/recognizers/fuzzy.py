@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..features import FEATURE_NAMES
-from ..gestures import MASTER_STATES, GestureLibrary, load_library
+from ..gestures import MASTER_STATES, GestureLibrary
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -161,7 +161,8 @@ class Recognizer(ABC):
     """Common interface of the recognisers.
 
     Args:
-        library: the gesture library (default: the shipped one).
+        library: the gesture library (the shipped one is
+            :func:`handyman.edges.library.load_library`'s).
         debounce: frames a gesture must hold before it is reported (0: off).
 
     Subclasses take ``prepare`` (default True): build the evaluators of every master
@@ -172,8 +173,8 @@ class Recognizer(ABC):
     #: Short name used by the CLI (``--engine``).
     engine_name: str = ""
 
-    def __init__(self, library: GestureLibrary | None = None, *, debounce: int = 0) -> None:
-        self.library = library if library is not None else load_library()
+    def __init__(self, library: GestureLibrary, *, debounce: int = 0) -> None:
+        self.library = library
         self.names = self.library.names
         self.codes = np.array([self.library.gestures[n].code for n in self.names], dtype=float)
         self._code_list: tuple[float, ...] = tuple(self.codes.tolist())
@@ -285,7 +286,7 @@ class FuzzyRecognizer(Recognizer):
     """The thesis's fuzzy recogniser: library FIS → crisp output → gesture.
 
     Args:
-        library: the gesture library (default: the shipped one).
+        library: the gesture library.
         debounce: frames a gesture must hold before it is reported (0: off).
         tolerance: largest |output - code| for the nearest code to count.
         prepare: build every state's engine now (see :class:`Recognizer`).
@@ -299,7 +300,7 @@ class FuzzyRecognizer(Recognizer):
 
     def __init__(
         self,
-        library: GestureLibrary | None = None,
+        library: GestureLibrary,
         *,
         debounce: int = 0,
         tolerance: float = CODE_TOLERANCE,
