@@ -22,6 +22,7 @@ import sys
 import tempfile
 import time
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
@@ -36,6 +37,9 @@ from gesture_system import build_gesture_fis, make_frames  # noqa: E402
 from handyman.core.fuzzy import Engine  # noqa: E402
 
 DOCS = HERE.parent / "docs" / "performance.md"
+# The batch threads the numba engine is given (the core starts none): one per usable CPU.
+WORKERS = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+POOL = ThreadPoolExecutor(WORKERS, thread_name_prefix="bench-fis")
 BEGIN = "<!-- bench_engine:begin -->"
 END = "<!-- bench_engine:end -->"
 
@@ -141,7 +145,7 @@ def bench_ours(fis, X: np.ndarray, repeats: int, rows: list[Row]) -> dict:  # ty
     }
     try:
         t0 = time.perf_counter()
-        fast = Engine(fis, backend="numba")
+        fast = Engine(fis, backend="numba", pool_map=POOL.map)
         fast.evaluate(X[:1], **quiet)  # loads the cached kernel (or compiles it once)
         warm = time.perf_counter() - t0
     except Exception as exc:  # numba missing: report and go on
@@ -346,10 +350,8 @@ def machine() -> list[str]:
             versions.append(f"{pkg} {metadata.version(pkg)}")
         except metadata.PackageNotFoundError:
             versions.append(f"{pkg} (absent)")
-    from handyman.core.fuzzy.engine import _workers
-
     return [
-        f"- CPU: {cpu}, {os.cpu_count()} logical cores; handyman batch threads: {_workers()}",
+        f"- CPU: {cpu}, {os.cpu_count()} logical cores; handyman batch threads: {WORKERS}",
         f"- Python {platform.python_version()} on {platform.system()} {platform.release()}",
         f"- {', '.join(versions)}",
     ]

@@ -133,6 +133,27 @@ def test_eval_matches_fis_evaluate(capsys, tmp_path):
     assert Y[0, 0] == pytest.approx(7.0169, abs=1e-4)
 
 
+@pytest.mark.parametrize("backend", ["numpy", "auto"])
+def test_eval_backend_from_the_environment_same_numbers(capsys, tmp_path, monkeypatch, backend):
+    # 2,000 rows: a batch the numba path spreads over the command's threads.
+    X = np.random.default_rng(3).uniform(0, 10, (2000, 2))
+    inputs = write_csv(tmp_path / "in.csv", [["service", "food"], *X.tolist()])
+    monkeypatch.setenv("HANDYMAN_ENGINE", backend)
+    code, out, _ = run_cli(capsys, "fis", "eval", str(TIPPER), "--inputs", str(inputs),
+                           "--out", "-")  # fmt: skip
+    assert code == 0
+    np.testing.assert_array_equal(read_csv(out)[1], load_fis(TIPPER).evaluate(X))
+
+
+def test_eval_bad_backend_in_the_environment_is_one_line_error(capsys, tmp_path, monkeypatch):
+    inputs = write_csv(tmp_path / "in.csv", [["service", "food"], [2, 1]])
+    monkeypatch.setenv("HANDYMAN_ENGINE", "gpu")
+    code, out, err = run_cli(capsys, "fis", "eval", str(TIPPER), "--inputs", str(inputs),
+                             "--out", "-")  # fmt: skip
+    assert (code, out) == (1, "")
+    assert_one_line_error(err, "HANDYMAN_ENGINE='gpu' is not one of")
+
+
 def test_eval_to_stdout_and_points(capsys, tmp_path):
     inputs = write_csv(tmp_path / "in.csv", [["service", "food"], [2, 1]])
     code, out, _ = run_cli(capsys, "fis", "eval", str(TIPPER), "--inputs", str(inputs),

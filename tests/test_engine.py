@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import importlib.util
+import itertools
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from handyman.core.fuzzy import FIS, Engine, Explanation, Rule, Variable
 from handyman.core.fuzzy import MembershipFunction as MF
+from handyman.core.fuzzy.pool import SERIAL_MAX, run_chunks
 from handyman.errors import (
     FisError,
     HandymanError,
@@ -144,11 +149,23 @@ def test_tipper_derived_values(backend):
     )
 
 
-def test_fis_engine_is_cached_per_points():
+def test_fis_engine_is_cached_per_points_and_settings():
     fis = tipper()
     assert fis.engine() is fis.engine(101)
     assert fis.engine(50) is not fis.engine()
     assert fis.evaluate([[2, 1]]).shape == (1, 1)
+    numpy_eng = fis.engine(backend="numpy")
+    assert numpy_eng is fis.engine(101, backend="numpy") and numpy_eng.backend == "numpy"
+    assert numpy_eng is not fis.engine()
+    assert fis.engine(pool_map=map) is not fis.engine() and fis.engine(pool_map=map).pool_map is map
+
+
+def test_the_backend_is_an_argument_not_the_environment(monkeypatch):
+    monkeypatch.setenv("HANDYMAN_ENGINE", "gpu")  # the command line's business, not the core's
+    eng = Engine(tipper())
+    assert eng.backend == ("numba" if HAVE_NUMBA else "numpy")
+    assert eng.pool_map is None
+    assert Engine(tipper(), backend=" NumPy ").backend == "numpy"
 
 
 # ---------------------------------------------------------------------- shapes
@@ -661,13 +678,47 @@ def test_numba_equals_numpy_on_random_systems():
 
 @pytest.mark.skipif(not HAVE_NUMBA, reason="numba not installed (extra 'fast')")
 def test_kernel_codes_match_engine():
-    from handyman.core.fuzzy import _kernel
-    from handyman.core.fuzzy import engine as engine_module
+    from handyman.core.fuzzy import _kernel, tables
 
-    assert _kernel.FLAG_NO_RULE == engine_module._FLAG_NO_RULE
-    assert _kernel.FLAG_EMPTY_SET == engine_module._FLAG_EMPTY_SET
+    assert _kernel.FLAG_NO_RULE == tables.FLAG_NO_RULE
+    assert _kernel.FLAG_EMPTY_SET == tables.FLAG_EMPTY_SET
     # The header-row constants the kernel indexes with follow LAYOUT's order.
     for k, (name, _) in enumerate(_kernel.LAYOUT):
         assert getattr(_kernel, f"K_{name.upper()}") == k, name
     assert Engine(tipper(), backend="numba").backend == "numba"
     assert Engine(tipper(), backend="numpy").backend == "numpy"
+
+
+@settings(max_examples=200, deadline=None)
+@given(n=st.integers(0, 200_000))
+def test_run_chunks_covers_every_frame_once(n):
+    calls: list[tuple[int, int]] = []
+    mapped: list[int] = []
+
+    def pool_map(fn, starts):
+        mapped.append(len(starts))
+        return map(fn, starts)
+
+    run_chunks(lambda lo, hi: calls.append((lo, hi)), n, pool_map)
+    assert sorted(calls) == calls and calls[0][0] == 0 and calls[-1][1] == n
+    assert all(a[1] == b[0] for a, b in itertools.pairwise(calls))
+    assert mapped == ([] if n <= SERIAL_MAX else [len(calls)])
+    assert all(hi - lo >= SERIAL_MAX for lo, hi in calls[:-1])
+
+
+@pytest.mark.skipif(not HAVE_NUMBA, reason="numba not installed (extra 'fast')")
+def test_a_pool_changes_no_number():
+    """A batch spread over caller-owned threads gives the serial numbers bit for bit."""
+    rng = np.random.default_rng(7)
+    fis = random_system(rng)
+    X = np.column_stack([rng.uniform(v.range[0] - 1, v.range[1] + 1, 5000) for v in fis.inputs])
+    quiet = {"on_no_rule": "ignore", "on_out_of_range": "ignore"}
+    serial = Engine(fis, backend="numba")
+    with ThreadPoolExecutor(2) as pool:
+        pooled = Engine(fis, backend="numba", pool_map=pool.map)
+        y, (sets, *rest) = pooled.evaluate_with_sets(X, **quiet)
+    y_ref, (sets_ref, *rest_ref) = serial.evaluate_with_sets(X, **quiet)
+    np.testing.assert_array_equal(y, y_ref)
+    np.testing.assert_array_equal(sets, sets_ref)
+    for a, b in zip(rest, rest_ref, strict=True):
+        np.testing.assert_array_equal(a, b)

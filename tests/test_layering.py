@@ -42,10 +42,6 @@ UPPER = {
 
 #: Violations that need real refactoring (issue 15), each ``(module, what)``.
 KNOWN = {
-    # The engine keeps a process-wide thread pool for batch evaluation.
-    ("handyman.core.fuzzy.engine", "imports concurrent.futures"),
-    # The engine picks its backend from HANDYMAN_ENGINE (should be an Engine argument).
-    ("handyman.core.fuzzy.engine", "reads os.environ"),
     # load_library reads the shipped gestures.toml through importlib.resources.
     ("handyman.core.gestures", "imports importlib.resources"),
     # load_library reads a user library file itself (loads_library takes the text).

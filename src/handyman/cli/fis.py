@@ -11,7 +11,9 @@ The input CSV has a header row of input names (any order, matched by name the wa
 types them: blanks around and repeated inside a name, and letter case, do not matter
 unless two inputs differ only in them) and one frame per row; the output CSV has a header
 row of output names and one row per input row, each value written with ``repr`` so it
-reads back to the same float.
+reads back to the same float. ``eval`` takes the engine's path from ``HANDYMAN_ENGINE``
+(``auto``, ``numpy`` or ``numba``; the numbers are the same) and spreads large batches
+over one thread per CPU.
 """
 
 from __future__ import annotations
@@ -28,8 +30,10 @@ from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..core.fuzzy.engine import Engine
 from ..core.fuzzy.fisfile import dumps_fis, load_fis, loads_fis
 from ..errors import DataFileError, FisFormatError, HandymanError
+from ._engine import batch_pool, engine_backend
 from ._output import STDIO, add_force, atomic_output, check_folder, check_output, read_input
 from ._types import integer
 
@@ -305,7 +309,9 @@ def _eval(args: argparse.Namespace) -> int:
         raise HandymanError("FILE.fis and --inputs cannot both be standard input (-)")
     fis = _load(args.file)
     X = read_inputs(args.inputs, fis.input_names)  # (n_rows, n_inputs)
-    Y = fis.evaluate(X, points=args.points, on_no_rule=args.on_no_rule)  # (n_rows, n_outputs)
+    with batch_pool() as pool_map:
+        engine = Engine(fis, args.points, backend=engine_backend(), pool_map=pool_map)
+        Y = engine.evaluate(X, on_no_rule=args.on_no_rule)  # (n_rows, n_outputs)
     with atomic_output(args.out) as f:
         write_outputs(f, fis.output_names, Y)
     return 0

@@ -24,6 +24,7 @@ if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
 
     from .engine import Engine, Explanation
+    from .pool import PoolMap
 
 __all__ = [
     "AGG_METHODS",
@@ -174,7 +175,7 @@ class FIS:
     agg_method: str = "max"
     defuzz_method: str = "centroid"
     version: str = "2.0"
-    _engine_cache: dict[int, Engine] = field(
+    _engine_cache: dict[tuple[int, str, PoolMap | None], Engine] = field(
         default_factory=dict, init=False, repr=False, compare=False, hash=False
     )
 
@@ -281,14 +282,19 @@ class FIS:
                 raise FisFormatError(f"rule {i}: a Sugeno consequent cannot be negated (NOT)")
 
     # ------------------------------------------------------------------ evaluation
-    def engine(self, points: int = 101) -> Engine:
-        """The compiled evaluator for this system on a ``points``-sample output grid."""
-        eng = self._engine_cache.get(points)
+    def engine(
+        self, points: int = 101, *, backend: str = "auto", pool_map: PoolMap | None = None
+    ) -> Engine:
+        """The compiled evaluator for this system on a ``points``-sample output grid, one
+        per ``(points, backend, pool_map)`` (see :class:`~handyman.core.fuzzy.engine.Engine`
+        for the two settings)."""
+        key = (points, backend, pool_map)
+        eng = self._engine_cache.get(key)
         if eng is None:
             from .engine import Engine
 
-            eng = Engine(self, points=points)
-            self._engine_cache[points] = eng
+            eng = Engine(self, points=points, backend=backend, pool_map=pool_map)
+            self._engine_cache[key] = eng
         return eng
 
     def evaluate(self, X: ArrayLike, *, points: int = 101, **kwargs: Any) -> NDArray[np.float64]:
