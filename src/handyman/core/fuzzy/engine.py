@@ -393,7 +393,8 @@ class Engine:
             self._report_range(X1, on_out_of_range, stacklevel=4)
         if n_mid:
             self._report_mid(flags, on_no_rule, stacklevel=4)
-        return out[0]
+        row: Array = out[0]  # (n_outputs,)
+        return row
 
     def rule_strengths(self, X: ArrayLike, *, on_out_of_range: Policy = "warn") -> Array:
         """Firing strength of every rule, weight included: (n, n_rules), or (n_rules,)."""
