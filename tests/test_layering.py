@@ -42,10 +42,6 @@ UPPER = {
 
 #: Violations that need real refactoring (issue 15), each ``(module, what)``.
 KNOWN = {
-    # The engine keeps a process-wide thread pool for batch evaluation.
-    ("handyman.core.fuzzy.engine", "imports concurrent.futures"),
-    # The engine picks its backend from HANDYMAN_ENGINE (should be an Engine argument).
-    ("handyman.core.fuzzy.engine", "reads os.environ"),
     # load_library and default_library_path moved to edges.library; the old names stay
     # reachable here (a lazy module __getattr__) for apps.demo and apps.experiments, which
     # still import them from core.gestures. Goes when they import handyman.edges.library.
