@@ -46,13 +46,12 @@ import numpy as np
 
 from ..core.gestures import MASTER_STATES
 from ..core.master.guard import GuardConfig, GuardEvent
-from ..core.master.session import MasterSession
+from ..core.master.pipeline import MasterPipeline
 from ..core.recognizers import ENGINES, make_recognizer
-from ..core.taskspace import Dof
-from ..edges.loops.runner import MasterLoop, Recognize
+from ..edges.loops.runner import MasterLoop
 from ..edges.net.auth import DATAGRAM_SIZE
 from ..errors import HandymanError
-from .experiments import Trace, trace_master
+from .experiments import Trace, TraceRecorder, trace_master
 
 if TYPE_CHECKING:
     from ..core.frame import GloveFrame
@@ -331,49 +330,23 @@ def _wait_in_step(
 
 
 class _CapturingLoop(MasterLoop):
-    """The master's per-frame path, keeping every frame's output, send time and latency."""
+    """The master's per-frame path, recording every frame (:class:`TraceRecorder`) with
+    its send time and latency."""
 
-    def __init__(self, recognize: Recognize, session: MasterSession, sender: Sender) -> None:
-        super().__init__(recognize, session, sender)
-        self.frames: list[MasterFrame] = []
-        self.processor_task: list[list[float]] = []
+    def __init__(self, pipeline: MasterPipeline, sender: Sender) -> None:
+        super().__init__(pipeline.recognize, pipeline.session, sender)
+        self.pipeline = pipeline
+        self.recorder = TraceRecorder()
         self.send_wall: list[float] = []
-        self.latency: list[float] = []
 
     def process(self, frame: GloveFrame) -> MasterFrame:
         """Handle one frame (as :class:`MasterLoop`) and record it."""
         t0 = time.perf_counter()
         out = super().process(frame)
-        self.latency.append(time.perf_counter() - t0)
+        latency = time.perf_counter() - t0
         self.send_wall.append(time.monotonic())
-        self.frames.append(out)
-        task = self.session.processor.task
-        self.processor_task.append([task[d] for d in Dof])
+        self.recorder.add(out, self.session, latency)
         return out
-
-
-def _live_trace(recording: Recording, capture: _CapturingLoop) -> Trace:
-    from ..core.features import compute_features
-
-    frames = capture.frames[: len(recording)]
-    n = len(frames)
-    labels = recording.labels if recording.labels is not None else np.full(n, "", dtype=str)
-    return Trace(
-        t=recording.t,
-        rate=recording.rate,
-        labels=labels,
-        gestures=tuple(f.gesture for f in frames),
-        states=tuple(f.step.status.state.value for f in frames),
-        manipulation=tuple(
-            None if f.step.status.manipulation is None else f.step.status.manipulation.value
-            for f in frames
-        ),
-        task=np.array(capture.processor_task[:n]),
-        sent=np.array([[f.task[d] for d in Dof] for f in frames]),
-        bytes=np.array([f.byte for f in frames], dtype=np.uint8),
-        features=compute_features(recording.raw, recording.rate),
-        latency=np.array(capture.latency[:n]),
-    )
 
 
 def _progress_frames(
@@ -400,12 +373,11 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
     Raises:
         HandymanError: the slave does not start or stop, or a log cannot be read.
     """
-    from ..core.features import FeatureExtractor
     from ..core.gestures import load_library
     from ..core.master.session import LinkConfig
     from ..edges.glove import open_glove
     from ..edges.glove.recording import Recording
-    from ..edges.loops.runner import JsonLog, recognize_with, run_master
+    from ..edges.loops.runner import JsonLog, run_master
     from ..edges.net.auth import KEY_ENV, SealedSender, Sealer, generate_key
     from ..edges.net.udp import UdpSender, parse_address
     from .calibration import load_user_library
@@ -459,18 +431,17 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
         progress(f"slave listening on {address} (robot {config.robot})")
         kept: list[GloveFrame] = []
         with open_glove(config.url, paced=False) as src:
-            session = MasterSession.for_library(
-                lib, sensors=src.sensors, rate=src.rate, guard=config.guard
+            pipeline = MasterPipeline.for_library(
+                lib, recognizer, rate=src.rate, sensors=src.sensors, guard=config.guard
             )
-            recognize = recognize_with(recognizer, FeatureExtractor(src.rate, sensors=src.sensors))
             log = JsonLog(str(master_log))
             try:
                 with UdpSender(parse_address(address, what="slave")) as udp:
                     sender: Sender = udp if key is None else SealedSender(udp, Sealer(key))
-                    capture = _CapturingLoop(recognize, session, sender)
+                    capture = _CapturingLoop(pipeline, sender)
 
                     def status() -> str:
-                        s = session.status
+                        s = pipeline.status
                         return s.state.value + (
                             f" {s.manipulation.value}" if s.manipulation else ""
                         )
@@ -514,7 +485,7 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
     timings["live_s"] = time.monotonic() - t_start
 
     recording = Recording.from_frames(kept, rate=src.rate)
-    trace = _live_trace(recording, capture)
+    trace = capture.recorder.trace(recording, lib)
     progress("offline: the same frames through both recognisers")
     offline = {
         e: trace_master(recording, make_recognizer(e, lib), lib, guard=config.guard)

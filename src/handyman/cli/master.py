@@ -138,9 +138,8 @@ def add_insecure_key_ok(p: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..core.features import FeatureExtractor
     from ..core.gestures import load_library
-    from ..core.master.session import MasterSession
+    from ..core.master.pipeline import MasterPipeline
     from ..core.recognizers import make_recognizer
     from ..edges.glove import open_glove
     from ..edges.glove.health import GuardedGlove
@@ -149,7 +148,6 @@ def _run(args: argparse.Namespace) -> int:
         JsonLog,
         MasterLoop,
         handle_signals,
-        recognize_with,
         run_master,
     )
     from ..edges.net.auth import SealedSender, Sealer, load_key
@@ -168,10 +166,9 @@ def _run(args: argparse.Namespace) -> int:
         print(f"handyman: master: {text}", file=sys.stderr)
 
     with open_glove(args.glove, paced=False) as src:
-        session = MasterSession.for_library(
-            lib, sensors=src.sensors, rate=src.rate, guard=guard_config(args)
+        pipeline = MasterPipeline.for_library(
+            lib, recognizer, rate=src.rate, sensors=src.sensors, guard=guard_config(args)
         )
-        recognize = recognize_with(recognizer, FeatureExtractor(src.rate, sensors=src.sensors))
         # A live glove runs under the health monitor and is reopened when it disconnects
         # (the guard closes the reopened source; closing src twice is harmless).
         frames = (
@@ -183,7 +180,7 @@ def _run(args: argparse.Namespace) -> int:
         try:
             with frames, UdpSender(destination, bind) as udp, handle_signals(stop):
                 sender = udp if key is None else SealedSender(udp, Sealer(key))
-                loop = MasterLoop(recognize, session, sender)
+                loop = MasterLoop.around(pipeline, sender)
                 summary = run_master(
                     frames,
                     loop,

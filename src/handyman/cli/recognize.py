@@ -41,7 +41,6 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
-from ..core.features import FeatureExtractor
 from ..core.gestures import DOFS, load_library
 from ._output import STDIO, AtomicPath, add_force, check_output
 from ._types import add_guard_options, add_recognizer_options, guard_config
@@ -209,11 +208,15 @@ def _write(
     explainer: _Explainer | None = None,
     guard: Any = None,
 ) -> tuple[int, int]:
-    from ..core.master.session import MasterSession
+    from ..core.master.pipeline import FrameRecognizer, MasterPipeline
     from ..edges.loops.runner import guard_event
 
-    extractor = FeatureExtractor(src.rate, sensors=src.sensors)
-    session = MasterSession.for_library(lib, sensors=src.sensors, rate=src.rate, guard=guard)
+    pipeline = MasterPipeline.for_library(
+        lib, recognizer, rate=src.rate, sensors=src.sensors, guard=guard
+    )
+    recognized = pipeline.recognize
+    assert isinstance(recognized, FrameRecognizer)  # for_library always builds one
+    session = pipeline.session
     assert session.guard is not None  # for_library always builds one
     writer = csv.writer(out, lineterminator="\n")
     frames = iter(src)
@@ -223,12 +226,10 @@ def _write(
     n = hits = 0
     # Rows go out as frames arrive, so Ctrl-C on a live glove keeps every row so far.
     for fr in itertools.chain([first] if first is not None else [], frames):
-        x = extractor.push(fr.values)
-        before = session.status.state.value
-        res = recognizer.step(x, before)
+        step = pipeline.process(fr)
+        res: Recognition = recognized.result
         if explainer is not None:
-            explainer.frame(n, fr, x, before, res)
-        step = session.step(res.gesture, fr.values, fr.button)
+            explainer.frame(n, fr, recognized.features, recognized.state or "standby", res)
         for event in step.events:
             line = guard_event(fr.t, step, event, session.guard.config)
             if "message" in line:

@@ -28,6 +28,7 @@ from typing import IO, TYPE_CHECKING, Any, Protocol
 from ...core.link.transport import Address, Receiver, Sender
 from ...core.master.guard import GuardConfig, GuardEvent
 from ...core.master.machine import MasterStatus
+from ...core.master.pipeline import MasterPipeline, Recognize, recognize_with
 from ...core.master.session import MasterFrame, MasterSession
 from ...core.slave import SlaveMachine, SlaveStats, SlaveStatus, TaskTarget
 from ...core.taskspace import Dof, Mode, TaskPosition
@@ -53,29 +54,6 @@ __all__ = [
     "run_master",
     "run_slave",
 ]
-
-#: The recognizer as the master loop sees it: (frame, current master status) → gesture.
-Recognize = Callable[["GloveFrame", MasterStatus], "str | None"]
-
-
-class _StepRecognizer(Protocol):
-    def step(self, features: Any, state: str | None = None) -> Any: ...
-
-
-class _Extractor(Protocol):
-    def push(self, raw_frame: Any) -> Any: ...
-
-
-def recognize_with(recognizer: _StepRecognizer, extractor: _Extractor) -> Recognize:
-    """The master's :data:`Recognize` from a recognizer (``handyman.core.recognizers.fuzzy``) and a
-    feature extractor (:class:`handyman.core.features.FeatureExtractor`)."""
-
-    def recognize(frame: GloveFrame, status: MasterStatus) -> str | None:
-        result = recognizer.step(extractor.push(frame.values), status.state.value)
-        gesture: str | None = result.gesture
-        return gesture
-
-    return recognize
 
 
 class Robot(Protocol):
@@ -156,35 +134,49 @@ def handle_signals(stop: threading.Event) -> Iterator[threading.Event]:
 
 
 class MasterLoop:
-    """One glove frame in, one datagram out: recognize, step the session, send.
+    """One glove frame in, one datagram out: the master's
+    :class:`~handyman.core.master.pipeline.MasterPipeline`, then the sender.
 
     This is the whole per-frame path whose latency ``benchmarks/bench_link.py`` measures.
     """
 
     def __init__(self, recognize: Recognize, session: MasterSession, sender: Sender) -> None:
-        self.recognize = recognize
-        self.session = session
+        self.pipeline = MasterPipeline(recognize, session)
         self.sender = sender
         self.sent = 0
         self.send_errors = 0
         self.refused = 0  # of send_errors: nothing listening at the destination (ICMP)
         self.last_error: str | None = None
 
+    @classmethod
+    def around(cls, pipeline: MasterPipeline, sender: Sender) -> MasterLoop:
+        """The loop that sends ``pipeline``'s bytes through ``sender``."""
+        loop = cls(pipeline.recognize, pipeline.session, sender)
+        loop.pipeline = pipeline
+        return loop
+
+    @property
+    def recognize(self) -> Recognize:
+        """The pipeline's recogniser."""
+        return self.pipeline.recognize
+
+    @property
+    def session(self) -> MasterSession:
+        """The pipeline's session."""
+        return self.pipeline.session
+
     def process(self, frame: GloveFrame) -> MasterFrame:
         """Handle one frame; a failed send is counted, not raised (UDP is best effort)."""
-        gesture = self.recognize(frame, self.session.status)
-        return self.send(self.session.step(gesture, frame.values, frame.button))
+        return self.send(self.pipeline.process(frame))
 
     def hold(self, raw: Any) -> MasterFrame:
         """A frame without a gesture (the tail after the source ends)."""
-        return self.send(self.session.step(None, raw))
+        return self.send(self.pipeline.hold(raw))
 
     def resume(self, frame: GloveFrame) -> MasterFrame:
         """Like :meth:`process`, but any gesture other than ``standby`` counts as none:
         after a glove fault nothing moves until the operator shows standby."""
-        gesture = self.recognize(frame, self.session.status)
-        applied = "standby" if gesture == "standby" else None
-        return self.send(self.session.step(applied, frame.values, frame.button))
+        return self.send(self.pipeline.resume(frame))
 
     def send(self, out: MasterFrame) -> MasterFrame:
         """Send ``out``'s byte."""

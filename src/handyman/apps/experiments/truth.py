@@ -1,0 +1,182 @@
+"""One trial's metrics against the operator's ground truth: recall on moving and visible
+frames, following, entry, drift, jitter and flicker (:func:`manipulation_metrics`).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ...core.features import (
+    FEATURE_NAMES,
+    despike,
+)
+from ...core.taskspace import Dof
+from .. import evaluation as ev
+from .config import MANIPULATIONS, SETTLE_S
+from .expected import motion_threshold, moving_frames
+from .trace import Trace
+
+if TYPE_CHECKING:
+    from ...core.gestures import GestureLibrary
+    from ...sim.operator import Truth
+
+# -- one trial ---------------------------------------------------------------------------
+
+
+def _direction_and_limit(dof: Dof, outward: int) -> tuple[int, float]:
+    """Which way the command moves when the measuring joint moves ``outward``, and the
+    DoF's saturation that way."""
+    from ...core.master.displacement import DEFAULT_DOF_SETTINGS
+
+    s = DEFAULT_DOF_SETTINGS[dof]
+    direction = 1 if outward * s.gain > 0 else -1
+    return direction, (s.upper if direction > 0 else -s.lower)
+
+
+def truth_metrics(
+    trace: Trace, truth: Truth, manipulation: str, library: GestureLibrary
+) -> dict[str, Any]:
+    """The metrics of one trial of ``manipulation`` that need the operator's ground truth:
+    recall on its moving frames (:func:`moving_frames`; per direction; a frame is
+    recognised when its gesture is the manipulation and the master runs that
+    manipulation), follow per stroke, and the entry offset in link quantizer steps
+    (:mod:`handyman.apps.evaluation`).
+
+    Gains and limits are :data:`handyman.core.master.displacement.DEFAULT_DOF_SETTINGS` (what the
+    master runs with), the measured joint the library's (``trace.measured``).
+    """
+    from ...core.link.codec import STEP
+    from ...core.master.displacement import DEFAULT_DOF_SETTINGS
+
+    if trace.measured is None:
+        raise ValueError("the trace has no measured joint counts")
+    dof = Dof(manipulation)
+    k = ev.DOF_NAMES.index(manipulation)
+    s = DEFAULT_DOF_SETTINGS[dof]
+    mine = (truth.stroke >= 0) & (trace.labels == manipulation)  # (n,)
+    stroke = np.where(mine, truth.stroke, -1)
+    first = np.flatnonzero(mine)
+    # the joint's counts without the glove's one-sample spikes: a spike is no joint motion
+    counts = despike(trace.measured[:, k : k + 1])[:, 0].astype(np.float64)  # (n,)
+    fol = ev.follow(
+        trace.sent[:, k],
+        counts,
+        stroke,
+        truth.phase,
+        gain=s.gain,
+        lower=s.lower,
+        upper=s.upper,
+        settle=round(SETTLE_S * trace.rate),
+        min_change=STEP[dof],
+    )
+    # a frame counts as recognised when the master's command follows the manipulation's
+    # joint on it (the guard's clutch engaged): a gesture reported but not (yet) committed
+    # to, by a dwell say, commands nothing
+    committed = list(trace.engaged)
+    moving = moving_frames(truth, manipulation, library, trace.rate)
+    visible = ev.visible_frames(moving & (trace.labels == manipulation), stroke, counts)
+    return {
+        "moving_recall": ev.moving_recall(
+            committed, trace.labels, truth.phase, manipulation, moving
+        ).as_dict(),
+        "visible_recall": ev.moving_recall(
+            committed, trace.labels, truth.phase, manipulation, visible
+        ).as_dict(),
+        "follow": fol.as_dict(),
+        "entry_offset_steps": ev.entry_offset(
+            trace.sent[:, k], int(first[0]) if len(first) else len(trace), STEP[dof]
+        ),
+    }
+
+
+def manipulation_metrics(
+    trace: Trace, manipulation: str, library: GestureLibrary, truth: Truth | None = None
+) -> dict[str, Any]:
+    """Every metric of one trial in which the operator performs ``manipulation``.
+
+    The frames labelled ``manipulation`` are the ones the operator performs it on; steady
+    motion is taken on the rate of the joint the DoF is measured on. With the operator's
+    ``truth``, also :func:`truth_metrics`.
+    """
+    motion = library.gestures[manipulation].motion
+    if motion is None:
+        raise ValueError(f"{manipulation!r} is not a manipulation gesture")
+    k = ev.DOF_NAMES.index(manipulation)
+    active = trace.labels == manipulation  # (n,)
+    rate = trace.features[:, FEATURE_NAMES.index(f"D_{motion.measured_on}")]
+    idx = np.flatnonzero(active)
+    end = int(idx[-1]) + 1 if len(idx) else 0
+    first_active = int(idx[0]) if len(idx) else 0
+    frame = np.arange(len(trace))
+    # With the truth, steady motion starts at the first stroke: the labelled frames begin
+    # while the hand still settles into the posture (overshoot, the rate's release window),
+    # motion that is not a stroke of the manipulation.
+    performing = active
+    if truth is not None:
+        begun = np.flatnonzero(active & (truth.stroke >= 0))
+        performing = active & (frame >= (begun[0] if len(begun) else end))
+    steady = ev.steady_motion(rate, threshold=motion_threshold(library), active=performing)
+    # Outward is the library's direction, not the first motion seen: the labelled frames
+    # begin while the rate still carries the tail of the move into the posture, which can
+    # run the other way (the pistol grip's index straightening before its first pull).
+    outward = motion.direction(motion.measured_on)
+    spans = ev.strokes(steady, outward, end=end)
+    onset = np.zeros(len(trace), dtype=bool)
+    if spans:
+        onset[spans[0][0] : spans[0][1]] = True
+    later = (steady != 0) & ~onset & active
+    values = trace.sent[:, k]
+    # A release returns the task position to zero on purpose: only changes made while the
+    # master stays in manipulation count as drift.
+    manipulating = np.array([s.startswith("manipulation") for s in trace.states])
+    # Commanded in the intended DoF before the operator's first stroke: the hand moving
+    # into the manipulation posture, taken as the manipulation itself.
+    before = manipulating & (frame < (spans[0][0] if spans else end))
+    direction, limit = _direction_and_limit(Dof(manipulation), outward)
+    others = [m for m in MANIPULATIONS if m != manipulation]
+    unintended = np.array([g in others for g in trace.gestures]) & active
+    return {
+        "frames": len(trace),
+        "active_frames": int(active.sum()),
+        "drift": ev.drift(trace.sent, manipulation, counted=manipulating, frames=active).as_dict(),
+        "drift_performing": ev.drift(
+            trace.sent, manipulation, counted=manipulating & active, frames=active
+        ).as_dict(),
+        "drift_entering": ev.drift(
+            trace.sent, manipulation, counted=manipulating & (frame < first_active)
+        ).total_sum,
+        "drift_leaving": ev.drift(
+            trace.sent, manipulation, counted=manipulating & (frame >= end)
+        ).total_sum,
+        "unintended_recognition": float(unintended.sum() / active.sum()) if active.any() else 0.0,
+        "jitter": ev.jitter(values, steady, trace.rate).as_dict(),
+        "jitter_unquantized": ev.jitter(trace.task[:, k], steady, trace.rate).as_dict(),
+        "jitter_onset": ev.jitter(values, np.where(onset, steady, 0), trace.rate).as_dict(),
+        "jitter_later": ev.jitter(values, np.where(later, steady, 0), trace.rate).as_dict(),
+        "flicker": ev.flicker(trace.gestures, manipulation, steady, trace.rate).as_dict(),
+        "flicker_onset": ev.flicker(
+            trace.gestures, manipulation, np.where(onset, steady, 0), trace.rate
+        ).as_dict(),
+        "flicker_later": ev.flicker(
+            trace.gestures, manipulation, np.where(later, steady, 0), trace.rate
+        ).as_dict(),
+        "range": ev.range_of_motion(values, spans, limit, direction).as_dict(),
+        "onset_offset": float(np.abs(values[before]).max()) if before.any() else 0.0,
+        **({} if truth is None else truth_metrics(trace, truth, manipulation, library)),
+    }
+
+
+_RECALL_FIELDS = ("frames", "hits", "frames_out", "hits_out", "frames_back", "hits_back")
+
+
+def _pooled_follow(follows: list[dict[str, Any]], direction: int | None = None) -> float | None:
+    """Share of the measured strokes followed, pooled over trials."""
+    got = [
+        f >= x["target"]
+        for x in follows
+        for f, d in zip(x["follow"], x["direction"], strict=True)
+        if f is not None and (direction is None or d == direction)
+    ]
+    return float(np.mean(got)) if got else None
