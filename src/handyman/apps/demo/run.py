@@ -1,29 +1,5 @@
-"""``handyman demo``: the whole system end to end on one machine, and a report of what it did.
-
-1. The **slave** starts as its own process, the real ``handyman slave`` command, listening
-   on ``udp://127.0.0.1:0`` (a free port, read from its first line on standard error) and
-   driving the MuJoCo hand (``--robot sim``), writing its JSON-lines log and key-moment
-   snapshots.
-2. The **master** runs here, through the real master path
-   (:func:`handyman.edges.loops.runner.run_master`: glove source, feature extractor, recogniser,
-   TaskMan master, displacement processor, one-byte link schedule, UDP socket, JSON-lines
-   log), fed by the virtual operator (``sim://session`` by default) at ``speed`` times
-   real time.
-3. When the master's source has ended (and its tail of no-gesture frames is sent), the
-   slave's log is read until it shows the master's final state (bounded), then the slave
-   is stopped with SIGTERM and writes its final line.
-4. Both logs are read back; the same recording is also run offline through the other
-   recogniser, so the report can put fuzzy and the command algorithm side by side on the
-   same frames; :mod:`handyman.apps.report` writes the folder.
-
-Timing: the slave's clock (and the simulated hand, which follows it) is wall-clock time,
-so with ``speed = 2`` the operator's 49 s session plays in about 25 s and the hand moves
-twice as fast as the operator's glove did. Per-frame latencies are measured here around
-the master's per-frame path, on the wall clock.
-
-The slave's events carry seconds since the slave started; they are put on the master's
-frames by wall clock (both processes read the same monotonic clock; the slave's start is
-taken when its "listening" line arrives, a few milliseconds after it).
+"""Running the demo: the slave process, the master's live run through the real master path,
+and the offline runs of the same frames (:func:`run_demo`).
 """
 
 from __future__ import annotations
@@ -44,32 +20,21 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..core.gestures import MASTER_STATES
-from ..core.master.guard import GuardConfig, GuardEvent
-from ..core.master.pipeline import MasterPipeline
-from ..core.recognizers import ENGINES, make_recognizer
-from ..edges.loops.runner import MasterLoop
-from ..edges.net.auth import DATAGRAM_SIZE
-from ..errors import HandymanError
-from .experiments import Trace, TraceRecorder, trace_master
+from ...core.master.guard import GuardConfig
+from ...core.master.pipeline import MasterPipeline
+from ...core.recognizers import ENGINES, make_recognizer
+from ...edges.loops.runner import MasterLoop
+from ...errors import HandymanError
+from ..experiments import Trace, TraceRecorder, trace_master
+from .analysis import expected_slave, slave_state_name
 
 if TYPE_CHECKING:
-    from ..core.frame import GloveFrame
-    from ..core.gestures import GestureLibrary
-    from ..core.link.transport import Sender
-    from ..core.master.session import MasterFrame
-    from ..edges.glove.recording import Recording
+    from ...core.frame import GloveFrame
+    from ...core.gestures import GestureLibrary
+    from ...core.link.transport import Sender
+    from ...core.master.session import MasterFrame
+    from ...edges.glove.recording import Recording
 
-__all__ = [
-    "DEFAULT_SPEED",
-    "MISSED_SHOWN",
-    "DemoConfig",
-    "DemoRun",
-    "default_robot",
-    "missed_frames",
-    "read_log",
-    "run_demo",
-]
 
 #: Default replay speed: the 49 s session in about 25 s, well inside a minute on 2 cores.
 DEFAULT_SPEED = 2.0
@@ -373,14 +338,14 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
     Raises:
         HandymanError: the slave does not start or stop, or a log cannot be read.
     """
-    from ..core.gestures import load_library
-    from ..core.master.session import LinkConfig
-    from ..edges.glove import open_glove
-    from ..edges.glove.recording import Recording
-    from ..edges.loops.runner import JsonLog, run_master
-    from ..edges.net.auth import KEY_ENV, SealedSender, Sealer, generate_key
-    from ..edges.net.udp import UdpSender, parse_address
-    from .calibration import load_user_library
+    from ...core.gestures import load_library
+    from ...core.master.session import LinkConfig
+    from ...edges.glove import open_glove
+    from ...edges.glove.recording import Recording
+    from ...edges.loops.runner import JsonLog, run_master
+    from ...edges.net.auth import KEY_ENV, SealedSender, Sealer, generate_key
+    from ...edges.net.udp import UdpSender, parse_address
+    from ..calibration import load_user_library
 
     if config.engine not in ENGINES:
         raise ValueError(f"unknown engine {config.engine!r}")
@@ -505,308 +470,3 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
         slave_stderr=slave.lines,
         library=lib,
     )
-
-
-# -- what the run shows ------------------------------------------------------------------
-
-#: Master and slave states on one axis: the slave's (state, mode) named like the master's.
-STATE_ORDER: tuple[str, ...] = (
-    *MASTER_STATES[:3],  # standby and the formations
-    "release",  # the slave's own state, between the formations and the grasps
-    *MASTER_STATES[3:],
-)
-
-
-def slave_state_name(state: str, mode: str | None) -> str:
-    """The slave's (state, mode) as a name on :data:`STATE_ORDER` (``grasp`` in mode 3 →
-    ``grasp3``; the slave's release and standby have no mode)."""
-    if state in ("standby", "release") or mode is None:
-        return state
-    return f"{state}_pistol" if mode == "pistol" else f"{state}{mode}"
-
-
-def expected_slave(master_state: str) -> set[str]:
-    """Slave state names in step with a master state (``docs/state-machines.md``, "How
-    they meet"): a formation is standby, or release right after holding something."""
-    if master_state.startswith("formation"):
-        return {"standby", "release"}
-    return {master_state}
-
-
-def slave_per_frame(run: DemoRun) -> list[str]:
-    """The slave's state name on each of the master's frames, from its ``state`` events put
-    on the master's send times by wall clock."""
-    n = len(run.trace)
-    events = [e for e in run.slave_events if e["event"] == "state"]
-    wall = np.array([run.slave_start + e["t"] for e in events])  # (events,)
-    idx = np.searchsorted(wall, run.send_wall[:n], side="right") - 1  # (n,) last event before
-    return [
-        slave_state_name(events[i]["state"], events[i]["mode"]) if i >= 0 else "standby"
-        for i in idx.tolist()
-    ]
-
-
-def _lags(run: DemoRun) -> dict[str, Any]:
-    """Wall-clock time from each master change into a grasp, manipulation or standby state
-    (its first state word leaving the socket) until the slave's ``state`` event shows it
-    in step; changes the master left before the slave followed are counted apart."""
-    tr = run.trace
-    events = [e for e in run.slave_events if e["event"] == "state"]
-    wall = np.array([run.slave_start + e["t"] for e in events])  # (events,)
-    lags: list[float] = []
-    missed = 0
-    for i in range(1, len(tr)):
-        now = (tr.states[i], tr.manipulation[i])
-        if now == (tr.states[i - 1], tr.manipulation[i - 1]) or tr.states[i].startswith(
-            "formation"
-        ):
-            continue
-        until = next(
-            (j for j in range(i + 1, len(tr)) if (tr.states[j], tr.manipulation[j]) != now),
-            len(tr),
-        )
-        end = run.send_wall[until] if until < len(tr) else np.inf
-        hit = [
-            k
-            for k in np.flatnonzero((wall >= run.send_wall[i]) & (wall <= end)).tolist()
-            if slave_state_name(events[k]["state"], events[k]["mode"]) == tr.states[i]
-            and events[k]["manipulation"] == tr.manipulation[i]
-        ]
-        if hit:
-            lags.append(float(wall[hit[0]] - run.send_wall[i]))
-        else:
-            missed += 1
-    ms = np.array(lags) * 1e3
-    return {
-        "changes": len(lags),
-        "not_followed": missed,
-        "p50_ms": float(np.percentile(ms, 50)) if len(ms) else None,
-        "max_ms": float(ms.max()) if len(ms) else None,
-    }
-
-
-def demo_results(run: DemoRun) -> dict[str, Any]:
-    """Every number of the demo report, JSON-ready (without provenance)."""
-    from ..core.gestures import load_library
-    from . import evaluation as ev
-    from .experiments import SIX_DOF, manipulation_metrics, session_counted
-
-    library = run.library if run.library is not None else load_library()
-    tr, rec = run.trace, run.recording
-    seconds = len(rec) / rec.rate
-    master_final = run.master_events[-1]
-    slave_final = run.slave_events[-1]
-    sent = int(master_final["stats"]["sent"])
-    received = int(slave_final["stats"]["received"])
-    stats = [e for e in run.slave_events if e["event"] == "stats"]
-    expected = expected_slave(master_final["state"])
-    live_engine = run.config.engine
-    offline_live = run.offline[live_engine]
-    matches = bool(
-        offline_live.gestures == tr.gestures
-        and offline_live.states == tr.states
-        and np.array_equal(offline_live.bytes, tr.bytes)
-    )
-    manipulations: dict[str, dict[str, Any]] = {}
-    present = [m for m in (*SIX_DOF, "PG") if np.any(tr.labels == m)]
-    not_entered = []
-    for m in present:
-        on = np.flatnonzero(tr.labels == m)
-        if not any(tr.manipulation[i] == m for i in on):
-            states = sorted({tr.states[i] for i in on})
-            not_entered.append({"manipulation": m, "frames": len(on), "master_states": states})
-        manipulations[m] = {}
-        for engine, trace in run.offline.items():
-            x = manipulation_metrics(trace, m, library)
-            manipulations[m][engine] = {
-                "frames": x["active_frames"],
-                "unintended_travel": float(sum(x["drift_performing"]["total"].values())),
-                "unintended_recognition": x["unintended_recognition"],
-                "jitter": x["jitter"]["per_second"],
-                "dropouts": x["flicker"]["per_second"],
-                "recognised": x["flicker"]["recognised"],
-                "rom_mean": x["range"]["mean"],
-                "rom_peak": x["range"]["peak"],
-                "strokes": x["range"]["strokes"],
-            }
-    recognition = {
-        e: ev.confusion(
-            t.labels.tolist(), t.gestures, library.names, counted=session_counted(t, library)
-        ).as_dict()
-        for e, t in run.offline.items()
-    }
-    changes = [
-        {
-            "t": float(tr.t[i]),
-            "master": tr.states[i] + (f" {tr.manipulation[i]}" if tr.manipulation[i] else ""),
-        }
-        for i in range(len(tr))
-        if i == 0
-        or (tr.states[i], tr.manipulation[i]) != (tr.states[i - 1], tr.manipulation[i - 1])
-    ]
-    return {
-        "config": run.config.as_dict(),
-        "timings": dict(run.timings),
-        "glove": {"frames": len(rec), "seconds": seconds, "rate": rec.rate},
-        "master": master_final,
-        "guard": {
-            **run.config.guard.as_dict(),
-            "glove_mismatch": bool(master_final["stats"].get("glove_mismatch", False)),
-            "stuck_timeouts": int(master_final["stats"].get("stuck_timeouts", 0)),
-            "deferred": int(master_final["stats"].get("deferred", 0)),
-            "events": [e for e in run.master_events if e["event"] in {g.value for g in GuardEvent}],
-        },
-        "slave": slave_final,
-        "consistency": {
-            "master_final": master_final["state"],
-            "slave_final": slave_state_name(slave_final["state"], slave_final["mode"]),
-            "state_in_step": slave_state_name(slave_final["state"], slave_final["mode"])
-            in expected,
-            "manipulation_matches": slave_final["manipulation"] == master_final["manipulation"],
-            "task_matches": slave_final["task"] == master_final["task"],
-            "offline_matches_live": matches,
-        },
-        "link": {
-            "sent": sent,
-            "received": received,
-            "lost": sent - received,
-            "invalid": int(slave_final["stats"]["invalid"]),
-            "unknown_peer": int(slave_final["stats"]["unknown_peer"]),
-            "gaps": int(stats[-1]["gaps"]) if stats else 0,
-            "link_losses": int(stats[-1]["link_losses"]) if stats else 0,
-            "ignored": int(stats[-1]["ignored"]) if stats else 0,
-            "bandwidth": ev.bandwidth(
-                len(rec), seconds, payload_bytes=DATAGRAM_SIZE if run.config.auth else 1
-            ).as_dict(),
-            "auth": slave_final["stats"].get("auth"),
-            "lag": _lags(run),
-        },
-        "latency": ev.latency(tr.latency if tr.latency is not None else []).as_dict(),
-        "manipulations": manipulations,
-        "not_entered": not_entered,
-        "recognition": recognition,
-        "changes": changes,
-        "snapshots": _snapshots(run),
-        "missed": missed_frames(run.offline["fuzzy"], library),
-    }
-
-
-#: Missed spans the demo report explains (the longest; results.json counts them all).
-MISSED_SHOWN = 12
-#: Missed frames of one expected gesture closer than this (s) belong to one span.
-MISSED_GAP_S = 0.2
-
-
-def missed_frames(
-    trace: Trace, library: GestureLibrary, *, shown: int = MISSED_SHOWN
-) -> dict[str, Any]:
-    """Frames where a gesture was expected but not recognised, explained by the coach.
-
-    A frame is expected to be its label's gesture when it counts for recognition
-    (:func:`handyman.apps.experiments.session_counted`). Missed frames with one label and
-    less than :data:`MISSED_GAP_S` apart form a span; the ``shown`` spans with the most
-    missed frames (in time order) each get the coach's advice
-    (:meth:`handyman.apps.coach.Coach.advise`) for their middle missed frame, in the master
-    state the recogniser saw (the state before the frame).
-
-    Returns:
-        ``counted`` and ``missed`` frames, ``spans`` (how many), ``by_gesture`` (missed
-        frames per expected gesture) and ``shown``: one entry per explained span.
-    """
-    from .coach import Coach
-    from .experiments import session_counted
-
-    counted = session_counted(trace, library)  # (n,)
-    got = np.array([g or "" for g in trace.gestures])
-    missed = counted & (got != trace.labels)  # (n,)
-    gap = max(1, round(MISSED_GAP_S * trace.rate))
-    spans: list[list[int]] = []  # the missed frames of each span
-    for i in np.flatnonzero(missed).tolist():
-        last = spans[-1][-1] if spans else -gap - 1
-        if i - last <= gap and trace.labels[i] == trace.labels[last]:
-            spans[-1].append(i)
-        else:
-            spans.append([i])
-    longest = sorted(sorted(spans, key=lambda s: -len(s))[:shown])
-    before = ("standby", *trace.states[:-1])  # the state each frame was recognised in
-    coach = Coach(library)
-    entries = []
-    for frames in longest:
-        a, b = frames[0], frames[-1] + 1
-        k = frames[(len(frames) - 1) // 2]
-        expected = str(trace.labels[k])
-        advice = coach.advise(expected, trace.features[k], before[k])
-        seen = [trace.gestures[i] or "none" for i in frames]
-        recognised = max(dict.fromkeys(seen), key=seen.count)
-        entries.append(
-            {
-                "expected": expected,
-                "start_t": float(trace.t[a]),
-                "end_t": float(trace.t[b - 1]),
-                "frames": len(frames),
-                "recognised": recognised,
-                "frame_t": float(trace.t[k]),
-                "state": before[k],
-                "strength": advice.strength,
-                "posture": advice.posture,
-                "worst": advice.worst or "none",
-                "firing": ", ".join(f"{n} {v:.2f}" for n, v in advice.firing.items()) or "none",
-                "hint": "; ".join(advice.hints()) or "every input is inside its range",
-                "advice": advice.as_dict(),
-            }
-        )
-    labels = trace.labels[missed]
-    return {
-        "engine": "fuzzy",
-        "counted": int(counted.sum()),
-        "missed": int(missed.sum()),
-        "spans": len(spans),
-        "by_gesture": {g: int(np.sum(labels == g)) for g in library.names if np.any(labels == g)},
-        "shown": entries,
-    }
-
-
-def snapshot_label(name: str, *, final: bool = False) -> tuple[float | None, str]:
-    """The slave time and a caption from a snapshot file name
-    (``03-012.345s-manipulation-3-xt.png`` → ``(12.345, "end of manipulation 3 XT")``;
-    the slave writes its last one when it stops, ``final`` then)."""
-    parts = name.removesuffix(".png").split("-")
-    t: float | None = None
-    if len(parts) >= 3 and parts[1].endswith("s"):
-        try:
-            t = float(parts[1][:-1])
-        except ValueError:
-            t = None
-    if t is None:
-        return None, name
-    words = [w.upper() if w in ("xr", "xt", "yr", "yt", "zr", "zt", "pg") else w for w in parts[2:]]
-    return t, f"{'final' if final else 'end of'} {' '.join(words)}"
-
-
-def _snapshots(run: DemoRun) -> list[dict[str, Any]]:
-    """Each snapshot with its caption and the glove time of the frame sent last before it.
-
-    The slave writes a snapshot just before its status changes, so snapshot k belongs to
-    the slave's state event k + 1 (whose time is on the wall clock), and the last one to
-    its stop; the simulation's own clock, in the file name, may have skipped ahead less
-    than the wall clock when the slave fell behind, so it is used only when the counts do
-    not match.
-    """
-    events = [e for e in run.slave_events if e["event"] == "state"]
-    paired = len(events) == len(run.snapshots)
-    out = []
-    for i, p in enumerate(run.snapshots):
-        last = i == len(run.snapshots) - 1
-        t, label = snapshot_label(p.name, final=last)
-        if paired:
-            wall = run.send_wall[-1] if last else run.slave_start + events[i + 1]["t"]
-        else:
-            wall = None if t is None else run.slave_start + t
-        glove_t = None
-        if wall is not None:
-            k = int(np.searchsorted(run.send_wall, wall, side="right")) - 1
-            glove_t = float(run.trace.t[min(max(k, 0), len(run.trace) - 1)])
-        out.append(
-            {"file": f"snapshots/{p.name}", "slave_t": t, "glove_t": glove_t, "label": label}
-        )
-    return out
