@@ -24,6 +24,9 @@ the master's per-frame path, on the wall clock.
 The slave's events carry seconds since the slave started; they are put on the master's
 frames by wall clock (both processes read the same monotonic clock; the slave's start is
 taken when its "listening" line arrives, a few milliseconds after it).
+
+The package: :mod:`.run` does all of the above; :mod:`.analysis` is pure and turns a
+:class:`DemoRun` into the report's numbers (:func:`demo_results`).
 """
 
 from __future__ import annotations

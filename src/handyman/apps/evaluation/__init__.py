@@ -52,6 +52,12 @@ number per frame), not against the recognisers' own rate features:
   other DoF's command changing on frames not labelled with that DoF; per minute.
 * **Longest unrecognised hold**: the longest time the master stayed in one state other
   than standby while no gesture was recognised.
+
+The package, one concept per module: :mod:`.common` (DoF names, runs), :mod:`.motion`
+(drift, steady motion, jitter, flicker, strokes, range, repeatability), :mod:`.recognition`
+(confusion, activations), :mod:`.link` (bandwidth, latency), :mod:`.truth` (moving and
+visible frames, moving recall, follow, entry offset), :mod:`.onsets` (false onsets, the
+longest unrecognised hold).
 """
 
 from __future__ import annotations

@@ -4,10 +4,11 @@ For every manipulation type (XR, XT, YR, YT, ZR, ZT and the pistol grip) the vir
 operator (:mod:`handyman.sim.operator`) performs the built-in single-manipulation
 scenario (formation, grasp, ten strokes, release). The *same* recording is fed to the
 master twice, once with each recogniser (fuzzy and the command algorithm), through the
-master's real per-frame path (:class:`~handyman.edges.loops.runner.MasterLoop`: feature
-extractor, recogniser in the current master state, state machine, displacement processor,
-quantizer and link schedule). The metrics of :mod:`handyman.apps.evaluation` are taken on what
-the master sends, per frame.
+master's real per-frame path (:class:`~handyman.core.master.pipeline.MasterPipeline` in a
+:class:`~handyman.edges.loops.runner.MasterLoop`: feature extractor, recogniser in the
+current master state, guard, state machine, displacement processor, quantizer and link
+schedule), recorded frame by frame by :class:`TraceRecorder`. The metrics of
+:mod:`handyman.apps.evaluation` are taken on what the master sends, per frame.
 
 * Six-DoF types run in every requested finger mode (ZR not in two-finger mode, thesis 2.1).
 * The pistol grip is a mode of its own: its grasp starts from standby (thesis 2.1, the
@@ -34,6 +35,13 @@ say so (:func:`select_subjects`).
 Seeds: trial ``k`` of every scenario uses ``seed + k``; the operator also seeds by
 subject and mode, so every (scenario, subject, trial, mode) is a different, reproducible
 recording.
+
+The package, one concept per module: :mod:`.config` (what runs: types, subject sets, sweep
+presets, target thresholds, :class:`EvalConfig`), :mod:`.expected` (which frames count for
+which gesture; also used by calibration and the coach), :mod:`.trace` (one master run, frame
+by frame), :mod:`.truth` (one trial against the ground truth), :mod:`.grid`
+(:func:`run_experiments`), :mod:`.sweep`, :mod:`.sessions`, :mod:`.everyday` (and NinaPro),
+:mod:`.claims` (the thesis's) and :mod:`.targets` (a user's).
 """
 
 from __future__ import annotations
