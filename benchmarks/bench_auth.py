@@ -22,11 +22,11 @@ import numpy as np
 
 from handyman.core.features import FeatureExtractor
 from handyman.core.frame import GloveFrame
-from handyman.core.gestures import load_library
 from handyman.core.link.codec import decode
 from handyman.core.master.session import MasterSession, sensor_index_from_library
 from handyman.core.recognizers.fuzzy import FuzzyRecognizer
 from handyman.edges.glove import open_glove
+from handyman.edges.library import load_library
 from handyman.edges.loops.runner import MasterLoop, recognize_with
 from handyman.edges.net.auth import DATAGRAM_SIZE, Opener, SealedSender, Sealer
 

@@ -30,12 +30,13 @@ import numpy as np
 
 from handyman.core.features import FeatureExtractor
 from handyman.core.frame import GloveFrame
-from handyman.core.gestures import GestureLibrary, load_library
+from handyman.core.gestures import GestureLibrary
 from handyman.core.master.session import LinkConfig, MasterSession, sensor_index_from_library
 from handyman.core.recognizers.fuzzy import Recognizer
 from handyman.core.slave import SlaveMachine, SlaveState
 from handyman.core.taskspace import MODE_DOFS, Dof, Mode
 from handyman.edges.glove import open_glove
+from handyman.edges.library import load_library
 from handyman.edges.loops.runner import MasterLoop, Recognize, recognize_with
 from handyman.edges.net.udp import UdpSender
 

@@ -27,11 +27,11 @@ from pathlib import Path
 
 from handyman.core.features import FeatureExtractor
 from handyman.core.frame import GloveFrame
-from handyman.core.gestures import load_library
 from handyman.core.master.session import MasterSession, sensor_index_from_library
 from handyman.core.recognizers import make_recognizer
 from handyman.edges.glove import open_glove
 from handyman.edges.glove.recording import write_recording
+from handyman.edges.library import load_library
 from handyman.edges.loops.runner import MasterLoop, recognize_with, run_master
 from handyman.edges.net.udp import UdpReceiver, UdpSender, format_address, parse_address
 from handyman.sim.operator import simulate

@@ -56,10 +56,11 @@ from handyman.apps.experiments import (
     trace_master,
 )
 from handyman.core.features import ANGLE_INPUTS
-from handyman.core.gestures import GestureLibrary, load_library
+from handyman.core.gestures import GestureLibrary
 from handyman.core.recognizers.fuzzy import FuzzyRecognizer
 from handyman.core.sensors import RAW_MAX, RAW_MIN
 from handyman.edges.glove.recording import Recording
+from handyman.edges.library import load_library
 from handyman.sim.operator import DESIGN_SUBJECTS, HELD_OUT_SUBJECTS, simulate_with_truth
 from handyman.sim.scenarios import resolve_scenario
 

@@ -22,9 +22,9 @@ import argparse
 
 import numpy as np
 
-from handyman.core.gestures import load_library
 from handyman.core.master.guard import GAP, GuardConfig
 from handyman.core.recognizers import make_recognizer
+from handyman.edges.library import load_library
 from handyman.sim.operator import DESIGN_SUBJECTS, simulate
 from handyman.sim.scenarios import resolve_scenario
 

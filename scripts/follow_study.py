@@ -26,12 +26,12 @@ import numpy as np
 
 from handyman.apps import evaluation as ev
 from handyman.apps.experiments import trace_master
-from handyman.core.gestures import load_library
 from handyman.core.link.codec import STEP
 from handyman.core.master.displacement import DEFAULT_DOF_SETTINGS
 from handyman.core.recognizers import make_recognizer
 from handyman.core.sensors import sensor_index
 from handyman.core.taskspace import Dof
+from handyman.edges.library import load_library
 from handyman.sim.operator import simulate_with_truth
 from handyman.sim.scenarios import resolve_scenario
 

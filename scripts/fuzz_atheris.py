@@ -30,10 +30,11 @@ import scipy.io  # before instrumenting, so that only handyman is traced
 
 with atheris.instrument_imports(include=["handyman"]):
     from handyman.core.fuzzy.fisfile import loads_fis
-    from handyman.core.gestures import default_library_path, loads_library
+    from handyman.core.gestures import loads_library
     from handyman.edges.glove.ninapro import load_ninapro
     from handyman.edges.glove.protocol import FrameLayout, FrameParser
     from handyman.edges.glove.recording import read_recording
+    from handyman.edges.library import default_library_path
     from handyman.errors import (
         FisFormatError,
         HandymanWarning,

@@ -38,9 +38,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from handyman.core.features import compute_features
-from handyman.core.gestures import GestureLibrary, load_library
+from handyman.core.gestures import GestureLibrary
 from handyman.core.recognizers.command import CommandRecognizer
 from handyman.core.recognizers.fuzzy import FuzzyRecognizer, Recognizer
+from handyman.edges.library import load_library
 from handyman.sim.operator import DESIGN_SUBJECTS, TRANSITION, simulate_with_truth
 from handyman.sim.scenarios import resolve_scenario
 

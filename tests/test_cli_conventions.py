@@ -151,7 +151,7 @@ def test_batch_folders_are_reused_only_with_force(capsys, tmp_path):
 
 
 def test_gestures_take_library_as_an_option_and_positionally(capsys, tmp_path):
-    from handyman.core.gestures import load_library
+    from handyman.edges.library import load_library
 
     lib = str(load_library().source)
     assert run_cli(capsys, "gestures", "list", "--library", lib) == run_cli(

@@ -15,7 +15,8 @@ from handyman.apps.coach import (
     summary_lines,
 )
 from handyman.core.features import ANGLE_INPUTS, FEATURE_NAMES
-from handyman.core.gestures import check_uniqueness, load_library, witness_frame
+from handyman.core.gestures import check_uniqueness, witness_frame
+from handyman.edges.library import load_library
 from handyman.errors import LibraryError
 
 LIB = load_library()

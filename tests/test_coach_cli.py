@@ -12,7 +12,7 @@ import pytest
 
 from handyman.cli import main
 from handyman.cli.coach import _coach, _tasks
-from handyman.core.gestures import load_library
+from handyman.edges.library import load_library
 
 LIB = load_library()
 

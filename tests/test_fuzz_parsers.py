@@ -27,7 +27,7 @@ from hypothesis import strategies as st
 from _helpers import key_file
 from handyman.core.frame import GloveFrame
 from handyman.core.fuzzy.fisfile import load_fis, loads_fis
-from handyman.core.gestures import default_library_path, loads_library
+from handyman.core.gestures import loads_library
 from handyman.core.link.codec import InvalidWord, StateWord, ValueWord, decode
 from handyman.core.slave import SlaveMachine
 from handyman.edges.glove.emulator import EmulatorCore, Faults
@@ -39,6 +39,7 @@ from handyman.edges.glove.protocol import (
     SampleError,
 )
 from handyman.edges.glove.recording import read_recording
+from handyman.edges.library import default_library_path
 from handyman.errors import (
     FisFormatError,
     HandymanWarning,
@@ -176,7 +177,7 @@ def test_library_text(text):
 def _user_library() -> str:
     """A calibration's output file: a user library as ``handyman calibrate`` writes it."""
     from handyman.apps.calibration import dumps_library
-    from handyman.core.gestures import load_library
+    from handyman.edges.library import load_library
 
     return dumps_library(load_library(), header=["user library (fuzzing seed)"])
 
@@ -193,7 +194,7 @@ def test_user_library_text(text):
 @FUZZ
 @given(data=any_bytes(VALID_USER_LIBRARIES))
 def test_user_library_file(tmp_path, data):
-    from handyman.core.gestures import load_library
+    from handyman.edges.library import load_library
 
     path = tmp_path / f"user-{hash(data) & 0xFFFFFFFF:08x}.toml"  # a new file: no cache hit
     path.write_bytes(data)
@@ -209,7 +210,7 @@ def test_user_library_checked_against_the_base(tmp_path, data):
     """``handyman calibrate --check`` / ``load_user_library``: parsing, then the check that
     the user library fits the base one (same gestures, sane sets)."""
     from handyman.apps.calibration import load_user_library
-    from handyman.core.gestures import load_library
+    from handyman.edges.library import load_library
 
     path = tmp_path / "me.toml"
     path.write_bytes(data)

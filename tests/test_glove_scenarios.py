@@ -2,7 +2,7 @@
 
 import pytest
 
-from handyman.core.gestures import load_library
+from handyman.edges.library import load_library
 from handyman.errors import ScenarioError, SourceURLError
 from handyman.sim.operator import simulate
 from handyman.sim.scenarios import (

@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 from handyman.core.features import RATE_WINDOW, rate_delay_frames
-from handyman.core.gestures import load_library
 from handyman.core.master.guard import (
     FOLLOW_OTHERS,
     FOLLOW_WINDOW,
@@ -20,6 +19,7 @@ from handyman.core.master.machine import MasterState
 from handyman.core.master.session import MasterSession
 from handyman.core.sensors import sensor_index
 from handyman.core.taskspace import Dof, TaskPosition
+from handyman.edges.library import load_library
 
 S = MasterState
 LIB = load_library()

@@ -42,10 +42,6 @@ UPPER = {
 
 #: Violations that need real refactoring (issue 15), each ``(module, what)``.
 KNOWN = {
-    # load_library and default_library_path moved to edges.library; the old names stay
-    # reachable here (a lazy module __getattr__) for apps.demo and apps.experiments, which
-    # still import them from core.gestures. Goes when they import handyman.edges.library.
-    ("handyman.core.gestures", "imports handyman.edges.library"),
     # load_fis/save_fis read and write .fis files (loads_fis/dumps_fis are text in, text
     # out); they are the documented top-level API, handyman.load_fis.
     ("handyman.core.fuzzy.fisfile", "calls open()"),

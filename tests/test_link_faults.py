@@ -20,7 +20,6 @@ from hypothesis import strategies as st
 
 from handyman.apps.experiments import trace_master
 from handyman.cli import main
-from handyman.core.gestures import load_library
 from handyman.core.link.codec import InvalidWord, StateWord, ValueWord, decode, encode
 from handyman.core.link.faults import FaultModel, FaultyChannel, run_link
 from handyman.core.master.machine import MasterState, MasterStatus
@@ -28,6 +27,7 @@ from handyman.core.master.session import LinkConfig, MasterSession
 from handyman.core.recognizers import make_recognizer
 from handyman.core.slave import SlaveMachine, SlaveState
 from handyman.core.taskspace import MODE_DOFS, Dof, Mode
+from handyman.edges.library import load_library
 from handyman.sim.operator import simulate
 from handyman.sim.scenarios import resolve_scenario
 

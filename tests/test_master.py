@@ -7,7 +7,6 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from handyman.core.gestures import load_library
 from handyman.core.master.machine import (
     GESTURES,
     MANIPULATION_GESTURES,
@@ -18,6 +17,7 @@ from handyman.core.master.machine import (
     transition,
 )
 from handyman.core.taskspace import MODE_DOFS, Dof, Mode
+from handyman.edges.library import load_library
 
 S = MasterState
 STATE_MACHINES_MD = Path(__file__).parent.parent / "docs" / "state-machines.md"

@@ -107,14 +107,13 @@ def test_the_documented_old_names_still_work():
 
 def test_the_library_readers_moved_to_the_edge_and_keep_their_old_names():
     """``load_library`` and ``default_library_path`` read files, so they live in
-    :mod:`handyman.edges.library`; the old paths give the same functions."""
+    :mod:`handyman.edges.library`, not in the pure core; the old path
+    (``handyman.gestures``) and the top level give the same functions."""
     import handyman
     import handyman.core.gestures as core
     from handyman.edges import library
 
-    assert "load_library" not in vars(core) and "load_library" not in core.__all__
-    assert core.load_library is library.load_library  # old importers, no warning
-    assert core.default_library_path is library.default_library_path
+    assert not hasattr(core, "load_library") and not hasattr(core, "default_library_path")
     assert handyman.load_library is library.load_library
     sys.modules.pop("handyman.gestures", None)
     with pytest.warns(DeprecationWarning, match="handyman.gestures moved"):

@@ -8,8 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from handyman.core.features import ANGLE_INPUTS, compute_features
-from handyman.core.gestures import load_library
 from handyman.core.sensors import RAW_MAX, RAW_MIN, SENSORS_22, THESIS_SENSORS, sensor_index
+from handyman.edges.library import load_library
 from handyman.errors import ScenarioError
 from handyman.sim.operator import (
     AB_TO_FLEX,

@@ -6,8 +6,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from handyman.core.features import ANGLE_INPUTS
-from handyman.core.gestures import MASTER_STATES, load_library, loads_library
+from handyman.core.gestures import MASTER_STATES, loads_library
 from handyman.core.posture import HELD_STRENGTH, PostureMatcher
+from handyman.edges.library import load_library
 
 LIB = load_library()
 PM = PostureMatcher(LIB)

@@ -35,8 +35,6 @@ Invariants (checked when a library is loaded):
 
 from __future__ import annotations
 
-from typing import Any
-
 from .model import (
     DOFS,
     KINDS,
@@ -78,16 +76,3 @@ __all__ = [
     "set_overlap",
     "witness_frame",
 ]
-
-#: Names that moved to :mod:`handyman.edges.library` (they read files) and are still
-#: looked up here by modules not yet changed over.
-_AT_THE_EDGE = ("default_library_path", "load_library")
-
-
-def __getattr__(name: str) -> Any:
-    # The file readers live at the edge; old importers of this path still find them.
-    if name in _AT_THE_EDGE:
-        from ...edges import library
-
-        return getattr(library, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
