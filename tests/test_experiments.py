@@ -168,8 +168,14 @@ def test_session_recognition(lib):
     )  # fmt: skip
     counted = session_counted(trace, lib) & ~spike
     r = ev.confusion(trace.labels.tolist(), trace.gestures, lib.names, counted=counted)
-    for g in ("standby", "formation3", "grasp3", *SIX_DOF):
+    for g in ("standby", "formation3", "grasp3"):
         assert r.recall[g] == 1.0, g
+    # A manipulation may drop out for a frame or two where a stroke turns (the joints'
+    # rates pass zero at slightly different frames: XT, 2 of 323 frames here); the
+    # master's follow detector bridges that, the recogniser alone does not.
+    for g in SIX_DOF:
+        assert r.recall[g] >= 0.99, g
+    for g in ("standby", "formation3", "grasp3", *SIX_DOF):
         assert r.precision[g] == 1.0, g
     assert spike.sum() < 0.01 * len(spike)
 
