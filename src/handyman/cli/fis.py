@@ -7,46 +7,37 @@ Sub-commands:
 - ``plot FILE.fis --out DIR``: one PNG of membership functions per variable.
 - ``convert IN.fis --out OUT.fis``: rewrite any accepted layout as ``Version=2.0``.
 
-The input CSV has a header row of input names (any order, matched by name the way a user
-types them: blanks around and repeated inside a name, and letter case, do not matter
-unless two inputs differ only in them) and one frame per row; the output CSV has a header
-row of output names and one row per input row, each value written with ``repr`` so it
-reads back to the same float.
+The CSV tables are described in :mod:`handyman.apps.fis.table`; the lint, the tables and
+the plots are :mod:`handyman.apps.fis`, this module parses the arguments, reads and writes
+the files.
 """
 
 from __future__ import annotations
 
 import argparse
-import csv
-import io
-import math
-import re
-import unicodedata
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
-from typing import IO, TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..apps.fis import findings, membership_figures, parse_inputs, summary, write_outputs
 from ..core.fuzzy.fisfile import dumps_fis, load_fis, loads_fis
-from ..errors import DataFileError, FisFormatError, HandymanError
+from ..errors import FisFormatError, HandymanError
 from ._output import STDIO, add_force, atomic_output, check_folder, check_output, read_input
 from ._types import integer
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
-    from ..core.fuzzy.system import FIS, Variable
+    from ..core.fuzzy.system import FIS
 
 __all__ = ["findings", "read_inputs", "register", "write_outputs"]
 
-PLOT_POINTS = 1001  # samples per MF curve; smooth at any figure size
 #: ``fis eval --points`` bounds: MATLAB's least, and a grid whose working arrays
 #: (rows x rules x points floats) stay well inside memory for thousands of rows.
 MIN_POINTS, MAX_POINTS = 2, 100_000
 _FIS_HINT = ": not a .fis file, or one saved in another encoding (re-save it as UTF-8)"
-EMPTY = "''"  # how an empty method name is shown (as written in the file)
-_UNSAFE_FILENAME = re.compile(r"[^A-Za-z0-9_.-]+")
 
 
 def register(subparsers: Any) -> None:
@@ -125,39 +116,6 @@ def register(subparsers: Any) -> None:
 
 
 # ---------------------------------------------------------------------- check
-def findings(fis: FIS) -> list[str]:
-    """Things that are legal but probably wrong: unused inputs/sets, no rules, duplicates."""
-    out: list[str] = []
-    if not fis.rules:
-        out.append("the FIS has no rules: every output is always mid-range")
-    for kind, variables, column in (
-        ("input", fis.inputs, lambda r: r.antecedent),
-        ("output", fis.outputs, lambda r: r.consequent),
-    ):
-        for i, var in enumerate(variables):
-            used = {abs(column(rule)[i]) for rule in fis.rules} - {0}
-            if fis.rules and not used:
-                out.append(f"{kind} {var.name!r} is used by no rule")
-                continue
-            for k, mf in enumerate(var.mfs, start=1):
-                if fis.rules and k not in used:
-                    out.append(f"{kind} {var.name!r} MF {mf.name!r} is used by no rule")
-    seen: dict[tuple[object, ...], int] = {}
-    for i, rule in enumerate(fis.rules, start=1):
-        key = (rule.antecedent, rule.consequent, rule.weight, rule.connection)
-        if key in seen:
-            out.append(f"rule {i} repeats rule {seen[key]}")
-        else:
-            seen[key] = i
-    return out
-
-
-def _describe(var: Variable) -> str:
-    lo, hi = var.range
-    sets = ", ".join(f"{mf.name} ({mf.type})" for mf in var.mfs) or "no MFs"
-    return f"{var.name!r} [{lo:g} {hi:g}]: {sets}"
-
-
 def _load(path: str) -> FIS:
     """``path``'s FIS; ``-`` reads standard input (named ``<stdin>`` in messages)."""
     if path != STDIO:
@@ -167,136 +125,16 @@ def _load(path: str) -> FIS:
 
 
 def _check(args: argparse.Namespace) -> int:
-    fis = _load(args.file)
-    layout = f"Version={fis.version}" if fis.version else "old format, no Version line"
-    n_or = sum(1 for r in fis.rules if r.connection == 2)
-    methods = zip(
-        ("and", "or", "imp", "agg", "defuzz"),
-        (fis.and_method, fis.or_method, fis.imp_method, fis.agg_method, fis.defuzz_method),
-        strict=True,
-    )
-    lines = [
-        f"{args.file}: valid {fis.type} FIS {fis.name!r} ({layout})",
-        "methods: " + " ".join(f"{key}={value or EMPTY}" for key, value in methods),
-    ]
-    lines += [f"input {i}: {_describe(v)}" for i, v in enumerate(fis.inputs, start=1)]
-    lines += [f"output {i}: {_describe(v)}" for i, v in enumerate(fis.outputs, start=1)]
-    lines.append(f"rules: {len(fis.rules)} ({len(fis.rules) - n_or} AND, {n_or} OR)")
-    found = findings(fis)
-    lines += [f"warning: {w}" for w in found] or ["warnings: none"]
-    print("\n".join(lines))
+    print("\n".join(summary(_load(args.file), args.file)))
     return 0
 
 
 # ---------------------------------------------------------------------- eval
 def read_inputs(path: str, names: Sequence[str]) -> NDArray[np.float64]:
-    """Read an input CSV into an (n_rows, len(names)) array, columns in ``names`` order.
-
-    ``path`` ``-`` reads standard input (named ``<stdin>`` in messages).
-
-    Raises:
-        DataFileError: text that is not UTF-8, missing or unknown columns, a row of the
-            wrong length, or a cell that is not a finite number (names the file, line
-            and column).
-    """
-    if path == STDIO:
-        data, path = read_input(path), "<stdin>"
-    else:
-        data = read_input(path)
-    text = DataFileError.decode(data, source=path, hint=": expected a CSV file")
-    if "\0" in text:
-        line = text[: text.index("\0")].count("\n") + 1
-        raise DataFileError("a NUL byte: binary data, not a CSV file", source=path, line=line)
-    reader = csv.reader(io.StringIO(text, newline=""))
-    header = next(reader, None)
-    if header is None:
-        raise DataFileError("empty file: expected a header row of input names", source=path)
-    columns = _match_columns(header, names, path)  # {input index: column}
-    header = [h.strip() for h in header]
-    missing = [n for i, n in enumerate(names) if i not in columns]
-    unknown = [h for j, h in enumerate(header) if j not in columns.values()]
-    if missing or unknown:
-        parts = []
-        if missing:
-            parts.append(f"missing input columns {missing}")
-        if unknown:
-            parts.append(f"unknown columns {unknown}")
-        raise DataFileError(
-            "; ".join(parts) + f" (the FIS inputs are {list(names)})", source=path, line=1
-        )
-    order = [columns[i] for i in range(len(names))]
-    rows: list[list[float]] = []
-    for row in reader:
-        if not row or (len(row) == 1 and not row[0].strip()):
-            continue
-        line = reader.line_num
-        if len(row) != len(header):
-            raise DataFileError(
-                f"expected {len(header)} cells, got {len(row)}", source=path, line=line
-            )
-        rows.append([_cell(row[j], path, line, header[j]) for j in order])
-    return np.array(rows, dtype=np.float64).reshape(len(rows), len(names))
-
-
-def _typed(name: str) -> str:
-    """A name as a user would type it: no blanks around, single blanks inside, any case."""
-    return " ".join(unicodedata.normalize("NFC", name).split()).casefold()
-
-
-def _match_columns(header: Sequence[str], names: Sequence[str], path: str) -> dict[int, int]:
-    """{input index: header column} for the header cells that name an input.
-
-    A cell names the input it equals exactly, or else the one input it equals as typed
-    (:func:`_typed`); so ``User`` supplies an input a MATLAB file names ``'User '``. Where
-    two inputs differ only in blanks or case, only the exact name is taken.
-
-    Raises:
-        DataFileError: two cells name the same input, or a cell names several inputs.
-    """
-    typed: dict[str, list[int]] = {}
-    for i, name in enumerate(names):
-        typed.setdefault(_typed(name), []).append(i)
-    columns: dict[int, int] = {}
-    for j, cell in enumerate(header):
-        exact = [i for i, name in enumerate(names) if name == cell or name == cell.strip()]
-        candidates = exact or typed.get(_typed(cell), [])
-        if len(candidates) > 1:
-            alike = [names[i] for i in candidates]
-            raise DataFileError(
-                f"column {cell.strip()!r} could be any of the inputs {alike}, which differ "
-                "only in blanks or letter case; write the name exactly as in the FIS",
-                source=path,
-                line=1,
-            )
-        if not candidates:
-            continue
-        i = candidates[0]
-        if i in columns:
-            cells = sorted({header[columns[i]].strip(), cell.strip()})
-            both = "" if len(cells) == 1 else f" (both name the input {names[i]!r})"
-            raise DataFileError(f"duplicate columns {cells}{both}", source=path, line=1)
-        columns[i] = j
-    return columns
-
-
-def _cell(text: str, path: str, line: int, column: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not math.isfinite(value):
-        raise DataFileError(
-            f"{text.strip()!r} is not a finite number", source=path, line=line, column=column
-        )
-    return value
-
-
-def write_outputs(f: IO[str], names: Sequence[str], Y: Iterable[Sequence[float]]) -> None:
-    """Write a header of ``names`` then one row per entry of ``Y`` (``repr`` floats)."""
-    writer = csv.writer(f, lineterminator="\n")
-    writer.writerow(names)
-    for row in Y:
-        writer.writerow([repr(float(v)) for v in row])
+    """Read an input CSV (:func:`~handyman.apps.fis.parse_inputs`) into an
+    (n_rows, len(names)) array, columns in ``names`` order; ``-`` reads standard input
+    (named ``<stdin>`` in messages)."""
+    return parse_inputs(read_input(path), names, "<stdin>" if path == STDIO else path)
 
 
 def _eval(args: argparse.Namespace) -> int:
@@ -314,50 +152,14 @@ def _eval(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------------- plot
 def _plot(args: argparse.Namespace) -> int:
     check_folder(args.out, force=args.force)
-    fis = _load(args.file)
-    try:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-    except ImportError:
-        raise HandymanError("plotting needs matplotlib: pip install 'handyman[plots]'") from None
+    figures = membership_figures(_load(args.file))
     out = Path(args.out)
     out.mkdir(exist_ok=True)
-    for kind, variables in (("input", fis.inputs), ("output", fis.outputs)):
-        for i, var in enumerate(variables, start=1):
-            fig = Figure(figsize=(7, 3.5), layout="constrained")
-            FigureCanvasAgg(fig)
-            ax = fig.add_subplot()
-            lo, hi = var.range
-            x = np.linspace(lo, hi, PLOT_POINTS)  # (PLOT_POINTS,)
-            for mf in var.mfs:
-                if mf.type == "constant":
-                    ax.vlines(mf.params[0], 0, 1, linewidth=2, label=mf.name)
-                    ax.annotate(mf.name, (mf.params[0], 1.0), ha="center", va="bottom")
-                elif mf.type == "linear":
-                    coeffs = " ".join(f"{p:g}" for p in mf.params)
-                    ax.plot([], [], " ", label=f"{mf.name}: linear [{coeffs}]")
-                else:
-                    y = mf(x)
-                    (curve,) = ax.plot(x, y, label=mf.name)
-                    top = np.flatnonzero(y == y.max())  # label the middle of a plateau
-                    ax.annotate(
-                        mf.name,
-                        (float(x[top].mean()), float(y.max())),
-                        ha="center",
-                        va="bottom",
-                        color=curve.get_color(),
-                    )
-            ax.set_xlim(lo, hi)
-            ax.set_ylim(-0.02, 1.12)
-            ax.set_xlabel(var.name)
-            ax.set_ylabel("membership")
-            ax.set_title(f"{fis.name}: {kind} {i} '{var.name}'")
-            if var.mfs:
-                ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize="small")
-            path = out / f"{kind}{i}-{_UNSAFE_FILENAME.sub('_', var.name)}.png"
-            with atomic_output(str(path), binary=True) as f:
-                fig.savefig(f, dpi=100, format="png")
-            print(path)
+    for name, fig in figures:
+        path = out / name
+        with atomic_output(str(path), binary=True) as f:
+            fig.savefig(f, dpi=100, format="png")
+        print(path)
     return 0
 
 
