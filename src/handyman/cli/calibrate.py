@@ -27,6 +27,9 @@ runs unattended. The session's recording keeps every frame read (the prompted ge
 the label while recording, ``transition`` otherwise); ``--glove replay://FILE.csv?speed=0``
 also calibrates again from it.
 
+The session is :class:`handyman.apps.calibration_session.CalibrationSession`; this module
+parses the arguments, checks the outputs and reports.
+
 ``handyman calibrate --check USER.toml [--library BASE]`` checks that a user library still
 fits its base library and passes the uniqueness check.
 """
@@ -35,33 +38,32 @@ from __future__ import annotations
 
 import argparse
 import os
-import re
 import sys
 import time
-from datetime import UTC, datetime
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TextIO
+from typing import TYPE_CHECKING, Any
 
-from ..errors import HandymanError, LibraryError, RecordingError
+from ..apps.calibration_session import (
+    DEFAULT_MODE,
+    DEFAULT_SECONDS,
+    RECORDING_SUFFIX,
+    CalibrationSession,
+    NoAnswer,
+    SessionSettings,
+    library_header,
+    recording_path,
+    session_settings,
+)
+from ..errors import HandymanError, LibraryError
 from ._output import check_output
 from ._types import number
 from .glove import LiveLine
 
 if TYPE_CHECKING:
-    from ..core.frame import GloveFrame
     from ..core.gestures import GestureLibrary
-    from ..core.recognizers.fuzzy import Recognizer
-    from ..edges.glove.recording import Recording, RecordingWriter
-    from ..edges.glove.source import GloveSource
+    from ..edges.glove.recording import Recording
 
 __all__ = ["register"]
-
-TRANSITION = "transition"  # label of frames read but not recorded (as the virtual operator's)
-BAR = 10  # characters of the live strength bar
-RECORDING_SUFFIX = ".recording.csv"  # the session's recording, next to --out by default
-DEFAULT_MODE = "all"
-DEFAULT_SECONDS = 3.0
-_SESSION_META = re.compile(r"mode (\S+), (\S+) s each")  # the recording's "calibration" line
 
 
 def register(subparsers: Any) -> None:
@@ -159,11 +161,6 @@ def _run(args: argparse.Namespace) -> int:
     return _calibrate(args, base)
 
 
-def recording_path(out: Path) -> Path:
-    """The session's recording next to the user library: ``me.toml`` -> ``me.recording.csv``."""
-    return out.with_suffix(RECORDING_SUFFIX)
-
-
 def _check(path: str, base: GestureLibrary) -> int:
     from ..apps.calibration import load_user_library
     from ..core.gestures import check_uniqueness
@@ -198,12 +195,18 @@ def _calibrate(args: argparse.Namespace, base: GestureLibrary) -> int:
         file=err,
     )
     recognizer = FuzzyRecognizer(base, prepare=False)
+    settings = SessionSettings(
+        args.glove, args.mode, args.seconds, args.countdown, args.save_recording
+    )
     with open_glove(args.glove) as source:
-        session = _Session(source, base, recognizer, args, err)
+        line = LiveLine(err, 0.1 if err.isatty() else 1.0)
+        ready = None if args.yes else _enter
+        session = CalibrationSession(
+            source, base, recognizer, settings, line=line, err=err, ready=ready
+        )
         try:
-            for k, name in enumerate(names, 1):
-                session.gesture(name, f"[{k}/{len(names)}]")
-        except _NoAnswer:
+            session.run(names)
+        except NoAnswer:
             print(
                 "handyman: error: no answer on standard input; use --yes to run unattended",
                 file=err,
@@ -228,22 +231,9 @@ def _refit(args: argparse.Namespace, base: GestureLibrary) -> int:
     from ..edges.glove.recording import read_recording
 
     recording = read_recording(args.from_recording)
-    m = _SESSION_META.fullmatch(recording.meta.get("calibration", ""))
-    mode, seconds = (m.group(1), m.group(2)) if m else (DEFAULT_MODE, str(DEFAULT_SECONDS))
-    args.mode = args.mode or mode
-    if args.mode not in ("2", "3", "5", "all"):
-        raise RecordingError(
-            f"'calibration: mode {args.mode}, ...' names no finger mode (2, 3, 5 or all)",
-            source=args.from_recording,
-        )
-    if args.seconds is None:
-        try:
-            args.seconds = float(seconds)
-        except ValueError:
-            raise RecordingError(
-                f"'calibration: ..., {seconds} s each' is not a number of seconds",
-                source=args.from_recording,
-            ) from None
+    args.mode, args.seconds = session_settings(
+        recording, args.from_recording, args.mode, args.seconds
+    )
     names = plan(base, None if args.mode == "all" else int(args.mode))
     print(
         f"handyman: calibrate: {len(names)} gestures ({', '.join(names)}), {args.seconds:g} s "
@@ -268,16 +258,7 @@ def _fit_and_write(
     t0 = time.perf_counter()
     result = calibrate(base, samples, who=who, rate_hz=recording.rate)
     fitted = time.perf_counter() - t0
-    header = [
-        f"User library written by `handyman calibrate` on "
-        f"{datetime.now(UTC).isoformat(timespec='seconds')}",
-        f"glove: {who}",
-        f"base library: {base.source}",
-        f"gestures: {', '.join(names)} ({args.seconds:g} s each)",
-        f"recall on the calibration frames: default {result.accuracy_before:.3f}, "
-        f"calibrated {result.accuracy_after:.3f}",
-        *result.notes,
-    ]
+    header = library_header(base, result, names, args.seconds, who)
     try:
         fis_path = save_library(result.library, args.out, header=header)
     except OSError as exc:
@@ -292,130 +273,7 @@ def _fit_and_write(
     return 0
 
 
-class _NoAnswer(Exception):
-    """Standard input closed while waiting for Enter."""
-
-
-class _Session:
-    """Reads the glove, prompts, and keeps every frame read (relabelled)."""
-
-    def __init__(
-        self,
-        source: GloveSource,
-        lib: GestureLibrary,
-        recognizer: Recognizer,
-        args: argparse.Namespace,
-        err: TextIO,
-    ) -> None:
-        from ..core.features import FeatureExtractor
-
-        self.source = source
-        self.frames_in = iter(source)
-        self.lib = lib
-        self.recognizer = recognizer
-        self.args = args
-        self.err = err
-        self.line = LiveLine(err, 0.1 if err.isatty() else 1.0)
-        self.extractor = FeatureExtractor(source.rate, sensors=source.sensors)
-        self.frames: list[GloveFrame] = []
-        self.writer: RecordingWriter | None = None
-        self.labelled: bool | None = None  # known from the first frame
-        self._pending: GloveFrame | None = None  # read, not yet taken
-
-    # ------------------------------------------------------------------ frames
-    def _peek(self) -> GloveFrame | None:
-        """The next frame, not yet taken; None at the end of the source."""
-        if self._pending is None:
-            self._pending = next(self.frames_in, None)
-            if self._pending is not None and self.labelled is None:
-                self.labelled = self._pending.label is not None
-        return self._pending
-
-    def _first(self, gesture: str) -> GloveFrame:
-        frame = self._peek()
-        if frame is None:
-            self.line.done()
-            recording = getattr(self.source, "recording", None)
-            raise RecordingError(
-                f"the source ended before {gesture}: calibration needs every gesture of the plan",
-                source=getattr(recording, "source", None) or self.args.glove,
-                column="label" if self.labelled else None,
-            )
-        return frame
-
-    def _take(self, gesture: str, label: str, text: str) -> None:
-        """Keep the pending frame with ``label`` and show the live line for it."""
-        from ..core.frame import GloveFrame
-        from ..edges.glove.recording import RecordingWriter
-
-        frame = self._pending
-        assert frame is not None
-        self._pending = None
-        kept = GloveFrame(frame.t, frame.values, frame.status, frame.button, label)
-        self.frames.append(kept)
-        if self.args.save_recording:
-            if self.writer is None:
-                self.writer = RecordingWriter(
-                    self.args.save_recording,
-                    self.source.sensors,
-                    button=frame.button is not None,
-                    label=True,
-                    meta={
-                        "source": self.args.glove,
-                        "rate": f"{self.source.rate:g}",
-                        "recorded": datetime.now(UTC).isoformat(timespec="seconds"),
-                        "calibration": f"mode {self.args.mode}, {self.args.seconds:g} s each",
-                    },
-                )
-            self.writer.write(kept)
-        state = self.lib.gestures[gesture].admissible[0]
-        res = self.recognizer.step(self.extractor.push(frame.values), state)
-        s = float(res.strengths[gesture])
-        bar = "#" * round(BAR * s) + "-" * (BAR - round(BAR * s))
-        self.line.show(f"  {text}  {gesture} [{bar}] {s:4.2f}  now: {res.gesture or '-'}", frame.t)
-
-    # ------------------------------------------------------------------ steps
-    def gesture(self, name: str, counter: str) -> None:
-        """Prompt for gesture ``name``, wait, count down, record."""
-        from ..apps.calibration import TIME_EPS
-
-        g = self.lib.gestures[name]
-        if g.motion is None:
-            what = f"hold {name}"
-        else:
-            moving = ", ".join(j for j, _ in g.motion.joints)
-            what = f"take the {name} posture, then move {moving} back and forth"
-        print(f"{counter} {what}: {g.description}", file=self.err)
-        if not self.args.yes:
-            print("  press Enter when ready", file=self.err, flush=True)
-            if sys.stdin.readline() == "":
-                raise _NoAnswer
-        frame = self._first(name)
-        if self.labelled:
-            while frame.label != name:  # the operator moves into the posture
-                self._take(name, TRANSITION, "get ready")
-                frame = self._first(name)
-        else:
-            t_go = frame.t + self.args.countdown
-            while frame.t < t_go:
-                self._take(name, TRANSITION, f"in {t_go - frame.t:3.1f} s")
-                frame = self._first(name)
-        t0 = last = frame.t
-        now: GloveFrame | None = frame
-        while now is not None and now.t < t0 + self.args.seconds - TIME_EPS:
-            if self.labelled and now.label != name:
-                break
-            self._take(name, name, f"recording {now.t - t0:3.1f}/{self.args.seconds:g} s")
-            last = now.t
-            now = self._peek()
-        self.line.done()
-        short = last + 1.0 / self.source.rate < t0 + self.args.seconds - TIME_EPS
-        if short and (now is None or (self.labelled and now.label != name)):
-            ended = "the source ended" if now is None else f"{name} ended"
-            print(f"  {ended} after {last - t0:.1f} of {self.args.seconds:g} s", file=self.err)
-
-    def close(self) -> None:
-        """Close the saved recording (every frame so far is in it)."""
-        self.line.done()
-        if self.writer is not None:
-            self.writer.close()
+def _enter() -> bool:
+    """Wait for Enter on standard input; False when it is closed."""
+    print("  press Enter when ready", file=sys.stderr, flush=True)
+    return sys.stdin.readline() != ""
