@@ -5,6 +5,6 @@ from handyman._moved import moved
 moved(globals(), "handyman.edges.mujoco.viewer")
 
 if __name__ == "__main__":
-    from handyman.edges.mujoco.viewer import main
+    from handyman.cli.viewer import main
 
     raise SystemExit(main())

@@ -10,26 +10,23 @@ Two kinds, both fed from the simulation's own stepping thread through
 
 ``auto`` picks ``native`` when a display exists, else ``browser``.
 
-Run ``python -m handyman.edges.mujoco.viewer`` to watch a scripted session (grasp in three-finger
-mode, every DoF in turn, release) at real time; ``docs/hand.md`` shows how.
+``python -m handyman.cli.viewer`` watches a scripted session (grasp in three-finger mode,
+every DoF in turn, release) at real time; ``docs/hand.md`` shows how.
 """
 
 from __future__ import annotations
 
-import argparse
 import errno
 import json
 import os
 import threading
-import time
-from collections.abc import Sequence
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any, Protocol
 
 from ...errors import HandymanError
 from .sim import SimRobot
 
-__all__ = ["BrowserView", "LiveView", "NativeView", "has_display", "main", "open_view"]
+__all__ = ["BrowserView", "LiveView", "NativeView", "has_display", "open_view"]
 
 _PAGE = """<!doctype html>
 <html><head><meta charset="utf-8"><title>handyman: simulated hand</title>
@@ -224,66 +221,3 @@ def open_view(robot: SimRobot, kind: str = "auto", **options: Any) -> NativeView
     if kind == "native" or (kind == "auto" and has_display()):
         return NativeView(robot)
     return BrowserView(robot, **options)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m handyman.edges.mujoco.viewer``: watch a scripted session in real time."""
-    from ...core.slave import SlaveState, TaskTarget
-    from ...core.taskspace import MODE_DOFS, Mode, TaskPosition
-
-    p = argparse.ArgumentParser(
-        prog="python -m handyman.edges.mujoco.viewer", description=main.__doc__
-    )
-    p.add_argument("--view", choices=("auto", "native", "browser"), default="auto")
-    p.add_argument(
-        "--port",
-        type=int,
-        default=None,
-        help="browser view port (default 8765, or a free one when it is taken)",
-    )
-    p.add_argument("--mode", choices=[m.value for m in Mode], default="3")
-    p.add_argument("--loops", type=int, default=1, help="times to play the session")
-    args = p.parse_args(argv)
-    mode = Mode(args.mode)
-    robot = SimRobot()
-    port = 8765 if args.port is None else args.port
-    view = open_view(robot, args.view, port=port, fallback=args.port is None)
-    if isinstance(view, BrowserView):
-        print(f"handyman: live view at {view.url}", flush=True)
-
-    def target(state: SlaveState, dof: Any = None, value: float = 0.0) -> TaskTarget:
-        task = TaskPosition.ZERO if dof is None else TaskPosition.ZERO.with_value(dof, value)
-        held = state in (SlaveState.GRASP, SlaveState.MANIPULATION)
-        return TaskTarget(
-            state, None if state is SlaveState.STANDBY else mode, dof, held, task, False, False
-        )
-
-    script: list[tuple[TaskTarget, float]] = [
-        (target(SlaveState.STANDBY), 1.0),
-        (target(SlaveState.GRASP), 2.0),
-    ]
-    for dof in MODE_DOFS[mode]:
-        top = 20.0 if dof.rotational else 8.0
-        script += [
-            (target(SlaveState.MANIPULATION, dof, top), 1.5),
-            (target(SlaveState.MANIPULATION, dof, 0.0), 1.0),
-        ]
-    script += [(target(SlaveState.RELEASE), 1.5), (target(SlaveState.STANDBY), 1.0)]
-    start = time.monotonic()
-    try:
-        for _ in range(args.loops):
-            for tgt, seconds in script:
-                until = time.monotonic() + seconds
-                while time.monotonic() < until:
-                    robot.update(tgt, time.monotonic() - start)
-                    time.sleep(1 / 90)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        view.close()
-        robot.close()
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
