@@ -40,8 +40,8 @@ _SOCKET_CALLS = {
 }
 #: Every module that opens a socket, and what it is. Adding one means auditing it here.
 REVIEWED = {
-    "link/udp.py": "slave UDP receiver (loopback unless allow_remote) and master sender",
-    "hand/viewer.py": "browser view HTTP server (loopback unless allow_remote)",
+    "edges/net/udp.py": "slave UDP receiver (loopback unless allow_remote) and master sender",
+    "edges/mujoco/viewer.py": "browser view HTTP server (loopback unless allow_remote)",
 }
 
 
@@ -49,9 +49,10 @@ REVIEWED = {
 SERVERS = {"UdpReceiver", "BrowserView", "UdpRelay", "open_view"}
 SERVER_USERS = {
     "cli/slave.py": "the slave's receiver (--listen, --allow-remote) and live view",
-    "experiments.py": "a receiver on 127.0.0.1:0",
-    "hand/viewer.py": "open_view, and its __main__ (port only)",
-    "link/relay.py": "the fault-injecting relay (allow_remote passed through)",
+    "apps/experiments/grid.py": "a receiver on 127.0.0.1:0",
+    "edges/mujoco/viewer.py": "open_view",
+    "cli/viewer.py": "the scripted viewer's open_view (--port only)",
+    "edges/net/relay.py": "the fault-injecting relay (allow_remote passed through)",
     "cli/relay.py": "handyman link relay (--listen, --allow-remote)",
 }
 
