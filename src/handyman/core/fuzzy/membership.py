@@ -59,14 +59,16 @@ def trapmf(x: Array, a: float, b: float, c: float, d: float) -> Array:
 
 def gaussmf(x: Array, sigma: float, c: float) -> Array:
     """Gaussian; note MATLAB's order: sigma first, then centre."""
-    return np.exp(-((x - c) ** 2) / (2.0 * sigma**2))
+    out: Array = np.exp(-((x - c) ** 2) / (2.0 * sigma**2))
+    return out
 
 
 def gauss2mf(x: Array, s1: float, c1: float, s2: float, c2: float) -> Array:
     """Two-sided Gaussian: left flank gauss(s1, c1), right flank gauss(s2, c2)."""
     left = np.where(x >= c1, 1.0, gaussmf(x, s1, c1))
     right = np.where(x <= c2, 1.0, gaussmf(x, s2, c2))
-    return left * right
+    out: Array = left * right
+    return out
 
 
 def gbellmf(x: Array, a: float, b: float, c: float) -> Array:
@@ -75,12 +77,14 @@ def gbellmf(x: Array, a: float, b: float, c: float) -> Array:
     with np.errstate(divide="ignore", over="ignore"):
         p = t ** (2.0 * b)
     # fis.c at x == c: 0.5 if b == 0, 0 if b < 0 (0**negative is inf), else 1.
-    return 1.0 / (1.0 + p)
+    out: Array = 1.0 / (1.0 + p)
+    return out
 
 
 def _sig(x: Array, a: float, c: float) -> Array:
     with np.errstate(over="ignore"):
-        return 1.0 / (1.0 + np.exp(-a * (x - c)))
+        out: Array = 1.0 / (1.0 + np.exp(-a * (x - c)))
+        return out
 
 
 def sigmf(x: Array, a: float, c: float) -> Array:
@@ -90,7 +94,8 @@ def sigmf(x: Array, a: float, c: float) -> Array:
 
 def dsigmf(x: Array, a1: float, c1: float, a2: float, c2: float) -> Array:
     """Absolute difference of two sigmoids."""
-    return np.abs(_sig(x, a1, c1) - _sig(x, a2, c2))
+    out: Array = np.abs(_sig(x, a1, c1) - _sig(x, a2, c2))
+    return out
 
 
 def psigmf(x: Array, a1: float, c1: float, a2: float, c2: float) -> Array:

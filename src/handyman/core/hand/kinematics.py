@@ -135,7 +135,8 @@ class FingerKinematics:
 
     def to_base(self, points: Array) -> Array:
         """Palm-frame points ``(..., 5, 3)`` in each finger's base frame."""
-        return (self._rot_t @ (np.asarray(points) - self.base_pos)[..., None])[..., 0]
+        out: Array = (self._rot_t @ (np.asarray(points) - self.base_pos)[..., None])[..., 0]
+        return out
 
     def _local(self, q: Array, jacobian: bool) -> tuple[Array, Array | None]:
         """Fingertips ``(..., 5, 3)`` (and Jacobians) in the finger base frames."""
@@ -174,7 +175,8 @@ class FingerKinematics:
         local[..., 1:, 0] = u * cs[..., :1]
         local[..., 1:, 1] = u * sn[..., :1]
         local[..., 1:, 2] = w
-        return self.base_pos[:, None, :] + local @ self._rot_t
+        out: Array = self.base_pos[:, None, :] + local @ self._rot_t
+        return out
 
     def link_points(self, q: Array) -> Array:
         """Points along each finger's links ``(..., 5, K, 3)`` (palm frame), in the order
@@ -184,7 +186,8 @@ class FingerKinematics:
     def fingertips(self, q: Array) -> Array:
         """Fingertip site positions ``(..., 5, 3)`` in the palm frame for ``q (..., 5, 3)``."""
         p, _ = self._local(np.asarray(q, dtype=float), jacobian=False)
-        return self.base_pos + (self.base_rot @ p[..., None])[..., 0]
+        out: Array = self.base_pos + (self.base_rot @ p[..., None])[..., 0]
+        return out
 
     def jacobian(self, q: Array) -> tuple[Array, Array]:
         """Fingertips ``(..., 5, 3)`` and their Jacobians ``(..., 5, 3, 3)`` w.r.t. ``q``.

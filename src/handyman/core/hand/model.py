@@ -163,7 +163,8 @@ class Grasp:
     def centre(self) -> NDArray[np.float64]:
         """``(3,)`` the grasp frame's origin in the object frame: the contact centroid. The
         task rotations turn the object about it."""
-        return self.points.mean(axis=0)
+        out: NDArray[np.float64] = self.points.mean(axis=0)
+        return out
 
 
 #: Fingertips are aimed this far (m) inside the surface: a light touch.

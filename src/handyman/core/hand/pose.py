@@ -32,7 +32,8 @@ def rotvec_matrix(v: Array) -> Array:
         return np.eye(3)
     x, y, z = np.asarray(v) / angle
     k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-    return np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
+    out: Array = np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
+    return out
 
 
 def matrix_rotvec(r: Array) -> Array:
@@ -40,9 +41,9 @@ def matrix_rotvec(r: Array) -> Array:
     cos = min(1.0, max(-1.0, (float(np.trace(r)) - 1.0) / 2.0))
     angle = math.acos(cos)
     axis = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
-    if angle < 1e-9:
-        return axis / 2.0
-    return axis * (angle / (2.0 * math.sin(angle)))
+    scale = 0.5 if angle < 1e-9 else angle / (2.0 * math.sin(angle))
+    out: Array = axis * scale
+    return out
 
 
 @dataclass(frozen=True)

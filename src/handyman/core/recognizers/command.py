@@ -117,7 +117,8 @@ def classify_rates(
     negative, 0 in between (``threshold`` in counts/s, scalar or one per rate joint)."""
     R = F[:, len(ANGLE_INPUTS) :]  # (n, 12) rates in MOTION_JOINTS order
     th = np.broadcast_to(np.asarray(threshold, dtype=np.float64), (R.shape[1],))
-    return (np.sign(R) * (np.abs(R) > th)).astype(np.int8)
+    out: NDArray[np.int8] = (np.sign(R) * (np.abs(R) > th)).astype(np.int8)
+    return out
 
 
 class CommandRecognizer(Recognizer):
@@ -200,7 +201,8 @@ class CommandRecognizer(Recognizer):
     def weights(self, F: NDArray[np.float64]) -> NDArray[np.float64]:
         """fw of every pattern: (n, 22) features → (n, len(patterns))."""
         X = classify_rates(np.asarray(F, dtype=np.float64), self.threshold).astype(np.float64)
-        return X @ self._P - X @ self._N - np.abs(X) @ self._Z
+        out: NDArray[np.float64] = X @ self._P - X @ self._N - np.abs(X) @ self._Z
+        return out
 
     def _classify(
         self, F: NDArray[np.float64], state: str | None
