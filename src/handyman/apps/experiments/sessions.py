@@ -9,9 +9,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ...core.features import (
-    despike,
-)
 from .. import evaluation as ev
 from .config import EvalConfig, _Counter
 from .expected import moving_frames, session_counted
@@ -48,9 +45,7 @@ def session_metrics(trace: Trace, truth: Truth, library: GestureLibrary) -> dict
         moving |= mine
         if trace.measured is not None:
             stroke = np.where(labels == m, truth.stroke, -1)
-            k = ev.DOF_NAMES.index(m)
-            counts = despike(trace.measured[:, k : k + 1])[:, 0]  # (n,) without spikes
-            visible |= ev.visible_frames(mine, stroke, counts)
+            visible |= ev.visible_frames(mine, stroke, trace.joint_counts(m))
     # static frames: the gesture recognised; moving frames: the command follows the
     # manipulation's joint (:func:`truth_metrics`)
     hit = np.fromiter(

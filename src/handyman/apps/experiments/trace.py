@@ -10,11 +10,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ...core.features import compute_features
+from ...core.features import compute_features, despike
 from ...core.master.pipeline import MasterPipeline
 from ...core.master.session import sensor_index_from_library
 from ...core.taskspace import Dof
 from ...edges.loops.runner import MasterLoop
+from .. import evaluation as ev
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -80,6 +81,15 @@ class Trace:
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
+
+    def joint_counts(self, dof: str) -> NDArray[np.float64]:
+        """(n,) the raw count of the joint ``dof`` is measured on, without the glove's
+        one-sample spikes (a spike is no joint motion): what the metrics against the
+        operator's truth compare the command with."""
+        if self.measured is None:
+            raise ValueError("the trace has no measured joint counts")
+        k = ev.DOF_NAMES.index(dof)
+        return despike(self.measured[:, k : k + 1])[:, 0].astype(np.float64)
 
 
 class TraceRecorder:

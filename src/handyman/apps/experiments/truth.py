@@ -10,7 +10,6 @@ import numpy as np
 
 from ...core.features import (
     FEATURE_NAMES,
-    despike,
 )
 from ...core.taskspace import Dof
 from .. import evaluation as ev
@@ -58,8 +57,7 @@ def truth_metrics(
     mine = (truth.stroke >= 0) & (trace.labels == manipulation)  # (n,)
     stroke = np.where(mine, truth.stroke, -1)
     first = np.flatnonzero(mine)
-    # the joint's counts without the glove's one-sample spikes: a spike is no joint motion
-    counts = despike(trace.measured[:, k : k + 1])[:, 0].astype(np.float64)  # (n,)
+    counts = trace.joint_counts(manipulation)  # (n,)
     fol = ev.follow(
         trace.sent[:, k],
         counts,

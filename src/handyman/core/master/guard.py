@@ -306,6 +306,7 @@ class Guard:
         self._held = (-1, -1)  # the postures held on the previous frame (hysteresis)
         self._rest: Any = None  # follow: the counts of the frame the hand rested on
         self._ref: Any = None  # follow: the counts of the running manipulation's last frame
+        self._ref_angles: Any = None  # and their finger angles (None: not taken yet)
 
     def decide(
         self,
@@ -438,13 +439,15 @@ class Guard:
             self._ref = self._rest = None
         elif gesture == running.value:
             self._ref, self._rest = counts, None  # the hand as the running stroke left it
+            self._ref_angles = None  # its finger angles, taken when first needed
         # Follow on frames without a gesture, and on frames of the static posture nested in
         # the running manipulation's (the pistol grasp's still index is PG's pause).
         if running is not None and (
             gesture is None or self._nested.get(static_i, -1) == self._index[running.value]
         ):
             # a frame the despiker changed (a suspected spike) starts no stroke
-            decision = self._follow(running, counts, n, suspect=counts is not raw)
+            suspect = counts is not raw
+            decision = self._follow(running, counts, n, suspect, None if suspect else angles)
             if gesture is not None and decision.engaged is None:
                 decision = self._armed(
                     gesture, status, state, manipulating_gesture, steady_before, n
@@ -457,10 +460,12 @@ class Guard:
             )
         return self._done(decision)
 
-    def _follow(self, dof: Dof, raw: Any, n: int, suspect: bool = False) -> Decision:
+    def _follow(
+        self, dof: Dof, raw: Any, n: int, suspect: bool = False, angles: Any = None
+    ) -> Decision:
         """A frame without the running manipulation ``dof`` recognised (no gesture, or the
         static posture nested in its) (module docstring, "Follow"); ``raw``: the frame's
-        despiked counts."""
+        despiked counts, ``angles``: its finger angles when already taken."""
         ref = self._ref
         if ref is None or (self._button and self._pressed_since is None):
             self._rest = None
@@ -470,8 +475,13 @@ class Guard:
         # A finger outside the stroke's joints moved away from where the last recognised
         # frame left it: the hand is leaving or re-forming, not stroking. Nothing more is
         # followed until the recogniser sees the manipulation again.
-        before = self._angles(ref.tolist() if hasattr(ref, "tolist") else list(ref))
-        angles = self._angles(raw.tolist() if hasattr(raw, "tolist") else list(raw))
+        before = self._ref_angles
+        if before is None:
+            before = self._ref_angles = self._angles(
+                ref.tolist() if hasattr(ref, "tolist") else list(ref)
+            )
+        if angles is None:
+            angles = self._angles(raw.tolist() if hasattr(raw, "tolist") else list(raw))
         skip = self._stroke_angles[g]
         col = self._measured[g]
         # Neighbouring fingers move with the stroke's (enslaving): they may have moved half
