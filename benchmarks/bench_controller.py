@@ -27,7 +27,7 @@ from handyman.core.hand.controller import HandController
 from handyman.core.hand.model import GRASPS, OBJECT_HOME, STANDBY_Q
 from handyman.core.hand.pose import Pose
 from handyman.core.slave import SlaveState, TaskTarget
-from handyman.core.taskspace import Dof, Mode, TaskPosition
+from handyman.core.vocabulary import Dof, Mode, TaskPosition
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 

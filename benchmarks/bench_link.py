@@ -34,7 +34,7 @@ from handyman.core.gestures import GestureLibrary
 from handyman.core.master.session import LinkConfig, MasterSession, sensor_index_from_library
 from handyman.core.recognizers.fuzzy import Recognizer
 from handyman.core.slave import SlaveMachine, SlaveState
-from handyman.core.taskspace import MODE_DOFS, Dof, Mode
+from handyman.core.vocabulary import MODE_DOFS, Dof, Mode
 from handyman.edges.glove import open_glove
 from handyman.edges.library import load_library
 from handyman.edges.loops.runner import MasterLoop, Recognize, recognize_with

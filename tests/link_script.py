@@ -23,7 +23,7 @@ from handyman.core.frame import GloveFrame
 from handyman.core.link.faults import FaultModel
 from handyman.core.master.session import sensor_index_from_library
 from handyman.core.slave import SlaveConfig, SlaveMachine, TaskTarget
-from handyman.core.taskspace import Dof
+from handyman.core.vocabulary import Dof
 from handyman.edges.library import load_library
 from handyman.edges.loops.runner import JsonLog, run_slave
 from handyman.edges.net.relay import UdpRelay

@@ -22,7 +22,7 @@ from handyman.core.link.codec import (
     quantize,
 )
 from handyman.core.master.machine import MasterState, MasterStatus
-from handyman.core.taskspace import MODE_DOFS, Dof
+from handyman.core.vocabulary import MODE_DOFS, Dof
 from handyman.errors import CodecError
 
 PROTOCOL_MD = Path(__file__).parent.parent / "docs" / "protocol.md"

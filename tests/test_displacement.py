@@ -13,7 +13,7 @@ from handyman.core.master.displacement import (
     shrink,
 )
 from handyman.core.master.machine import MasterState, MasterStatus
-from handyman.core.taskspace import Dof, TaskPosition
+from handyman.core.vocabulary import Dof, TaskPosition
 
 S = MasterState
 ATOL = 1e-12  # the arithmetic is a handful of float operations on small integers

@@ -14,7 +14,7 @@ def task(**columns):
     n = len(next(iter(columns.values())))
     out = np.zeros((n, 7))
     for name, values in columns.items():
-        out[:, ev.DOF_NAMES.index(name)] = values
+        out[:, ev.DOFS.index(name)] = values
     return out
 
 

@@ -132,7 +132,7 @@ def test_drift_is_what_the_trace_shows(experiment, lib):
     rec = simulate(resolve_scenario("ZT"), subject=0, seed=7, mode=3, library=lib)
     trace = trace_master(rec, make_recognizer("command", lib), lib)
     manipulating = np.array([s.startswith("manipulation") for s in trace.states])
-    other = [i for i, d in enumerate(ev.DOF_NAMES) if d != "ZT"]
+    other = [i for i, d in enumerate(ev.DOFS) if d != "ZT"]
     steps = np.abs(np.diff(trace.sent[:, other], axis=0))  # (n-1, 6)
     travel = steps[manipulating[1:]].sum()
     t0 = trials(experiment, "ZT", "command")[0]
@@ -315,7 +315,7 @@ def test_following_and_entry_against_the_truth(tiny, lib):
     rec, truth = simulate_with_truth(resolve_scenario("XR"), subject=1, seed=7, mode=3,
                                      library=lib)  # fmt: skip
     trace = trace_master(rec, make_recognizer("fuzzy", lib), lib)
-    k = ev.DOF_NAMES.index("XR")
+    k = ev.DOFS.index("XR")
     first = int(np.flatnonzero((truth.stroke >= 0) & (trace.labels == "XR"))[0])
     t0 = next(t for t in tiny["manipulation"]["trials"]
           if t["manipulation"] == "XR" and t["engine"] == "fuzzy")  # fmt: skip

@@ -30,7 +30,7 @@ from handyman.core.frame import GloveFrame
 from handyman.core.master.session import MasterSession
 from handyman.core.sensors import RAW_MAX, RAW_MIN
 from handyman.core.slave import SlaveConfig, SlaveMachine, SlaveState
-from handyman.core.taskspace import Dof, TaskPosition
+from handyman.core.vocabulary import Dof, TaskPosition
 from handyman.edges.glove import open_glove
 from handyman.edges.glove.emulator import Faults, GloveEmulator
 from handyman.edges.glove.health import (

@@ -18,7 +18,7 @@ from handyman.core.master.guard import (
 from handyman.core.master.machine import MasterState
 from handyman.core.master.session import MasterSession
 from handyman.core.sensors import sensor_index
-from handyman.core.taskspace import Dof, TaskPosition
+from handyman.core.vocabulary import Dof, TaskPosition
 from handyman.edges.library import load_library
 
 S = MasterState

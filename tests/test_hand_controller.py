@@ -11,7 +11,7 @@ from handyman.core.hand.kinematics import FingerKinematics
 from handyman.core.hand.model import GRASPS, JOINT_LOWER, JOINT_UPPER, OBJECT_HOME, STANDBY_Q
 from handyman.core.hand.pose import DOFS, Pose, matrix_rotvec, rotvec_matrix, task_pose, task_vector
 from handyman.core.slave import SlaveState, TaskTarget
-from handyman.core.taskspace import MODE_DOFS, Dof, Mode, TaskPosition
+from handyman.core.vocabulary import MODE_DOFS, Dof, Mode, TaskPosition
 from handyman.errors import HandymanError
 
 os.environ.setdefault("MUJOCO_GL", "egl")

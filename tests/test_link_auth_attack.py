@@ -23,7 +23,7 @@ from _helpers import wait_until
 from handyman.core.link.codec import ValueWord
 from handyman.core.master.session import LinkConfig, MasterSession
 from handyman.core.slave import SlaveState
-from handyman.core.taskspace import Dof
+from handyman.core.vocabulary import Dof
 from handyman.edges.loops.runner import MasterLoop, run_master
 from handyman.edges.net.auth import Opener, SealedSender, Sealer, generate_key, session_floor
 from handyman.edges.net.udp import UdpSender

@@ -26,7 +26,7 @@ from handyman.core.master.machine import MasterState, MasterStatus
 from handyman.core.master.session import LinkConfig, MasterSession
 from handyman.core.recognizers import make_recognizer
 from handyman.core.slave import SlaveMachine, SlaveState
-from handyman.core.taskspace import MODE_DOFS, Dof, Mode
+from handyman.core.vocabulary import MODE_DOFS, Dof, Mode
 from handyman.edges.library import load_library
 from handyman.sim.operator import simulate
 from handyman.sim.scenarios import resolve_scenario

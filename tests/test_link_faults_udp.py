@@ -15,7 +15,7 @@ from _helpers import read_jsonl, wait_until
 from handyman.core.link.faults import FaultModel, FaultyChannel
 from handyman.core.master.session import LinkConfig
 from handyman.core.slave import SlaveState
-from handyman.core.taskspace import Dof
+from handyman.core.vocabulary import Dof
 from handyman.edges.net.auth import (
     CHECKPOINT_EVERY,
     Opened,

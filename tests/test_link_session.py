@@ -11,7 +11,7 @@ from handyman.core.master.displacement import DisplacementConfig, DofSettings
 from handyman.core.master.machine import GESTURES, MasterState, MasterStatus
 from handyman.core.master.session import LinkConfig, LinkScheduler, MasterSession, Quantizer
 from handyman.core.slave import SlaveMachine, SlaveState, TaskTarget
-from handyman.core.taskspace import MODE_DOFS, Dof, Mode, TaskPosition
+from handyman.core.vocabulary import MODE_DOFS, Dof, Mode, TaskPosition
 from link_script import INDEX, LossyRelay, Script, full_session, three_finger_manipulation
 
 M = MasterState

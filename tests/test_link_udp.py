@@ -17,7 +17,7 @@ from handyman.core.link.faults import FaultModel
 from handyman.core.link.transport import Loopback
 from handyman.core.master.session import LinkConfig, MasterSession
 from handyman.core.slave import SlaveMachine, SlaveState
-from handyman.core.taskspace import Dof, Mode
+from handyman.core.vocabulary import Dof, Mode
 from handyman.edges.loops.runner import JsonLog, MasterLoop, run_master, run_slave
 from handyman.edges.net.udp import UdpReceiver, UdpSender, format_address, parse_address
 from handyman.errors import LinkError, NoListenerError

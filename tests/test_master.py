@@ -16,7 +16,7 @@ from handyman.core.master.machine import (
     MasterStatus,
     transition,
 )
-from handyman.core.taskspace import MODE_DOFS, Dof, Mode
+from handyman.core.vocabulary import MODE_DOFS, Dof, Mode
 from handyman.edges.library import load_library
 
 S = MasterState

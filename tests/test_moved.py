@@ -10,7 +10,7 @@ import pytest
 
 #: Old path → the module it moved to.
 MOVED = [
-    ("handyman.taskspace", "handyman.core.taskspace"),
+    ("handyman.taskspace", "handyman.core.vocabulary"),
     ("handyman.features", "handyman.core.features"),
     ("handyman.glove.sensors", "handyman.core.sensors"),
     ("handyman.glove.frame", "handyman.core.frame"),

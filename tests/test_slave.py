@@ -18,7 +18,7 @@ from handyman.core.slave import (
     SlaveStatus,
     TaskTarget,
 )
-from handyman.core.taskspace import Dof, Mode, TaskPosition
+from handyman.core.vocabulary import Dof, Mode, TaskPosition
 
 M = MasterState
 T = SlaveState

@@ -1,5 +1,5 @@
-"""Deprecated path of :mod:`handyman.core.taskspace` (kept for one release)."""
+"""Deprecated path of :mod:`handyman.core.vocabulary` (kept for one release)."""
 
 from handyman._moved import moved
 
-moved(globals(), "handyman.core.taskspace")
+moved(globals(), "handyman.core.vocabulary")

@@ -10,7 +10,7 @@ import time
 from typing import TYPE_CHECKING
 
 from ..core.slave import SlaveState, TaskTarget
-from ..core.taskspace import MODE_DOFS, Dof, Mode, TaskPosition
+from ..core.vocabulary import MODE_DOFS, Dof, Mode, TaskPosition
 
 if TYPE_CHECKING:
     from ..edges.loops.slave import Robot

@@ -20,7 +20,7 @@ import sys
 from typing import TYPE_CHECKING, Any, TextIO
 from urllib.parse import parse_qs, urlsplit
 
-from ..core.gestures import MASTER_STATES
+from ..core.vocabulary import MASTER_STATES
 from ..edges.library import load_library
 from ._types import number, scenario_option
 

@@ -30,25 +30,12 @@ from ..core.gestures import (
     OverlapReport,
     check_uniqueness,
 )
+from ..core.vocabulary import MasterState
 from ..edges.library import load_library
 from ._output import STDIO, AtomicPath, add_force, check_output
 from ._types import number
 
 __all__ = ["prototype_failures", "register"]
-
-_STATE_ABBREV = {
-    "standby": "S",
-    "formation2": "F2",
-    "formation3": "F3",
-    "grasp2": "G2",
-    "grasp3": "G3",
-    "grasp5": "G5",
-    "grasp_pistol": "GP",
-    "manipulation2": "M2",
-    "manipulation3": "M3",
-    "manipulation5": "M5",
-    "manipulation_pistol": "MP",
-}
 
 
 def register(subparsers: Any) -> None:
@@ -225,12 +212,12 @@ def _list(args: argparse.Namespace) -> int:
     print(f"{'code':>4}  {'name':<12}  {'kind':<12}  {'dof':<3}  {'rules':>5}  admissible")
     for name, g in lib.gestures.items():
         dof = g.motion.dof if g.motion else "-"
-        states = " ".join(_STATE_ABBREV[s] for s in g.admissible)
+        states = " ".join(MasterState(s).abbrev for s in g.admissible)
         print(
             f"{g.code:>4}  {name:<12}  {g.kind:<12}  {dof:<3}  {len(lib.rules_for(name)):>5}  "
             f"{states}"
         )
-    legend = ", ".join(f"{v}={k}" for k, v in _STATE_ABBREV.items())
+    legend = ", ".join(f"{s.abbrev}={s.value}" for s in MasterState)
     print(f"states: {legend}")
     return 0
 

@@ -17,7 +17,7 @@ __all__ = ["main"]
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m handyman.cli.viewer``: watch a scripted session in real time."""
     from ..apps.hand_tour import play, tour
-    from ..core.taskspace import Mode
+    from ..core.vocabulary import Mode
     from ..edges.mujoco.sim import SimRobot
     from ..edges.mujoco.viewer import BrowserView, open_view
 

@@ -39,7 +39,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .features import ANGLE_INPUTS
-from .gestures import MASTER_STATES, GestureLibrary
+from .gestures import GestureLibrary
+from .vocabulary import MASTER_STATES
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray

@@ -48,12 +48,11 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from enum import Enum
 from types import MappingProxyType
 
 from .link.codec import InvalidWord, StateWord, ValueWord, decode
 from .link.transport import Address
-from .taskspace import MODE_DOFS, Dof, Mode, TaskPosition
+from .vocabulary import MODE_DOFS, Dof, Mode, SlaveState, TaskPosition
 
 __all__ = [
     "TRANSITIONS",
@@ -65,15 +64,6 @@ __all__ = [
     "SlaveStatus",
     "TaskTarget",
 ]
-
-
-class SlaveState(Enum):
-    """The slave's task states; the value is the name in logs."""
-
-    STANDBY = "standby"
-    GRASP = "grasp"
-    MANIPULATION = "manipulation"
-    RELEASE = "release"
 
 
 T = SlaveState

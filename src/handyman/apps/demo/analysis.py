@@ -9,8 +9,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ...core.gestures import MASTER_STATES
 from ...core.master.guard import GuardEvent
+from ...core.vocabulary import DOFS, MASTER_STATES
 from ...edges.net.auth import DATAGRAM_SIZE
 from ..experiments import Trace
 
@@ -101,7 +101,7 @@ def demo_results(run: DemoRun) -> dict[str, Any]:
     """Every number of the demo report, JSON-ready (without provenance)."""
     from ...edges.library import load_library
     from .. import evaluation as ev
-    from ..experiments import SIX_DOF, manipulation_metrics, session_counted
+    from ..experiments import manipulation_metrics, session_counted
 
     library = run.library if run.library is not None else load_library()
     tr, rec = run.trace, run.recording
@@ -120,7 +120,7 @@ def demo_results(run: DemoRun) -> dict[str, Any]:
         and np.array_equal(offline_live.bytes, tr.bytes)
     )
     manipulations: dict[str, dict[str, Any]] = {}
-    present = [m for m in (*SIX_DOF, "PG") if np.any(tr.labels == m)]
+    present = [m for m in DOFS if np.any(tr.labels == m)]
     not_entered = []
     for m in present:
         on = np.flatnonzero(tr.labels == m)

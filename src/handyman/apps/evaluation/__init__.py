@@ -53,18 +53,18 @@ number per frame), not against the recognisers' own rate features:
 * **Longest unrecognised hold**: the longest time the master stayed in one state other
   than standby while no gesture was recognised.
 
-The package, one concept per module: :mod:`.common` (DoF names, runs), :mod:`.motion`
-(drift, steady motion, jitter, flicker, strokes, range, repeatability), :mod:`.recognition`
-(confusion, activations), :mod:`.link` (bandwidth, latency), :mod:`.truth` (moving and
-visible frames, moving recall, follow, entry offset), :mod:`.onsets` (false onsets, the
-longest unrecognised hold).
+The package, one concept per module: :mod:`.common` (runs; DoF names are the vocabulary's
+``DOFS``), :mod:`.motion` (drift, steady motion, jitter, flicker, strokes, range,
+repeatability), :mod:`.recognition` (confusion, activations), :mod:`.link` (bandwidth,
+latency), :mod:`.truth` (moving and visible frames, moving recall, follow, entry offset),
+:mod:`.onsets` (false onsets, the longest unrecognised hold).
 """
 
 from __future__ import annotations
 
+from ...core.vocabulary import DOFS
 from .common import (
     ACTIVATION_KINDS,
-    DOF_NAMES,
     FOLLOW_TARGET,
     MIN_RUN_FRAMES,
     NONE,
@@ -101,8 +101,12 @@ from .truth import (
     visible_frames,
 )
 
+#: The old name of :data:`~handyman.core.vocabulary.DOFS`, kept for one release.
+DOF_NAMES = DOFS
+
 __all__ = [
     "ACTIVATION_KINDS",
+    "DOFS",
     "DOF_NAMES",
     "FOLLOW_TARGET",
     "MIN_RUN_FRAMES",

@@ -1,5 +1,5 @@
-"""What every metric shares: the task DoFs' names, the run length of steady motion, the
-name of no gesture, and runs of a mask.
+"""What every metric shares: the run length of steady motion, the name of no gesture, and
+runs of a mask.
 """
 
 from __future__ import annotations
@@ -12,8 +12,6 @@ if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
 
-#: Task DoFs, the columns of every (n, 7) task array (``handyman.core.taskspace.Dof`` order).
-DOF_NAMES: tuple[str, ...] = ("XR", "XT", "YR", "YT", "ZR", "ZT", "PG")
 #: Shortest run of same-direction motion, in frames, that counts as the operator moving
 #: (6 frames = 67 ms at 90 Hz: shorter runs are tremor crossing the threshold).
 MIN_RUN_FRAMES = 6

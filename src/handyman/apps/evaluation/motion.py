@@ -10,7 +10,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .common import DOF_NAMES, MIN_RUN_FRAMES, _rounded, runs
+from ...core.vocabulary import DOFS
+from .common import MIN_RUN_FRAMES, _rounded, runs
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -69,7 +70,7 @@ def drift(
     *,
     counted: ArrayLike | None = None,
     frames: ArrayLike | None = None,
-    dofs: Sequence[str] = DOF_NAMES,
+    dofs: Sequence[str] = DOFS,
 ) -> Drift:
     """Drift in every DoF but ``intended``.
 

@@ -8,7 +8,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .common import DOF_NAMES, _rounded
+from ...core.vocabulary import DOFS
+from .common import _rounded
 from .recognition import state_kind
 
 if TYPE_CHECKING:
@@ -61,7 +62,7 @@ def false_onsets(
     labels: Sequence[str] | NDArray[np.str_],
     rate_hz: float,
     *,
-    dofs: Sequence[str] = DOF_NAMES,
+    dofs: Sequence[str] = DOFS,
 ) -> Onsets:
     """Count false manipulation onsets (see :class:`Onsets`).
 

@@ -10,14 +10,13 @@ from typing import TYPE_CHECKING, Any
 
 from ...core.master.guard import GuardConfig
 from ...core.recognizers import ENGINES
-from ...core.taskspace import MODE_DOFS, Dof, Mode
+from ...core.vocabulary import DOFS, MODE_DOFS, SIX_DOF, Dof, Mode
 
 if TYPE_CHECKING:
     pass
 
 
-SIX_DOF: tuple[str, ...] = ("XR", "XT", "YR", "YT", "ZR", "ZT")
-MANIPULATIONS: tuple[str, ...] = (*SIX_DOF, "PG")
+MANIPULATIONS: tuple[str, ...] = DOFS
 #: The pistol grip's mode name in results (the master's ``Mode.PISTOL``).
 PISTOL = "pistol"
 _PISTOL_SIM_MODE = 5  # the PG scenario has no formation step: any finger mode gives the same frames

@@ -39,7 +39,7 @@ def everyday_metrics(trace: Trace) -> dict[str, Any]:
         "longest_hold": hold.as_dict(),
         "activations": act.as_dict(),
         "frames_with_gesture": sum(g is not None for g in trace.gestures),
-        "moved_dofs": [d for i, d in enumerate(ev.DOF_NAMES) if np.any(trace.sent[:, i])],
+        "moved_dofs": [d for i, d in enumerate(ev.DOFS) if np.any(trace.sent[:, i])],
     }
 
 

@@ -13,7 +13,7 @@ import numpy as np
 from ...core.features import compute_features, despike
 from ...core.master.pipeline import MasterPipeline
 from ...core.master.session import sensor_index_from_library
-from ...core.taskspace import Dof
+from ...core.vocabulary import Dof
 from ...edges.loops.runner import MasterLoop
 from .. import evaluation as ev
 
@@ -51,7 +51,7 @@ class Trace:
         manipulation: (n,) the manipulation type after the frame, None outside
             manipulation.
         task: (n, 7) the displacement processor's task position (deg, mm), before
-            quantization; columns :data:`handyman.apps.evaluation.DOF_NAMES`.
+            quantization; columns :data:`handyman.apps.evaluation.DOFS`.
         sent: (n, 7) the task position as sent on the link (quantized).
         bytes: (n,) the byte sent for each frame.
         features: (n, 22) the frames' features.
@@ -88,7 +88,7 @@ class Trace:
         operator's truth compare the command with."""
         if self.measured is None:
             raise ValueError("the trace has no measured joint counts")
-        k = ev.DOF_NAMES.index(dof)
+        k = ev.DOFS.index(dof)
         return despike(self.measured[:, k : k + 1])[:, 0].astype(np.float64)
 
 

@@ -11,7 +11,7 @@ import numpy as np
 from ...core.features import (
     FEATURE_NAMES,
 )
-from ...core.taskspace import Dof
+from ...core.vocabulary import Dof
 from .. import evaluation as ev
 from .config import MANIPULATIONS, SETTLE_S
 from .expected import motion_threshold, moving_frames
@@ -52,7 +52,7 @@ def truth_metrics(
     if trace.measured is None:
         raise ValueError("the trace has no measured joint counts")
     dof = Dof(manipulation)
-    k = ev.DOF_NAMES.index(manipulation)
+    k = ev.DOFS.index(manipulation)
     s = DEFAULT_DOF_SETTINGS[dof]
     mine = (truth.stroke >= 0) & (trace.labels == manipulation)  # (n,)
     stroke = np.where(mine, truth.stroke, -1)
@@ -101,7 +101,7 @@ def manipulation_metrics(
     motion = library.gestures[manipulation].motion
     if motion is None:
         raise ValueError(f"{manipulation!r} is not a manipulation gesture")
-    k = ev.DOF_NAMES.index(manipulation)
+    k = ev.DOFS.index(manipulation)
     active = trace.labels == manipulation  # (n,)
     rate = trace.features[:, FEATURE_NAMES.index(f"D_{motion.measured_on}")]
     idx = np.flatnonzero(active)

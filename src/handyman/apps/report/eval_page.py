@@ -10,6 +10,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ...core.vocabulary import DOFS
 from .figures import _bars, _confusion_figure, _sweep_figure, _thesis_figure
 from .page import _MISSING, Page, _provenance_table, _subject_phrase, write_json
 from .summary import markdown_summary
@@ -91,11 +92,7 @@ def write_eval_report(out: Path, experiment: ExperimentResults) -> Path:
         "on the link, the intended DoF bold; below, the manipulation gesture recognised on "
         "each frame. Left fuzzy logic, right the command algorithm, on the same frames."
     )
-    for m in (
-        x
-        for x in ("XR", "XT", "YR", "YT", "ZR", "ZT", "PG")
-        if (x, engines[0]) in experiment.examples
-    ):
+    for m in (x for x in DOFS if (x, engines[0]) in experiment.examples):
         traces = {e: experiment.examples[(m, e)] for e in engines if (m, e) in experiment.examples}
         src = _thesis_figure(out / f"fig-{m}.png", m, traces, names)
         page.figure(src, f"{m}: task position and recognised gesture per frame")

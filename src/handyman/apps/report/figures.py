@@ -12,8 +12,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ...core.vocabulary import DOFS
 from ...errors import HandymanError
-from ..evaluation import DOF_NAMES
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -63,7 +63,7 @@ def plot_task(
     *,
     intended: str | None = None,
     title: str | None = None,
-    dofs: Sequence[str] = DOF_NAMES,
+    dofs: Sequence[str] = DOFS,
     legend: bool = True,
 ) -> None:
     """Every DoF's task position over time on one axis, the intended DoF bold; the legend
@@ -290,7 +290,7 @@ def _demo_engines(path: Path, run: DemoRun) -> str:
     for ax, (engine, tr) in zip(axes[:, 0], traces.items(), strict=True):
         plot_task(ax, tr.t, tr.sent, title=f"{_ENGINE_LABEL.get(engine, engine)}")
         for i in range(1, len(tr)):
-            if tr.labels[i] != tr.labels[i - 1] and tr.labels[i] in DOF_NAMES:
+            if tr.labels[i] != tr.labels[i - 1] and tr.labels[i] in DOFS:
                 ax.axvline(tr.t[i], color="#bbb", lw=0.6, ls=":")
                 ax.annotate(
                     str(tr.labels[i]),

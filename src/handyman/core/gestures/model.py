@@ -21,6 +21,7 @@ from typing import Literal
 from ...errors import LibraryError
 from ..features import ANGLE_INPUTS
 from ..fuzzy.system import FIS, MembershipFunction, Rule, Variable
+from ..vocabulary import DOFS, KINDS, MASTER_STATES
 
 __all__ = [
     "DOFS",
@@ -33,24 +34,6 @@ __all__ = [
     "Motion",
 ]
 
-#: Master states of the TaskMan master state machine (``standby`` is also the five-finger
-#: formation). A gesture's ``admissible`` names some of these.
-MASTER_STATES: tuple[str, ...] = (
-    "standby",
-    "formation2",
-    "formation3",
-    "grasp2",
-    "grasp3",
-    "grasp5",
-    "grasp_pistol",
-    "manipulation2",
-    "manipulation3",
-    "manipulation5",
-    "manipulation_pistol",
-)
-KINDS: tuple[str, ...] = ("standby", "formation", "grasp", "manipulation")
-#: Task degrees of freedom a manipulation gesture can drive (Table 3.3 order, then PG).
-DOFS: tuple[str, ...] = ("XR", "XT", "YR", "YT", "ZR", "ZT", "PG")
 #: Joints a motion may name: the ten angle joints and the two wrist sensors (rates only).
 MOTION_JOINTS: tuple[str, ...] = (*ANGLE_INPUTS, "P2", "P3")
 #: Output grid of MATLAB's Mamdani defuzzification; codes must lie on it.

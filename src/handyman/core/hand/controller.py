@@ -41,7 +41,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..slave import SlaveState, TaskTarget
-from ..taskspace import MODE_DOFS, Dof, Mode, TaskPosition
+from ..vocabulary import MODE_DOFS, Dof, Mode, TaskPosition
 from .kinematics import LINK_DISTAL, FingerKinematics
 from .model import (
     GRASPS,

@@ -186,7 +186,7 @@ def _grasp(obj: str, contacts: dict[int, tuple[float, float]], trigger: int | No
     return Grasp(obj, fingers, points, normals, squeeze, index)
 
 
-#: Contact points per mode (the :class:`~handyman.core.taskspace.Mode` value), as (angle about
+#: Contact points per mode (the :class:`~handyman.core.vocabulary.Mode` value), as (angle about
 #: the rod axis, rad; position along it, m) per finger: the thumb in front, the fingers
 #: over the top. Chosen for collision-free range of motion by
 #: ``scripts/design_grasps.py``; the reached ranges are in ``docs/range-of-motion.md``.

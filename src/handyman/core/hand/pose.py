@@ -1,7 +1,7 @@
 """Rigid transforms and the task displacement, in numpy (no MuJoCo).
 
 A :class:`Pose` maps a frame's coordinates to its parent's; ``a @ b`` composes. The task
-displacement of a :class:`~handyman.core.taskspace.TaskPosition` (deg, mm) becomes a pose by
+displacement of a :class:`~handyman.core.vocabulary.TaskPosition` (deg, mm) becomes a pose by
 :func:`task_pose`.
 """
 
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..taskspace import Dof
+from ..vocabulary import Dof
 
 __all__ = ["DOFS", "Pose", "matrix_rotvec", "rotvec_matrix", "task_pose", "task_vector"]
 

@@ -40,7 +40,7 @@ from types import MappingProxyType
 
 from ...errors import CodecError
 from ..master.machine import MasterState, MasterStatus
-from ..taskspace import Dof
+from ..vocabulary import Dof
 
 __all__ = [
     "LEVELS",

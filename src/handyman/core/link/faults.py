@@ -45,7 +45,7 @@ import numpy as np
 
 from ..master.session import LinkConfig
 from ..slave import SlaveConfig, SlaveMachine, SlaveState, SlaveStats, TaskTarget
-from ..taskspace import Dof
+from ..vocabulary import Dof
 from .codec import STEP, ValueWord, decode
 
 if TYPE_CHECKING:
@@ -374,7 +374,7 @@ def run_link(
     Args:
         stream: (n,) the byte the master sent on each frame (frame ``i`` at ``(i+1)/rate``).
         commanded: (n, 7) the task position the master sent after each frame (quantized,
-            deg and mm), columns in :class:`~handyman.core.taskspace.Dof` order.
+            deg and mm), columns in :class:`~handyman.core.vocabulary.Dof` order.
         active: (n,) the DoF the master was manipulating on each frame, or None.
         model: the faults.
         rate: frames per second.

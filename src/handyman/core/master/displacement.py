@@ -31,7 +31,7 @@ equation (3.1), ``kgain · (DoFCurrent − DoFPrevious)``, made *clutched* (a de
 * **Return to zero.** Outside the manipulation states (grasp, formation, standby) the task
   position is zero: the hand goes back to its grasp or standby pose.
 
-Pure and numpy-only: counts in, :class:`~handyman.core.taskspace.TaskPosition` out.
+Pure and numpy-only: counts in, :class:`~handyman.core.vocabulary.TaskPosition` out.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..taskspace import Dof, TaskPosition
+from ..vocabulary import Dof, TaskPosition
 from .machine import MasterStatus
 
 if TYPE_CHECKING:
@@ -112,7 +112,7 @@ class DisplacementConfig:
     """Per-DoF gains, dead bands and saturation (see :class:`DofSettings` for units).
 
     Attributes:
-        dofs: settings for every :class:`~handyman.core.taskspace.Dof`; missing DoFs take
+        dofs: settings for every :class:`~handyman.core.vocabulary.Dof`; missing DoFs take
             :data:`DEFAULT_DOF_SETTINGS`.
     """
 

@@ -56,7 +56,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..features import ANGLE_INPUTS, RATE_WINDOW, RATE_WINDOWS, RELEASE_WINDOW, rate_delay_frames
 from ..posture import PostureMatcher
-from ..taskspace import Dof
+from ..vocabulary import Dof
 from .machine import MANIPULATION_GESTURES, TRANSITIONS, MasterState, MasterStatus
 
 if TYPE_CHECKING:

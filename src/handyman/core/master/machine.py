@@ -27,10 +27,9 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass
-from enum import Enum
 from types import MappingProxyType
 
-from ..taskspace import MODE_DOFS, Dof, Mode
+from ..vocabulary import GESTURES, MANIPULATION_GESTURES, MODE_DOFS, Dof, MasterState, Mode
 
 __all__ = [
     "GESTURES",
@@ -43,73 +42,8 @@ __all__ = [
     "transition",
 ]
 
-# Every gesture of the library, by name (docs/gestures.md).
-GESTURES: tuple[str, ...] = (
-    "standby",
-    "formation2",
-    "formation3",
-    "grasp2",
-    "grasp3",
-    "grasp5",
-    "grasp_pistol",
-    "XR",
-    "XT",
-    "YR",
-    "YT",
-    "ZR",
-    "ZT",
-    "PG",
-)
-
-# Manipulation gestures and the task DoF each one drives.
-MANIPULATION_GESTURES: Mapping[str, Dof] = MappingProxyType({d.value: d for d in Dof})
-
-
-class MasterState(Enum):
-    """The master's task states; the value is the state's name in logs and the library."""
-
-    STANDBY = "standby"
-    FORMATION2 = "formation2"
-    FORMATION3 = "formation3"
-    GRASP2 = "grasp2"
-    GRASP3 = "grasp3"
-    GRASP5 = "grasp5"
-    GRASP_PISTOL = "grasp_pistol"
-    MANIPULATION2 = "manipulation2"
-    MANIPULATION3 = "manipulation3"
-    MANIPULATION5 = "manipulation5"
-    MANIPULATION_PISTOL = "manipulation_pistol"
-
-    __hash__ = object.__hash__  # identity, like Dof's: the table is looked up every frame
-
-    @property
-    def kind(self) -> str:
-        """``"standby"``, ``"formation"``, ``"grasp"`` or ``"manipulation"``."""
-        return _KIND_MODE[self][0]
-
-    @property
-    def mode(self) -> Mode | None:
-        """The finger mode the state belongs to; None for standby (no mode chosen yet)."""
-        return _KIND_MODE[self][1]
-
-
 S = MasterState
 
-_KIND_MODE: Mapping[MasterState, tuple[str, Mode | None]] = MappingProxyType(
-    {
-        S.STANDBY: ("standby", None),
-        S.FORMATION2: ("formation", Mode.TWO),
-        S.FORMATION3: ("formation", Mode.THREE),
-        S.GRASP2: ("grasp", Mode.TWO),
-        S.GRASP3: ("grasp", Mode.THREE),
-        S.GRASP5: ("grasp", Mode.FIVE),
-        S.GRASP_PISTOL: ("grasp", Mode.PISTOL),
-        S.MANIPULATION2: ("manipulation", Mode.TWO),
-        S.MANIPULATION3: ("manipulation", Mode.THREE),
-        S.MANIPULATION5: ("manipulation", Mode.FIVE),
-        S.MANIPULATION_PISTOL: ("manipulation", Mode.PISTOL),
-    }
-)
 # (state, gesture) → next state. A key that is absent means: not admissible in that state.
 TRANSITIONS: Mapping[tuple[MasterState, str], MasterState] = MappingProxyType(
     {

@@ -32,7 +32,7 @@ from ...errors import LibraryError
 from ..features import Despiker
 from ..link.codec import LEVELS, STEP, StateWord, ValueWord, Word, encode, quantize
 from ..sensors import sensor_index
-from ..taskspace import MODE_DOFS, Dof, TaskPosition
+from ..vocabulary import MODE_DOFS, Dof, TaskPosition
 from .displacement import DisplacementConfig, DisplacementProcessor
 from .guard import Guard, GuardConfig, GuardEvent
 from .machine import GESTURES, MANIPULATION_GESTURES, MasterMachine, MasterStatus, MasterStep

@@ -32,7 +32,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..features import FEATURE_NAMES
-from ..gestures import MASTER_STATES, GestureLibrary
+from ..gestures import GestureLibrary
+from ..vocabulary import MASTER_STATES
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray

@@ -8,7 +8,7 @@ import json
 import sys
 from typing import IO, TYPE_CHECKING, Any
 
-from ...core.taskspace import Dof, Mode, TaskPosition
+from ...core.vocabulary import Dof, Mode, TaskPosition
 
 if TYPE_CHECKING:
     pass

@@ -12,7 +12,7 @@ from ...core.master.guard import GuardConfig, GuardEvent
 from ...core.master.machine import MasterStatus
 from ...core.master.pipeline import MasterPipeline, Recognize
 from ...core.master.session import MasterFrame, MasterSession
-from ...core.taskspace import TaskPosition
+from ...core.vocabulary import TaskPosition
 from ...errors import LinkError, NoListenerError
 from ..glove.health import GloveFault, GloveRecovered
 from .logs import JsonLog, _dof, _mode, _t, _task
