@@ -59,9 +59,9 @@ def test_frame_recognizer_keeps_the_last_frame(lib, rec):
     assert isinstance(recognized, FrameRecognizer)
     frames = list(rec.frames())[:5]
     for frame in frames:
-        before = pipeline.status.state.value
+        before = pipeline.status.state
         out = pipeline.process(frame)
-        assert recognized.state == before
+        assert recognized.state is before
         assert recognized.result.gesture == out.gesture
     x = FeatureExtractor(rec.rate, sensors=rec.sensors)
     for frame in frames:

@@ -11,6 +11,7 @@ import pytest
 from handyman.core.features import ANGLE_INPUTS, FEATURE_NAMES, compute_features
 from handyman.core.gestures import check_uniqueness, witness_frame
 from handyman.core.recognizers.fuzzy import CODE_TOLERANCE, Debouncer, FuzzyRecognizer, decide
+from handyman.core.vocabulary import MasterState
 from handyman.edges.library import load_library
 from handyman.sim.operator import DESIGN_SUBJECTS, TRANSITION, simulate, simulate_with_truth
 from handyman.sim.scenarios import load_scenario, resolve_scenario
@@ -119,6 +120,21 @@ def test_batch_equals_steps_and_states_per_frame(lib):
     assert list(res.gestures) == [None, None, None, None, None, None, None, None]  # k=2, runs of 1
     assert res[3].candidate == "XR" and res[3].output == 500.0
     assert len(res) == len(names) and res.strengths.shape == (len(names), len(lib.names))
+
+
+def test_states_as_enums_give_the_names_results(lib):
+    """The master passes MasterState members; the library and the CLI spell names."""
+    names = ["standby", "formation3", "grasp3", "XR", "PG"]
+    states = [MasterState(s) for s in ("standby", "formation3", "grasp3", "manipulation3",
+                                       "manipulation_pistol")]  # fmt: skip
+    F = np.array([_frame(lib, n) for n in names])
+    by_enum = FuzzyRecognizer(lib, prepare=False)
+    by_name = FuzzyRecognizer(lib, prepare=False)
+    batch = by_enum.recognize(F, states)
+    for x, state, g in zip(F, states, batch.gestures, strict=True):
+        assert by_enum.step(x, state) == by_name.step(x, state.value)
+        assert by_name.step(x, state.value).gesture == g
+    assert list(batch.gestures) == names
 
 
 def test_input_errors(rec):

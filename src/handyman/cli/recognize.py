@@ -230,7 +230,8 @@ def _write(
         step = pipeline.process(fr)
         res: Recognition = recognized.result
         if explainer is not None:
-            explainer.frame(n, fr, recognized.features, recognized.state or "standby", res)
+            state = recognized.state.value if recognized.state is not None else "standby"
+            explainer.frame(n, fr, recognized.features, state, res)
         for event in step.events:
             line = guard_event(fr.t, step, event, session.guard.config)
             if "message" in line:

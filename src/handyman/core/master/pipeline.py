@@ -19,6 +19,7 @@ if TYPE_CHECKING:
 
     from ..frame import GloveFrame
     from ..gestures import GestureLibrary
+    from ..vocabulary import MasterState
     from .guard import GuardConfig
     from .machine import MasterStatus
     from .session import MasterFrame
@@ -30,7 +31,7 @@ Recognize = Callable[["GloveFrame", "MasterStatus"], "str | None"]
 
 
 class _StepRecognizer(Protocol):
-    def step(self, features: Any, state: str | None = None) -> Any: ...
+    def step(self, features: Any, state: MasterState | None = None) -> Any: ...
 
 
 class _Extractor(Protocol):
@@ -46,12 +47,12 @@ class FrameRecognizer:
         self.extractor = extractor
         self.features: Any = None  # (22,) of the last frame
         self.result: Any = None  # its Recognition
-        self.state: str | None = None  # the master state it was recognised in
+        self.state: MasterState | None = None  # the master state it was recognised in
 
     def __call__(self, frame: GloveFrame, status: MasterStatus) -> str | None:
         """The frame's gesture in the master's current ``status``."""
         self.features = self.extractor.push(frame.values)
-        self.state = status.state.value
+        self.state = status.state
         self.result = self.recognizer.step(self.features, self.state)
         gesture: str | None = self.result.gesture
         return gesture

@@ -33,7 +33,7 @@ import numpy as np
 
 from ..features import FEATURE_NAMES
 from ..gestures import GestureLibrary
-from ..vocabulary import MASTER_STATES
+from ..vocabulary import MASTER_STATES, MasterState
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -47,6 +47,7 @@ __all__ = [
     "Recognition",
     "Recognitions",
     "Recognizer",
+    "State",
     "States",
     "decide",
     "decide_one",
@@ -56,8 +57,11 @@ __all__ = [
 #: 2-unit spacing of Table 3.3's codes).
 CODE_TOLERANCE = 0.5
 
+#: A master state: the enum (what the master passes), or its name (the library's and the
+#: CLI's spelling), or None for "every gesture admissible".
+State = MasterState | str | None
 #: Master state per frame: one state (or None) for all frames, or one per frame.
-States = str | None | Sequence[str | None]
+States = State | Sequence[State]
 
 #: One frame's result before debouncing: (gesture index or -1, output, ambiguous,
 #: per-gesture strengths).
@@ -247,11 +251,13 @@ class Recognizer(ABC):
             strengths=strengths,
         )
 
-    def step(self, features: ArrayLike, state: str | None = None) -> Recognition:
+    def step(self, features: ArrayLike, state: State = None) -> Recognition:
         """Recognise one frame, (22,) features, in master ``state`` (None: all gestures).
 
         The same result as :meth:`recognize` on a batch of this one frame.
         """
+        if isinstance(state, MasterState):
+            state = state.value
         x = np.asarray(features, dtype=np.float64)
         if x.shape != (len(FEATURE_NAMES),):
             raise ValueError(f"features must have shape ({len(FEATURE_NAMES)},), got {x.shape}")
@@ -269,11 +275,11 @@ class Recognizer(ABC):
 
 
 def _per_frame_states(states: States, n: int) -> list[str | None]:
-    if states is None or isinstance(states, str):
-        one: list[str | None] = [states]
+    if states is None or isinstance(states, (str, MasterState)):
+        one: list[str | None] = [_name(states)]
         check = one
     else:
-        check = list(states)
+        check = [_name(s) for s in states]
         if len(check) != n:
             raise ValueError(f"got {len(check)} states for {n} frames")
         one = check
@@ -281,6 +287,10 @@ def _per_frame_states(states: States, n: int) -> list[str | None]:
         if s is not None and s not in MASTER_STATES:
             raise ValueError(f"unknown master state {s!r} (known: {', '.join(MASTER_STATES)})")
     return one
+
+
+def _name(state: State) -> str | None:
+    return state.value if isinstance(state, MasterState) else state
 
 
 class FuzzyRecognizer(Recognizer):
