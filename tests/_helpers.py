@@ -88,6 +88,15 @@ def run_cli(
     return code, out, err
 
 
+def assert_one_line_error(err: str, *fragments: str) -> None:
+    """``err`` is the CLI's one-line error and contains every fragment."""
+    assert "Traceback" not in err
+    assert err.count("\n") == 1, err
+    assert err.startswith("handyman: error: ")
+    for fragment in fragments:
+        assert fragment in err
+
+
 def read_jsonl(path: Path) -> list[dict[str, Any]]:
     """The events of a JSON-lines log (the master's and the slave's ``--log``); of a log
     still being written, the complete lines so far."""

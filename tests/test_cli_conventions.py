@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from _helpers import closed_udp_port, run_cli
+from _helpers import assert_one_line_error, closed_udp_port, run_cli
 from handyman.cli import main
 from handyman.cli.eval import calibrated_subject, warn_subject
 from handyman.errors import HandymanError, HandymanWarning
@@ -256,3 +256,17 @@ def test_the_native_view_without_a_display_says_what_to_do(monkeypatch):
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     with pytest.raises(HandymanError, match=r"^no display here; use --view browser$"):
         NativeView(_FakeSim())
+
+
+def test_recognize_takes_the_engine_path_from_the_environment(capsys, monkeypatch, recording):
+    """``HANDYMAN_ENGINE`` reaches the recognisers of every command, not only ``fis``."""
+    rows = {}
+    for backend in ("numpy", "numba"):
+        monkeypatch.setenv("HANDYMAN_ENGINE", backend)
+        code, rows[backend], _ = run_cli(capsys, "recognize", str(recording), "--out", "-")
+        assert code == 0
+    assert rows["numpy"] == rows["numba"] and len(rows["numpy"].splitlines()) == 91
+    monkeypatch.setenv("HANDYMAN_ENGINE", "gpu")
+    code, out, err = run_cli(capsys, "recognize", str(recording), "--out", "-")
+    assert (code, out) == (1, "")
+    assert_one_line_error(err, "HANDYMAN_ENGINE='gpu' is not one of")

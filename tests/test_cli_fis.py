@@ -10,21 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from _helpers import run_cli
+from _helpers import assert_one_line_error, run_cli
 from handyman.cli import build_parser, main
 from handyman.core.fuzzy import load_fis
 
 DATA = Path(__file__).parent / "data" / "fis"
 TIPPER = DATA / "tipper.fis"
 GAPS = Path(__file__).parent / "data" / "octave" / "gaps.fis"  # frames can fire no rule
-
-
-def assert_one_line_error(err: str, *fragments: str) -> None:
-    assert "Traceback" not in err
-    assert err.count("\n") == 1, err
-    assert err.startswith("handyman: error: ")
-    for fragment in fragments:
-        assert fragment in err
 
 
 def write_csv(path: Path, rows: list[list[object]]) -> Path:

@@ -55,6 +55,7 @@ from ..apps.calibration_session import (
     session_settings,
 )
 from ..errors import HandymanError, LibraryError
+from ._engine import engine_backend
 from ._output import check_output
 from ._types import number
 from .glove import LiveLine
@@ -194,7 +195,7 @@ def _calibrate(args: argparse.Namespace, base: GestureLibrary) -> int:
         f"each; every frame is kept in {args.save_recording}",
         file=err,
     )
-    recognizer = FuzzyRecognizer(base, prepare=False)
+    recognizer = FuzzyRecognizer(base, prepare=False, backend=engine_backend())
     settings = SessionSettings(
         args.glove, args.mode, args.seconds, args.countdown, args.save_recording
     )

@@ -20,8 +20,10 @@ import sys
 from typing import TYPE_CHECKING, Any, TextIO
 from urllib.parse import parse_qs, urlsplit
 
+from ..core.recognizers import FuzzyRecognizer
 from ..core.vocabulary import MASTER_STATES
 from ..edges.library import load_library
+from ._engine import engine_backend
 from ._types import number, scenario_option
 
 if TYPE_CHECKING:
@@ -173,7 +175,7 @@ def _coach(args: argparse.Namespace, lib: GestureLibrary, tasks: list[Task], out
     from ..core.features import FeatureExtractor
     from ..edges.glove import open_glove
 
-    coach = Coach(lib)
+    coach = Coach(lib, FuzzyRecognizer(lib, prepare=False, backend=engine_backend()))
     scenario = args.scenario is not None
     tty = out.isatty()
     drawn = 0  # lines of the last block, to redraw it in place

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from ..sim.operator import N_SUBJECTS
+from ._engine import engine_backend
 from ._output import add_force, check_folder
 from ._types import (
     SEED,
@@ -156,7 +157,7 @@ def _run(args: argparse.Namespace) -> int:
         auth=args.auth,
         guard=guard_config(args),
     )
-    run = run_demo(config, progress)
+    run = run_demo(config, progress, backend=engine_backend())
     progress("writing the report")
     results = {"provenance": provenance(), **demo_results(run)}
     index = write_demo_report(config.out, run, results)

@@ -37,6 +37,7 @@ from urllib.parse import parse_qs, urlsplit
 
 from ..errors import HandymanWarning
 from ..sim.operator import N_SUBJECTS
+from ._engine import engine_backend
 from ._output import add_force, check_folder
 from ._types import (
     SEED,
@@ -245,7 +246,11 @@ def _run(args: argparse.Namespace) -> int:
         guard=guard_config(args),
     )
     experiment = run_experiments(
-        config, progress=_Progress(), library=library, operator_library=operator
+        config,
+        progress=_Progress(),
+        library=library,
+        operator_library=operator,
+        backend=engine_backend(),
     )
     results = {"provenance": provenance(), "config": config.as_dict(), **experiment.results}
     results["claims"] = compare_with_thesis(results)

@@ -32,6 +32,7 @@ from ..core.gestures import (
 )
 from ..core.vocabulary import MasterState
 from ..edges.library import load_library
+from ._engine import engine_backend
 from ._output import STDIO, AtomicPath, add_force, check_output
 from ._types import number
 
@@ -117,7 +118,7 @@ def prototype_failures(lib: GestureLibrary) -> list[str]:
     """
     from ..core.recognizers.fuzzy import FuzzyRecognizer
 
-    rec = FuzzyRecognizer(lib)
+    rec = FuzzyRecognizer(lib, backend=engine_backend())
     rate_var = lib.inputs[len(ANGLE_INPUTS)]
     speeds = sorted(float(mf.params[1]) for mf in rate_var.mfs if mf.params[1] > 0)
     failures = []

@@ -37,6 +37,7 @@ import threading
 from typing import Any
 
 from ..core.master.session import LinkConfig
+from ._engine import engine_backend
 from ._output import add_force, check_output
 from ._types import (
     add_guard_options,
@@ -159,7 +160,7 @@ def _run(args: argparse.Namespace) -> int:
         check_output(args.log, force=args.force, option="--log")
     key = load_key(args.auth, insecure_ok=args.insecure_key_ok) if args.auth else None
     lib = load_library(args.library)
-    recognizer = make_recognizer(args.engine, lib, debounce=args.debounce)
+    recognizer = make_recognizer(args.engine, lib, debounce=args.debounce, backend=engine_backend())
     stop = threading.Event()
 
     def notice(text: str) -> None:

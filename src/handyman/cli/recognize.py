@@ -43,6 +43,7 @@ from typing import TYPE_CHECKING, Any, TextIO
 
 from ..core.gestures import DOFS
 from ..edges.library import load_library
+from ._engine import engine_backend
 from ._output import STDIO, AtomicPath, add_force, check_output
 from ._types import add_guard_options, add_recognizer_options, guard_config
 
@@ -148,7 +149,9 @@ def _run(args: argparse.Namespace) -> int:
         if args.target is not None:
             check_gesture(lib, args.target)
         explainer = _Explainer(lib, args.explain, args.target)
-    recognizer = make_recognizer(args.engine, lib, debounce=args.debounce, prepare=False)
+    recognizer = make_recognizer(
+        args.engine, lib, debounce=args.debounce, prepare=False, backend=engine_backend()
+    )
     url = source_url(args.source)
     with contextlib.ExitStack() as stack:
         src = stack.enter_context(open_glove(url, paced=False))

@@ -332,8 +332,10 @@ def _progress_frames(
         yield frame
 
 
-def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
+def run_demo(config: DemoConfig, progress: Progress, *, backend: str = "auto") -> DemoRun:
     """Run the demo (see the module docstring); the report is written by the caller.
+
+    ``backend`` is the fuzzy engines' path (the same numbers either way).
 
     Raises:
         HandymanError: the slave does not start or stop, or a log cannot be read.
@@ -390,7 +392,7 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
     slave = _Slave(slave_args, progress, env)
     try:
         # The recogniser's engines are built while the slave starts up.
-        recognizer = make_recognizer(config.engine, lib)
+        recognizer = make_recognizer(config.engine, lib, backend=backend)
         address, slave_start = slave.wait_listening(_SLAVE_START_TIMEOUT)
         timings["slave_start_s"] = slave_start - t_start
         progress(f"slave listening on {address} (robot {config.robot})")
@@ -453,7 +455,9 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
     trace = capture.recorder.trace(recording, lib)
     progress("offline: the same frames through both recognisers")
     offline = {
-        e: trace_master(recording, make_recognizer(e, lib), lib, guard=config.guard)
+        e: trace_master(
+            recording, make_recognizer(e, lib, backend=backend), lib, guard=config.guard
+        )
         for e in ENGINES
     }
     return DemoRun(

@@ -135,7 +135,9 @@ def _summarise_truth(metrics: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
-def _latency(library: GestureLibrary, recording: Recording, engine: str) -> dict[str, Any]:
+def _latency(
+    library: GestureLibrary, recording: Recording, engine: str, backend: str
+) -> dict[str, Any]:
     """Per-frame master latency with real UDP sends to a socket on 127.0.0.1."""
     from ...edges.net.udp import UdpReceiver, UdpSender
 
@@ -144,7 +146,11 @@ def _latency(library: GestureLibrary, recording: Recording, engine: str) -> dict
         UdpSender(receiver.address) as sender,
     ):
         trace = trace_master(
-            recording, make_recognizer(engine, library), library, sender=sender, timed=True
+            recording,
+            make_recognizer(engine, library, backend=backend),
+            library,
+            sender=sender,
+            timed=True,
         )
     assert trace.latency is not None  # timed=True
     return ev.latency(trace.latency).as_dict()
@@ -157,6 +163,7 @@ def run_experiments(
     library: GestureLibrary | None = None,
     example_subject: int | None = None,
     operator_library: GestureLibrary | None = None,
+    backend: str = "auto",
 ) -> ExperimentResults:
     """Run the whole grid; see the module docstring.
 
@@ -170,6 +177,8 @@ def run_experiments(
             ``library``). Give the shipped library here when ``library`` is a calibrated
             one: a person does not change how they hold a gesture because the recogniser
             was fitted to them, and both libraries must be scored on the same frames.
+        backend: the fuzzy engines' path (the same numbers either way; the command line
+            reads ``HANDYMAN_ENGINE``).
         example_subject: the subject whose first trial (three-finger mode when run)
             becomes the figures' example traces (default: the first subject).
     """
@@ -183,7 +192,7 @@ def run_experiments(
     def simulate(scenario: Scenario, **kw: Any) -> tuple[Recording, Truth]:
         return simulate_with_truth(scenario, library=performed, fit=config.fit, **kw)
 
-    recognizers = {e: make_recognizer(e, lib) for e in config.engines}
+    recognizers = {e: make_recognizer(e, lib, backend=backend) for e in config.engines}
     cells = eval_cells(config)
     example_mode = "3" if 3 in config.modes else str(config.modes[0]) if config.modes else None
     ex_subject = config.subjects[0] if example_subject is None else example_subject
@@ -269,7 +278,7 @@ def run_experiments(
     out.results["ninapro"] = ninapro
 
     session, _ = simulate(resolve_scenario("session"), subject=ex_subject, seed=config.seed, mode=3)
-    out.results["latency"] = {e: _latency(lib, session, e) for e in config.engines}
+    out.results["latency"] = {e: _latency(lib, session, e, backend) for e in config.engines}
     out.results["link"] = _link(session, lib, recognizers)
     out.results["elapsed_s"] = time.perf_counter() - started
     return out

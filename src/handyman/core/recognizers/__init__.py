@@ -6,6 +6,7 @@ algorithm (:mod:`~handyman.core.recognizers.command`), made by name with
 
 from __future__ import annotations
 
+from ..fuzzy.pool import PoolMap
 from ..gestures import GestureLibrary
 from .command import CommandRecognizer
 from .fuzzy import FuzzyRecognizer, Recognition, Recognizer
@@ -25,7 +26,13 @@ ENGINES: tuple[str, ...] = ("fuzzy", "command")
 
 
 def make_recognizer(
-    engine: str, library: GestureLibrary, *, debounce: int = 0, prepare: bool = True
+    engine: str,
+    library: GestureLibrary,
+    *,
+    debounce: int = 0,
+    prepare: bool = True,
+    backend: str = "auto",
+    pool_map: PoolMap | None = None,
 ) -> Recognizer:
     """The recogniser named ``engine`` (one of :data:`ENGINES`).
 
@@ -35,9 +42,15 @@ def make_recognizer(
             :func:`handyman.edges.library.load_library`).
         debounce: frames a gesture must hold before it is reported (0: off).
         prepare: build every master state's engine now rather than on first use.
+        backend: the fuzzy engines' path (``"auto"``, ``"numpy"``, ``"numba"``; the command
+            line reads it from ``HANDYMAN_ENGINE``).
+        pool_map: a ``map`` over workers for batch evaluation, or None (serial).
     """
-    if engine == "fuzzy":
-        return FuzzyRecognizer(library, debounce=debounce, prepare=prepare)
-    if engine == "command":
-        return CommandRecognizer(library, debounce=debounce, prepare=prepare)
-    raise ValueError(f"unknown engine {engine!r}; expected one of {', '.join(ENGINES)}")
+    kinds: dict[str, type[FuzzyRecognizer] | type[CommandRecognizer]] = {
+        "fuzzy": FuzzyRecognizer,
+        "command": CommandRecognizer,
+    }
+    kind = kinds.get(engine)
+    if kind is None:
+        raise ValueError(f"unknown engine {engine!r}; expected one of {', '.join(ENGINES)}")
+    return kind(library, debounce=debounce, prepare=prepare, backend=backend, pool_map=pool_map)

@@ -42,6 +42,7 @@ if TYPE_CHECKING:
     from numpy.typing import NDArray
 
     from ..fuzzy.engine import Engine
+    from ..fuzzy.pool import PoolMap
 
 __all__ = ["CommandRecognizer", "RatePattern", "classify_rates", "rate_patterns"]
 
@@ -135,6 +136,7 @@ class CommandRecognizer(Recognizer):
         min_weight: smallest fw that reports a manipulation.
         on_tie: ``"first"`` (the original's MATLAB ``max``) or ``"none"``.
         prepare: build every state's posture engine now (see :class:`Recognizer`).
+        backend, pool_map: the posture engines' settings (see :class:`Recognizer`).
 
     ``strengths`` holds, per manipulation gesture, the larger fw of its two directions,
     and per static gesture the firing strength of its posture rules (0 on frames a
@@ -152,8 +154,10 @@ class CommandRecognizer(Recognizer):
         min_weight: float = 1.0,
         on_tie: Literal["first", "none"] = "first",
         prepare: bool = True,
+        backend: str = "auto",
+        pool_map: PoolMap | None = None,
     ) -> None:
-        super().__init__(library, debounce=debounce)
+        super().__init__(library, debounce=debounce, backend=backend, pool_map=pool_map)
         if on_tie not in ("first", "none"):
             raise ValueError(f"on_tie must be 'first' or 'none', got {on_tie!r}")
         rate_var = self.library.inputs[len(ANGLE_INPUTS)]
@@ -310,7 +314,7 @@ class CommandRecognizer(Recognizer):
                 else None
             )
         fis = self._static_fis[state]
-        return None if fis is None else fis.engine()
+        return None if fis is None else fis.engine(backend=self.backend, pool_map=self.pool_map)
 
     def _static_postures(
         self, F: NDArray[np.float64], state: str | None

@@ -39,6 +39,7 @@ if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
 
     from ..fuzzy.engine import Engine, Policy
+    from ..fuzzy.pool import PoolMap
 
 __all__ = [
     "CODE_TOLERANCE",
@@ -169,6 +170,10 @@ class Recognizer(ABC):
         library: the gesture library (the shipped one is
             :func:`handyman.edges.library.load_library`'s).
         debounce: frames a gesture must hold before it is reported (0: off).
+        backend: the fuzzy engines' path, ``"auto"``, ``"numpy"`` or ``"numba"`` (see
+            :class:`~handyman.core.fuzzy.engine.Engine`; the same results either way).
+        pool_map: a ``map`` that spreads a batch over workers (the caller owns them),
+            or None for serial evaluation.
 
     Subclasses take ``prepare`` (default True): build the evaluators of every master
     state at construction (tens of ms each), so that no frame of a real-time loop waits
@@ -178,8 +183,17 @@ class Recognizer(ABC):
     #: Short name used by the CLI (``--engine``).
     engine_name: str = ""
 
-    def __init__(self, library: GestureLibrary, *, debounce: int = 0) -> None:
+    def __init__(
+        self,
+        library: GestureLibrary,
+        *,
+        debounce: int = 0,
+        backend: str = "auto",
+        pool_map: PoolMap | None = None,
+    ) -> None:
         self.library = library
+        self.backend = backend
+        self.pool_map = pool_map
         self.names = self.library.names
         self.codes = np.array([self.library.gestures[n].code for n in self.names], dtype=float)
         self._code_list: tuple[float, ...] = tuple(self.codes.tolist())
@@ -301,6 +315,7 @@ class FuzzyRecognizer(Recognizer):
         debounce: frames a gesture must hold before it is reported (0: off).
         tolerance: largest |output - code| for the nearest code to count.
         prepare: build every state's engine now (see :class:`Recognizer`).
+        backend, pool_map: the engines' settings (see :class:`Recognizer`).
 
     ``strengths`` are the output sets' firing strengths (the max over each gesture's
     rules). Inputs are used unclipped, as MATLAB does: a rate beyond the rate range
@@ -316,8 +331,10 @@ class FuzzyRecognizer(Recognizer):
         debounce: int = 0,
         tolerance: float = CODE_TOLERANCE,
         prepare: bool = True,
+        backend: str = "auto",
+        pool_map: PoolMap | None = None,
     ) -> None:
-        super().__init__(library, debounce=debounce)
+        super().__init__(library, debounce=debounce, backend=backend, pool_map=pool_map)
         if not 0 < tolerance < 1:
             raise ValueError(f"tolerance must be in (0, 1), got {tolerance}")
         self.tolerance = tolerance
@@ -334,7 +351,9 @@ class FuzzyRecognizer(Recognizer):
     def _engine(self, state: str | None) -> Engine:
         engine = self._engines.get(state)
         if engine is None:
-            engine = self._engines[state] = self.library.fis(state).engine()
+            engine = self._engines[state] = self.library.fis(state).engine(
+                backend=self.backend, pool_map=self.pool_map
+            )
         return engine
 
     def _classify(
