@@ -31,7 +31,7 @@ from handyman.core.hand.model import (
     TIP_RADIUS,
 )
 from handyman.core.hand.pose import DOFS, Pose, task_pose
-from handyman.core.taskspace import MODE_DOFS, Dof, Mode
+from handyman.core.vocabulary import MODE_DOFS, Dof, Mode
 
 CTL = HandController()
 KIN = CTL.kin

@@ -30,7 +30,7 @@ from handyman.core.link.codec import STEP
 from handyman.core.master.displacement import DEFAULT_DOF_SETTINGS
 from handyman.core.recognizers import make_recognizer
 from handyman.core.sensors import sensor_index
-from handyman.core.taskspace import Dof
+from handyman.core.vocabulary import Dof
 from handyman.edges.library import load_library
 from handyman.sim.operator import simulate_with_truth
 from handyman.sim.scenarios import resolve_scenario

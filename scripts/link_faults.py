@@ -20,11 +20,12 @@ import numpy as np
 
 from handyman.apps.experiments import trace_master
 from handyman.core.link.codec import StateWord, ValueWord
-from handyman.core.link.faults import FaultModel, LinkRun, run_link
+from handyman.apps.reliability import LinkRun, run_link
+from handyman.core.link.faults import FaultModel
 from handyman.core.master.session import LinkConfig
 from handyman.core.recognizers import make_recognizer
 from handyman.core.slave import SlaveMachine, SlaveState, TaskTarget
-from handyman.core.taskspace import MODE_DOFS, Dof
+from handyman.core.vocabulary import MODE_DOFS, Dof
 from handyman.edges.library import load_library
 from handyman.sim.operator import simulate
 from handyman.sim.scenarios import resolve_scenario

@@ -19,7 +19,7 @@ import numpy as np
 from handyman.core.hand.pose import DOFS, task_vector
 from handyman.core.link.codec import LEVELS, STEP
 from handyman.core.slave import SlaveState, TaskTarget
-from handyman.core.taskspace import MODE_DOFS, Dof, Mode, TaskPosition
+from handyman.core.vocabulary import MODE_DOFS, Dof, Mode, TaskPosition
 from handyman.edges.mujoco.sim import SimRobot
 
 RATE = 90.0  # Hz, the slave's target rate

@@ -3,7 +3,7 @@
 The sessions are the virtual operator's whole session (``sim://session``, mode 3) through
 the master once (module fixture), then the master's bytes through a seeded fault model
 into the slave, next to a reference slave that hears everything
-(:func:`handyman.core.link.faults.run_link`). ``scripts/link_faults.py`` prints the same
+(:func:`handyman.apps.reliability.run_link`). ``scripts/link_faults.py`` prints the same
 measurements over more runs.
 """
 
@@ -21,7 +21,8 @@ from hypothesis import strategies as st
 from handyman.apps.experiments import trace_master
 from handyman.cli import main
 from handyman.core.link.codec import InvalidWord, StateWord, ValueWord, decode, encode
-from handyman.core.link.faults import FaultModel, FaultyChannel, run_link
+from handyman.apps.reliability import run_link
+from handyman.core.link.faults import FaultModel, FaultyChannel
 from handyman.core.master.machine import MasterState, MasterStatus
 from handyman.core.master.session import LinkConfig, MasterSession
 from handyman.core.recognizers import make_recognizer

@@ -122,3 +122,17 @@ def test_the_library_readers_moved_to_the_edge_and_keep_their_old_names():
         assert getattr(shim, name) is getattr(library, name), name
     with pytest.raises(AttributeError, match="no attribute 'nothing'"):
         core.nothing  # noqa: B018
+
+
+def test_the_fault_study_left_the_link_and_keeps_its_old_name():
+    """``run_link`` runs slaves, so it is an application of the channel, not part of the
+    link; the old path still gives it."""
+    import handyman.core.link.faults as channel
+    from handyman.apps import reliability
+
+    assert not hasattr(channel, "run_link")
+    sys.modules.pop("handyman.link.faults", None)
+    with pytest.warns(DeprecationWarning, match="handyman.link.faults moved"):
+        shim = importlib.import_module("handyman.link.faults")
+    assert shim.run_link is reliability.run_link and shim.LinkRun is reliability.LinkRun
+    assert shim.FaultyChannel is channel.FaultyChannel

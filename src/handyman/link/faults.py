@@ -2,4 +2,4 @@
 
 from handyman._moved import moved
 
-moved(globals(), "handyman.core.link.faults")
+moved(globals(), "handyman.core.link.faults", "handyman.apps.reliability")
