@@ -133,11 +133,11 @@ def _manipulations(
             for k, r in recs.items():
                 trace = trace_master(rec, r, libs[k])
                 m = manipulation_metrics(trace, manipulation, base)
-                travel = sum(m["drift"]["total"].values())
+                travel = m.drift.total_sum
                 out[k]["drift"].append(travel)
                 out[k]["drift_trials"].append(float(travel > 0))
-                out[k]["reach"].append(m["range"]["reach"])
-                out[k]["unintended"].append(m["unintended_recognition"])
+                out[k]["reach"].append(m.range.reach)
+                out[k]["unintended"].append(m.unintended_recognition)
                 hit = np.array([g == manipulation for g in trace.gestures]) & moving
                 out[k]["hits"].append(float(hit.sum()))
                 out[k]["moving"].append(float(moving.sum()))

@@ -19,8 +19,8 @@ from dataclasses import replace
 import numpy as np
 
 from handyman.apps.experiments import trace_master
-from handyman.core.link.codec import StateWord, ValueWord
 from handyman.apps.reliability import LinkRun, run_link
+from handyman.core.link.codec import StateWord, ValueWord
 from handyman.core.link.faults import FaultModel
 from handyman.core.master.session import LinkConfig
 from handyman.core.recognizers import make_recognizer

@@ -131,15 +131,15 @@ def demo_results(run: DemoRun) -> dict[str, Any]:
         for engine, trace in run.offline.items():
             x = manipulation_metrics(trace, m, library)
             manipulations[m][engine] = {
-                "frames": x["active_frames"],
-                "unintended_travel": float(sum(x["drift_performing"]["total"].values())),
-                "unintended_recognition": x["unintended_recognition"],
-                "jitter": x["jitter"]["per_second"],
-                "dropouts": x["flicker"]["per_second"],
-                "recognised": x["flicker"]["recognised"],
-                "rom_mean": x["range"]["mean"],
-                "rom_peak": x["range"]["peak"],
-                "strokes": x["range"]["strokes"],
+                "frames": x.active_frames,
+                "unintended_travel": x.drift_performing.total_sum,
+                "unintended_recognition": x.unintended_recognition,
+                "jitter": x.jitter.per_second,
+                "dropouts": x.flicker.per_second,
+                "recognised": x.flicker.recognised,
+                "rom_mean": x.range.mean,
+                "rom_peak": x.range.peak,
+                "strokes": x.range.strokes,
             }
     recognition = {
         e: ev.confusion(

@@ -6,6 +6,7 @@ and the link.
 from __future__ import annotations
 
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -18,7 +19,7 @@ from .everyday import _everyday, _everyday_plan, ninapro_activations
 from .sessions import _sessions
 from .sweep import _run_sweep, _sweep_cells
 from .trace import Trace, trace_master
-from .truth import _RECALL_FIELDS, _pooled_follow, manipulation_metrics
+from .truth import TrialMetrics, TruthMetrics, _pooled_follow, manipulation_metrics
 
 if TYPE_CHECKING:
     from ...core.gestures import GestureLibrary
@@ -43,82 +44,89 @@ class ExperimentResults:
     library: Any = None
 
 
-def _summarise(trials: list[dict[str, Any]]) -> dict[str, Any]:
+@dataclass(frozen=True)
+class _Trial:
+    """One trial of the grid: where it ran, and its metrics."""
+
+    manipulation: str
+    mode: str
+    subject: int
+    trial: int
+    seed: int
+    engine: str
+    metrics: TrialMetrics
+
+    def as_dict(self) -> dict[str, Any]:
+        """The trial's entry in ``results.json``."""
+        return {
+            "manipulation": self.manipulation,
+            "mode": self.mode,
+            "subject": self.subject,
+            "trial": self.trial,
+            "seed": self.seed,
+            "engine": self.engine,
+            "metrics": self.metrics.as_dict(),
+        }
+
+
+def _summarise(trials: list[_Trial]) -> dict[str, Any]:
     """Aggregate the trials of one (mode, manipulation, engine) cell."""
-    drift = [t["metrics"]["drift"] for t in trials]
-    sample = trials[0]["metrics"]
-    dofs = list(drift[0]["total"])
+    metrics = [t.metrics for t in trials]
+    drift = [m.drift for m in metrics]
+    dofs = list(drift[0].total)
     by_subject: dict[int, list[list[float]]] = {}
     for t in trials:
-        by_subject.setdefault(t["subject"], []).append(t["metrics"]["range"]["peaks"])
+        by_subject.setdefault(t.subject, []).append(list(t.metrics.range.peaks))
     reps = [ev.repeatability(p) for p in by_subject.values()]
     stroke_sd = [r.stroke_sd for r in reps if r.stroke_sd is not None]
     trial_sd = [r.trial_sd for r in reps if r.trial_sd is not None]
 
-    def mean(key: str, sub: str) -> float:
-        return float(np.mean([t["metrics"][key][sub] for t in trials]))
+    def mean(values: Iterable[float | np.floating[Any]]) -> float:
+        return float(np.mean(np.fromiter(values, dtype=np.float64)))
 
+    truth = [m.truth for m in metrics if m.truth is not None]
     return {
         "trials": len(trials),
-        "drift_total": {d: float(np.mean([x["total"][d] for x in drift])) for d in dofs},
-        "drift_total_sum": float(np.mean([sum(x["total"].values()) for x in drift])),
-        "drift_peak": {d: float(max(x["peak"][d] for x in drift)) for d in dofs},
-        "drift_peak_max": float(max(max(x["peak"].values()) for x in drift)),
-        "drift_fraction": float(np.mean([x["fraction"] for x in drift])),
-        "trials_with_drift": int(sum(any(v > 0 for v in x["peak"].values()) for x in drift)),
-        "drift_performing_sum": float(
-            np.mean([sum(t["metrics"]["drift_performing"]["total"].values()) for t in trials])
-        ),
-        "trials_with_performing_drift": int(
-            sum(sum(t["metrics"]["drift_performing"]["total"].values()) > 0 for t in trials)
-        ),
-        "trials_with_entering_drift": int(sum(t["metrics"]["drift_entering"] > 0 for t in trials)),
-        "trials_with_leaving_drift": int(sum(t["metrics"]["drift_leaving"] > 0 for t in trials)),
-        "unintended_recognition": float(
-            np.mean([t["metrics"]["unintended_recognition"] for t in trials])
-        ),
-        "jitter": mean("jitter", "per_second"),
-        "jitter_unquantized": mean("jitter_unquantized", "per_second"),
-        "jitter_onset": mean("jitter_onset", "per_second"),
-        "jitter_later": mean("jitter_later", "per_second"),
-        "flicker": mean("flicker", "per_second"),
-        "flicker_onset": mean("flicker_onset", "per_second"),
-        "flicker_later": mean("flicker_later", "per_second"),
-        "recognised": mean("flicker", "recognised"),
-        "onset_offset": float(np.mean([t["metrics"]["onset_offset"] for t in trials])),
-        "onset_offset_max": float(max(t["metrics"]["onset_offset"] for t in trials)),
-        "rom_mean": mean("range", "mean"),
-        "rom_peak": float(max(t["metrics"]["range"]["peak"] for t in trials)),
-        "reach": mean("range", "reach"),
-        "excursion_mean": float(
-            np.mean([np.mean(t["metrics"]["range"]["excursions"] or [0.0]) for t in trials])
-        ),
-        "limit": float(trials[0]["metrics"]["range"]["limit"]),
-        "follow": float(
-            np.mean(
-                [
-                    np.mean(t["metrics"]["range"]["excursions"] or [0.0])
-                    / t["metrics"]["range"]["limit"]
-                    for t in trials
-                ]
-            )
-        ),
-        "strokes": float(np.mean([t["metrics"]["range"]["strokes"] for t in trials])),
+        "drift_total": {d: mean(x.total[d] for x in drift) for d in dofs},
+        "drift_total_sum": mean(x.total_sum for x in drift),
+        "drift_peak": {d: float(max(x.peak[d] for x in drift)) for d in dofs},
+        "drift_peak_max": float(max(max(x.peak.values()) for x in drift)),
+        "drift_fraction": mean(x.fraction for x in drift),
+        "trials_with_drift": int(sum(x.any for x in drift)),
+        "drift_performing_sum": mean(m.drift_performing.total_sum for m in metrics),
+        "trials_with_performing_drift": int(sum(m.drift_performing.total_sum > 0 for m in metrics)),
+        "trials_with_entering_drift": int(sum(m.drift_entering > 0 for m in metrics)),
+        "trials_with_leaving_drift": int(sum(m.drift_leaving > 0 for m in metrics)),
+        "unintended_recognition": mean(m.unintended_recognition for m in metrics),
+        "jitter": mean(m.jitter.per_second for m in metrics),
+        "jitter_unquantized": mean(m.jitter_unquantized.per_second for m in metrics),
+        "jitter_onset": mean(m.jitter_onset.per_second for m in metrics),
+        "jitter_later": mean(m.jitter_later.per_second for m in metrics),
+        "flicker": mean(m.flicker.per_second for m in metrics),
+        "flicker_onset": mean(m.flicker_onset.per_second for m in metrics),
+        "flicker_later": mean(m.flicker_later.per_second for m in metrics),
+        "recognised": mean(m.flicker.recognised for m in metrics),
+        "onset_offset": mean(m.onset_offset for m in metrics),
+        "onset_offset_max": float(max(m.onset_offset for m in metrics)),
+        "rom_mean": mean(m.range.mean for m in metrics),
+        "rom_peak": float(max(m.range.peak for m in metrics)),
+        "reach": mean(m.range.reach for m in metrics),
+        "excursion_mean": mean(np.mean(m.range.excursions or [0.0]) for m in metrics),
+        "limit": float(metrics[0].range.limit),
+        "follow": mean(np.mean(m.range.excursions or [0.0]) / m.range.limit for m in metrics),
+        "strokes": mean(m.range.strokes for m in metrics),
         "stroke_sd": float(np.mean(stroke_sd)) if stroke_sd else None,
         "trial_sd": float(np.mean(trial_sd)) if trial_sd else None,
-        **(_summarise_truth([t["metrics"] for t in trials]) if "follow" in sample else {}),
+        **(_summarise_truth(truth) if truth else {}),
     }
 
 
-def _summarise_truth(metrics: list[dict[str, Any]]) -> dict[str, Any]:
+def _summarise_truth(metrics: list[TruthMetrics]) -> dict[str, Any]:
     """Aggregate :func:`truth_metrics` over the trials of one cell (strokes and frames
     pooled)."""
-    follows = [m["follow"] for m in metrics]
-    rec = sum(
-        (ev.MovingRecall(*(m["moving_recall"][k] for k in _RECALL_FIELDS)) for m in metrics),
-        ev.MovingRecall(0, 0, 0, 0, 0, 0),
-    )
-    medians = [f for x in follows for f in x["follow"] if f is not None]
+    follows = [m.follow for m in metrics]
+    rec = sum((m.moving_recall for m in metrics), ev.MovingRecall(0, 0, 0, 0, 0, 0))
+    medians = [f for x in follows for f in x.follow if f is not None]
     return {
         "moving_recall": rec.recall,
         "moving_recall_out": rec.recall_out,
@@ -127,11 +135,11 @@ def _summarise_truth(metrics: list[dict[str, Any]]) -> dict[str, Any]:
         "follow_fraction_out": _pooled_follow(follows, 1),
         "follow_fraction_back": _pooled_follow(follows, -1),
         "follow_median": float(np.median(medians)) if medians else None,
-        "strokes_measured": int(sum(x["measured"] for x in follows)),
-        "strokes_saturated": int(sum(x["saturated"] for x in follows)),
-        "trials_saturated_before_first": int(sum(x["saturated_first"] for x in follows)),
-        "entry_offset_steps": float(np.mean([m["entry_offset_steps"] for m in metrics])),
-        "entry_offset_steps_max": float(max(m["entry_offset_steps"] for m in metrics)),
+        "strokes_measured": int(sum(x.measured for x in follows)),
+        "strokes_saturated": int(sum(x.saturated for x in follows)),
+        "trials_saturated_before_first": int(sum(x.saturated_first for x in follows)),
+        "entry_offset_steps": float(np.mean([m.entry_offset_steps for m in metrics])),
+        "entry_offset_steps_max": float(max(m.entry_offset_steps for m in metrics)),
     }
 
 
@@ -208,7 +216,7 @@ def run_experiments(
     )
     progress_state = _Counter(progress, total)
     out = ExperimentResults(results={}, library=lib)
-    trials: list[dict[str, Any]] = []
+    trials: list[_Trial] = []
     started = time.perf_counter()
     for manipulation, mode_name, sim_mode in cells:
         scenario = resolve_scenario(manipulation)
@@ -218,16 +226,9 @@ def run_experiments(
                 rec, truth = simulate(scenario, subject=subject, seed=seed, mode=sim_mode)
                 for engine, recognizer in recognizers.items():
                     trace = trace_master(rec, recognizer, lib, guard=config.guard)
+                    metrics = manipulation_metrics(trace, manipulation, performed, truth)
                     trials.append(
-                        {
-                            "manipulation": manipulation,
-                            "mode": mode_name,
-                            "subject": subject,
-                            "trial": trial,
-                            "seed": seed,
-                            "engine": engine,
-                            "metrics": manipulation_metrics(trace, manipulation, performed, truth),
-                        }
+                        _Trial(manipulation, mode_name, subject, trial, seed, engine, metrics)
                     )
                     is_example = mode_name in (example_mode, PISTOL)
                     if is_example and subject == ex_subject and trial == 0:
@@ -241,14 +242,12 @@ def run_experiments(
             cell = [
                 t
                 for t in trials
-                if t["manipulation"] == manipulation
-                and t["mode"] == mode_name
-                and t["engine"] == engine
+                if t.manipulation == manipulation and t.mode == mode_name and t.engine == engine
             ]
             summary.setdefault(mode_name, {}).setdefault(manipulation, {})[engine] = _summarise(
                 cell
             )
-    out.results["manipulation"] = {"summary": summary, "trials": trials}
+    out.results["manipulation"] = {"summary": summary, "trials": [t.as_dict() for t in trials]}
 
     if sweep_cells:
         out.results["sweep"] = _run_sweep(

@@ -82,7 +82,7 @@ def _run_sweep(
         row: dict[str, Any] = {"mode": mode_name, "type": m, "amplitude": amp, "speed": v}
         recall = {e: ev.MovingRecall(0, 0, 0, 0, 0, 0) for e in recognizers}
         visible = {e: ev.MovingRecall(0, 0, 0, 0, 0, 0) for e in recognizers}
-        follows: dict[str, list[dict[str, Any]]] = {e: [] for e in recognizers}
+        follows: dict[str, list[ev.Follow]] = {e: [] for e in recognizers}
         for subject in config.subjects:
             rec, truth = simulate(
                 scenarios[m],
@@ -96,9 +96,9 @@ def _run_sweep(
                 got = truth_metrics(
                     trace_master(rec, recognizer, lib, guard=config.guard), truth, m, lib
                 )
-                recall[e] += ev.MovingRecall(*(got["moving_recall"][k] for k in _RECALL_FIELDS))
-                visible[e] += ev.MovingRecall(*(got["visible_recall"][k] for k in _RECALL_FIELDS))
-                follows[e].append(got["follow"])
+                recall[e] += got.moving_recall
+                visible[e] += got.visible_recall
+                follows[e].append(got.follow)
             progress.step(f"sweep {m} mode {mode_name} {amp:g} counts at {v:g}/s subject {subject}")
         for e in recognizers:
             row[e] = {
@@ -117,7 +117,7 @@ def _run_sweep(
                 "visible_recall_back": visible[e].recall_back,
                 "visible_share": visible[e].frames / recall[e].frames if recall[e].frames else None,
                 "follow_fraction": _pooled_follow(follows[e]),
-                "strokes_saturated": int(sum(f["saturated"] for f in follows[e])),
+                "strokes_saturated": int(sum(f.saturated for f in follows[e])),
             }
         row["target"] = speed_target(v)
         row["target_frames"] = speed_target_frames(v)

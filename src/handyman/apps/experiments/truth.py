@@ -4,6 +4,7 @@ frames, following, entry, drift, jitter and flicker (:func:`manipulation_metrics
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -24,6 +25,96 @@ if TYPE_CHECKING:
 # -- one trial ---------------------------------------------------------------------------
 
 
+@dataclass(frozen=True)
+class TruthMetrics:
+    """What one trial of a manipulation did against the operator's ground truth.
+
+    Attributes:
+        moving_recall: recall on the moving frames (per direction).
+        visible_recall: recall on the moving frames the glove shows.
+        follow: the command's follow per stroke.
+        entry_offset_steps: what the command moved before the first stroke, in link
+            quantizer steps.
+    """
+
+    moving_recall: ev.MovingRecall
+    visible_recall: ev.MovingRecall
+    follow: ev.Follow
+    entry_offset_steps: float
+
+    def as_dict(self) -> dict[str, Any]:
+        """The trial's ``metrics`` keys in ``results.json``."""
+        return {
+            "moving_recall": self.moving_recall.as_dict(),
+            "visible_recall": self.visible_recall.as_dict(),
+            "follow": self.follow.as_dict(),
+            "entry_offset_steps": self.entry_offset_steps,
+        }
+
+
+@dataclass(frozen=True)
+class TrialMetrics:
+    """Every metric of one trial of a manipulation (:func:`manipulation_metrics`).
+
+    Attributes:
+        frames: frames of the trial.
+        active_frames: frames labelled with the manipulation.
+        drift: commanded motion in the other DoFs while in manipulation, on active frames.
+        drift_performing: the same, counted on the active frames only.
+        drift_entering: travel in the other DoFs before the first active frame.
+        drift_leaving: travel in the other DoFs after the last active frame.
+        unintended_recognition: share of the active frames recognised as another
+            manipulation.
+        jitter, jitter_unquantized, jitter_onset, jitter_later: direction reversals of
+            the command (quantized, before the link's quantizer, on the first stroke,
+            after it).
+        flicker, flicker_onset, flicker_later: drop-outs of the recognised gesture.
+        range: the range of motion reached.
+        onset_offset: the largest command in the intended DoF before the first stroke.
+        truth: the ground-truth metrics, when the trial had the operator's truth.
+    """
+
+    frames: int
+    active_frames: int
+    drift: ev.Drift
+    drift_performing: ev.Drift
+    drift_entering: float
+    drift_leaving: float
+    unintended_recognition: float
+    jitter: ev.Jitter
+    jitter_unquantized: ev.Jitter
+    jitter_onset: ev.Jitter
+    jitter_later: ev.Jitter
+    flicker: ev.Flicker
+    flicker_onset: ev.Flicker
+    flicker_later: ev.Flicker
+    range: ev.Range
+    onset_offset: float
+    truth: TruthMetrics | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        """The trial's ``metrics`` object in ``results.json``."""
+        return {
+            "frames": self.frames,
+            "active_frames": self.active_frames,
+            "drift": self.drift.as_dict(),
+            "drift_performing": self.drift_performing.as_dict(),
+            "drift_entering": self.drift_entering,
+            "drift_leaving": self.drift_leaving,
+            "unintended_recognition": self.unintended_recognition,
+            "jitter": self.jitter.as_dict(),
+            "jitter_unquantized": self.jitter_unquantized.as_dict(),
+            "jitter_onset": self.jitter_onset.as_dict(),
+            "jitter_later": self.jitter_later.as_dict(),
+            "flicker": self.flicker.as_dict(),
+            "flicker_onset": self.flicker_onset.as_dict(),
+            "flicker_later": self.flicker_later.as_dict(),
+            "range": self.range.as_dict(),
+            "onset_offset": self.onset_offset,
+            **({} if self.truth is None else self.truth.as_dict()),
+        }
+
+
 def _direction_and_limit(dof: Dof, outward: int) -> tuple[int, float]:
     """Which way the command moves when the measuring joint moves ``outward``, and the
     DoF's saturation that way."""
@@ -36,7 +127,7 @@ def _direction_and_limit(dof: Dof, outward: int) -> tuple[int, float]:
 
 def truth_metrics(
     trace: Trace, truth: Truth, manipulation: str, library: GestureLibrary
-) -> dict[str, Any]:
+) -> TruthMetrics:
     """The metrics of one trial of ``manipulation`` that need the operator's ground truth:
     recall on its moving frames (:func:`moving_frames`; per direction; a frame is
     recognised when its gesture is the manipulation and the master runs that
@@ -75,23 +166,21 @@ def truth_metrics(
     committed = list(trace.engaged)
     moving = moving_frames(truth, manipulation, library, trace.rate)
     visible = ev.visible_frames(moving & (trace.labels == manipulation), stroke, counts)
-    return {
-        "moving_recall": ev.moving_recall(
-            committed, trace.labels, truth.phase, manipulation, moving
-        ).as_dict(),
-        "visible_recall": ev.moving_recall(
+    return TruthMetrics(
+        moving_recall=ev.moving_recall(committed, trace.labels, truth.phase, manipulation, moving),
+        visible_recall=ev.moving_recall(
             committed, trace.labels, truth.phase, manipulation, visible
-        ).as_dict(),
-        "follow": fol.as_dict(),
-        "entry_offset_steps": ev.entry_offset(
+        ),
+        follow=fol,
+        entry_offset_steps=ev.entry_offset(
             trace.sent[:, k], int(first[0]) if len(first) else len(trace), STEP[dof]
         ),
-    }
+    )
 
 
 def manipulation_metrics(
     trace: Trace, manipulation: str, library: GestureLibrary, truth: Truth | None = None
-) -> dict[str, Any]:
+) -> TrialMetrics:
     """Every metric of one trial in which the operator performs ``manipulation``.
 
     The frames labelled ``manipulation`` are the ones the operator performs it on; steady
@@ -135,46 +224,46 @@ def manipulation_metrics(
     direction, limit = _direction_and_limit(Dof(manipulation), outward)
     others = [m for m in MANIPULATIONS if m != manipulation]
     unintended = np.array([g in others for g in trace.gestures]) & active
-    return {
-        "frames": len(trace),
-        "active_frames": int(active.sum()),
-        "drift": ev.drift(trace.sent, manipulation, counted=manipulating, frames=active).as_dict(),
-        "drift_performing": ev.drift(
+    return TrialMetrics(
+        frames=len(trace),
+        active_frames=int(active.sum()),
+        drift=ev.drift(trace.sent, manipulation, counted=manipulating, frames=active),
+        drift_performing=ev.drift(
             trace.sent, manipulation, counted=manipulating & active, frames=active
-        ).as_dict(),
-        "drift_entering": ev.drift(
+        ),
+        drift_entering=ev.drift(
             trace.sent, manipulation, counted=manipulating & (frame < first_active)
         ).total_sum,
-        "drift_leaving": ev.drift(
+        drift_leaving=ev.drift(
             trace.sent, manipulation, counted=manipulating & (frame >= end)
         ).total_sum,
-        "unintended_recognition": float(unintended.sum() / active.sum()) if active.any() else 0.0,
-        "jitter": ev.jitter(values, steady, trace.rate).as_dict(),
-        "jitter_unquantized": ev.jitter(trace.task[:, k], steady, trace.rate).as_dict(),
-        "jitter_onset": ev.jitter(values, np.where(onset, steady, 0), trace.rate).as_dict(),
-        "jitter_later": ev.jitter(values, np.where(later, steady, 0), trace.rate).as_dict(),
-        "flicker": ev.flicker(trace.gestures, manipulation, steady, trace.rate).as_dict(),
-        "flicker_onset": ev.flicker(
+        unintended_recognition=float(unintended.sum() / active.sum()) if active.any() else 0.0,
+        jitter=ev.jitter(values, steady, trace.rate),
+        jitter_unquantized=ev.jitter(trace.task[:, k], steady, trace.rate),
+        jitter_onset=ev.jitter(values, np.where(onset, steady, 0), trace.rate),
+        jitter_later=ev.jitter(values, np.where(later, steady, 0), trace.rate),
+        flicker=ev.flicker(trace.gestures, manipulation, steady, trace.rate),
+        flicker_onset=ev.flicker(
             trace.gestures, manipulation, np.where(onset, steady, 0), trace.rate
-        ).as_dict(),
-        "flicker_later": ev.flicker(
+        ),
+        flicker_later=ev.flicker(
             trace.gestures, manipulation, np.where(later, steady, 0), trace.rate
-        ).as_dict(),
-        "range": ev.range_of_motion(values, spans, limit, direction).as_dict(),
-        "onset_offset": float(np.abs(values[before]).max()) if before.any() else 0.0,
-        **({} if truth is None else truth_metrics(trace, truth, manipulation, library)),
-    }
+        ),
+        range=ev.range_of_motion(values, spans, limit, direction),
+        onset_offset=float(np.abs(values[before]).max()) if before.any() else 0.0,
+        truth=None if truth is None else truth_metrics(trace, truth, manipulation, library),
+    )
 
 
 _RECALL_FIELDS = ("frames", "hits", "frames_out", "hits_out", "frames_back", "hits_back")
 
 
-def _pooled_follow(follows: list[dict[str, Any]], direction: int | None = None) -> float | None:
+def _pooled_follow(follows: list[ev.Follow], direction: int | None = None) -> float | None:
     """Share of the measured strokes followed, pooled over trials."""
     got = [
-        f >= x["target"]
+        f >= x.target
         for x in follows
-        for f, d in zip(x["follow"], x["direction"], strict=True)
+        for f, d in zip(x.follow, x.direction, strict=True)
         if f is not None and (direction is None or d == direction)
     ]
     return float(np.mean(got)) if got else None
