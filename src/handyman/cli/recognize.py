@@ -179,7 +179,7 @@ class _Explainer:
 
     def __init__(self, lib: GestureLibrary, which: str, target: str | None) -> None:
         from ..apps.coach import Coach
-        from ..apps.experiments import motion_threshold
+        from ..apps.evaluation.expected import motion_threshold
 
         self.coach = Coach(lib)
         self.lib = lib

@@ -14,7 +14,7 @@ import numpy as np
 from ...core.features import ANGLE_INPUTS, FEATURE_NAMES, RATE_INPUTS, compute_features
 from ...core.fuzzy.system import MembershipFunction, Variable
 from ...core.gestures import GestureLibrary
-from ..experiments import motion_threshold
+from ..evaluation.expected import motion_threshold
 from .postures import _clip_params
 
 if TYPE_CHECKING:

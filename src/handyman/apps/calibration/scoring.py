@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ...core.gestures import GestureLibrary
-from ..experiments import gesture_expected
+from ..evaluation.expected import gesture_expected
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike

@@ -53,7 +53,7 @@ def expected_gesture(
     :func:`~handyman.apps.experiments.motion_threshold`). While a manipulation's posture is
     held still no gesture is the right answer; the evaluation counts frames the same way.
     """
-    from ..experiments import gesture_expected
+    from ..evaluation.expected import gesture_expected
 
     if label is None or label not in library.gestures:
         return None

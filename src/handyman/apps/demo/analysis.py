@@ -101,7 +101,8 @@ def demo_results(run: DemoRun) -> dict[str, Any]:
     """Every number of the demo report, JSON-ready (without provenance)."""
     from ...edges.library import load_library
     from .. import evaluation as ev
-    from ..experiments import manipulation_metrics, session_counted
+    from ..evaluation.expected import session_counted
+    from ..experiments import manipulation_metrics
 
     library = run.library if run.library is not None else load_library()
     tr, rec = run.trace, run.recording
@@ -226,7 +227,7 @@ def missed_frames(
         frames per expected gesture) and ``shown``: one entry per explained span.
     """
     from ..coach import Coach
-    from ..experiments import session_counted
+    from ..evaluation.expected import session_counted
 
     counted = session_counted(trace, library)  # (n,)
     got = np.array([g or "" for g in trace.gestures])

@@ -37,15 +37,23 @@ subject and mode, so every (scenario, subject, trial, mode) is a different, repr
 recording.
 
 The package, one concept per module: :mod:`.config` (what runs: types, subject sets, sweep
-presets, target thresholds, :class:`EvalConfig`), :mod:`.expected` (which frames count for
-which gesture; also used by calibration and the coach), :mod:`.trace` (one master run, frame
+presets, target thresholds, :class:`EvalConfig`), :mod:`.trace` (one master run, frame
 by frame), :mod:`.truth` (one trial against the ground truth), :mod:`.grid`
 (:func:`run_experiments`), :mod:`.sweep`, :mod:`.sessions`, :mod:`.everyday` (and NinaPro),
-:mod:`.claims` (the thesis's) and :mod:`.targets` (a user's).
+:mod:`.claims` (the thesis's) and :mod:`.targets` (a user's). Which frames count for which
+gesture is :mod:`handyman.apps.evaluation.expected` (calibration and the coach use it too);
+its names are re-exported here.
 """
 
 from __future__ import annotations
 
+from ..evaluation.expected import (
+    gesture_expected,
+    motion_threshold,
+    moving_floor,
+    moving_frames,
+    session_counted,
+)
 from .claims import compare_with_thesis
 from .config import (
     MANIPULATIONS,
@@ -65,13 +73,6 @@ from .config import (
     speed_target_frames,
 )
 from .everyday import everyday_metrics, ninapro_activations
-from .expected import (
-    gesture_expected,
-    motion_threshold,
-    moving_floor,
-    moving_frames,
-    session_counted,
-)
 from .grid import ExperimentResults, run_experiments
 from .sessions import session_metrics
 from .sweep import sweep_tables

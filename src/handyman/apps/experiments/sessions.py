@@ -10,8 +10,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .. import evaluation as ev
+from ..evaluation.expected import moving_frames, session_counted
 from .config import EvalConfig, _Counter
-from .expected import moving_frames, session_counted
 from .trace import Trace, trace_master
 
 if TYPE_CHECKING:

@@ -14,8 +14,8 @@ from ...core.features import (
 )
 from ...core.vocabulary import Dof
 from .. import evaluation as ev
+from ..evaluation.expected import motion_threshold, moving_frames
 from .config import MANIPULATIONS, SETTLE_S
-from .expected import motion_threshold, moving_frames
 from .trace import Trace
 
 if TYPE_CHECKING:

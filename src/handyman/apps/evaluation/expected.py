@@ -1,6 +1,7 @@
 """Which frames count, and for which gesture: the motion thresholds, the frames a
 manipulation's joint moves, and the frames on which a gesture is the right answer
-(used by calibration and the coach as well as the experiments).
+(used by calibration and the coach as well as the experiments; the library and the
+operator's truth in, frame masks out).
 """
 
 from __future__ import annotations
@@ -13,14 +14,14 @@ from ...core.features import (
     ANGLE_INPUTS,
     FEATURE_NAMES,
 )
-from .. import evaluation as ev
+from .truth import moving_frames as _moving_frames
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
     from ...core.gestures import GestureLibrary
     from ...sim.operator import Truth
-    from .trace import Trace
+    from ..experiments.trace import Trace
 
 
 def motion_threshold(library: GestureLibrary) -> float:
@@ -52,7 +53,7 @@ def moving_frames(
     if motion is None:
         raise ValueError(f"{manipulation!r} is not a manipulation gesture")
     cols = [JOINTS.index(j) for j in motion.rates]
-    return ev.moving_frames(
+    return _moving_frames(
         truth.phase, truth.joints[:, cols], rate_hz, moving_floor(library, rate_hz)
     )
 
