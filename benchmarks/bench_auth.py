@@ -28,7 +28,7 @@ from handyman.core.recognizers.fuzzy import FuzzyRecognizer
 from handyman.edges.glove import open_glove
 from handyman.edges.library import load_library
 from handyman.edges.loops.runner import MasterLoop, recognize_with
-from handyman.edges.net.auth import DATAGRAM_SIZE, Opener, SealedSender, Sealer
+from handyman.edges.net.auth import DATAGRAM_SIZE, Opener, SealedSender, Sealer, sequence_now
 
 SESSION = "sim://session?mode=3"
 IPV4_UDP_HEADERS = 28
@@ -67,7 +67,7 @@ def bandwidth() -> list[str]:
     rows = []
     for name, wrap in (
         ("plain (one byte)", lambda c: c),
-        ("authenticated", lambda c: SealedSender(c, Sealer(KEY))),
+        ("authenticated", lambda c: SealedSender(c, Sealer(KEY, sequence_now()))),
     ):
         counter = Counter()
         loop = MasterLoop(lambda f, s: gestures[f.t], MasterSession(index), wrap(counter))

@@ -35,6 +35,7 @@ from handyman.edges.net.auth import (
     generate_key,
     load_key,
     parse_key,
+    sequence_now,
     session_floor,
     write_key,
 )
@@ -182,33 +183,33 @@ def test_a_forged_sequence_cannot_move_the_window():
 
 
 def test_a_restarted_master_is_accepted_and_the_old_session_is_stale():
-    old = Sealer(KEY)
+    old = Sealer(KEY, sequence_now())
     first_session = [old.seal(0xE0) for _ in range(200)]
     opener = Opener(KEY)
     assert all(isinstance(opener.open(d), Opened) for d in first_session)
     # A restart takes longer than 200 datagrams' worth of microseconds: the new session
     # starts once the clock has passed the old one's sequence numbers.
-    assert wait_until(lambda: Sealer(KEY).next_sequence > old.next_sequence, WAIT)
-    new = Sealer(KEY)
+    assert wait_until(lambda: sequence_now() > old.next_sequence, WAIT)
+    new = Sealer(KEY, sequence_now())
     assert new.next_sequence > old.next_sequence
     assert isinstance(opener.open(new.seal(0xE4)), Opened)
     assert all(opener.open(d) is Rejected.STALE for d in first_session)
 
 
 def test_a_restarted_slave_refuses_sessions_older_than_itself():
-    before = Sealer(KEY)
+    before = Sealer(KEY, sequence_now())
     recorded = [before.seal(0xE4) for _ in range(10)]
     # The slave starts more than START_GRACE (1 s) after that session began: its floor is
     # above the recording's sequence numbers.
     assert wait_until(lambda: session_floor() > before.next_sequence, WAIT, interval=0.02)
     opener = Opener(KEY, floor=session_floor())
     assert all(opener.open(d) is Rejected.STALE for d in recorded)
-    assert isinstance(opener.open(Sealer(KEY).seal(0xE4)), Opened)
+    assert isinstance(opener.open(Sealer(KEY, sequence_now()).seal(0xE4)), Opened)
 
 
 def test_bad_arguments():
     with pytest.raises(LinkError, match=r"16\.\.1024 bytes, got 15"):
-        Sealer(b"x" * 15)
+        Sealer(b"x" * 15, 0)
     with pytest.raises(LinkError, match=r"16\.\.1024 bytes"):
         Opener(b"x" * 2000)
     with pytest.raises(LinkError, match="window"):
@@ -222,7 +223,7 @@ def test_bad_arguments():
     with pytest.raises(LinkError, match="exhausted"):
         last.seal(1)
     with pytest.raises(LinkError, match="one byte"):
-        SealedSender(Loopback(), Sealer(KEY)).send(b"\xe0\xe0")
+        SealedSender(Loopback(), Sealer(KEY, sequence_now())).send(b"\xe0\xe0")
 
 
 # -- keys --------------------------------------------------------------------------------
@@ -279,7 +280,9 @@ def test_authenticated_session_in_process(tmp_path):
     link = Loopback()
     gloves, recognize = scripted(three_finger_manipulation().frames)
     opener = Opener(KEY, floor=session_floor())
-    loop = MasterLoop(recognize, MasterSession(INDEX), SealedSender(link, Sealer(KEY)))
+    loop = MasterLoop(
+        recognize, MasterSession(INDEX), SealedSender(link, Sealer(KEY, sequence_now()))
+    )
     summary = run_master(gloves, loop, speed=0)
     machine = SlaveMachine(SlaveConfig(watchdog=WAIT), start=time.monotonic())
     log = JsonLog(str(tmp_path / "s.jsonl"))
@@ -305,7 +308,7 @@ def test_authenticated_session_in_process(tmp_path):
 def test_rejected_datagrams_never_keep_a_lost_link_alive():
     """A forger flooding after the master went quiet: the watchdog still fires, idle exit too."""
     link = Loopback()
-    sealer = Sealer(KEY)
+    sealer = Sealer(KEY, sequence_now())
     for _ in range(3):
         link.send(sealer.seal(0xE4))  # grasp3, confirmed
     machine = SlaveMachine(SlaveConfig(watchdog=0.05), start=time.monotonic())
@@ -348,7 +351,7 @@ STRANGER = ("127.0.0.1", 40002)
 def test_a_copy_from_another_sender_is_not_opened():
     """A sniffed datagram re-sent from elsewhere cannot use up the master's sequence number."""
     link = Loopback(MASTER)
-    sealer = Sealer(KEY)
+    sealer = Sealer(KEY, sequence_now())
     link.send_from(Sealer(OTHER_KEY).seal(0xE4), STRANGER)  # forged: opened, cannot pair
     link.send_from(sealer.seal(0xE4)[:-1] + b"\x00", STRANGER)
     for _ in range(2):
@@ -420,7 +423,7 @@ def test_mismatched_modes_are_explained(tmp_path):
         ("forged", 17, "loopback:1"),
     ]
     # And the other way round: a plain slave hearing sealed datagrams.
-    link.send(Sealer(KEY).seal(0xE4))
+    link.send(Sealer(KEY, sequence_now()).seal(0xE4))
     notes.clear()
     s = run_slave(link, SlaveMachine(start=time.monotonic()), idle_exit=0.1, notice=notes.append)
     assert s.auth is None and s.stats.unknown_peer == 1  # not a state word: cannot pair

@@ -25,7 +25,14 @@ from handyman.core.master.session import LinkConfig, MasterSession
 from handyman.core.slave import SlaveState
 from handyman.core.vocabulary import Dof
 from handyman.edges.loops.runner import MasterLoop, run_master
-from handyman.edges.net.auth import Opener, SealedSender, Sealer, generate_key, session_floor
+from handyman.edges.net.auth import (
+    Opener,
+    SealedSender,
+    Sealer,
+    generate_key,
+    sequence_now,
+    session_floor,
+)
 from handyman.edges.net.udp import UdpSender
 from handyman.errors import NoListenerError
 from link_script import INDEX, SlaveThread, full_session, scripted
@@ -149,7 +156,9 @@ def session(key, old_path=None):
         moved = set()
         with UdpSender(slave.address) as udp:
             tee = Tee(udp, tap)
-            loop = MasterLoop(recognize, MasterSession(INDEX), SealedSender(tee, Sealer(key)))
+            loop = MasterLoop(
+                recognize, MasterSession(INDEX), SealedSender(tee, Sealer(key, sequence_now()))
+            )
             plain_send = loop.send
 
             def watch(out):

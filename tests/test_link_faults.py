@@ -19,9 +19,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from handyman.apps.experiments import trace_master
+from handyman.apps.reliability import run_link
 from handyman.cli import main
 from handyman.core.link.codec import InvalidWord, StateWord, ValueWord, decode, encode
-from handyman.apps.reliability import run_link
 from handyman.core.link.faults import FaultModel, FaultyChannel
 from handyman.core.master.machine import MasterState, MasterStatus
 from handyman.core.master.session import LinkConfig, MasterSession

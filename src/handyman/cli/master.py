@@ -151,7 +151,7 @@ def _run(args: argparse.Namespace) -> int:
         handle_signals,
         run_master,
     )
-    from ..edges.net.auth import SealedSender, Sealer, load_key
+    from ..edges.net.auth import SealedSender, Sealer, load_key, sequence_now
     from ..edges.net.udp import UdpSender, format_address
 
     destination, bind = args.slave, args.bind
@@ -180,7 +180,7 @@ def _run(args: argparse.Namespace) -> int:
         log = JsonLog(args.log)
         try:
             with frames, UdpSender(destination, bind) as udp, handle_signals(stop):
-                sender = udp if key is None else SealedSender(udp, Sealer(key))
+                sender = udp if key is None else SealedSender(udp, Sealer(key, sequence_now()))
                 loop = MasterLoop.around(pipeline, sender)
                 summary = run_master(
                     frames,

@@ -345,7 +345,7 @@ def run_demo(config: DemoConfig, progress: Progress, *, backend: str = "auto") -
     from ...edges.glove.recording import Recording
     from ...edges.library import load_library
     from ...edges.loops.runner import JsonLog, run_master
-    from ...edges.net.auth import KEY_ENV, SealedSender, Sealer, generate_key
+    from ...edges.net.auth import KEY_ENV, SealedSender, Sealer, generate_key, sequence_now
     from ...edges.net.udp import UdpSender, parse_address
     from ..calibration import load_user_library
 
@@ -404,7 +404,9 @@ def run_demo(config: DemoConfig, progress: Progress, *, backend: str = "auto") -
             log = JsonLog(str(master_log))
             try:
                 with UdpSender(parse_address(address, what="slave")) as udp:
-                    sender: Sender = udp if key is None else SealedSender(udp, Sealer(key))
+                    sender: Sender = (
+                        udp if key is None else SealedSender(udp, Sealer(key, sequence_now()))
+                    )
                     capture = _CapturingLoop(pipeline, sender)
 
                     def status() -> str:
