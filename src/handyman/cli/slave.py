@@ -3,14 +3,16 @@
 ``handyman slave [--listen udp://HOST:PORT] [--peer HOST[:PORT]] [--robot none|sim]
 [--snapshots DIR] [--view none|auto|native|browser] [--log FILE.jsonl]
 [--idle-exit SECONDS] [--watchdog SECONDS] [--view-port PORT] [--force]
-[--allow-remote] [--auth KEYFILE|env:NAME [--auth-state FILE] [--insecure-key-ok]]``
+[--allow-remote] [--auth KEYFILE|env:NAME [--auth-state FILE] [--insecure-key-ok]]
+[--joints-out URL [--joints-rate HZ]]``
 
 Listens for the master's datagrams, runs the slave state machine (``docs/protocol.md``,
 ``docs/state-machines.md``) and hands every target to the robot: ``none`` (log only) or
 ``sim``, the MuJoCo hand (:class:`handyman.edges.mujoco.sim.SimRobot`, the ``sim`` extra), which
-``--snapshots DIR`` has write a PNG at the end of every task state. It listens on
-127.0.0.1 unless ``--allow-remote`` permits another address. Its first line on standard
-error, written once the robot is ready, is ``handyman: slave: listening on
+``--snapshots DIR`` has write a PNG at the end of every task state, and ``--joints-out``
+stream its controller's joint targets to a real hand's driver (``docs/joints-out.md``). It
+listens on 127.0.0.1 unless ``--allow-remote`` permits another address. Its first line on
+standard error, written once the robot is ready, is ``handyman: slave: listening on
 udp://HOST:PORT`` (with the real port when 0 was asked for). It runs until SIGINT or
 SIGTERM, or until ``--idle-exit`` seconds pass without a valid byte from the master, and
 writes the log's ``final`` line either way.
@@ -38,6 +40,7 @@ import threading
 import time
 from typing import Any
 
+from ._joints import add_joints_options, check_joints_options, open_joints_stream
 from ._output import add_force, check_folder, check_output
 from ._types import integer, number, require_loopback, udp_address
 from .master import DEFAULT_SLAVE, add_insecure_key_ok, check_auth
@@ -136,6 +139,7 @@ def register(subparsers: Any) -> None:
         "slave rejoins the running master within 1 s and still refuses replays "
         "(without it, a restarted slave accepts only master sessions begun after it)",
     )
+    add_joints_options(p)
     p.set_defaults(func=_run, parser=p)
 
 
@@ -163,6 +167,9 @@ def _run(args: argparse.Namespace) -> int:
         check_output(args.log, force=args.force, option="--log")
     if args.snapshots:
         check_folder(args.snapshots, force=args.force, option="--snapshots")
+    check_joints_options(
+        args, lambda path: check_output(path, force=args.force, option="--joints-out")
+    )
     if args.auth_state:  # rewritten every second: its folder must take files
         check_output(args.auth_state, force=True, option="--auth-state")
     config = SlaveConfig(watchdog=args.watchdog, peer=args.peer)
@@ -177,7 +184,7 @@ def _run(args: argparse.Namespace) -> int:
             from ..edges.mujoco.sim import SimRobot
 
             sim = stack.enter_context(SimRobot(snapshot_dir=args.snapshots))
-            robot = sim
+            robot = open_joints_stream(args, stack, sim)
             if args.view != "none":
                 from ..edges.mujoco.viewer import BrowserView, open_view
 

@@ -187,6 +187,9 @@ class SimRobot(Closing):
         self.data = mj.MjData(self.model)
         try:
             self._act = np.array([self.model.actuator(n).id for n in ACTUATOR_NAMES])
+            self._joint_names = tuple(
+                str(self.model.joint(int(self.model.actuator_trnid[a, 0])).name) for a in self._act
+            )
             self._tips = np.array([self.model.site(f"{f}_tip").id for f in FINGERS])
             joints = [self.model.joint(n) for n in JOINT_NAMES]
             dips = [self.model.joint(f"{f}_dip") for f in FINGERS]
@@ -205,6 +208,7 @@ class SimRobot(Closing):
         self.step_budget = step_budget
         self.stats = SimStats()
         self._offset = 0.0  # caller's clock minus simulation time
+        self._slack = 1e-3 * self.model.opt.timestep  # far above float error, far below a tick
         self._observers: list[tuple[float, Callable[[SimRobot], None], list[float]]] = []
         self._last_cmd: HandCommand | None = None
         self._status: SlaveStatus | None = None
@@ -264,14 +268,14 @@ class SimRobot(Closing):
         self._mj.mj_step(self.model, self.data)
         self.stats.steps += 1
         for period, callback, due in self._observers:
-            if self.data.time >= due[0]:
+            if self.data.time >= due[0] - self._slack:  # the time sums its ticks inexactly
                 due[0] = self.data.time + period
                 callback(self)
         return cmd
 
     def add_observer(self, callback: Callable[[SimRobot], None], period: float) -> None:
-        """Call ``callback(robot)`` every ``period`` seconds of simulated time, from the
-        stepping thread (a live view's hook)."""
+        """Call ``callback(robot)`` every ``period`` seconds of simulated time (rounded up
+        to whole ticks), from the stepping thread (a live view's hook)."""
         self._observers.append((period, callback, [self.time]))
 
     def _apply(self, cmd: HandCommand) -> None:
@@ -352,6 +356,24 @@ class SimRobot(Closing):
     def command(self) -> HandCommand | None:
         """The controller's last command."""
         return self._last_cmd
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """The MJCF names of the joints the command drives, in the order of
+        :meth:`joint_targets` (read from the compiled model's actuators)."""
+        return self._joint_names
+
+    def joint_targets(self) -> NDArray[np.float64]:
+        """``(n,)`` the joint targets applied now (rad), in :attr:`joint_names` order: the
+        last command's, or the standby pose before the first tick."""
+        q: NDArray[np.float64] = self.data.ctrl[self._act].copy()
+        return q
+
+    @property
+    def slave_time(self) -> float:
+        """The simulation time on the caller's clock (the ``t`` of :meth:`update`): the
+        simulation time plus what was skipped after stalls (s)."""
+        return self.time + self._offset
 
     def fingertips(self) -> NDArray[np.float64]:
         """``(5, 3)`` fingertip site positions in the simulation now."""
