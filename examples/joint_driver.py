@@ -30,7 +30,7 @@ import time
 from handyman.core.joints import JointTargets, RecordKind, decode_joints
 from handyman.errors import HandymanError
 
-BUFFER = 65536  # bytes: more than any record (a 15-joint one is about 600)
+BUFFER = 65536  # bytes: more than any record (a 15-joint one is under 600)
 
 
 def follow(position: dict[str, float], record: JointTargets, dt: float, tau: float) -> None:

@@ -325,6 +325,23 @@ def test_a_rate_that_does_not_divide_the_tick_is_rounded_up_to_whole_ticks():
     assert gaps == {0.004}  # 3.33 ms → 4 ticks (250 Hz): never faster than asked
 
 
+@needs_sim
+def test_on_stdout_the_slave_writes_only_the_records(tmp_path):
+    out = subprocess.run(
+        [sys.executable, "-m", "handyman", "slave", "--listen", "udp://127.0.0.1:0",
+         "--robot", "sim", "--joints-out", "-", "--idle-exit", "0.5",
+         "--log", str(tmp_path / "slave.jsonl")],
+        capture_output=True, text=True, timeout=WAIT,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    got = [decode_joints(line) for line in out.stdout.splitlines()]
+    assert len(got) >= 10 and [r.seq for r in got] == list(range(len(got)))
+    assert [r.kind for r in got] == [RecordKind.TARGETS] * (len(got) - 1) + [RecordKind.FINAL]
+    # No master ever spoke: the slave is not in step, the hand holds the standby pose.
+    assert all(r.state is SlaveState.STANDBY and r.holding for r in got[1:])
+    assert f"joint targets to standard output: {len(got)} records" in out.stderr
+
+
 # -- a driver process following a live slave -------------------------------------------------
 
 
