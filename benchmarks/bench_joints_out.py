@@ -5,10 +5,12 @@ Markdown table; ``docs/performance.md`` ("Joint-target stream") quotes it.
 
 Each run is one mode-3 session of the simulated hand (the grasp, then every DoF of the
 mode moved and brought back, 6 s of simulated time), every ``SimRobot.step`` timed, with
-the stream's observer inside it. The configurations take turns run by run, so that the
-shared machine's load falls on all of them alike; the table gives the median over the
-runs of each run's p50 / p99 and the largest tick seen. The UDP destination is a socket
-of this process, drained between ticks outside the timed part.
+the stream's observer inside it, on the wall clock and as this thread's CPU time (which
+leaves out the time the thread waits for a core on a loaded machine). The configurations
+take turns run by run, so that the shared machine's load falls on all of them alike; the
+table gives the median over the runs of each run's p50 / p99 and the largest tick seen.
+The UDP destination is a socket of this process, drained between ticks outside the timed
+part.
 """
 
 from __future__ import annotations
@@ -54,17 +56,19 @@ def run(
     with SimRobot() as sim:
         stream = make(sim) if make is not None else None
         times: list[float] = []
+        cpus: list[float] = []
         for tgt, seconds in session():
             for i in range(round(seconds * 1000)):
                 if i % 11 == 0:  # a new target at the link's 90 Hz
                     sim.controller.set_target(tgt, sim.time)
-                start = time.perf_counter()
+                cpu, start = time.thread_time(), time.perf_counter()
                 sim.step()
                 times.append(time.perf_counter() - start)
+                cpus.append(time.thread_time() - cpu)
                 between()
         if stream is not None:
             stream.close()
-        return times
+        return times, cpus
 
 
 def main() -> None:
@@ -96,24 +100,33 @@ def main() -> None:
         "--joints-out udp://127.0.0.1:PORT --joints-rate 1000": (to_udp(1000.0), empty),
         "--joints-out file:PATH (100 Hz)": (to_file, empty),
     }
-    results: dict[str, list[np.ndarray]] = {name: [] for name in configs}
+    wall: dict[str, list[np.ndarray]] = {name: [] for name in configs}
+    cpu: dict[str, list[np.ndarray]] = {name: [] for name in configs}
     load = os.getloadavg()
     run(None, empty)  # warm-up: imports, caches
     for _ in range(args.repeats):
         for name, (make, between) in configs.items():
-            results[name].append(np.array(run(make, between)) * 1e6)
+            w, c = run(make, between)
+            wall[name].append(np.array(w) * 1e6)
+            cpu[name].append(np.array(c) * 1e6)
     print(
-        f"{args.repeats} runs per configuration, {len(results['without --joints-out'][0])} "
+        f"{args.repeats} runs per configuration, {len(wall['without --joints-out'][0])} "
         f"ticks per run; load average before / after: {load[0]:.2f} / {os.getloadavg()[0]:.2f}"
     )
     print()
-    print("| configuration | p50 (µs) | p99 (µs) | max (µs) |")
-    print("|---|---|---|---|")
-    for name, runs in results.items():
-        p50 = statistics.median(float(np.percentile(r, 50)) for r in runs)
-        p99 = statistics.median(float(np.percentile(r, 99)) for r in runs)
-        top = max(float(r.max()) for r in runs)
-        print(f"| {name} | {p50:.0f} | {p99:.0f} | {top:,.0f} |")
+    print("| configuration | wall p50 | wall p99 | wall max | CPU p50 | CPU p99 |  (µs)")
+    print("|---|---|---|---|---|---|")
+
+    def med(runs: list[np.ndarray], q: float) -> float:
+        return statistics.median(float(np.percentile(r, q)) for r in runs)
+
+    for name in configs:
+        w, c = wall[name], cpu[name]
+        top = max(float(r.max()) for r in w)
+        print(
+            f"| {name} | {med(w, 50):.0f} | {med(w, 99):.0f} | {top:,.0f} | "
+            f"{med(c, 50):.0f} | {med(c, 99):.0f} |"
+        )
     print()
     with SimRobot() as sim:  # what one sending tick adds, measured alone
         for name, make in (("UDP", to_udp(100.0)), ("file", to_file)):
