@@ -18,6 +18,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from _helpers import closed_udp_port, wait_until
 from handyman.cli import main
 from handyman.core.hand.controller import Phase
 from handyman.core.joints import (
@@ -38,6 +39,7 @@ from handyman.edges.joints import (
     JointsURL,
     LineJointsSink,
     SinkKind,
+    UdpJointsSink,
     parse_joints_url,
 )
 from handyman.edges.net.udp import UdpSender
@@ -219,6 +221,14 @@ def test_the_line_sink_writes_every_line_and_closes_once(tmp_path):
     sink.close()
     assert [json.loads(x)["i"] for x in path.read_text().splitlines()] == list(range(50))
     assert stats.dropped == 0
+
+
+def test_a_driver_that_is_not_listening_is_counted_and_never_stops_the_stream():
+    stats = JointsStats()
+    with UdpJointsSink(("127.0.0.1", closed_udp_port())) as sink:
+        # The host's "port unreachable" answers a datagram and fails a later send.
+        assert wait_until(lambda: sink.send("{}", stats) or stats.unreachable > 0)
+    assert stats.failed == 0 and stats.dropped == 0
 
 
 # -- the stream, in process ------------------------------------------------------------------

@@ -7,12 +7,14 @@ import argparse
 import contextlib
 import sys
 from collections.abc import Callable
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ._types import number
 
 if TYPE_CHECKING:
     from ..edges.joints import JointsURL
+    from ..edges.loops.slave import Robot
     from ..edges.mujoco.sim import SimRobot
 
 __all__ = ["add_joints_options", "check_joints_options", "open_joints_stream"]
@@ -70,12 +72,14 @@ def check_joints_options(args: argparse.Namespace, check_file: Callable[[str], N
     if url.kind is SinkKind.STDOUT and args.log == "-":
         args.parser.error("--joints-out - and --log -: both would write to standard output")
     if url.kind is SinkKind.FILE:
-        if args.log is not None and args.log == url.path:
+        if args.log not in (None, "-") and Path(args.log).resolve() == Path(url.path).resolve():
             args.parser.error(f"--joints-out file:{url.path} is also the --log file")
         check_file(url.path)
 
 
-def open_joints_stream(args: argparse.Namespace, stack: contextlib.ExitStack, sim: SimRobot) -> Any:
+def open_joints_stream(
+    args: argparse.Namespace, stack: contextlib.ExitStack, sim: SimRobot
+) -> Robot:
     """The robot the slave drives: ``sim``, or ``sim`` streaming its joint targets to
     ``--joints-out`` (closed by ``stack``, which then reports the stream's counts)."""
     if args.joints_out is None:
@@ -89,7 +93,8 @@ def open_joints_stream(args: argparse.Namespace, stack: contextlib.ExitStack, si
         print(
             f"handyman: slave: joint targets to {args.joints_out}: {s.sent} records, "
             f"{s.limited} held back by the rate limit, {s.dropped} dropped, "
-            f"{s.unreachable} refused (nothing listening)",
+            f"{s.unreachable} refused (nothing listening)"
+            + (f", {s.failed} failed ({s.problem})" if s.failed else ""),
             file=sys.stderr,
         )
 

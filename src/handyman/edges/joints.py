@@ -135,12 +135,16 @@ class JointsStats:
         limited: records the wall-clock limiter held back (the simulation catching up).
         dropped: records the sink could not take (a full socket buffer or line queue).
         unreachable: datagrams refused because nothing listened at the destination.
+        failed: datagrams the operating system refused for another reason (no route to a
+            remote host, ...); ``problem`` says why the first one was.
     """
 
     sent: int = 0
     limited: int = 0
     dropped: int = 0
     unreachable: int = 0
+    failed: int = 0
+    problem: str | None = None
 
 
 class JointsSink(Protocol):
@@ -177,11 +181,8 @@ class UdpJointsSink(Closing):
         self._sock.setblocking(False)
 
     def send(self, text: str, stats: JointsStats) -> None:
-        """Send one datagram; a full buffer or a refusal is counted, not raised.
-
-        Raises:
-            LinkError: the operating system refused the datagram for another reason.
-        """
+        """Send one datagram; what cannot be sent is counted, never raised: the tick that
+        sends must not fail on the driver's account."""
         try:
             self._sock.send(text.encode())
         except BlockingIOError:
@@ -189,9 +190,8 @@ class UdpJointsSink(Closing):
         except ConnectionRefusedError:  # the answer to an earlier datagram: nothing listens
             stats.unreachable += 1
         except OSError as exc:
-            raise LinkError(
-                f"--joints-out {format_address(self.address)}: send failed: {exc.strerror or exc}"
-            ) from None
+            stats.failed += 1
+            stats.problem = stats.problem or str(exc.strerror or exc)
 
     def close(self) -> None:
         """Close the socket."""
