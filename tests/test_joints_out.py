@@ -192,6 +192,8 @@ def test_a_bad_destination_names_the_option_and_the_problem(text, problem):
         (["--robot", "sim", "--joints-out", "-", "--log", "-"], "both would write to standard"),
         (["--robot", "sim", "--joints-out", "-", "--joints-rate", "1001"], "tick rate (1000 Hz)"),
         (["--robot", "sim", "--joints-out", "-", "--joints-rate", "0"], "a rate in Hz > 0"),
+        (["--robot", "sim", "--joints-out", "-", "--joints-rate", "nan"], "a rate in Hz > 0"),
+        (["--robot", "sim", "--joints-out", "-", "--joints-rate", "fast"], "not a number"),
         (["--joints-rate", "50"], "--joints-rate goes with --joints-out"),
         (["--robot", "sim", "--log", "x.jsonl", "--joints-out", "file:x.jsonl"], "also the --log"),
     ],
