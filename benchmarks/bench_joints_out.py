@@ -48,6 +48,10 @@ def session() -> list[tuple[TaskTarget, float]]:
     return steps
 
 
+#: Per run, per tick: whether the tick sent a record (filled by :func:`run`).
+SENDING: list[np.ndarray] = []
+
+
 def run(
     make: Callable[[SimRobot], JointsStream] | None, between: Callable[[], None]
 ) -> list[float]:
@@ -57,17 +61,21 @@ def run(
         stream = make(sim) if make is not None else None
         times: list[float] = []
         cpus: list[float] = []
+        sending: list[bool] = []
         for tgt, seconds in session():
             for i in range(round(seconds * 1000)):
                 if i % 11 == 0:  # a new target at the link's 90 Hz
                     sim.controller.set_target(tgt, sim.time)
+                sent = stream.stats.sent if stream is not None else 0
                 cpu, start = time.thread_time(), time.perf_counter()
                 sim.step()
                 times.append(time.perf_counter() - start)
                 cpus.append(time.thread_time() - cpu)
+                sending.append(stream is not None and stream.stats.sent > sent)
                 between()
         if stream is not None:
             stream.close()
+        SENDING.append(np.array(sending))
         return times, cpus
 
 
@@ -127,6 +135,15 @@ def main() -> None:
             f"| {name} | {med(w, 50):.0f} | {med(w, 99):.0f} | {top:,.0f} | "
             f"{med(c, 50):.0f} | {med(c, 99):.0f} |"
         )
+    print()
+    name = "--joints-out udp://127.0.0.1:PORT (100 Hz)"
+    runs = [i for i, n in enumerate(list(configs) * args.repeats) if n == name]
+    split = [(cpu[name][k], SENDING[1 + i]) for k, i in enumerate(runs)]  # [0]: warm-up
+    for label, pick in (("ticks that send", True), ("ticks that do not", False)):
+        p50 = statistics.median(float(np.percentile(c[s == pick], 50)) for c, s in split)
+        p99 = statistics.median(float(np.percentile(c[s == pick], 99)) for c, s in split)
+        n = sum(int((s == pick).sum()) for _, s in split)
+        print(f"{name}, {label} ({n} ticks): CPU p50 {p50:.0f} µs, p99 {p99:.0f} µs")
     print()
     with SimRobot() as sim:  # what one sending tick adds, measured alone
         for name, make in (("UDP", to_udp(100.0)), ("file", to_file)):
