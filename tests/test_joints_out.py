@@ -195,6 +195,7 @@ def test_a_bad_destination_names_the_option_and_the_problem(text, problem):
         (["--robot", "sim", "--joints-out", "-", "--joints-rate", "nan"], "a rate in Hz > 0"),
         (["--robot", "sim", "--joints-out", "-", "--joints-rate", "fast"], "not a number"),
         (["--joints-rate", "50"], "--joints-rate goes with --joints-out"),
+        (["--joints-rate", "100"], "--joints-rate goes with --joints-out"),
         (["--robot", "sim", "--log", "x.jsonl", "--joints-out", "file:x.jsonl"], "also the --log"),
     ],
 )

@@ -44,7 +44,6 @@ def add_joints_options(parser: Any) -> None:
     parser.add_argument(
         "--joints-rate",
         type=number(0.0, lo_open=True, what="a rate in Hz"),
-        default=DEFAULT_RATE,
         metavar="HZ",
         help=f"records per second of --joints-out (default {DEFAULT_RATE:g}; at most the "
         "controller's tick rate, 1000)",
@@ -59,9 +58,11 @@ def check_joints_options(args: argparse.Namespace, check_file: Callable[[str], N
 
     url = args.joints_out
     if url is None:
-        if args.joints_rate != DEFAULT_RATE:
+        if args.joints_rate is not None:
             args.parser.error("--joints-rate goes with --joints-out")
         return
+    if args.joints_rate is None:
+        args.joints_rate = DEFAULT_RATE
     if args.robot != "sim":
         args.parser.error("--joints-out needs --robot sim (the joint targets are its controller's)")
     top = 1.0 / ControllerConfig().dt
