@@ -415,7 +415,7 @@ def test_a_driver_process_follows_the_slave_and_sees_it_hold_after_the_link_goes
     driver, port = _driver("--until-final", "--stale", "5")
     try:
         with SlaveProcess(
-            tmp_path / "slave.jsonl", "--robot", "sim", "--watchdog", "0.3",
+            tmp_path / "slave.jsonl", "--robot", "sim", "--watchdog", "1",
             "--joints-out", f"udp://127.0.0.1:{port}", "--joints-rate", f"{RATE:g}",
         ) as slave:  # fmt: skip
             out = Lines(driver)
