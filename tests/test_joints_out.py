@@ -414,6 +414,8 @@ def test_a_driver_process_follows_the_slave_and_sees_it_hold_after_the_link_goes
         names = list(sim.joint_names)  # what the shipped MJCF calls them
     driver, port = _driver("--until-final", "--stale", "5")
     try:
+        # A watchdog of 1 s: a master thread starved on a busy machine is not the silence
+        # this test makes.
         with SlaveProcess(
             tmp_path / "slave.jsonl", "--robot", "sim", "--watchdog", "1",
             "--joints-out", f"udp://127.0.0.1:{port}", "--joints-rate", f"{RATE:g}",
