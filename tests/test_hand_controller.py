@@ -1,6 +1,7 @@
 """The hand's kinematics and task-space controller, alone (numpy) and driving the MuJoCo
 simulation: grasps in every mode, each DoF in turn, the trigger, safety behaviour."""
 
+import functools
 import os
 
 import numpy as np
@@ -207,7 +208,9 @@ def sim_robot():
     pytest.importorskip("mujoco", reason="needs the sim extra (MuJoCo)")
     from handyman.edges.mujoco.sim import SimRobot
 
-    return SimRobot
+    # No wall-time budget: every test steps the whole interval it asks for, however
+    # loaded the machine (the budget is the live slave's, measured by the benchmarks).
+    return functools.partial(SimRobot, step_budget=None)
 
 
 class Session:

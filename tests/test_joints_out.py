@@ -274,7 +274,7 @@ def test_the_stream_holds_still_when_the_link_is_lost_and_ends_with_a_final_reco
     from handyman.edges.mujoco.sim import SimRobot
 
     sink, clock = ListSink(), FakeClock()
-    with SimRobot(present=False, step_budget=10.0) as sim:  # no wall-time budget: all ticks
+    with SimRobot(present=False, step_budget=None) as sim:  # no wall-time budget: all ticks
         stream = JointsStream(sim, sink, rate=100.0, clock=clock)
         for i in range(1, 31):  # 0.3 s of grasp: the approach moves the fingers
             clock.now = i * 0.01
@@ -306,7 +306,7 @@ def test_the_wall_clock_caps_what_leaves_when_the_simulation_catches_up():
     from handyman.edges.mujoco.sim import SimRobot
 
     sink, clock = ListSink(), FakeClock()
-    with SimRobot(present=False, step_budget=10.0) as sim:
+    with SimRobot(present=False, step_budget=None) as sim:
         stream = JointsStream(sim, sink, rate=100.0, clock=clock)
         stream.update(_target(SlaveState.STANDBY), 0.2)  # 0.2 s at once: 20 records due
         assert len(sink.texts) == BURST and stream.stats.limited == 20 - BURST
@@ -328,7 +328,7 @@ def test_a_rate_that_does_not_divide_the_tick_is_rounded_up_to_whole_ticks():
     from handyman.edges.mujoco.sim import SimRobot
 
     sink = ListSink()
-    with SimRobot(present=False, step_budget=10.0) as sim:
+    with SimRobot(present=False, step_budget=None) as sim:
         # A wall clock a second further on every reading: the bucket is always full.
         stream = JointsStream(sim, sink, rate=300.0, clock=FakeClock(step=1.0))
         stream.update(_target(SlaveState.STANDBY), 0.1)

@@ -152,7 +152,8 @@ class SimRobot(Closing):
             machine never makes it fall further and further behind the link.
         step_budget: in :meth:`update`, the most wall time (s) one call spends stepping;
             the rest is caught up by later calls. It keeps the slave's receive loop (and
-            its 0.1 s watchdog) served while the simulation catches up.
+            its 0.1 s watchdog) served while the simulation catches up. None: no limit
+            (every call steps the whole interval; for offline runs and tests).
         snapshot_dir: if given, a PNG is written there at the end of every task state
             (just before the slave's status changes) and by :meth:`close`: the hand in
             standby, grasped, at the end of each manipulation, after the release. They
@@ -172,7 +173,7 @@ class SimRobot(Closing):
         config: ControllerConfig | None = None,
         present: bool = True,
         max_lag: float = 0.25,
-        step_budget: float = 0.02,
+        step_budget: float | None = 0.02,
         snapshot_dir: str | Path | None = None,
         camera: Camera = "front",
         snapshot_size: tuple[int, int] = (480, 360),
