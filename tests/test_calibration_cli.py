@@ -29,7 +29,7 @@ def session(tmp_path_factory):
     (folder, user library, saved recording, exit code, stdout, stderr)."""
     d = tmp_path_factory.mktemp("cal")
     out, rec = d / "user.toml", d / "calib.csv"
-    args = ["calibrate", "--glove", URL, "--out", str(out), "--yes", "--mode", "3"]
+    args = ["calibrate", "--glove", URL, "--out", str(out), "--yes", "--mode", "3", "--speed", "0"]
     args += ["--seconds", "2", "--save-recording", str(rec)]
     stdout, stderr = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
@@ -134,6 +134,7 @@ def test_usage_errors(capsys, tmp_path):
 def test_without_yes_it_waits_for_enter(monkeypatch, capsys, tmp_path):
     out = tmp_path / "u.toml"
     args = ["calibrate", "--glove", URL, "--out", str(out), "--mode", "5", "--seconds", "1"]
+    args += ["--speed", "0"]
     monkeypatch.setattr(sys, "stdin", io.StringIO(""))
     code, _, stderr = run_cli(capsys, *args, show_warnings=False)
     assert code == 1 and not out.exists()
@@ -189,7 +190,7 @@ def test_eval_measures_the_user_library_on_the_same_misfitted_subject(session, c
 
 
 # ---------------------------------------------------------------------- never lose a session
-FAST = ["--yes", "--mode", "5", "--seconds", "1"]
+FAST = ["--yes", "--mode", "5", "--seconds", "1", "--speed", "0"]
 
 
 def test_the_session_is_kept_next_to_out_and_refits_to_the_same_library(tmp_path, capsys):

@@ -47,7 +47,7 @@ def scenario(tmp_path_factory):
 def test_one_gesture_refreshes_at_the_display_rate_and_summarises(capsys, scenario):
     code = main(
         ["coach", "--glove", f"sim://{scenario}", "--gesture", "@grasp", "--duration", "3",
-         "--rate", "2"]
+         "--rate", "2", "--speed", "0"]
     )  # fmt: skip
     out = capsys.readouterr().out
     assert code == 0
@@ -64,7 +64,7 @@ def test_one_gesture_refreshes_at_the_display_rate_and_summarises(capsys, scenar
 
 
 def test_scenario_mode_follows_the_steps_and_ends_by_itself(capsys, scenario):
-    code = main(["coach", "--glove", f"sim://{scenario}", "--scenario", scenario])
+    code = main(["coach", "--glove", f"sim://{scenario}", "--scenario", scenario, "--speed", "0"])
     out = capsys.readouterr().out
     assert code == 0
     steps = {line.split(":")[0] for line in out.splitlines() if line.startswith("step ")}
@@ -83,7 +83,7 @@ def test_a_terminal_is_redrawn_in_place(scenario):
 
     args = argparse.Namespace(
         glove=f"sim://{scenario}", gesture="standby", scenario=None, mode=3, state=None,
-        rate=5.0, duration=1.0, hold=0.5, step_time=15.0,
+        rate=5.0, duration=1.0, hold=0.5, step_time=15.0, speed=0.0,
     )  # fmt: skip
     out = Terminal()
     assert _coach(args, LIB, _tasks(args, LIB), out) == 0
@@ -106,7 +106,7 @@ def test_a_narrow_terminal_gets_lines_that_fit(scenario, monkeypatch):
     monkeypatch.setattr(shutil, "get_terminal_size", lambda *a: os.terminal_size((60, 24)))
     args = argparse.Namespace(
         glove=f"sim://{scenario}", gesture="XT", scenario=None, mode=3, state=None,
-        rate=5.0, duration=1.0, hold=0.5, step_time=15.0,
+        rate=5.0, duration=1.0, hold=0.5, step_time=15.0, speed=0.0,
     )  # fmt: skip
     out = Terminal()
     assert _coach(args, LIB, _tasks(args, LIB), out) == 0
@@ -234,7 +234,12 @@ def test_the_finger_mode_follows_a_sim_url(capsys, scenario):
     from handyman.cli.coach import sim_mode
 
     assert [sim_mode(u) for u in ("sim://XT?mode=2", "sim://XT", "replay://r.csv")] == [2, 3, 3]
-    assert main(["coach", "--glove", f"sim://{scenario}?mode=2", "--scenario", scenario]) == 0
+    assert (
+        main(
+            ["coach", "--glove", f"sim://{scenario}?mode=2", "--scenario", scenario, "--speed", "0"]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     summary = out[out.index("summary:\n") :].splitlines()
     assert [line.split()[0] for line in summary[2:-1]] == ["standby", "formation2", "grasp2", "XT"]

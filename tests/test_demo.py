@@ -160,6 +160,8 @@ def test_demo_with_a_user_library_a_misfitted_glove_and_the_authenticated_link(t
         "--out",
         str(user),
         "--yes",
+        "--speed",
+        "0",
     ]
     proc = subprocess.run(calibrate, capture_output=True, text=True, timeout=HANG_GUARD)
     assert proc.returncode == 0, proc.stderr

@@ -16,7 +16,9 @@ __all__ = [
     "SEED",
     "add_guard_options",
     "add_recognizer_options",
+    "add_speed_option",
     "add_virtual_operator_options",
+    "glove_speed",
     "guard_config",
     "integer",
     "number",
@@ -96,6 +98,37 @@ def add_virtual_operator_options(parser: Any) -> None:
         help="recognise with this gesture library (e.g. from handyman calibrate); the "
         "virtual operator still performs the shipped gestures",
     )
+
+
+def add_speed_option(parser: Any) -> None:
+    """``--speed X``: the pace of a stored glove source (replay://, ninapro://, sim://) for
+    a command a person watches; :func:`glove_speed` resolves it against the URL."""
+    parser.add_argument(
+        "--speed",
+        type=number(0.0),
+        default=None,
+        metavar="X",
+        help="play a stored glove source (replay://, ninapro://, sim://) at X times its real "
+        "rate: 1 real time (default), 2 twice as fast, 0 as fast as frames are read; a "
+        "serial glove runs at the device's rate",
+    )
+
+
+def glove_speed(parser: argparse.ArgumentParser, url: str, given: float | None) -> float:
+    """The pace of the glove at ``url``: ``--speed`` (``given``), else the URL's ``speed=``,
+    else 1 (real time). Both given and different is a usage error (exit 2)."""
+    from urllib.parse import parse_qs, urlsplit
+
+    in_url = parse_qs(urlsplit(url).query).get("speed", [])
+    try:
+        url_speed = float(in_url[0]) if len(in_url) == 1 else None
+    except ValueError:
+        url_speed = None  # open_glove names the bad value
+    if given is None:
+        return 1.0 if url_speed is None or url_speed < 0 else url_speed
+    if url_speed is not None and url_speed != given:
+        parser.error(f"--speed {given:g} and the URL's speed={in_url[0]} disagree: give one")
+    return given
 
 
 def add_recognizer_options(parser: Any) -> None:

@@ -1,7 +1,7 @@
 """``handyman calibrate``: a guided session that fits the gesture library to one person.
 
 ``handyman calibrate --glove URL --out USER.toml [--library BASE] [--mode 2|3|5|all]
-[--seconds S] [--countdown S] [--yes] [--save-recording FILE.csv] [--force]``
+[--seconds S] [--countdown S] [--yes] [--speed X] [--save-recording FILE.csv] [--force]``
 
 For every gesture of the plan (:func:`handyman.apps.calibration.plan`: standby, formations,
 grasps, manipulations) it prompts on standard error, waits for Enter (not with ``--yes``),
@@ -23,9 +23,10 @@ labels instead of the clock: the countdown lasts until the frames show the promp
 gesture, and the recording stops early if the gesture ends first. The virtual operator's
 ``calibration`` scenario holds every gesture in the order prompted, so
 ``handyman calibrate --glove "sim://calibration?subject=3&fit=2" --out u.toml --yes``
-runs unattended. The session's recording keeps every frame read (the prompted gesture as
-the label while recording, ``transition`` otherwise); ``--glove replay://FILE.csv?speed=0``
-also calibrates again from it.
+runs unattended, in real time: a stored source plays at ``--speed`` times its real rate
+(default 1; 0 as fast as frames are read). The session's recording keeps every frame read
+(the prompted gesture as the label while recording, ``transition`` otherwise);
+``--glove replay://FILE.csv --speed 0`` also calibrates again from it.
 
 The session is :class:`handyman.apps.calibration_session.CalibrationSession`; this module
 parses the arguments, checks the outputs and reports.
@@ -56,7 +57,7 @@ from ..apps.calibration_session import (
 )
 from ..errors import HandymanError, LibraryError
 from ._output import check_output
-from ._types import number
+from ._types import add_speed_option, glove_speed, number
 from .glove import LiveLine
 
 if TYPE_CHECKING:
@@ -117,6 +118,7 @@ def register(subparsers: Any) -> None:
         "source is followed by its labels instead)",
     )
     p.add_argument("--yes", action="store_true", help="do not wait for Enter: run unattended")
+    add_speed_option(p)
     p.add_argument(
         "--save-recording",
         metavar="FILE.csv",
@@ -145,6 +147,8 @@ def _run(args: argparse.Namespace) -> int:
         outputs.append(Path(args.save_recording))
     elif args.save_recording is not None:
         args.parser.error("--save-recording is for a session with --glove")
+    elif args.speed is not None:
+        args.parser.error("--speed is for a session with --glove")
     else:
         outputs.append(Path(args.from_recording))  # an input: must not be overwritten
     seen = [os.path.abspath(p) for p in outputs]
@@ -198,7 +202,8 @@ def _calibrate(args: argparse.Namespace, base: GestureLibrary) -> int:
     settings = SessionSettings(
         args.glove, args.mode, args.seconds, args.countdown, args.save_recording
     )
-    with open_glove(args.glove) as source:
+    speed = glove_speed(args.parser, args.glove, args.speed)
+    with open_glove(args.glove, speed=speed) as source:
         line = LiveLine(err, 0.1 if err.isatty() else 1.0)
         ready = None if args.yes else _enter
         session = CalibrationSession(

@@ -1,7 +1,7 @@
 """``handyman coach``: a live display of how close the hand is to a target gesture.
 
 ``handyman coach --glove URL --gesture NAME [--library FILE] [--mode 2|3|5]
-[--state STATE|any] [--rate HZ] [--duration S] [--hold S]``
+[--state STATE|any] [--rate HZ] [--duration S] [--hold S] [--speed X]``
 
 ``handyman coach --glove URL --scenario NAME [--step-time S] ...`` follows a scenario
 (the ``sim://`` scenarios): each step's gesture is the target until it has been
@@ -10,7 +10,10 @@ gesture. ``handyman coach --list`` describes every gesture in words.
 
 Features are computed on every glove frame; the display (:func:`handyman.apps.coach.render`)
 is refreshed ``--rate`` times per second of glove time: redrawn in place on a terminal,
-one block per refresh otherwise (a pipe or a file). ``docs/coach.md`` explains it.
+one block per refresh otherwise (a pipe or a file). A stored source (``sim://``,
+``replay://``) plays at ``--speed`` times its real rate (default 1: real time, so the
+coaching reads as it would with a glove; 0 as fast as frames are read).
+``docs/coach.md`` explains it.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from urllib.parse import parse_qs, urlsplit
 
 from ..core.gestures import MASTER_STATES
 from ..edges.library import load_library
-from ._types import number, scenario_option
+from ._types import add_speed_option, glove_speed, number, scenario_option
 
 if TYPE_CHECKING:
     import argparse
@@ -106,6 +109,7 @@ def register(subparsers: Any) -> None:
         help=f"with --scenario: seconds before a step moves on unachieved "
         f"(default {DEFAULT_STEP_TIME:g})",
     )
+    add_speed_option(p)
     p.set_defaults(func=_run, parser=p)
 
 
@@ -119,6 +123,7 @@ def _run(args: argparse.Namespace) -> int:
         return 0
     if args.glove is None or (args.gesture is None and args.scenario is None):
         args.parser.error("give --glove URL and --gesture NAME or --scenario NAME (or --list)")
+    args.speed = glove_speed(args.parser, args.glove, args.speed)
     if args.mode is None:
         args.mode = sim_mode(args.glove)
     tasks = _tasks(args, lib)
@@ -177,7 +182,7 @@ def _coach(args: argparse.Namespace, lib: GestureLibrary, tasks: list[Task], out
     scenario = args.scenario is not None
     tty = out.isatty()
     drawn = 0  # lines of the last block, to redraw it in place
-    with open_glove(args.glove) as src:
+    with open_glove(args.glove, speed=args.speed) as src:
         practice = Practice(coach, tasks, rate=src.rate, hold=args.hold, advance=scenario)
         extractor = FeatureExtractor(src.rate, sensors=src.sensors)
         period = 1.0 / args.rate

@@ -8,7 +8,9 @@
 Reads the glove, recognizes a gesture on every frame, runs the master state machine and
 the displacement processor, and sends exactly one byte per frame to the slave over UDP
 (``docs/protocol.md``). Stored sources (``replay://``, ``ninapro://``, ``sim://``) are
-played at ``--speed`` on their frame times; a live glove runs at its own rate. The master
+played at ``--speed`` times their real rate (default 1, real time; the URL's ``speed=``
+when ``--speed`` is not given; 0 as fast as frames are read); a live glove runs at its own
+rate and is never slowed. The master
 exits when the source ends, after ``--tail`` frames without a gesture that let the slave
 catch up on anything lost at the very end; Ctrl-C or SIGTERM stop it at once. Either way
 the log's last line is the ``final`` event. A live glove (``serial://``) is watched: when
@@ -41,9 +43,10 @@ from ._output import add_force, check_output
 from ._types import (
     add_guard_options,
     add_recognizer_options,
+    add_speed_option,
+    glove_speed,
     guard_config,
     integer,
-    number,
     udp_address,
 )
 
@@ -98,14 +101,7 @@ def register(subparsers: Any) -> None:
         "(env:HANDYMAN_LINK_KEY); the slave needs the same --auth",
     )
     add_insecure_key_ok(p)
-    p.add_argument(
-        "--speed",
-        type=number(0.0),
-        default=1.0,
-        metavar="X",
-        help="play stored sources at X times real time on their frame times "
-        "(default 1; 0: as fast as frames are read)",
-    )
+    add_speed_option(p)
     p.add_argument(
         "--tail",
         type=integer(0, MAX_TAIL),
@@ -155,6 +151,7 @@ def _run(args: argparse.Namespace) -> int:
 
     destination, bind = args.slave, args.bind
     check_auth(args)
+    speed = glove_speed(args.parser, args.glove, args.speed)
     if args.log is not None:
         check_output(args.log, force=args.force, option="--log")
     key = load_key(args.auth, insecure_ok=args.insecure_key_ok) if args.auth else None
@@ -186,7 +183,8 @@ def _run(args: argparse.Namespace) -> int:
                     loop,
                     log=log,
                     stop=stop,
-                    speed=args.speed,
+                    speed=speed,
+                    pace_frames=not isinstance(src, SerialGlove),  # the device paces them
                     rate=src.rate,
                     tail=args.tail,
                     notice=notice,

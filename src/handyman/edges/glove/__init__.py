@@ -119,7 +119,9 @@ _RATE = _number(float, 0.0, above=True)
 SCHEMES = ("serial", "replay", "ninapro", "sim")
 
 
-def open_glove(url: str, *, clock: Clock | None = None, paced: bool = True) -> GloveSource:
+def open_glove(
+    url: str, *, clock: Clock | None = None, paced: bool = True, speed: float | None = None
+) -> GloveSource:
     """Open the glove source named by ``url``.
 
     Args:
@@ -127,6 +129,10 @@ def open_glove(url: str, *, clock: Clock | None = None, paced: bool = True) -> G
         clock: the pacing clock of replay/ninapro/sim sources (default: the real one).
         paced: False makes replay/ninapro/sim sources ignore ``speed`` and run as fast
             as they are read (the emulator paces frames itself).
+        speed: the pace of a replay/ninapro/sim source in place of the URL's ``speed=``
+            and the scheme's default (1 for replay and ninapro, 0 for sim): 1 real time,
+            2 twice as fast, 0 as fast as frames are read. A serial glove is paced by the
+            device and ignores it.
 
     Raises:
         SourceURLError: naming the part of the URL that is wrong.
@@ -151,6 +157,9 @@ def open_glove(url: str, *, clock: Clock | None = None, paced: bool = True) -> G
         raise SourceURLError(f"{url}: missing {what} after '{scheme}://'")
     pacing = clock if paced else _Instantly()
 
+    def pace(p: dict[str, object], default: float) -> float:
+        return speed if speed is not None else _float(p, "speed", default)
+
     if scheme == "serial":
         p = _params(
             url,
@@ -173,7 +182,7 @@ def open_glove(url: str, *, clock: Clock | None = None, paced: bool = True) -> G
     if scheme == "replay":
         p = _params(url, parts.query, {"speed": _SPEED})
         recording = read_recording(target)
-        return ArraySource(url, recording, speed=_float(p, "speed", 1.0), clock=pacing)
+        return ArraySource(url, recording, speed=pace(p, 1.0), clock=pacing)
 
     if scheme == "ninapro":
         p = _params(
@@ -189,7 +198,7 @@ def open_glove(url: str, *, clock: Clock | None = None, paced: bool = True) -> G
 
         label = str(p.get("label", "restimulus"))
         recording = load_ninapro(target, rate=_float(p, "rate", 90.0), label=label)
-        return ArraySource(url, recording, speed=_float(p, "speed", 1.0), clock=pacing)
+        return ArraySource(url, recording, speed=pace(p, 1.0), clock=pacing)
 
     p = _params(
         url,
@@ -232,7 +241,7 @@ def open_glove(url: str, *, clock: Clock | None = None, paced: bool = True) -> G
         button=bool(p.get("button", False)),
         minutes=_optional(p, "minutes"),
     )
-    return ArraySource(url, recording, speed=_float(p, "speed", 0.0), clock=pacing)
+    return ArraySource(url, recording, speed=pace(p, 0.0), clock=pacing)
 
 
 def _float(params: dict[str, object], key: str, default: float) -> float:

@@ -178,6 +178,7 @@ def run_master(
     stop: threading.Event | None = None,
     clock: Clock | None = None,
     speed: float = 1.0,
+    pace_frames: bool = True,
     rate: float = 90.0,
     tail: int = 0,
     stats_period: float = 1.0,
@@ -201,7 +202,9 @@ def run_master(
         stop: set it (e.g. from a signal handler) to stop after the current frame.
         clock: pacing clock (default: the real one).
         speed: pace frames on their ``t``: 1.0 real time, 2.0 twice as fast, 0 as fast as
-            they come. A live glove already arrives in real time, so pacing costs nothing.
+            they come; the tail is paced at ``rate * speed``.
+        pace_frames: False when the source paces its frames itself (a live glove, at the
+            device's rate): they are passed on as they come, never slowed.
         rate: the glove's frame rate (Hz), for the tail's pace.
         tail: after the source ends, frames without a gesture to send at ``rate`` so the
             slave is in step even if the last datagrams were lost (see
@@ -296,7 +299,7 @@ def run_master(
         if isinstance(frame, GloveFault | GloveRecovered):
             health(frame)
             continue
-        if speed > 0:
+        if speed > 0 and pace_frames:
             if origin is None:
                 origin = (frame.t, clk.now())
             clk.sleep(origin[1] + (frame.t - origin[0]) / speed - clk.now())
