@@ -208,7 +208,7 @@ def test_core_imports_without_optional_packages():
     # and the core must work with numpy alone). A fresh interpreter makes this exact.
     code = (
         "import sys, handyman, handyman.fuzzy, handyman.cli; "
-        "print(','.join(m for m in ('serial', 'mujoco', 'matplotlib', 'scipy', 'numba') "
+        "print(','.join(m for m in ('serial', 'mujoco', 'matplotlib', 'scipy', 'numba', 'rich') "
         "if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -17,6 +17,7 @@ __all__ = [
     "add_guard_options",
     "add_recognizer_options",
     "add_speed_option",
+    "add_status_option",
     "add_virtual_operator_options",
     "glove_speed",
     "guard_config",
@@ -111,6 +112,23 @@ def add_speed_option(parser: Any) -> None:
         help="play a stored glove source (replay://, ninapro://, sim://) at X times its real "
         "rate: 1 real time (default), 2 twice as fast, 0 as fast as frames are read; a "
         "serial glove runs at the device's rate",
+    )
+
+
+#: Seconds between status displays of ``master`` and ``slave`` unless told otherwise.
+DEFAULT_STATUS_EVERY = 2.0
+
+
+def add_status_option(parser: Any) -> None:
+    """``--status-every SECONDS``: a periodic status on standard error (0: none)."""
+    parser.add_argument(
+        "--status-every",
+        type=number(0.0, what="a number of seconds"),
+        default=DEFAULT_STATUS_EVERY,
+        metavar="SECONDS",
+        help="show the status on standard error every SECONDS: a live display on a terminal "
+        f"(with rich, the ui extra), else one line each time (default {DEFAULT_STATUS_EVERY:g}; "
+        "0: none)",
     )
 
 

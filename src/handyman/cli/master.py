@@ -3,7 +3,7 @@
 ``handyman master --glove URL --slave udp://HOST:PORT [--engine fuzzy|command]
 [--library FILE] [--debounce K] [--log FILE.jsonl] [--bind HOST:PORT] [--speed X]
 [--tail FRAMES] [--auth KEYFILE|env:NAME [--insecure-key-ok]] [--force] [--dwell S] [--arm S]
-[--stuck-timeout S] [--mismatch S] [--clutch none|button]``
+[--stuck-timeout S] [--mismatch S] [--clutch none|button] [--status-every SECONDS]``
 
 Reads the glove, recognizes a gesture on every frame, runs the master state machine and
 the displacement processor, and sends exactly one byte per frame to the slave over UDP
@@ -28,7 +28,10 @@ master needs before it acts on a gesture: nothing is commanded until standby has
 (``--arm``), a state change needs its gesture held (``--dwell``), a state in which nothing
 is recognised ends (``--stuck-timeout``), a glove that does not match the library is
 reported once (``--mismatch``), and ``--clutch button`` makes the wrist button a dead-man
-switch.
+switch. Every ``--status-every`` seconds (default 2; 0: never) the master shows its state,
+the last gesture recognised, the task position, the frames and datagrams sent and the
+glove time on standard error: a live display on a terminal, one line otherwise
+(:mod:`handyman.edges.loops.status`).
 """
 
 from __future__ import annotations
@@ -44,6 +47,7 @@ from ._types import (
     add_guard_options,
     add_recognizer_options,
     add_speed_option,
+    add_status_option,
     glove_speed,
     guard_config,
     integer,
@@ -112,6 +116,7 @@ def register(subparsers: Any) -> None:
         "bound)",
     )
     add_guard_options(p)
+    add_status_option(p)
     p.set_defaults(func=_run, parser=p)
 
 
@@ -146,6 +151,7 @@ def _run(args: argparse.Namespace) -> int:
         handle_signals,
         run_master,
     )
+    from ..edges.loops.status import MasterWatch, StatusBoard
     from ..edges.net.auth import SealedSender, Sealer, load_key
     from ..edges.net.udp import UdpSender, format_address
 
@@ -174,10 +180,13 @@ def _run(args: argparse.Namespace) -> int:
             else src
         )
         log = JsonLog(args.log)
+        watch: MasterWatch | None = None
         try:
             with frames, UdpSender(destination, bind) as udp, handle_signals(stop):
                 sender = udp if key is None else SealedSender(udp, Sealer(key))
                 loop = MasterLoop.around(pipeline, sender)
+                every = args.status_every
+                watch = MasterWatch(StatusBoard("master"), loop, every) if every > 0 else None
                 summary = run_master(
                     frames,
                     loop,
@@ -188,8 +197,11 @@ def _run(args: argparse.Namespace) -> int:
                     rate=src.rate,
                     tail=args.tail,
                     notice=notice,
+                    observe=None if watch is None else watch.observe,
                 )
         finally:
+            if watch is not None:
+                watch.close()
             log.close()
     s = summary.status
     print(

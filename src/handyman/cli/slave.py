@@ -3,7 +3,8 @@
 ``handyman slave [--listen udp://HOST:PORT] [--peer HOST[:PORT]] [--robot none|sim]
 [--snapshots DIR] [--view none|auto|native|browser] [--log FILE.jsonl]
 [--idle-exit SECONDS] [--watchdog SECONDS] [--view-port PORT] [--force]
-[--allow-remote] [--auth KEYFILE|env:NAME [--auth-state FILE] [--insecure-key-ok]]``
+[--allow-remote] [--auth KEYFILE|env:NAME [--auth-state FILE] [--insecure-key-ok]]
+[--status-every SECONDS]``
 
 Listens for the master's datagrams, runs the slave state machine (``docs/protocol.md``,
 ``docs/state-machines.md``) and hands every target to the robot: ``none`` (log only) or
@@ -13,7 +14,10 @@ Listens for the master's datagrams, runs the slave state machine (``docs/protoco
 error, written once the robot is ready, is ``handyman: slave: listening on
 udp://HOST:PORT`` (with the real port when 0 was asked for). It runs until SIGINT or
 SIGTERM, or until ``--idle-exit`` seconds pass without a valid byte from the master, and
-writes the log's ``final`` line either way.
+writes the log's ``final`` line either way. Every ``--status-every`` seconds (default 2;
+0: never) it shows its state, the commanded task position and the link's health
+(datagrams, invalid and rejected ones, the last valid one's age) on standard error
+(:mod:`handyman.edges.loops.status`, read from a thread of its own off the loop).
 
 Pairing: with ``--peer`` only that host (and port, if given) is accepted; without it the
 slave pairs with the first sender of a valid state word, and re-pairs only after the link
@@ -39,7 +43,7 @@ import time
 from typing import Any
 
 from ._output import add_force, check_folder, check_output
-from ._types import integer, number, require_loopback, udp_address
+from ._types import add_status_option, integer, number, require_loopback, udp_address
 from .master import DEFAULT_SLAVE, add_insecure_key_ok, check_auth
 
 #: The browser view's port when --view-port is not given (a free one if it is taken).
@@ -136,6 +140,7 @@ def register(subparsers: Any) -> None:
         "slave rejoins the running master within 1 s and still refuses replays "
         "(without it, a restarted slave accepts only master sessions begun after it)",
     )
+    add_status_option(p)
     p.set_defaults(func=_run, parser=p)
 
 
@@ -208,6 +213,12 @@ def _run(args: argparse.Namespace) -> int:
                 else replay_state.opener(key, session_floor())
             )
         log = JsonLog(args.log)
+        if args.status_every > 0:
+            from ..edges.loops.status import SlaveWatch, StatusBoard
+
+            board = StatusBoard("slave")
+            watch = SlaveWatch(board, machine, args.status_every, start=start, opener=opener)
+            stack.enter_context(watch)
         try:
             with handle_signals(stop):
                 summary = run_slave(

@@ -183,6 +183,7 @@ def run_master(
     tail: int = 0,
     stats_period: float = 1.0,
     notice: Callable[[str], None] | None = None,
+    observe: Callable[[float, MasterFrame], None] | None = None,
 ) -> MasterSummary:
     """Run the master until the frames end (or ``stop`` is set).
 
@@ -213,6 +214,8 @@ def run_master(
         notice: called with a one-line message on each glove fault, recovery and resume,
             and the first time a send is refused because nothing listens at the slave's
             address (also a ``no_listener`` event).
+        observe: called with every frame's time and output, tail included (a status
+            display, :class:`~handyman.edges.loops.status.MasterWatch`).
     """
     from ..glove.source import SystemClock
 
@@ -254,6 +257,8 @@ def run_master(
         if last_out is None or out.step.changed:
             log.write(_master_state_event(t, out))
         last_out = out
+        if observe is not None:
+            observe(t, out)
         if loop.refused and not unanswered:
             unanswered = True
             text = f"{loop.last_error}: is the slave running? (datagrams are lost until it is)"
