@@ -62,7 +62,7 @@ def test_the_slave_line_from_a_snapshot():
     )  # fmt: skip
     assert slave_line(s) == (
         "handyman: slave: state manipulation ZT; task ZT +7.0 mm; link 2700 datagrams, "
-        "3 invalid, 1 unknown peer; last seen 0.0 s ago; slave t 30.0 s"
+        "3 invalid, 1 unknown peer; last seen 12 ms ago; slave t 30.0 s"
     )
     s = SlaveSnapshot(
         t=4.0, state="standby", manipulation=None, task=TaskPosition.ZERO, received=0,

@@ -114,7 +114,9 @@ def _state(state: str, manipulation: Dof | None) -> str:
 
 
 def _age(seconds: float | None) -> str:
-    return "never" if seconds is None else f"{seconds:.1f} s ago"
+    if seconds is None:
+        return "never"
+    return f"{seconds * 1000:.0f} ms ago" if seconds < 1 else f"{seconds:.1f} s ago"
 
 
 def _master_fields(s: MasterSnapshot) -> list[tuple[str, str]]:
