@@ -11,9 +11,11 @@ condition it prints, in µs, p50 / p99 / max of
 * one pass of the slave loop's work (from a datagram or poll timeout to the robot's
   update returning: machine, robot),
 
-with the status off, as plain lines every 2 s (the default) and every 0.1 s, and as the
-live display (rich, on a terminal) every 0.1 s. The status goes to ``os.devnull``; the
-live display is drawn as on a terminal. ``docs/performance.md`` ("Status display") quotes
+with the status off (first and last, for the spread between runs), as plain lines and as
+the live display (rich, as on a terminal) every 2 s (the default) and every 0.1 s. The
+status goes to ``os.devnull``. First, what one display costs the status thread (while it
+holds the interpreter lock the slave's thread waits): a snapshot and its plain line, and a
+snapshot and a redraw of the live display. ``docs/performance.md`` ("Status display") quotes
 the figures.
 """
 
@@ -131,13 +133,31 @@ def run(data: list[int], status: str) -> TimedRobot:
     return robot
 
 
+def cost() -> None:
+    """What the status thread holds the interpreter for, per display: a snapshot of the
+    machine and its line, or its live display's redraw."""
+    machine = SlaveMachine(SlaveConfig(), start=time.monotonic())
+    with open(os.devnull, "w") as devnull:
+        for kind in ("plain", "live"):
+            board = StatusBoard("slave", devnull, live=kind == "live")
+            watch = SlaveWatch(board, machine, 1.0, start=time.monotonic())
+            times = []
+            for _ in range(300):
+                start = time.perf_counter()
+                board.show(watch.snapshot())
+                times.append(time.perf_counter() - start)
+            board.close()
+            print(f"one {kind} display (snapshot + show): {stats(times[50:])}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=20.0, help="seconds per condition")
     args = parser.parse_args()
+    cost()
     data = session_bytes()[: round(args.seconds * RATE)]
     print(f"{len(data)} datagrams ({len(data) / RATE:.1f} s at {RATE:g} Hz) per condition; µs")
-    for status in ("off", "plain@2", "plain@0.1", "live@0.1", "off"):
+    for status in ("off", "plain@2", "live@2", "plain@0.1", "live@0.1", "off"):
         robot = run(data, status)
         print(
             f"status {status:9s} 1 ms tick: {stats(robot.ticks)} (CPU {stats(robot.cpu)}; "

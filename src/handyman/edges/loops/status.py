@@ -190,16 +190,18 @@ class StatusBoard:
             line = master_line(snapshot) if master else slave_line(snapshot)  # type: ignore[arg-type]
             print(line, file=self.stream, flush=True)
             return
-        from rich.table import Table
+        from rich.text import Text
 
         fields = _master_fields(snapshot) if master else _slave_fields(snapshot)  # type: ignore[arg-type]
-        table = Table.grid(padding=(0, 2))
-        table.add_column(style="bold")
-        table.add_column()
+        # Plain styled text: a rich Table lays out about 20 times slower (benchmarks/
+        # bench_status.py), time the slave's thread waits for the interpreter.
+        text = Text(f"handyman {self.role}", style="italic")
+        width = max(len(key) for key, _ in fields) + 2
         for key, value in fields:
-            table.add_row(key, value)
-        table.title = f"handyman {self.role}"
-        self._live.update(table, refresh=True)
+            text.append("\n")
+            text.append(key.ljust(width), style="bold")
+            text.append(value)
+        self._live.update(text, refresh=True)
 
     def close(self) -> None:
         """End the live display, leaving its last state on screen."""
