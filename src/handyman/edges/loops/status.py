@@ -193,8 +193,8 @@ class StatusBoard:
         from rich.text import Text
 
         fields = _master_fields(snapshot) if master else _slave_fields(snapshot)  # type: ignore[arg-type]
-        # Plain styled text: a rich Table lays out about 20 times slower (benchmarks/
-        # bench_status.py), time the slave's thread waits for the interpreter.
+        # Styled text, not a rich Table: a Table's layout makes each redraw more than ten
+        # times slower, time the slave's thread would wait for the interpreter lock.
         text = Text(f"handyman {self.role}", style="italic")
         width = max(len(key) for key, _ in fields) + 2
         for key, value in fields:
