@@ -193,8 +193,8 @@ class StatusBoard:
         from rich.text import Text
 
         fields = _master_fields(snapshot) if master else _slave_fields(snapshot)  # type: ignore[arg-type]
-        # Styled text, not a rich Table: a Table's layout makes each redraw more than ten
-        # times slower, time the slave's thread would wait for the interpreter lock.
+        # Styled text, not a rich Table: a Table's layout made each redraw about eight times
+        # slower (docs/performance.md), time the slave's thread waits for the interpreter.
         text = Text(f"handyman {self.role}", style="italic")
         width = max(len(key) for key, _ in fields) + 2
         for key, value in fields:
