@@ -3,12 +3,14 @@
 ``handyman master --glove URL --slave udp://HOST:PORT [--engine fuzzy|command]
 [--library FILE] [--debounce K] [--log FILE.jsonl] [--bind HOST:PORT] [--speed X]
 [--tail FRAMES] [--auth KEYFILE|env:NAME [--insecure-key-ok]] [--force] [--dwell S] [--arm S]
-[--stuck-timeout S] [--mismatch S] [--clutch none|button]``
+[--stuck-timeout S] [--mismatch S] [--clutch none|button] [--status-every SECONDS]``
 
 Reads the glove, recognizes a gesture on every frame, runs the master state machine and
 the displacement processor, and sends exactly one byte per frame to the slave over UDP
 (``docs/protocol.md``). Stored sources (``replay://``, ``ninapro://``, ``sim://``) are
-played at ``--speed`` on their frame times; a live glove runs at its own rate. The master
+played at ``--speed`` times their real rate (default 1, real time; the URL's ``speed=``
+when ``--speed`` is not given; 0 as fast as frames are read); a live glove runs at its own
+rate and is never slowed. The master
 exits when the source ends, after ``--tail`` frames without a gesture that let the slave
 catch up on anything lost at the very end; Ctrl-C or SIGTERM stop it at once. Either way
 the log's last line is the ``final`` event. A live glove (``serial://``) is watched: when
@@ -26,7 +28,10 @@ master needs before it acts on a gesture: nothing is commanded until standby has
 (``--arm``), a state change needs its gesture held (``--dwell``), a state in which nothing
 is recognised ends (``--stuck-timeout``), a glove that does not match the library is
 reported once (``--mismatch``), and ``--clutch button`` makes the wrist button a dead-man
-switch.
+switch. Every ``--status-every`` seconds (default 2; 0: never) the master shows its state,
+the last gesture recognised, the task position, the frames and datagrams sent and the
+glove time on standard error: a live display on a terminal, one line otherwise
+(:mod:`handyman.edges.loops.status`).
 """
 
 from __future__ import annotations
@@ -42,9 +47,11 @@ from ._output import add_force, check_output
 from ._types import (
     add_guard_options,
     add_recognizer_options,
+    add_speed_option,
+    add_status_option,
+    glove_speed,
     guard_config,
     integer,
-    number,
     udp_address,
 )
 
@@ -99,14 +106,7 @@ def register(subparsers: Any) -> None:
         "(env:HANDYMAN_LINK_KEY); the slave needs the same --auth",
     )
     add_insecure_key_ok(p)
-    p.add_argument(
-        "--speed",
-        type=number(0.0),
-        default=1.0,
-        metavar="X",
-        help="play stored sources at X times real time on their frame times "
-        "(default 1; 0: as fast as frames are read)",
-    )
+    add_speed_option(p)
     p.add_argument(
         "--tail",
         type=integer(0, MAX_TAIL),
@@ -117,6 +117,7 @@ def register(subparsers: Any) -> None:
         "bound)",
     )
     add_guard_options(p)
+    add_status_option(p)
     p.set_defaults(func=_run, parser=p)
 
 
@@ -151,11 +152,13 @@ def _run(args: argparse.Namespace) -> int:
         handle_signals,
         run_master,
     )
+    from ..edges.loops.status import MasterWatch, StatusBoard
     from ..edges.net.auth import SealedSender, Sealer, load_key, sequence_now
     from ..edges.net.udp import UdpSender, format_address
 
     destination, bind = args.slave, args.bind
     check_auth(args)
+    speed = glove_speed(args.parser, args.glove, args.speed)
     if args.log is not None:
         check_output(args.log, force=args.force, option="--log")
     key = load_key(args.auth, insecure_ok=args.insecure_key_ok) if args.auth else None
@@ -178,21 +181,28 @@ def _run(args: argparse.Namespace) -> int:
             else src
         )
         log = JsonLog(args.log)
+        watch: MasterWatch | None = None
         try:
             with frames, UdpSender(destination, bind) as udp, handle_signals(stop):
                 sender = udp if key is None else SealedSender(udp, Sealer(key, sequence_now()))
                 loop = MasterLoop.around(pipeline, sender)
+                every = args.status_every
+                watch = MasterWatch(StatusBoard("master"), loop, every) if every > 0 else None
                 summary = run_master(
                     frames,
                     loop,
                     log=log,
                     stop=stop,
-                    speed=args.speed,
+                    speed=speed,
+                    pace_frames=not isinstance(src, SerialGlove),  # the device paces them
                     rate=src.rate,
                     tail=args.tail,
                     notice=notice,
+                    observe=None if watch is None else watch.observe,
                 )
         finally:
+            if watch is not None:
+                watch.close()
             log.close()
     s = summary.status
     print(

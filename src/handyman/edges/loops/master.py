@@ -178,10 +178,12 @@ def run_master(
     stop: threading.Event | None = None,
     clock: Clock | None = None,
     speed: float = 1.0,
+    pace_frames: bool = True,
     rate: float = 90.0,
     tail: int = 0,
     stats_period: float = 1.0,
     notice: Callable[[str], None] | None = None,
+    observe: Callable[[float, MasterFrame], None] | None = None,
 ) -> MasterSummary:
     """Run the master until the frames end (or ``stop`` is set).
 
@@ -201,7 +203,9 @@ def run_master(
         stop: set it (e.g. from a signal handler) to stop after the current frame.
         clock: pacing clock (default: the real one).
         speed: pace frames on their ``t``: 1.0 real time, 2.0 twice as fast, 0 as fast as
-            they come. A live glove already arrives in real time, so pacing costs nothing.
+            they come; the tail is paced at ``rate * speed``.
+        pace_frames: False when the source paces its frames itself (a live glove, at the
+            device's rate): they are passed on as they come, never slowed.
         rate: the glove's frame rate (Hz), for the tail's pace.
         tail: after the source ends, frames without a gesture to send at ``rate`` so the
             slave is in step even if the last datagrams were lost (see
@@ -210,6 +214,8 @@ def run_master(
         notice: called with a one-line message on each glove fault, recovery and resume,
             and the first time a send is refused because nothing listens at the slave's
             address (also a ``no_listener`` event).
+        observe: called with every frame's time and output, tail included (a status
+            display, :class:`~handyman.edges.loops.status.MasterWatch`).
     """
     from ..glove.source import SystemClock
 
@@ -251,6 +257,8 @@ def run_master(
         if last_out is None or out.step.changed:
             log.write(_master_state_event(t, out))
         last_out = out
+        if observe is not None:
+            observe(t, out)
         if loop.refused and not unanswered:
             unanswered = True
             text = f"{loop.last_error}: is the slave running? (datagrams are lost until it is)"
@@ -296,7 +304,7 @@ def run_master(
         if isinstance(frame, GloveFault | GloveRecovered):
             health(frame)
             continue
-        if speed > 0:
+        if speed > 0 and pace_frames:
             if origin is None:
                 origin = (frame.t, clk.now())
             clk.sleep(origin[1] + (frame.t - origin[0]) / speed - clk.now())
