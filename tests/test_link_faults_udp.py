@@ -29,6 +29,9 @@ from handyman.edges.net.udp import UdpReceiver, UdpSender, format_address, parse
 from link_script import LOOPBACK, RelayThread, SlaveProcess, SlaveThread
 
 WAIT = 15.0
+#: Bounds a wait that includes a master process's start (imports, the recogniser's engines):
+#: seconds on a quiet machine, up to half a minute on a loaded 2-core one.
+START = 60.0
 FRAMES = 2153  # frames of sim://XT?mode=3 (the master's own count, stats.frames)
 TAIL = LinkConfig().resync_frames  # the master's default --tail
 
@@ -206,7 +209,7 @@ def test_slave_restarted_mid_session_resyncs(tmp_path, auth):
         return any(e.get("state") == "manipulation" for e in first.events())
 
     try:
-        assert wait_until(manipulating, WAIT, interval=0.01)
+        assert wait_until(manipulating, START, interval=0.01)
         if auth:  # a checkpoint the restarted slave can rejoin from (saved before accepting)
             assert (tmp_path / "replay").exists()
         os.kill(first.proc.pid, signal.SIGKILL)
