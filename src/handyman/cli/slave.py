@@ -2,13 +2,16 @@
 
 ``handyman slave [--listen udp://HOST:PORT] [--peer HOST[:PORT]] [--robot none|sim]
 [--snapshots DIR] [--view none|auto|native|browser] [--log FILE.jsonl]
-[--idle-exit SECONDS] [--watchdog SECONDS] [--view-port PORT] [--force]
+[--pose-log FILE.jsonl [--pose-rate HZ|tick]] [--idle-exit SECONDS] [--watchdog SECONDS]
+[--view-port PORT] [--force]
 [--allow-remote] [--auth KEYFILE|env:NAME [--auth-state FILE] [--insecure-key-ok]]``
 
 Listens for the master's datagrams, runs the slave state machine (``docs/protocol.md``,
 ``docs/state-machines.md``) and hands every target to the robot: ``none`` (log only) or
 ``sim``, the MuJoCo hand (:class:`handyman.edges.mujoco.sim.SimRobot`, the ``sim`` extra), which
-``--snapshots DIR`` has write a PNG at the end of every task state. It listens on
+``--snapshots DIR`` has write a PNG at the end of every task state and ``--pose-log FILE``
+log the object's pose (:mod:`handyman.edges.mujoco.pose_log`) at ``--pose-rate`` records a
+second of simulated time (default 30; ``tick``: every 1 ms tick). It listens on
 127.0.0.1 unless ``--allow-remote`` permits another address. Its first line on standard
 error, written once the robot is ready, is ``handyman: slave: listening on
 udp://HOST:PORT`` (with the real port when 0 was asked for). It runs until SIGINT or
@@ -44,6 +47,16 @@ from .master import DEFAULT_SLAVE, add_insecure_key_ok, check_auth
 
 #: The browser view's port when --view-port is not given (a free one if it is taken).
 DEFAULT_VIEW_PORT = 8765
+#: --pose-rate's default, records per second (the pose log's own default).
+DEFAULT_POSE_RATE = 30.0
+_TICK_RATE = 1000.0  # the simulation's tick rate: no faster record rate exists
+
+
+def _pose_rate(text: str) -> float | None:
+    """``--pose-rate``: ``tick`` (None: every tick) or records per second in (0, 1000]."""
+    if text == "tick":
+        return None
+    return number(0.0, _TICK_RATE, lo_open=True, what="a rate in Hz or tick")(text)
 
 __all__ = ["register"]
 
@@ -103,7 +116,21 @@ def register(subparsers: Any) -> None:
         metavar="FILE.jsonl",
         help="JSON-lines log: state changes, stats once a second, final; - for stdout",
     )
-    add_force(p, "the --log file (and reuse a --snapshots folder that is not empty)")
+    p.add_argument(
+        "--pose-log",
+        metavar="FILE.jsonl",
+        help="with --robot sim: JSON-lines log of the commanded task position, the "
+        "controller's target, the held object's pose and the fingertips (docs/protocol.md)",
+    )
+    p.add_argument(
+        "--pose-rate",
+        type=_pose_rate,
+        default=DEFAULT_POSE_RATE,
+        metavar="HZ|tick",
+        help=f"with --pose-log: records per second of simulated time (default "
+        f"{DEFAULT_POSE_RATE:g}; tick: every 1 ms tick)",
+    )
+    add_force(p, "the --log and --pose-log files (and reuse a --snapshots folder not empty)")
     p.add_argument(
         "--idle-exit",
         type=number(0.0, lo_open=True, what="a number of seconds"),
@@ -149,6 +176,8 @@ def _run(args: argparse.Namespace) -> int:
         args.parser.error("--snapshots needs --robot sim")
     if args.view != "none" and args.robot != "sim":
         args.parser.error("--view needs --robot sim")
+    if args.pose_log and args.robot != "sim":
+        args.parser.error("--pose-log needs --robot sim")
     if args.view_port is not None and args.view not in ("browser", "auto"):
         args.parser.error("--view-port goes with --view browser (or auto)")
     if args.auth_state and not args.auth:
@@ -161,6 +190,10 @@ def _run(args: argparse.Namespace) -> int:
         require_loopback(args.parser, "--listen", listen)
     if args.log is not None:
         check_output(args.log, force=args.force, option="--log")
+    if args.pose_log is not None:
+        if args.pose_log == "-" or args.pose_log == args.log:
+            args.parser.error("--pose-log: a file of its own (not - or the --log file)")
+        check_output(args.pose_log, force=args.force, option="--pose-log")
     if args.snapshots:
         check_folder(args.snapshots, force=args.force, option="--snapshots")
     if args.auth_state:  # rewritten every second: its folder must take files
@@ -173,6 +206,7 @@ def _run(args: argparse.Namespace) -> int:
     stop = threading.Event()
     with contextlib.ExitStack() as stack:
         robot: Robot | None = None
+        sim = None
         if args.robot == "sim":
             from ..edges.mujoco.sim import SimRobot
 
@@ -200,6 +234,12 @@ def _run(args: argparse.Namespace) -> int:
         )
         start = time.monotonic()
         machine = SlaveMachine(config, start=start)
+        if args.pose_log is not None and sim is not None:
+            from ..edges.mujoco.pose_log import PoseLog
+
+            pose_log = PoseLog(args.pose_log, rate=args.pose_rate, start=start)
+            stack.callback(pose_log.close)
+            pose_log.attach(sim)
         opener: Opener | None = None
         if key is not None:
             opener = (

@@ -13,6 +13,7 @@ from ...core.gestures import MASTER_STATES
 from ...core.master.guard import GuardEvent
 from ...edges.net.auth import DATAGRAM_SIZE
 from ..experiments import Trace
+from .motion import object_motion
 
 if TYPE_CHECKING:
     from ...core.gestures import GestureLibrary
@@ -200,6 +201,7 @@ def demo_results(run: DemoRun) -> dict[str, Any]:
         "changes": changes,
         "snapshots": _snapshots(run),
         "missed": missed_frames(run.offline["fuzzy"], library),
+        "object_motion": object_motion(run),
     }
 
 

@@ -34,6 +34,7 @@ if TYPE_CHECKING:
     from ...core.link.transport import Sender
     from ...core.master.session import MasterFrame
     from ...edges.glove.recording import Recording
+    from ...sim.operator import Truth
 
 
 #: Default replay speed: the 49 s session in about 25 s, well inside a minute on 2 cores.
@@ -44,6 +45,9 @@ _SLAVE_STOP_TIMEOUT = 20.0  # s for the final snapshot and log line after SIGTER
 _SETTLE = 0.5  # s of wall time the hand gets to finish its last motion before SIGTERM
 _CATCH_UP_TIMEOUT = 15.0  # s the slave gets to reach the master's final state (a busy machine)
 _CATCH_UP_POLL = 0.05  # s between reads of the slave's log while waiting for that
+#: The slave's object-pose log rate in the demo (records/s): a 4 ms grid for the latency
+#: from a stroke to the object's first motion, a few MB for the session.
+DEMO_POSE_RATE = 250.0
 
 #: ``progress(message)``: one line of progress.
 Progress = Callable[[str], None]
@@ -133,6 +137,9 @@ class DemoRun:
         timings: wall-clock seconds of the phases.
         slave_stderr: what the slave printed.
         library: the master's gesture library.
+        pose_events: the slave's object-pose log (``--pose-log``), empty without the hand.
+        truth: what the virtual operator intended on each frame (its strokes), None if the
+            frames cannot be simulated again (a scenario that is not the source's).
     """
 
     config: DemoConfig
@@ -147,6 +154,8 @@ class DemoRun:
     timings: dict[str, float] = field(default_factory=dict)
     slave_stderr: list[str] = field(default_factory=list)
     library: GestureLibrary | None = None
+    pose_events: list[dict[str, Any]] = field(default_factory=list)
+    truth: Truth | None = None
 
 
 def read_log(path: Path) -> list[dict[str, Any]]:
@@ -361,6 +370,7 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
     for old in out.glob("snapshots/*.png"):
         old.unlink()
     master_log, slave_log = out / "master.jsonl", out / "slave.jsonl"
+    pose_log = out / "pose.jsonl"
     snapdir = out / "snapshots"
     timings: dict[str, float] = {}
     t_start = time.monotonic()
@@ -379,6 +389,9 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
     if config.robot == "sim":
         snapdir.mkdir(exist_ok=True)
         slave_args += ["--snapshots", str(snapdir)]
+        slave_args += ["--pose-log", str(pose_log), "--pose-rate", f"{DEMO_POSE_RATE:g}"]
+    elif pose_log.exists():
+        pose_log.unlink()  # an earlier run's, not this one's
     key: bytes | None = None
     env: dict[str, str] | None = None
     if config.auth:
@@ -450,6 +463,7 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
     timings["live_s"] = time.monotonic() - t_start
 
     recording = Recording.from_frames(kept, rate=src.rate)
+    truth = _truth(config, recording)
     trace = capture.recorder.trace(recording, lib)
     progress("offline: the same frames through both recognisers")
     offline = {
@@ -469,4 +483,24 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
         timings=timings,
         slave_stderr=slave.lines,
         library=lib,
+        pose_events=read_log(pose_log) if config.robot == "sim" else [],
+        truth=truth,
     )
+
+
+def _truth(config: DemoConfig, recording: Recording) -> Truth | None:
+    """The virtual operator's truth for the demo's frames: the same simulation once more
+    (a few tens of ms); None if its frames are not the ones the master read."""
+    from ...sim.operator import simulate_with_truth
+    from ...sim.scenarios import resolve_scenario
+
+    again, truth = simulate_with_truth(
+        resolve_scenario(config.scenario),
+        subject=config.subject,
+        seed=config.seed,
+        mode=config.mode,
+        fit=config.fit,
+    )
+    if again.raw.shape != recording.raw.shape or not np.array_equal(again.raw, recording.raw):
+        return None
+    return truth

@@ -207,6 +207,7 @@ class SimRobot(Closing):
         self._offset = 0.0  # caller's clock minus simulation time
         self._observers: list[tuple[float, Callable[[SimRobot], None], list[float]]] = []
         self._last_cmd: HandCommand | None = None
+        self._target: TaskTarget | None = None
         self._status: SlaveStatus | None = None
         self.snapshots: list[Snapshot] = []
         self._snapshot_dir = None if snapshot_dir is None else Path(snapshot_dir)
@@ -232,6 +233,7 @@ class SimRobot(Closing):
         if self._snapshot_dir is not None and self._status is not None and status != self._status:
             self._key_snapshot(self._status)
         self._status = status
+        self._target = target
         self.controller.set_target(target, self.time)
         lag = t - self._offset - self.time
         if lag > self.max_lag:
@@ -245,6 +247,17 @@ class SimRobot(Closing):
     def time(self) -> float:
         """Simulation time (s)."""
         return float(self.data.time)
+
+    @property
+    def caller_time(self) -> float:
+        """The simulation time on the clock :meth:`update` is given (the slave's: seconds
+        since it started); it differs from :attr:`time` by the seconds skipped."""
+        return float(self.data.time) + self._offset
+
+    @property
+    def target(self) -> TaskTarget | None:
+        """The last target :meth:`update` was given (None before the first)."""
+        return self._target
 
     def run_until(self, t: float, budget: float | None = None) -> None:
         """Step until the simulation time reaches ``t`` (within half a tick), or until
@@ -265,13 +278,14 @@ class SimRobot(Closing):
         self.stats.steps += 1
         for period, callback, due in self._observers:
             if self.data.time >= due[0]:
-                due[0] = self.data.time + period
+                due[0] = max(due[0] + period, self.data.time)  # on the period's grid
                 callback(self)
         return cmd
 
     def add_observer(self, callback: Callable[[SimRobot], None], period: float) -> None:
-        """Call ``callback(robot)`` every ``period`` seconds of simulated time, from the
-        stepping thread (a live view's hook)."""
+        """Call ``callback(robot)`` every ``period`` seconds of simulated time (every
+        tick for a period up to one tick), from the stepping thread, after the tick (a live
+        view's or a log's hook)."""
         self._observers.append((period, callback, [self.time]))
 
     def _apply(self, cmd: HandCommand) -> None:
