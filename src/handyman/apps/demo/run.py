@@ -464,6 +464,12 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
 
     recording = Recording.from_frames(kept, rate=src.rate)
     truth = _truth(config, recording)
+    pose_events = read_log(pose_log) if config.robot == "sim" else []
+    if pose_events and pose_events[0].get("start") is not None:
+        # The slave's own start on the shared monotonic clock: the arrival of its
+        # "listening" line is late by however long this process held the GIL then (the
+        # recogniser's engines are built meanwhile; seconds on a busy machine).
+        slave_start = float(pose_events[0]["start"])
     trace = capture.recorder.trace(recording, lib)
     progress("offline: the same frames through both recognisers")
     offline = {
@@ -483,7 +489,7 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
         timings=timings,
         slave_stderr=slave.lines,
         library=lib,
-        pose_events=read_log(pose_log) if config.robot == "sim" else [],
+        pose_events=pose_events,
         truth=truth,
     )
 

@@ -264,8 +264,7 @@ def stroke_latencies(
         stages: dict[str, float] = {}
         total = None
         i1 = _first(recognised[dof], i0, until)
-        i2 = None if i1 is None else _first(clutched[dof][i1:until], 0, until - i1)
-        i2 = None if i1 is None or i2 is None else i1 + i2
+        i2 = None if i1 is None else _first(clutched[dof], i1, until)
         i3 = None
         if i2 is not None:
             before = sent[i0 - 1, col]
@@ -279,15 +278,16 @@ def stroke_latencies(
             sent_at = float(send_wall[i3])
             end = float(send_wall[until]) if until < n else np.inf
             old = sent[i3 - 1, col]
+            sign = np.sign(sent[i3, col] - old)
             window = (rec_wall >= sent_at) & (rec_wall < end)
-            r = _first(window & (np.abs(series.command[:, col] - old) > 1e-9), 0, len(series))
+            # The slave's command past the old value in the stroke's direction, and the
+            # object past where it was then, in that direction (a slave still working off
+            # an earlier command, or the object still moving back, does not count).
+            r = _first(window & ((series.command[:, col] - old) * sign > 1e-9), 0, len(series))
             if r is not None:
                 stages["link"] = float(rec_wall[r] - sent_at)
-                m = first_departure(
-                    np.where(window[r:], series.pose[r:, col], np.nan),
-                    float(series.pose[r, col]),
-                    threshold,
-                )
+                ahead = (series.pose[r:, col] - series.pose[r, col]) * sign  # (m - r,)
+                m = _first(window[r:] & (ahead >= threshold), 0, len(ahead))
                 if m is not None:
                     stages["controller"] = float(rec_t[r + m] - rec_t[r])
                     stages["sim_lag"] = float(

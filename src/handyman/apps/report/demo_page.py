@@ -188,6 +188,9 @@ def write_demo_report(out: Path, run: DemoRun, results: dict[str, Any]) -> Path:
     if "missed" in results:
         _missed_section(page, results)
 
+    if results.get("object_motion"):
+        _object_motion_section(page, out, run, results)
+
     page.heading("Link, latency and timing", anchor="link")
     page.table(
         ["item", "value"],
@@ -302,4 +305,126 @@ def _missed_section(page: Page, results: Mapping[str, Any]) -> None:
         "its rate terms, and each input outside its label's range with the move that "
         "brings it in (handyman coach gives the same advice live; docs/coach.md). The "
         "full advice is in results.json."
+    )
+
+
+def _object_motion_section(page: Page, out: Path, run: DemoRun, results: Mapping[str, Any]) -> None:
+    """The object's motion from the slave's pose log (``results["object_motion"]``,
+    :func:`handyman.apps.demo.motion.object_motion`): pose against command per DoF, the
+    tracking error and unintended motion per manipulation, the stroke-to-object latency."""
+    from ..demo.motion import pose_on_glove_time
+    from .motion_figures import plot_latency_stages, plot_pose_vs_command
+
+    motion = results["object_motion"]
+    page.heading("The object's motion, measured", anchor="object-motion")
+    found = pose_on_glove_time(run)
+    if found is not None:
+        series, pose_t = found
+        tr = run.trace
+        page.figure(
+            plot_pose_vs_command(
+                out / "object_pose.png",
+                tr.t,
+                tr.sent,
+                pose_t,
+                series.pose,
+                manipulation=tr.manipulation,
+            ),
+            "The slave's object-pose log (pose.jsonl, "
+            f"{format_value(motion['rate'], 0)} records/s) on glove time: the held object's "
+            "displacement from its pose at grasp, measured in the simulation, against the "
+            "task position the master sent. Rotations in deg, translations and the trigger "
+            "in mm.",
+        )
+    rows = []
+    for dof in motion["tracking"]:
+        k, u = f"object_motion.tracking.{dof}", f"object_motion.unintended.{dof}"
+        unit = motion["tracking"][dof]["unit"]
+        has = dof in motion["unintended"]
+        rows.append(
+            [
+                dof,
+                page.cell(f"{k}.error.rms", 2) + f" {unit}",
+                page.cell(f"{k}.error.p95", 2) + f" {unit}",
+                page.cell(f"{k}.physics.p95", 2) + f" {unit}",
+                (page.cell(f"{u}.commanded", 2) + f" {unit}") if has else "",
+                (page.cell(f"{u}.rotation_deg", 3) + " deg") if has else "",
+                (page.cell(f"{u}.translation_mm", 3) + " mm") if has else "",
+            ]
+        )
+    page.table(
+        [
+            "manipulation",
+            "tracking error RMS",
+            "tracking error p95",
+            "of it after the controller's target (p95)",
+            "commanded DoF's range",
+            "unintended rotation (max)",
+            "unintended translation (max)",
+        ],
+        rows,
+    )
+    page.para(
+        "Tracking error: |object pose − commanded| in the commanded DoF over the records "
+        "with the object held in that manipulation; most of it is the commanded speed limit "
+        "and the latency below, the part after the controller's target is the simulated "
+        "grasp's give. Unintended motion: the largest distance of each other DoF from its "
+        "value when the manipulation began (the physical counterpart of the command's "
+        "drift in the table above)."
+    )
+    lat = motion.get("latency")
+    if not lat:
+        return
+    by_type = lat["by_type"]
+    page.figure(
+        plot_latency_stages(
+            out / "latency.png", by_type, goal_ms=lat["goal_p95_ms"], stages=lat["stages"]
+        ),
+        "Where the time goes from a stroke's onset in the glove stream to the object's first "
+        "motion, per manipulation type.",
+    )
+    from .motion_figures import STAGE_LABELS
+
+    rows = []
+    for dof in by_type:
+        k = f"object_motion.latency.by_type.{dof}"
+        rows.append(
+            [
+                dof,
+                page.cell(f"{k}.strokes"),
+                page.cell(f"{k}.moved"),
+                page.cell(f"{k}.total_ms.p50", 0),
+                page.cell(f"{k}.total_ms.p95", 0),
+                *[page.cell(f"{k}.stages_p50_ms.{st}", 0) for st in lat["stages"]],
+            ]
+        )
+    page.table(
+        [
+            "type",
+            "strokes",
+            "moved the object",
+            "total p50 (ms)",
+            "total p95 (ms)",
+            *[f"{STAGE_LABELS.get(st, st)} p50 (ms)" for st in lat["stages"]],
+        ],
+        rows,
+    )
+    worst = by_type.get("all", {}).get("total_ms", {}).get("p95")
+    verdict = (
+        ""
+        if worst is None
+        else f" Over all strokes p95 is {worst:.0f} ms: "
+        + ("within" if worst <= lat["goal_p95_ms"] else "over")
+        + f" the goal of {lat['goal_p95_ms']:g} ms."
+    )
+    page.para(
+        "Onset: the first frame of the operator's stroke on which the joint its DoF is "
+        f"measured on has moved {lat['onset_counts']:g} raw counts. First motion: the "
+        f"object {lat['motion_threshold']:g} deg or mm from where it was when the command "
+        "reached the slave. One time base, glove time: the glove side in frames; from a "
+        "byte's send on, the slave's clock (the same monotonic clock as the master's) "
+        f"counts at its real length, so at {lat['speed']:g}× speed the slave side is what "
+        "an operator at real time would wait. Stage medians do not add up to the total's "
+        "median exactly. Strokes that did not move the object (not recognised, blocked, "
+        "in the dead band) are counted apart." + verdict
     )
