@@ -333,6 +333,6 @@ def test_unintended_motion_and_tracking():
 
 def test_pose_series_names_a_bad_record():
     good = {"event": "pose_log", "start": 5.0}
-    with pytest.raises(HandymanError, match="pose.jsonl: line 2: not a pose record"):
+    with pytest.raises(HandymanError, match=r"pose\.jsonl: line 2: not a pose record"):
         pose_series([good, {"event": "pose", "t": 1.0}], "pose.jsonl")
     assert pose_series([good]).start == 5.0 and len(pose_series([good])) == 0

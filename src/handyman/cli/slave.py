@@ -58,6 +58,7 @@ def _pose_rate(text: str) -> float | None:
         return None
     return number(0.0, _TICK_RATE, lo_open=True, what="a rate in Hz or tick")(text)
 
+
 __all__ = ["register"]
 
 
