@@ -3,7 +3,7 @@
 ``handyman eval [--out DIR] [--subjects held-out|design|all|LIST | --subject K]
 [--trials N] [--modes 2 3 5] [--seed S] [--fit F] [--library USER.toml]
 [--sweep quick|full|off] [--everyday SCENARIO] [--everyday-minutes M]
-[--ninapro FILE.mat ...] [--no-sessions] [--force] [--dwell S] [--arm S]
+[--ninapro FILE.mat ...] [--no-sessions] [--hand-sessions N] [--force] [--dwell S] [--arm S]
 [--stuck-timeout S] [--mismatch S] [--clutch none|button]``
 
 The guard options set the master's guard in every run (``docs/state-machines.md``, "Guard").
@@ -144,6 +144,15 @@ def register(subparsers: Any) -> None:
         action="store_true",
         help="skip the mixed sessions (recognition confusion matrix)",
     )
+    p.add_argument(
+        "--hand-sessions",
+        type=integer(0),
+        default=0,
+        metavar="N",
+        help="also replay the mixed sessions of the first N subjects (3-finger mode, fuzzy) "
+        "on the simulated hand: the object's unintended motion and the stroke-to-object "
+        "latency (about 50 000 simulation ticks each; default 0: skip; needs the sim extra)",
+    )
     add_guard_options(p)
     p.set_defaults(func=_run, parser=p)
 
@@ -253,8 +262,44 @@ def _run(args: argparse.Namespace) -> int:
     skipped = results.get("everyday", {}).get("skipped")
     if skipped and skipped != "not asked for":
         print(f"handyman: eval: everyday movement skipped: {skipped}", file=sys.stderr)
+    hand = _hand_motion(args, config, library, operator)
+    if hand is not None:
+        results["object_motion"] = hand
     experiment.results = results
     index = write_eval_report(Path(args.out), experiment)
     print(f"handyman: eval: report written to {index}", file=sys.stderr)
     print(index)
     return 0
+
+
+def _hand_motion(args: argparse.Namespace, config: Any, library: Any, operator: Any) -> Any:
+    """``results["object_motion"]``: a few sessions replayed on the simulated hand, or None
+    (asked for none, no sessions, or no MuJoCo: said on standard error)."""
+    import importlib.util
+
+    if not args.hand_sessions or args.no_sessions:
+        return None
+    if importlib.util.find_spec("mujoco") is None:
+        print(
+            "handyman: eval: object motion on the simulated hand skipped: it needs the sim "
+            "extra (MuJoCo)",
+            file=sys.stderr,
+        )
+        return None
+    from ..apps.experiments.hand_replay import eval_hand_motion
+    from ..edges.library import load_library
+
+    subjects = config.subjects[: args.hand_sessions]
+    print(
+        f"handyman: eval: replaying {len(subjects)} session(s) on the simulated hand",
+        file=sys.stderr,
+    )
+    lib = library if library is not None else load_library()
+    return eval_hand_motion(
+        subjects,
+        seed=config.seed,
+        library=lib,
+        operator=operator,
+        guard=config.guard,
+        fit=config.fit,
+    )

@@ -55,7 +55,10 @@ STAGES: tuple[str, ...] = (
     "recogniser",  # onset → the manipulation recognised (rate filter, fuzzy dwell)
     "guard",  # recognised → the guard's clutch engaged
     "displacement",  # engaged → a changed value in the byte sent (dead band, quantum, schedule)
-    "link",  # that byte sent → the slave's first record carrying it (socket, receive loop)
+    # that byte sent → the slave's first record with a command past the old value: the
+    # socket, the receive loop and the slave's rule that an active DoF's value acts only
+    # after three identical bytes in a row (it waits while the master's value moves)
+    "link",
     "controller",  # → first object motion, simulated time (ramp, speed limit, weld)
     "sim_lag",  # how much further the simulation fell behind the wall clock meanwhile
 )

@@ -296,6 +296,8 @@ def write_eval_report(out: Path, experiment: ExperimentResults) -> Path:
         "left the UDP socket (127.0.0.1), over one session; the frame budget at 90 Hz is "
         "11.1 ms."
     )
+    if results.get("object_motion"):
+        _object_motion_section(page, results["object_motion"])
     page.heading("Provenance", anchor="provenance")
     _provenance_table(page, ["elapsed (s)", page.cell("elapsed_s", 1)])
     (out / "summary.md").write_text(markdown_summary(results), encoding="utf-8")
@@ -520,3 +522,51 @@ def _everyday_section(page: Page, everyday: Mapping[str, Any], engines: Sequence
             for e in engines
         ],
     )  # fmt: skip
+
+
+def _object_motion_section(page: Page, motion: Mapping[str, Any]) -> None:
+    """Mixed sessions replayed on the simulated hand (``results["object_motion"]``,
+    :func:`handyman.apps.experiments.hand_replay.eval_hand_motion`): the object's
+    unintended motion per manipulation and the stroke-to-object latency without a link."""
+    page.heading("The object's motion on the simulated hand", anchor="object-motion")
+    rows = []
+    for dof, u in motion["unintended"].items():
+        k = f"object_motion.unintended.{dof}"
+        lat = f"object_motion.latency.{dof}.total_ms"
+        rows.append(
+            [
+                dof,
+                page.cell(f"{k}.sessions"),
+                page.cell(f"{k}.commanded_median", 1) + f" {u['unit']}",
+                page.cell(f"{k}.rotation_deg_median", 3),
+                page.cell(f"{k}.rotation_deg_max", 3),
+                page.cell(f"{k}.translation_mm_median", 3),
+                page.cell(f"{k}.translation_mm_max", 3),
+                page.cell(f"{lat}.p50", 0) if dof in motion["latency"] else "",
+                page.cell(f"{lat}.p95", 0) if dof in motion["latency"] else "",
+            ]
+        )
+    page.table(
+        [
+            "manipulation",
+            "sessions",
+            "commanded DoF's range (median)",
+            "unintended rotation, deg (median)",
+            "(max)",
+            "unintended translation, mm (median)",
+            "(max)",
+            "stroke → object p50 (ms)",
+            "p95 (ms)",
+        ],
+        rows,
+    )
+    subjects = ", ".join(str(s) for s in motion["subjects"])
+    page.para(
+        f"The mixed session of subject(s) {subjects} (3-finger mode, {motion['engine']} "
+        "recogniser) replayed byte by byte on the simulated hand in-process, on glove time "
+        "(no link, no second process). Unintended motion: the largest distance of each DoF "
+        "not commanded from where it was when the manipulation began, the physical "
+        "counterpart of the command's drift. Stroke → object: from the stroke's onset in "
+        "the glove stream to the object's first 0.1 deg or mm in the stroke's direction "
+        "(docs/demo.md, 'The object's motion'); the stages are in results.json."
+    )

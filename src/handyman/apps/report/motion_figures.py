@@ -24,7 +24,7 @@ STAGE_LABELS: Mapping[str, str] = {
     "recogniser": "recogniser (rate filter, dwell)",
     "guard": "master guard (clutch)",
     "displacement": "displacement (dead band, quantum)",
-    "link": "link and slave loop",
+    "link": "link and slave (run of three)",
     "controller": "controller and physics",
     "sim_lag": "simulation behind real time",
 }
