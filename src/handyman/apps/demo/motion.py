@@ -55,9 +55,11 @@ def object_motion(run: DemoRun) -> dict[str, Any] | None:
         return None
     series, _ = found
     header = next((e for e in run.pose_events if e.get("event") == "pose_log"), {})
+    behind = series.wall - series.t  # (m,) how far the simulation ran behind the clock
     out: dict[str, Any] = {
         "records": len(series),
         "rate": header.get("rate"),
+        "sim_behind_s": {"p50": float(np.median(behind)), "max": float(behind.max())},
         "tracking": tracking(series),
         "unintended": unintended_motion(series),
         "latency": None,

@@ -17,6 +17,9 @@ if TYPE_CHECKING:
 
 __all__ = ["write_demo_report"]
 
+_BEHIND_S = 0.05  # s the slave's simulation may run behind before the page says so
+_EMPTY = "<td>–</td>"  # a cell with nothing to show
+
 
 def write_demo_report(out: Path, run: DemoRun, results: dict[str, Any]) -> Path:
     """Write ``index.html``, the figures and ``results.json`` of ``handyman demo``.
@@ -343,24 +346,24 @@ def _object_motion_section(page: Page, out: Path, run: DemoRun, results: Mapping
         has = dof in motion["unintended"]
         rows.append(
             [
-                dof,
-                page.cell(f"{k}.error.rms", 2) + f" {unit}",
-                page.cell(f"{k}.error.p95", 2) + f" {unit}",
-                page.cell(f"{k}.physics.p95", 2) + f" {unit}",
-                (page.cell(f"{u}.commanded", 2) + f" {unit}") if has else "",
-                (page.cell(f"{u}.rotation_deg", 3) + " deg") if has else "",
-                (page.cell(f"{u}.translation_mm", 3) + " mm") if has else "",
+                f"{dof} ({unit})",
+                page.cell(f"{k}.error.rms", 2),
+                page.cell(f"{k}.error.p95", 2),
+                page.cell(f"{k}.physics.p95", 2),
+                page.cell(f"{u}.commanded", 2) if has else _EMPTY,
+                page.cell(f"{u}.rotation_deg", 3) if has else _EMPTY,
+                page.cell(f"{u}.translation_mm", 3) if has else _EMPTY,
             ]
         )
     page.table(
         [
-            "manipulation",
+            "manipulation (unit)",
             "tracking error RMS",
             "tracking error p95",
             "of it after the controller's target (p95)",
             "commanded DoF's range",
-            "unintended rotation (max)",
-            "unintended translation (max)",
+            "unintended rotation, max (deg)",
+            "unintended translation, max (mm)",
         ],
         rows,
     )
@@ -428,3 +431,14 @@ def _object_motion_section(page: Page, out: Path, run: DemoRun, results: Mapping
         "median exactly. Strokes that did not move the object (not recognised, blocked, "
         "in the dead band) are counted apart." + verdict
     )
+    behind = motion["sim_behind_s"]["p50"]
+    if behind > _BEHIND_S:
+        page.para(
+            f"The slave's simulation ran {behind:.2f} s behind real time (median) in this run "
+            f"and the slave received {results['link']['received']} of "
+            f"{results['link']['sent']} datagrams: the machine was too busy for the slave to "
+            "keep up, and the live "
+            "latency above is mostly that wait, not the system's own (handyman eval "
+            "--hand-sessions N measures it without a link).",
+            cls="differs",
+        )

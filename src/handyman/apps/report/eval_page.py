@@ -524,6 +524,9 @@ def _everyday_section(page: Page, everyday: Mapping[str, Any], engines: Sequence
     )  # fmt: skip
 
 
+_EMPTY = "<td>" + _MISSING + "</td>"
+
+
 def _object_motion_section(page: Page, motion: Mapping[str, Any]) -> None:
     """Mixed sessions replayed on the simulated hand (``results["object_motion"]``,
     :func:`handyman.apps.experiments.hand_replay.eval_hand_motion`): the object's
@@ -535,20 +538,20 @@ def _object_motion_section(page: Page, motion: Mapping[str, Any]) -> None:
         lat = f"object_motion.latency.{dof}.total_ms"
         rows.append(
             [
-                dof,
+                f"{dof} ({u['unit']})",
                 page.cell(f"{k}.sessions"),
-                page.cell(f"{k}.commanded_median", 1) + f" {u['unit']}",
+                page.cell(f"{k}.commanded_median", 1),
                 page.cell(f"{k}.rotation_deg_median", 3),
                 page.cell(f"{k}.rotation_deg_max", 3),
                 page.cell(f"{k}.translation_mm_median", 3),
                 page.cell(f"{k}.translation_mm_max", 3),
-                page.cell(f"{lat}.p50", 0) if dof in motion["latency"] else "",
-                page.cell(f"{lat}.p95", 0) if dof in motion["latency"] else "",
+                page.cell(f"{lat}.p50", 0) if dof in motion["latency"] else _EMPTY,
+                page.cell(f"{lat}.p95", 0) if dof in motion["latency"] else _EMPTY,
             ]
         )
     page.table(
         [
-            "manipulation",
+            "manipulation (unit)",
             "sessions",
             "commanded DoF's range (median)",
             "unintended rotation, deg (median)",
