@@ -119,6 +119,25 @@ def test_slave_ends_where_the_master_last_was(demo):
     assert results["link"]["sent"] == m["stats"]["sent"]
 
 
+def test_object_motion_from_the_slaves_pose_log(demo):
+    out, _, robot = demo
+    results = json.loads((out / "results.json").read_text())
+    if robot != "sim":
+        assert results["object_motion"] is None
+        return
+    pose = read_log(out / "pose.jsonl")
+    assert pose[0]["event"] == "pose_log" and pose[0]["rate"] == 250.0
+    assert {e["event"] for e in pose[1:]} == {"pose"}
+    motion = results["object_motion"]
+    assert motion["records"] == len(pose) - 1
+    assert set(motion["unintended"]) <= {"XT", "ZR"} and set(motion["tracking"]) <= {"XT", "ZR"}
+    lat = motion["latency"]
+    assert lat["strokes"] and {s["dof"] for s in lat["strokes"]} <= {"XT", "ZR"}
+    assert lat["by_type"]["all"]["strokes"] == len(lat["strokes"])
+    for name in ("object_pose.png", "latency.png"):
+        assert (out / name).is_file(), name
+
+
 def test_helpers():
     assert slave_state_name("grasp", "3") == "grasp3"
     assert slave_state_name("manipulation", "pistol") == "manipulation_pistol"
