@@ -47,8 +47,8 @@ def _task_template() -> str:
     return "{" + ",".join(f'"{d.value}":%.4f' for d in DOFS) + "}"
 
 
-# One record, formatted with % (a json.dumps of the same dict costs several times more on
-# the 1 kHz stepping thread).
+# One record, formatted with % on the 1 kHz stepping thread (no dict is built, no encoder
+# walks it).
 _RECORD = (
     '{"event":"pose","t":%.6f,"wall":%.6f,"sim_t":%.6f,"state":%s,"mode":%s,"manipulation":%s,'
     '"phase":%s,"object":%s,"held":%s,"command":'
