@@ -64,9 +64,9 @@ def plot_pose_vs_command(
     fig = new_figure(12.0, 11.0)
     axes = fig.subplots(len(DOF_NAMES), 1, sharex=True)
     fig.suptitle(
-        "Object pose against the commanded task position, per DoF: the measured line should "
-        "sit on the commanded one (a lag is the latency); any motion where nothing is "
-        "commanded is unintended",
+        "Object pose against the commanded task position, per DoF\n"
+        "the measured line should sit on the commanded one (a lag is the latency); "
+        "motion outside the shaded spans, where nothing commands the DoF, is unintended",
         fontsize="medium",
     )
     for k, (ax, dof) in enumerate(zip(axes, DOF_NAMES, strict=True)):
@@ -99,11 +99,12 @@ def plot_latency_stages(
         stages: stage names in order.
     """
     types = [d for d in (*DOF_NAMES, "all") if d in by_type and by_type[d]["moved"]]
-    fig = new_figure(10.0, 1.0 + 0.5 * max(len(types), 1))
+    fig = new_figure(10.0, 1.6 + 0.5 * max(len(types), 1))
     ax = fig.subplots()
     ax.set_title(
-        f"Stroke onset in the glove stream → first object motion (ms): bars are the stages' "
-        f"medians, ◆ p50 and ▲ p95 of the total; the goal is p95 ≤ {goal_ms:g} ms",
+        "Stroke onset in the glove stream → first object motion, per manipulation type\n"
+        f"bars: the stages' medians; ◆ p50 and ▲ p95 of the total; the goal is p95 ≤ "
+        f"{goal_ms:g} ms",
         fontsize="medium",
     )
     for y, dof in enumerate(types):
