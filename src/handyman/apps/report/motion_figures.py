@@ -66,7 +66,7 @@ def plot_pose_vs_command(
     fig.suptitle(
         "Object pose against the commanded task position, per DoF\n"
         "the measured line should sit on the commanded one (a lag is the latency); "
-        "motion outside the shaded spans, where nothing commands the DoF, is unintended",
+        "the object moving where the commanded line is flat is unintended motion",
         fontsize="medium",
     )
     for k, (ax, dof) in enumerate(zip(axes, DOF_NAMES, strict=True)):
