@@ -134,8 +134,8 @@ def test_object_motion_from_the_slaves_pose_log(demo):
     lat = motion["latency"]
     assert lat["strokes"] and {s["dof"] for s in lat["strokes"]} <= {"XT", "ZR"}
     assert lat["by_type"]["all"]["strokes"] == len(lat["strokes"])
-    for name in ("object_pose.png", "latency.png"):
-        assert (out / name).is_file(), name
+    assert (out / "object_pose.png").is_file()
+    assert (out / "latency.png").is_file() == bool(lat["by_type"]["all"]["moved"])
 
 
 def test_helpers():

@@ -379,13 +379,16 @@ def _object_motion_section(page: Page, out: Path, run: DemoRun, results: Mapping
     if not lat:
         return
     by_type = lat["by_type"]
-    page.figure(
-        plot_latency_stages(
-            out / "latency.png", by_type, goal_ms=lat["goal_p95_ms"], stages=lat["stages"]
-        ),
-        "Where the time goes from a stroke's onset in the glove stream to the object's first "
-        "motion, per manipulation type.",
-    )
+    if by_type["all"]["moved"]:
+        page.figure(
+            plot_latency_stages(
+                out / "latency.png", by_type, goal_ms=lat["goal_p95_ms"], stages=lat["stages"]
+            ),
+            "Where the time goes from a stroke's onset in the glove stream to the object's "
+            "first motion, per manipulation type.",
+        )
+    else:
+        page.para("No stroke of this run moved the object: there is no latency to show.")
     from .motion_figures import STAGE_LABELS
 
     rows = []

@@ -28,6 +28,8 @@ STAGE_LABELS: Mapping[str, str] = {
     "controller": "controller and physics",
     "sim_lag": "simulation behind real time",
 }
+_MIN_HALF_SPAN = 1.0  # deg or mm: the least half height of a DoF's axis
+
 #: One colour per stage.
 STAGE_COLORS: Mapping[str, str] = {
     "recogniser": "#4c72b0",
@@ -80,6 +82,10 @@ def plot_pose_vs_command(
         ax.step(t, commanded[:, k], where="post", color="#333", lw=1.0, label="commanded (sent)")
         ax.plot(pose_t, pose[:, k], color=DOF_COLORS[dof], lw=1.2, label="object, measured")
         ax.set_ylabel(f"{dof} ({unit})" if dof != "PG" else "PG trigger (mm)")
+        lo, hi = ax.get_ylim()
+        if hi - lo < 2 * _MIN_HALF_SPAN:  # hundredths of a grasp's give read as flat
+            mid = (lo + hi) / 2
+            ax.set_ylim(mid - _MIN_HALF_SPAN, mid + _MIN_HALF_SPAN)
         ax.grid(True, alpha=0.3)
     axes[0].legend(loc="upper left", fontsize="small", ncols=2)
     axes[-1].set_xlabel("glove time (s); shaded: the master commands this DoF")
