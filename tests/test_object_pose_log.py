@@ -336,3 +336,48 @@ def test_pose_series_names_a_bad_record():
     with pytest.raises(HandymanError, match=r"pose\.jsonl: line 2: not a pose record"):
         pose_series([good, {"event": "pose", "t": 1.0}], "pose.jsonl")
     assert pose_series([good]).start == 5.0 and len(pose_series([good])) == 0
+
+
+SHORT = """
+description = "grasp and one XR stroke out and back"
+[[steps]]
+gesture = "standby"
+hold = 0.6
+[[steps]]
+gesture = "@formation"
+hold = 0.6
+[[steps]]
+gesture = "@grasp"
+hold = 1.0
+[[steps]]
+gesture = "XR"
+hold = 0.4
+amplitude = 30.0
+repetitions = 1
+"""
+
+
+@needs_sim
+def test_a_session_replayed_on_the_hand(tmp_path):
+    from handyman.apps.experiments import trace_master
+    from handyman.apps.experiments.hand_replay import hand_motion
+    from handyman.core.recognizers import make_recognizer
+    from handyman.edges.library import load_library
+    from handyman.sim.operator import simulate_with_truth
+    from handyman.sim.scenarios import resolve_scenario
+
+    path = tmp_path / "short.toml"
+    path.write_text(SHORT)
+    lib = load_library()
+    rec, truth = simulate_with_truth(resolve_scenario(str(path)), subject=0, seed=0, mode=3)
+    trace = trace_master(rec, make_recognizer("fuzzy", lib), lib)
+    motion, strokes = hand_motion(trace, truth)
+    assert motion["records"] == pytest.approx(rec.t[-1] * 250, abs=2)
+    assert set(motion["unintended"]) == {"XR"}
+    xr = motion["unintended"]["XR"]
+    assert xr["commanded"] > 5.0  # the strokes turned the rod
+    assert xr["rotation_deg"] <= UNINTENDED_TOL and xr["translation_mm"] <= UNINTENDED_TOL
+    assert len(strokes) == 2 and {s.dof for s in strokes} == {"XR"}
+    moved = [s for s in strokes if s.total is not None]
+    assert moved and all(s.stages["sim_lag"] == pytest.approx(0.0, abs=1e-6) for s in moved)
+    assert motion["latency"]["XR"]["moved"] == len(moved)
