@@ -326,6 +326,8 @@ def test_unintended_motion_and_tracking():
     assert got["XR"]["rotation_deg"] == pytest.approx(0.05)
     assert got["XR"]["translation_mm"] == pytest.approx(0.3)
     assert got["XR"]["unit"] == "deg"
+    assert got["XR"]["command_rotation_deg"] == 0.0 and got["XR"]["command_translation_mm"] == 0.0
+    assert got["XR"]["command_per_dof"]["XR"] == pytest.approx(5.0)
     err = tracking(series)["XR"]["error"]
     assert err["max"] == pytest.approx(1.0)
     assert err["rms"] == pytest.approx(np.sqrt(4 / 6))

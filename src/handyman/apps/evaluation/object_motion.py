@@ -346,25 +346,39 @@ def unintended_motion(series: PoseSeries) -> dict[str, Any]:
     largest distance of each DoF's pose from its value at the segment's first record;
     per type, the largest over its segments. ``rotation_deg`` and ``translation_mm`` are
     the largest over the uncommanded rotations and translations (PG, the trigger, only
-    counts for PG); ``commanded`` is the commanded DoF's own range for scale.
+    counts for PG); ``commanded`` is the commanded DoF's own range for scale. The same of
+    the slave's command (``command_per_dof``, ``command_rotation_deg``,
+    ``command_translation_mm``) tells what of it was commanded: the command's drift, or a
+    held DoF's value the link brought late.
     """
     out: dict[str, Any] = {}
     for a, b in _segments(series.manipulation, series.held):
         dof = str(series.manipulation[a])
         moved = np.nanmax(np.abs(series.pose[a:b] - series.pose[a]), axis=0)  # (7,)
+        ordered = np.max(np.abs(series.command[a:b] - series.command[a]), axis=0)  # (7,)
         entry = out.setdefault(
-            dof, {"segments": 0, "records": 0, "per_dof": dict.fromkeys(DOF_NAMES, 0.0)}
+            dof,
+            {
+                "segments": 0,
+                "records": 0,
+                "per_dof": dict.fromkeys(DOF_NAMES, 0.0),
+                "command_per_dof": dict.fromkeys(DOF_NAMES, 0.0),
+            },
         )
         entry["segments"] += 1
         entry["records"] += b - a
-        for d, v in zip(DOF_NAMES, moved.tolist(), strict=True):
+        for d, v, c in zip(DOF_NAMES, moved.tolist(), ordered.tolist(), strict=True):
             entry["per_dof"][d] = max(entry["per_dof"][d], v)
+            entry["command_per_dof"][d] = max(entry["command_per_dof"][d], c)
     for dof, entry in out.items():
-        others = {d: v for d, v in entry["per_dof"].items() if d != dof and d != "PG"}
+        others = [d for d in DOF_NAMES if d not in (dof, "PG")]
         entry["commanded"] = entry["per_dof"][dof]
         entry["unit"] = _unit(dof)
-        entry["rotation_deg"] = max(v for d, v in others.items() if d in _ROTATIONAL)
-        entry["translation_mm"] = max(v for d, v in others.items() if d not in _ROTATIONAL)
+        for key, per in (("", "per_dof"), ("command_", "command_per_dof")):
+            entry[f"{key}rotation_deg"] = max(entry[per][d] for d in others if d in _ROTATIONAL)
+            entry[f"{key}translation_mm"] = max(
+                entry[per][d] for d in others if d not in _ROTATIONAL
+            )
     return out
 
 
