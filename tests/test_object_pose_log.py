@@ -81,7 +81,7 @@ def xr_session(tmp_path_factory):
     from handyman.edges.mujoco.sim import SimRobot
 
     path = tmp_path_factory.mktemp("pose") / "pose.jsonl"
-    with SimRobot(present=True) as robot:
+    with SimRobot(step_budget=float("inf")) as robot:  # every update reaches its time
         log = PoseLog(path, rate=30.0, start=123.0)
         log.attach(robot)
         slave = _Slave(robot)
@@ -117,7 +117,7 @@ def test_pose_log_header_and_record_schema(xr_session):
         if r["pose"] is not None:
             assert list(r["pose"]) == list(DOFS)
         assert len(r["tips"]) == 5 and all(len(p) == 3 for p in r["tips"])
-        assert r["t"] == pytest.approx(r["sim_t"])  # nothing skipped: the loop never lagged
+        assert r["t"] == pytest.approx(r["sim_t"])  # nothing skipped: no step budget
     held = [r for r in body if r["held"]]
     assert held and {r["object"] for r in held} == {"rod"}
     assert body[-1]["state"] == "manipulation" and body[-1]["manipulation"] == "XR"
@@ -141,7 +141,7 @@ def test_every_tick(tmp_path):
     from handyman.edges.mujoco.sim import SimRobot
 
     path = tmp_path / "pose.jsonl"
-    with SimRobot() as robot:
+    with SimRobot(step_budget=float("inf")) as robot:
         log = PoseLog(path, rate=None)
         log.attach(robot)
         _Slave(robot).run(_target(SlaveState.STANDBY), 0.1)
@@ -178,7 +178,7 @@ def test_displacement_is_the_controllers_composition():
     from handyman.edges.mujoco.pose_log import displacement
     from handyman.edges.mujoco.sim import SimRobot
 
-    with SimRobot() as robot:
+    with SimRobot(step_budget=float("inf")) as robot:
         slave = _Slave(robot)
         assert displacement(robot) is None
         slave.run(_target(SlaveState.GRASP), 1.5)
@@ -344,10 +344,10 @@ SHORT = """
 description = "grasp and one XR stroke out and back"
 [[steps]]
 gesture = "standby"
-hold = 0.6
+hold = 1.0
 [[steps]]
 gesture = "@formation"
-hold = 0.6
+hold = 1.0
 [[steps]]
 gesture = "@grasp"
 hold = 1.0
