@@ -35,13 +35,14 @@ LATENCY_GOAL_MS = 100.0
 
 
 def pose_on_glove_time(run: DemoRun) -> tuple[PoseSeries, NDArray[np.float64]] | None:
-    """The pose records and each one's simulated instant on glove time ``(m,)``; None
-    without a pose log (no hand) or without its start time."""
+    """The pose records and when each was written, on glove time ``(m,)`` (when the state
+    it shows existed on the slave: a simulation behind the clock computes a simulated
+    instant later than it was due); None without a pose log (no hand) or its start."""
     series = pose_series(run.pose_events, "pose.jsonl")
     if not len(series) or series.start is None:
         return None
     n = len(run.trace)
-    return series, glove_time(series.start + series.t, run.send_wall[:n], run.trace.t)
+    return series, glove_time(series.start + series.wall, run.send_wall[:n], run.trace.t)
 
 
 def object_motion(run: DemoRun) -> dict[str, Any] | None:
