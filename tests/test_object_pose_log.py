@@ -383,3 +383,15 @@ def test_a_session_replayed_on_the_hand(tmp_path):
     moved = [s for s in strokes if s.total is not None]
     assert moved and all(s.stages["sim_lag"] == pytest.approx(0.0, abs=1e-6) for s in moved)
     assert motion["latency"]["XR"]["moved"] == len(moved)
+
+
+def test_a_slave_still_on_earlier_bytes_is_not_a_link_delivery():
+    # The slave shows a value past the stroke's old one from the start (it lags behind an
+    # earlier stroke) and never changes: nothing this stroke sent has arrived.
+    args, *_ = _constructed_stroke()
+    series = args["series"]
+    stale = np.zeros_like(series.command)
+    stale[:, 0] = 5.0
+    args["series"] = _series(series.wall, stale, series.pose)
+    (s,) = stroke_latencies(**args)
+    assert "link" not in s.stages and s.total is None

@@ -283,10 +283,14 @@ def stroke_latencies(
             old = sent[i3 - 1, col]
             sign = np.sign(sent[i3, col] - old)
             window = (rec_wall >= sent_at) & (rec_wall < end)
-            # The slave's command past the old value in the stroke's direction, and the
-            # object past where it was then, in that direction (a slave still working off
-            # an earlier command, or the object still moving back, does not count).
-            r = _first(window & ((series.command[:, col] - old) * sign > 1e-9), 0, len(series))
+            # The slave's command changing, after the send, to a value this stroke sent,
+            # past the old one in the stroke's direction; then the object past where it
+            # was, in that direction. A slave still working off earlier bytes (a busy
+            # machine) shows old values, and the object may still be moving back.
+            cmd = series.command[:, col]
+            changed = np.r_[False, cmd[1:] != cmd[:-1]]
+            ours = np.isin(cmd, sent[i3:until, col])
+            r = _first(window & changed & ours & ((cmd - old) * sign > 1e-9), 0, len(series))
             if r is not None:
                 stages["link"] = float(rec_wall[r] - sent_at)
                 ahead = (series.pose[r:, col] - series.pose[r, col]) * sign  # (m - r,)
