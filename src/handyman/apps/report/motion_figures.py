@@ -105,7 +105,7 @@ def plot_latency_stages(
         stages: stage names in order.
     """
     types = [d for d in (*DOF_NAMES, "all") if d in by_type and by_type[d]["moved"]]
-    fig = new_figure(10.0, 1.6 + 0.5 * max(len(types), 1))
+    fig = new_figure(10.0, 2.2 + 0.5 * max(len(types), 1))
     ax = fig.subplots()
     ax.set_title(
         "Stroke onset in the glove stream → first object motion, per manipulation type\n"
@@ -132,5 +132,5 @@ def plot_latency_stages(
     ax.set_xlabel("ms (glove side on glove time, slave side at its real length)")
     ax.set_ylabel("type (strokes)")
     ax.grid(True, axis="x", alpha=0.3)
-    ax.legend(loc="lower right", fontsize="x-small", ncols=2)
+    fig.legend(loc="outside lower center", fontsize="x-small", ncols=5)  # clear of the bars
     return save_figure(fig, path)
