@@ -440,8 +440,8 @@ def _object_motion_section(page: Page, out: Path, run: DemoRun, results: Mapping
             f"The slave's simulation ran {behind:.2f} s behind real time (median) in this run "
             f"and the slave received {results['link']['received']} of "
             f"{results['link']['sent']} datagrams: the machine was too busy for the slave to "
-            "keep up, and the live "
-            "latency above is mostly that wait, not the system's own (handyman eval "
-            "--hand-sessions N measures it without a link).",
+            "keep up. Strokes whose object motion came only after the next stroke began are "
+            "not counted above, and the stages after the send include the slave's wait "
+            "(handyman eval --hand-sessions N measures the latency without a link).",
             cls="differs",
         )
