@@ -44,7 +44,7 @@ def follow(trace, rec, truth, manipulation, lib):
     """(ratios per stroke half, entry offset in steps)."""
     dof = Dof(manipulation)
     s = DEFAULT_DOF_SETTINGS[dof]
-    k = ev.DOF_NAMES.index(manipulation)
+    k = ev.DOFS.index(manipulation)
     motion = lib.gestures[manipulation].motion
     counts = rec.raw[:, sensor_index(motion.measured_on, rec.sensors)].astype(float)
     task = trace.task[:, k]
