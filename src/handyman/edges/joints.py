@@ -314,7 +314,7 @@ class JointsStream(Closing):
         self._target: TaskTarget | None = None
         self._seq = 0
         self._closed = False
-        sim.add_observer(self._observe, 1.0 / rate)
+        sim.add_observer(self._observe, 1.0 / rate, spaced=True)
 
     def update(self, target: TaskTarget, t: float) -> None:
         """Pass the slave's target on to the simulated hand (which steps, and sends)."""

@@ -210,7 +210,7 @@ class SimRobot(Closing):
         self.stats = SimStats()
         self._offset = 0.0  # caller's clock minus simulation time
         self._slack = 1e-3 * self.model.opt.timestep  # far above float error, far below a tick
-        self._observers: list[tuple[float, Callable[[SimRobot], None], list[float]]] = []
+        self._observers: list[tuple[float, Callable[[SimRobot], None], list[float], bool]] = []
         self._last_cmd: HandCommand | None = None
         self._target: TaskTarget | None = None
         self._status: SlaveStatus | None = None
@@ -281,17 +281,26 @@ class SimRobot(Closing):
         self._apply(cmd)
         self._mj.mj_step(self.model, self.data)
         self.stats.steps += 1
-        for period, callback, due in self._observers:
-            if self.data.time >= due[0] - self._slack:  # the time sums its ticks inexactly
-                due[0] = max(due[0] + period, self.data.time)  # on the period's grid
+        now = self.data.time
+        for period, callback, due, spaced in self._observers:
+            if now >= due[0] - self._slack:  # the time sums its ticks inexactly
+                due[0] = now + period if spaced else max(due[0] + period, now)
                 callback(self)
         return cmd
 
-    def add_observer(self, callback: Callable[[SimRobot], None], period: float) -> None:
-        """Call ``callback(robot)`` every ``period`` seconds of simulated time, at the first
-        tick on or after each multiple of ``period`` (every tick for a period up to one
-        tick), from the stepping thread, after the tick (a live view's or a log's hook)."""
-        self._observers.append((period, callback, [self.time]))
+    def add_observer(
+        self, callback: Callable[[SimRobot], None], period: float, *, spaced: bool = False
+    ) -> None:
+        """Call ``callback(robot)`` every ``period`` seconds of simulated time (every tick
+        for a period up to one tick), from the stepping thread, after the tick (a live
+        view's, a log's or a stream's hook).
+
+        By default the calls keep to the period's grid: each at the first tick on or
+        after a multiple of ``period``, so they average exactly ``1 / period`` a second (a
+        log's rate). With ``spaced`` each call is at least ``period`` after the last, the
+        period rounded up to whole ticks (a stream that must never go faster than asked).
+        """
+        self._observers.append((period, callback, [self.time], spaced))
 
     def _apply(self, cmd: HandCommand) -> None:
         self.data.ctrl[self._act] = cmd.q.ravel()
