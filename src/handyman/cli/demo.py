@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from ..sim.operator import N_SUBJECTS
-from ._output import add_force, check_folder
+from ._output import add_force, check_folder, check_output
 from ._types import (
     SEED,
     add_guard_options,
@@ -108,6 +108,12 @@ def register(subparsers: Any) -> None:
         help="authenticated link mode, with a fresh key for this run",
     )
     add_guard_options(p)
+    p.add_argument(
+        "--record",
+        metavar="SESSION.mcap",
+        help="also record both sides into one MCAP session file (`handyman session info`); "
+        "an existing file needs --force",
+    )
     p.set_defaults(func=_run, parser=p)
 
 
@@ -133,6 +139,8 @@ def _run(args: argparse.Namespace) -> int:
         user = load_user_library(args.library, load_library())
         warn_subject(args.library, user.description, (args.subject,))
     check_folder(args.out, force=args.force)  # and so does an output that cannot be written
+    if args.record is not None:
+        check_output(args.record, force=args.force, option="--record", stdout="MCAP is binary")
     new_figure(1, 1)  # and a missing matplotlib
     robot = args.robot
     if robot is None:
@@ -155,6 +163,7 @@ def _run(args: argparse.Namespace) -> int:
         library=args.library,
         auth=args.auth,
         guard=guard_config(args),
+        record=None if args.record is None else Path(args.record),
     )
     run = run_demo(config, progress)
     progress("writing the report")

@@ -38,6 +38,7 @@ from typing import Any
 
 from ..core.master.session import LinkConfig
 from ._output import add_force, check_output
+from ._record import add_record, check_record, master_recording
 from ._types import (
     add_guard_options,
     add_recognizer_options,
@@ -83,7 +84,8 @@ def register(subparsers: Any) -> None:
         metavar="FILE.jsonl",
         help="JSON-lines log of what was sent (state changes, stats, final); - for stdout",
     )
-    add_force(p, "the --log file")
+    add_force(p, "the --log file (and the --record file)")
+    add_record(p, "master")
     p.add_argument(
         "--bind",
         type=udp_address("--bind"),
@@ -157,6 +159,7 @@ def _run(args: argparse.Namespace) -> int:
     check_auth(args)
     if args.log is not None:
         check_output(args.log, force=args.force, option="--log")
+    check_record(args)
     key = load_key(args.auth, insecure_ok=args.insecure_key_ok) if args.auth else None
     lib = load_library(args.library)
     recognizer = make_recognizer(args.engine, lib, debounce=args.debounce)
@@ -177,10 +180,18 @@ def _run(args: argparse.Namespace) -> int:
             else src
         )
         log = JsonLog(args.log)
+        rec = (
+            None
+            if args.record is None
+            else master_recording(args, lib, rate=src.rate, sensors=src.sensors)
+        )
         try:
             with frames, UdpSender(destination, bind) as udp, handle_signals(stop):
-                sender = udp if key is None else SealedSender(udp, Sealer(key))
+                wire = udp if rec is None else rec.tap(udp)
+                sender = wire if key is None else SealedSender(wire, Sealer(key))
                 loop = MasterLoop.around(pipeline, sender)
+                if rec is not None:
+                    loop = rec.wrap(loop)
                 summary = run_master(
                     frames,
                     loop,
@@ -193,6 +204,8 @@ def _run(args: argparse.Namespace) -> int:
                 )
         finally:
             log.close()
+            if rec is not None:
+                rec.close()
     s = summary.status
     print(
         f"handyman: master: {summary.frames} frames, {summary.sent} "

@@ -39,6 +39,7 @@ import time
 from typing import Any
 
 from ._output import add_force, check_folder, check_output
+from ._record import add_record, check_record, slave_recording
 from ._types import integer, number, require_loopback, udp_address
 from .master import DEFAULT_SLAVE, add_insecure_key_ok, check_auth
 
@@ -103,7 +104,8 @@ def register(subparsers: Any) -> None:
         metavar="FILE.jsonl",
         help="JSON-lines log: state changes, stats once a second, final; - for stdout",
     )
-    add_force(p, "the --log file (and reuse a --snapshots folder that is not empty)")
+    add_force(p, "the --log and --record files (and reuse a --snapshots folder that is not empty)")
+    add_record(p, "slave")
     p.add_argument(
         "--idle-exit",
         type=number(0.0, lo_open=True, what="a number of seconds"),
@@ -161,6 +163,7 @@ def _run(args: argparse.Namespace) -> int:
         require_loopback(args.parser, "--listen", listen)
     if args.log is not None:
         check_output(args.log, force=args.force, option="--log")
+    check_record(args)
     if args.snapshots:
         check_folder(args.snapshots, force=args.force, option="--snapshots")
     if args.auth_state:  # rewritten every second: its folder must take files
@@ -208,6 +211,9 @@ def _run(args: argparse.Namespace) -> int:
                 else replay_state.opener(key, session_floor())
             )
         log = JsonLog(args.log)
+        rec = None if args.record is None else stack.enter_context(slave_recording(args))
+        if rec is not None:
+            receiver, robot = rec.wrap(receiver, robot)
         try:
             with handle_signals(stop):
                 summary = run_slave(

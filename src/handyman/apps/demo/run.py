@@ -27,6 +27,7 @@ from ...edges.loops.runner import MasterLoop
 from ...errors import HandymanError
 from ..experiments import Trace, TraceRecorder, trace_master
 from .analysis import expected_slave, slave_state_name
+from .recording import master_recording, merge_recording, slave_record_args
 
 if TYPE_CHECKING:
     from ...core.frame import GloveFrame
@@ -74,6 +75,7 @@ class DemoConfig:
             shipped gestures either way.
         auth: run the link in authenticated mode (a fresh key for this run only).
         guard: the master's guard (live and offline runs alike).
+        record: the session file to write (``--record``), or None.
     """
 
     out: Path = Path("handyman-demo")
@@ -89,6 +91,7 @@ class DemoConfig:
     library: str | None = None
     auth: bool = False
     guard: GuardConfig = field(default_factory=GuardConfig)
+    record: Path | None = None
 
     @property
     def url(self) -> str:
@@ -114,6 +117,7 @@ class DemoConfig:
             "library": self.library,
             "auth": self.auth,
             "guard": self.guard.as_dict(),
+            "record": None if self.record is None else str(self.record),
         }
 
 
@@ -376,6 +380,7 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
         "--idle-exit",
         f"{config.idle_exit:g}",
     ]
+    slave_args += slave_record_args(config)
     if config.robot == "sim":
         snapdir.mkdir(exist_ok=True)
         slave_args += ["--snapshots", str(snapdir)]
@@ -400,10 +405,13 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
                 lib, recognizer, rate=src.rate, sensors=src.sensors, guard=config.guard
             )
             log = JsonLog(str(master_log))
+            rec = master_recording(config, lib, rate=src.rate, sensors=src.sensors)
             try:
                 with UdpSender(parse_address(address, what="slave")) as udp:
-                    sender: Sender = udp if key is None else SealedSender(udp, Sealer(key))
+                    wire: Sender = udp if rec is None else rec.tap(udp)
+                    sender: Sender = wire if key is None else SealedSender(wire, Sealer(key))
                     capture = _CapturingLoop(pipeline, sender)
+                    loop: MasterLoop = capture if rec is None else rec.wrap(capture)
 
                     def status() -> str:
                         s = pipeline.status
@@ -417,7 +425,7 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
                     t_master = time.monotonic()
                     summary = run_master(
                         _progress_frames(iter(src), kept, progress, status),
-                        capture,
+                        loop,
                         log=log,
                         speed=config.speed,
                         rate=src.rate,
@@ -426,6 +434,8 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
                     timings["master_s"] = time.monotonic() - t_master
             finally:
                 log.close()
+                if rec is not None:
+                    rec.close()
         progress(
             f"master: done, {summary.frames} frames, {summary.sent} datagrams, final state "
             f"{summary.status.state.value}"
@@ -448,6 +458,12 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
         slave.terminate()
         raise
     timings["live_s"] = time.monotonic() - t_start
+    merged = merge_recording(config)
+    if merged is not None:
+        progress(
+            f"session recorded: {config.record} "
+            f"(slave clock: {merged['clocks']['slave']['method']})"
+        )
 
     recording = Recording.from_frames(kept, rate=src.rate)
     trace = capture.recorder.trace(recording, lib)

@@ -1,0 +1,212 @@
+"""Recording the slave: a receiver and a robot that hand what they see to the recorder.
+
+The slave loop (:func:`~handyman.edges.loops.slave.run_slave`) is unchanged: it is given
+a :class:`RecordingReceiver` around its receiver and a :class:`RecordingRobot` around its
+robot. Every datagram is recorded with the slave's clock (``received``), and the target
+the robot was given after it (``commanded``); the robot's joint targets and the object's
+pose are recorded at ``observe_rate`` when the robot reports them (the MuJoCo hand does;
+``--robot none`` has neither, and the file then has no such channel).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ...core.link.transport import Address, Receiver
+from .._closing import Closing
+from .channels import FORMAT, FORMAT_VERSION
+from .records import link_received_record, slave_state_record, task_message
+from .writer import Record, Recorder, SessionWriter, host_clock
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from ...core.slave import TaskTarget
+    from ..loops.slave import Robot
+
+__all__ = ["RecordingReceiver", "RecordingRobot", "SlaveRecording", "quaternion"]
+
+
+def quaternion(rot: Any) -> tuple[float, float, float, float]:
+    """(x, y, z, w) of a (3, 3) rotation matrix (pure)."""
+    m = np.asarray(rot, dtype=np.float64)
+    w = np.sqrt(max(0.0, 1.0 + m[0, 0] + m[1, 1] + m[2, 2])) / 2.0
+    x = np.sqrt(max(0.0, 1.0 + m[0, 0] - m[1, 1] - m[2, 2])) / 2.0
+    y = np.sqrt(max(0.0, 1.0 - m[0, 0] + m[1, 1] - m[2, 2])) / 2.0
+    z = np.sqrt(max(0.0, 1.0 - m[0, 0] - m[1, 1] + m[2, 2])) / 2.0
+    x = float(np.copysign(x, m[2, 1] - m[1, 2]))
+    y = float(np.copysign(y, m[0, 2] - m[2, 0]))
+    z = float(np.copysign(z, m[1, 0] - m[0, 1]))
+    return x, y, z, float(w)
+
+
+def _stamp(ns: int) -> dict[str, int]:
+    return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
+
+
+def _received(ns: int, data: bytes, source: str, raw: int) -> list[Record]:
+    return [("/link/received", ns, link_received_record(data, source, raw), 0)]
+
+
+def _target(ns: int, target: TaskTarget, received: bool) -> list[Record]:
+    mode = None if target.mode is None else target.mode.value
+    dof = None if target.manipulation is None else target.manipulation.value
+    return [
+        ("/slave/state", ns, slave_state_record(target, received=received, commanded=ns), 0),
+        (
+            "/slave/task_target",
+            ns,
+            task_message(ns, target.state.value, mode, dof, target.task, holding=target.holding),
+            0,
+        ),
+    ]
+
+
+def _joints(ns: int, names: list[str], q: Any) -> list[Record]:
+    msg = {
+        "header": {"stamp": _stamp(ns), "frame_id": "hand"},
+        "name": names,
+        "position": [float(v) for v in q],
+        "velocity": [],
+        "effort": [],
+    }
+    return [("/slave/joint_targets", ns, msg, 0)]
+
+
+def _pose(ns: int, name: str, pos: Any, rot: Any) -> list[Record]:
+    x, y, z, w = quaternion(rot)
+    msg = {
+        "header": {"stamp": _stamp(ns), "frame_id": f"palm/{name}"},
+        "pose": {
+            "position": {"x": float(pos[0]), "y": float(pos[1]), "z": float(pos[2])},
+            "orientation": {"x": x, "y": y, "z": z, "w": w},
+        },
+    }
+    return [("/slave/object_pose", ns, msg, 0)]
+
+
+class RecordingReceiver:
+    """The slave's receiver; every datagram is recorded as it arrives."""
+
+    def __init__(self, receiver: Receiver, recording: SlaveRecording) -> None:
+        self.receiver = receiver
+        self.recording = recording
+        self.fresh = False  # a datagram arrived since the robot's last update
+
+    @property
+    def address(self) -> Address:
+        """The receiver's address."""
+        address: Address = self.receiver.address  # type: ignore[attr-defined]
+        return address
+
+    def receive(self, timeout: float) -> tuple[bytes, Address] | None:
+        """As the receiver's; the datagram is recorded."""
+        got = self.receiver.receive(timeout)
+        if got is not None:
+            raw = self.recording.clock_raw()
+            data, source = got
+            self.recording.recorder.put(
+                _received, raw + self.recording.clock.offset, data, f"{source[0]}:{source[1]}", raw
+            )
+            self.fresh = True
+        return got
+
+
+class RecordingRobot:
+    """The slave's robot (or none); targets are recorded after every datagram and on
+    every change."""
+
+    def __init__(
+        self, robot: Robot | None, recording: SlaveRecording, receiver: RecordingReceiver
+    ) -> None:
+        self.robot = robot
+        self.recording = recording
+        self.receiver = receiver
+        self._last: TaskTarget | None = None
+
+    def update(self, target: TaskTarget, t: float) -> None:
+        """Record ``target`` (after a datagram, or when it changed), then pass it on."""
+        fresh = self.receiver.fresh
+        if fresh or target != self._last:
+            self.recording.recorder.put(_target, self.recording.clock.now(), target, fresh)
+            self._last = target
+            self.receiver.fresh = False
+        if self.robot is not None:
+            self.robot.update(target, t)
+
+
+class SlaveRecording(Closing):
+    """The slave's session file being recorded.
+
+    Args:
+        path: the ``.mcap`` file.
+        info: what ran (listen address, robot, auth), stored as metadata.
+        notice: told when the recorder falls behind and catches up.
+        observe_rate: Hz of the joint-target and object-pose records.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        info: dict[str, Any],
+        notice: Callable[[str], None] | None = None,
+        observe_rate: float = 30.0,
+    ) -> None:
+        self.clock = host_clock()
+        self.writer = SessionWriter(path)
+        self.recorder = Recorder(
+            self.writer, side="slave", behind=1000, notice=notice, clock=self.clock.now
+        )
+        self.info = dict(info)
+        self.observe_rate = observe_rate
+        self.started = self.clock.now()
+
+    def clock_raw(self) -> int:
+        """The slave's own (monotonic) clock, ns."""
+        return self.clock.now() - self.clock.offset
+
+    def wrap(
+        self, receiver: Receiver, robot: Robot | None
+    ) -> tuple[RecordingReceiver, RecordingRobot]:
+        """The receiver and robot to give the slave loop. A robot with ``command`` (joint
+        targets, ``q``) and ``object_pose`` (the MuJoCo hand) is also observed."""
+        rx = RecordingReceiver(receiver, self)
+        if robot is not None and hasattr(robot, "add_observer"):
+            robot.add_observer(self._observe, 1.0 / self.observe_rate)
+        return rx, RecordingRobot(robot, self, rx)
+
+    def _observe(self, robot: Any) -> None:
+        from ...core.hand.model import JOINT_NAMES
+
+        cmd = robot.command
+        if cmd is None:
+            return
+        ns = self.clock.now()
+        self.recorder.put(_joints, ns, list(JOINT_NAMES), np.array(cmd.q, dtype=float).ravel())
+        if cmd.object is not None:
+            pose = robot.object_pose(cmd.object)
+            self.recorder.put(_pose, ns, cmd.object, pose.pos.copy(), pose.rot.copy())
+
+    def close(self) -> None:
+        """Write what is queued, the metadata, and finish the file."""
+        try:
+            self.recorder.close()
+        finally:
+            self.writer.metadata(
+                "handyman.session",
+                {
+                    "format": FORMAT,
+                    "version": FORMAT_VERSION,
+                    "sides": ["slave"],
+                    "clocks": {"slave": {**self.clock.as_dict(), "method": "anchor"}},
+                    "started_ns": self.started,
+                    "ended_ns": self.clock.now(),
+                    "slave": self.info,
+                },
+            )
+            self.writer.metadata("handyman.recorder.slave", self.recorder.summary())
+            self.writer.close()
