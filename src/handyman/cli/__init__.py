@@ -37,6 +37,7 @@ _COMMANDS = (
     "link",
     "demo",
     "eval",
+    "session",
 )
 
 EXIT_OK = 0

@@ -43,6 +43,7 @@ def master_recording(
 ) -> MasterRecording:
     """The master's recording of this run."""
     from ..edges.session import MasterRecording
+    from ._types import guard_config
 
     info = {
         "engine": args.engine,
@@ -52,6 +53,7 @@ def master_recording(
         "sensors": sensors,
         "speed": args.speed,
         "auth": bool(args.auth),
+        "guard": guard_config(args).as_dict(),
         "argv": sys.argv[1:],
     }
     return MasterRecording(args.record, library=library, info=info, notice=_notice("master"))

@@ -46,6 +46,7 @@ def master_recording(
         "sensors": sensors,
         "speed": config.speed,
         "auth": config.auth,
+        "guard": config.guard.as_dict(),
         "demo": config.as_dict(),
     }
     return MasterRecording(side_files(config.record)[0], library=library, info=info)
