@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -16,6 +17,8 @@ from typing import Any
 from ...errors import HandymanError
 
 __all__ = ["Message", "Session", "read_session"]
+
+_MAGIC = b"\x89MCAP0\r\n"
 
 
 @dataclass(frozen=True)
@@ -92,6 +95,9 @@ def read_session(path: str | os.PathLike[str]) -> Session:
     decoders: dict[int, Any] = {}
     try:
         with p.open("rb") as f:
+            if f.read(len(_MAGIC)) != _MAGIC:
+                raise HandymanError(f"{p}: not an MCAP file (no MCAP magic at the start)")
+            f.seek(0)
             reader = make_reader(f)
             for schema, ch, msg in reader.iter_messages(log_time_order=False):
                 topic = ch.topic
@@ -133,6 +139,6 @@ def read_session(path: str | os.PathLike[str]) -> Session:
         raise HandymanError(f"{p}: no such session file") from None
     except IsADirectoryError:
         raise HandymanError(f"{p}: a folder, not a session file") from None
-    except (McapError, ValueError, EOFError) as exc:
+    except (McapError, ValueError, EOFError, struct.error) as exc:
         raise HandymanError(f"{p}: not a readable MCAP session file ({exc})") from None
     return session

@@ -1,0 +1,307 @@
+"""Session files (``docs/sessions.md``): record, check, info, replay, merge."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import socket
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from handyman.apps.session.check import check_session
+from handyman.apps.session.replay import replay_session
+from handyman.apps.session.summary import summarise
+from handyman.core.slave import SlaveConfig, SlaveMachine
+from handyman.edges.glove import open_glove
+from handyman.edges.loops.runner import run_slave
+from handyman.edges.session import (
+    Recorder,
+    SessionWriter,
+    SlaveRecording,
+    merge_sessions,
+    read_session,
+)
+
+from _helpers import run_cli
+
+URL = "sim://XT?seed=3&subject=12"
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory) -> Path:
+    """A master session recorded through the CLI (`handyman master --record`)."""
+    path = tmp_path_factory.mktemp("session") / "master.mcap"
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as slave:
+        slave.bind(("127.0.0.1", 0))
+        port = slave.getsockname()[1]
+        from handyman.cli import main
+
+        code = main(
+            [
+                "master",
+                "--glove",
+                URL,
+                "--slave",
+                f"udp://127.0.0.1:{port}",
+                "--speed",
+                "0",
+                "--record",
+                str(path),
+            ]
+        )
+    assert code == 0
+    return path
+
+
+def test_master_record_holds_every_stream(recorded):
+    s = read_session(recorded)
+    with open_glove(URL, paced=False) as src:
+        frames = list(src)
+    glove = s.messages("/glove/raw")
+    assert [m.data["values"] for m in glove] == [f.values.tolist() for f in frames]
+    assert [m.data["t"] for m in glove] == [f.t for f in frames]
+    n = len(frames)
+    counts = {t: len(m) for t, m in s.channels.items()}
+    # Played as fast as possible, the recorder may fall behind: it says so, once per time.
+    behind = s.metadata["handyman.recorder.master"]["behind_events"]
+    status = [m.data["event"] for m in s.messages("/recorder/status")]
+    assert status.count("behind") == behind and counts.pop("/recorder/status", 0) == len(status)
+    tail = counts["/master/state"] - n
+    assert tail > 0  # the resync tail after the source ended
+    assert counts == {
+        "/glove/raw": n,
+        "/master/features": n,
+        "/master/recognition": n,
+        "/master/state": n + tail,
+        "/link/sent": n + tail,
+        "/master/timing": n + tail,
+        "/master/task_command": n + tail,
+    }
+    # Stages in order on every frame.
+    for m in s.messages("/master/timing"):
+        d = m.data
+        assert d["glove_read"] <= d["recognised"] <= d["sent"]
+    # The library in the file is the one used, with its hash.
+    blob = s.attachments["library.toml"]
+    assert hashlib.sha256(blob).hexdigest() == s.info["master"]["library_sha256"]
+    # The ROS 2 task command carries the same task position as the JSON state.
+    for st, cmd in zip(s.messages("/master/state"), s.messages("/master/task_command"), strict=True):
+        assert cmd.data["dof"] == list(st.data["task"])
+        assert cmd.data["value"] == list(st.data["task"].values())
+        assert cmd.data["state"] == st.data["state"]
+    assert s.schemas["/master/task_command"][:2] == ("handyman_msgs/msg/TaskCommand", "ros2msg")
+
+
+def _recorder_warnings(session) -> int:
+    return int(session.metadata["handyman.recorder.master"]["behind_events"] > 0)
+
+
+def test_check_passes_and_info_shows_latency(recorded, capsys):
+    s = read_session(recorded)
+    found = check_session(s)
+    assert len(found) == _recorder_warnings(s)
+    assert all(f.level == "warning" for f in found)
+    code, out, err = run_cli(capsys, "session", "check", str(recorded))
+    assert code == 0
+    assert out.strip().startswith(f"{recorded}: ok")
+    code, out, err = run_cli(capsys, "session", "info", str(recorded))
+    assert code == 0
+    assert "glove read to recognised" in out and "recognised to sent" in out
+    assert "/slave/object_pose" in out and "absent: no slave side in this file" in out
+    code, out, _ = run_cli(capsys, "session", "info", "--json", str(recorded))
+    info = json.loads(out)
+    lat = info["latency"]["glove_read_to_recognised"]
+    assert lat["n"] == len(read_session(recorded).messages("/glove/raw"))
+    assert 0 < lat["p50_ms"] <= lat["p99_ms"]
+    assert info["latency"]["sent_to_received"] is None  # no slave side
+
+
+def test_replay_reproduces_the_recording(recorded, capsys):
+    s = read_session(recorded)
+    r = replay_session(s)
+    assert (r.gesture_differences, r.byte_differences, r.differences) == (0, 0, [])
+    c = replay_session(s, commands=True)
+    assert c.frames == r.frames == len(s.messages("/link/sent"))
+    assert c.slave_states == r.slave_states
+    assert any(name.startswith("manipulation XT") for name, _ in c.slave_states)
+    code, out, err = run_cli(capsys, "session", "replay", str(recorded), "--hand", "allegro")
+    assert code == 1 and out == ""
+    assert err.count("\n") == 1 and "unknown hand" in err and "hand15" in err
+
+
+def test_replay_reports_differences_with_another_engine(recorded):
+    r = replay_session(read_session(recorded), engine="command", limit=3)
+    assert r.gesture_differences > 0  # the command recogniser decides differently
+    assert len(r.differences) == 3
+    assert all(d.recorded != d.replayed for d in r.differences)
+
+
+def _rewrite(src: Path, dst: Path, edit) -> None:
+    """Copy ``src`` to ``dst``, with ``edit(topic, log_time, message) -> (t, message)``."""
+    s = read_session(src)
+    w = SessionWriter(dst)
+    for name, blob in s.attachments.items():
+        w.attach(name, "application/toml", blob, 0)
+    for topic, msgs in s.channels.items():
+        for m in msgs:
+            t, data = edit(topic, m.log_time, m.data)
+            w.write(topic, t, data, m.sequence)
+    for name, meta in s.metadata.items():
+        w.metadata(name, meta)
+    w.close()
+
+
+def test_check_catches_time_going_back(recorded, tmp_path):
+    bad = tmp_path / "back.mcap"
+    first = read_session(recorded).messages("/link/sent")[0].log_time
+
+    def edit(topic, t, data):
+        if topic == "/link/sent" and data["frame"] == 100:
+            return first, data
+        return t, data
+
+    _rewrite(recorded, bad, edit)
+    found = [str(f) for f in check_session(read_session(bad)) if f.level == "error"]
+    assert len(found) == 1 and found[0].startswith("error: /link/sent: log time goes back")
+
+
+def test_check_catches_rate_drift(recorded, tmp_path):
+    """Frames stamped 5% apart too far for the declared 90 Hz; and, declared real time,
+    frames read 10% slower than their glove time (a recorder that fell behind)."""
+    slow = tmp_path / "slow.mcap"
+
+    def stretch(topic, t, data):
+        if topic == "/glove/raw":
+            data = {**data, "t": data["t"] * 1.05}
+        return t, data
+
+    _rewrite(recorded, slow, stretch)
+    found = [f for f in check_session(read_session(slow)) if f.level == "error"]
+    assert [f.where for f in found] == ["/glove/raw"]
+    assert "declared rate 90 Hz" in found[0].message
+
+    behind = tmp_path / "behind.mcap"
+    glove = read_session(recorded).messages("/glove/raw")
+    t0 = glove[0].log_time
+
+    def late(topic, t, data):
+        if topic == "/glove/raw":
+            return t0 + int(data["t"] * 1.10e9), data
+        if topic == "/recorder/status":
+            return t, data
+        return t, data
+
+    _rewrite(recorded, behind, late)
+    s = read_session(behind)
+    s.info["master"]["speed"] = 1.0  # declared real time
+    found = [f for f in check_session(s) if f.level == "error"]
+    assert len(found) == 1
+    assert "10.0% slower than their glove times at speed 1" in found[0].message
+
+
+class _Replayed:
+    """A receiver handing out given datagrams, then setting ``stop``."""
+
+    def __init__(self, datagrams: list[bytes], stop: threading.Event) -> None:
+        self.datagrams = list(datagrams)
+        self.stop = stop
+        self.address = ("127.0.0.1", 1)
+
+    def receive(self, timeout: float):
+        if not self.datagrams:
+            self.stop.set()
+            return None
+        return self.datagrams.pop(0), ("127.0.0.1", 50000)
+
+
+def test_slave_side_merges_onto_one_time_base(recorded, tmp_path):
+    sent = [bytes.fromhex(m.data["data"]) for m in read_session(recorded).messages("/link/sent")]
+    stop = threading.Event()
+    side = tmp_path / "slave.mcap"
+    with SlaveRecording(side, info={"robot": "none"}) as rec:
+        rx, robot = rec.wrap(_Replayed(sent, stop), None)
+        summary = run_slave(rx, SlaveMachine(SlaveConfig()), stop=stop, robot=robot)
+    assert summary.stats.received == len(sent)
+    out = tmp_path / "merged.mcap"
+    info = merge_sessions(recorded, side, out)
+    assert info["clocks"]["slave"]["method"] == "shared-monotonic"
+    s = read_session(out)
+    assert s.info["sides"] == ["master", "slave"]
+    assert len(s.messages("/link/received")) == len(sent)
+    assert [m.data["data"] for m in s.messages("/link/received")] == [b.hex() for b in sent]
+    assert sum(m.data["received"] for m in s.messages("/slave/state")) == len(sent)
+    # The datagrams come as fast as the loop takes them: the slave's recorder may fall
+    # behind (it says so, and drops nothing); nothing else is wrong.
+    found = check_session(s)
+    assert all(f.level == "warning" and f.where == "handyman.recorder.slave" for f in found)
+    lat = summarise(s)["latency"]
+    assert lat["received_to_commanded"]["n"] == len(sent)
+    absent = {
+        "/slave/joint_targets": "the robot reported no joint targets (--robot none, or no slave)",
+        "/slave/object_pose": "the robot reported no object pose (--robot none, nothing "
+        "grasped, or no slave)",
+    }
+    if "/recorder/status" not in s.channels:
+        absent["/recorder/status"] = "the recorders never fell behind"
+    assert summarise(s)["absent"] == absent
+
+
+def test_recorder_that_falls_behind_says_so(tmp_path):
+    gate = threading.Event()
+    told: list[str] = []
+
+    def slow(i):
+        gate.wait()
+        return [("/recorder/status", i, {"side": "x", "event": "e", "backlog": i, "message": ""}, 0)]
+
+    w = SessionWriter(tmp_path / "r.mcap")
+    rec = Recorder(w, side="master", behind=4, notice=told.append)
+    for i in range(20):
+        rec.put(slow, i)
+    gate.set()
+    rec.close()
+    w.metadata("handyman.recorder.master", rec.summary())
+    w.close()
+    assert told[0] == "the master recorder is 5 records behind"
+    assert rec.summary()["behind_events"] == 1 and rec.summary()["dropped"] == 0
+    s = read_session(tmp_path / "r.mcap")
+    status = [m.data for m in s.messages("/recorder/status") if m.data["side"] == "master"]
+    assert status[0]["event"] == "behind" and status[0]["backlog"] == 5
+    assert len(s.messages("/recorder/status")) == 20 + len(status)  # nothing dropped
+
+
+def test_cli_errors_are_one_line(tmp_path, capsys):
+    text = tmp_path / "not.mcap"
+    text.write_text("hello\n")
+    for argv in (
+        ("session", "info", str(text)),
+        ("session", "check", str(tmp_path / "missing.mcap")),
+        ("session", "replay", str(tmp_path)),
+    ):
+        code, out, err = run_cli(capsys, *argv)
+        assert code == 1 and out == "" and err.count("\n") == 1, (argv, err)
+        assert err.startswith("handyman: error: ")
+
+
+def test_record_refuses_an_existing_file_without_force(recorded, capsys):
+    code, _, err = run_cli(
+        capsys, "master", "--glove", URL, "--record", str(recorded), "--speed", "0"
+    )
+    assert code != 0 and err.count("\n") == 1 and "exists; pass --force" in err
+
+
+def test_quaternion_of_rotations():
+    from handyman.core.hand.pose import rotvec_matrix
+    from handyman.edges.session.slave import quaternion
+
+    rng = np.random.default_rng(0)
+    for v in rng.normal(size=(20, 3)):
+        x, y, z, w = quaternion(rotvec_matrix(v))
+        angle = np.linalg.norm(v)
+        axis = v / angle
+        expect = np.r_[axis * np.sin(angle / 2), np.cos(angle / 2)]
+        got = np.array([x, y, z, w])
+        assert np.allclose(got, expect, atol=1e-9) or np.allclose(got, -expect, atol=1e-9)
