@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from _helpers import run_cli
 from handyman.apps.session.check import check_session
 from handyman.apps.session.replay import replay_session
 from handyman.apps.session.summary import summarise
@@ -24,8 +25,6 @@ from handyman.edges.session import (
     merge_sessions,
     read_session,
 )
-
-from _helpers import run_cli
 
 URL = "sim://XT?seed=3&subject=12"
 
@@ -88,7 +87,9 @@ def test_master_record_holds_every_stream(recorded):
     blob = s.attachments["library.toml"]
     assert hashlib.sha256(blob).hexdigest() == s.info["master"]["library_sha256"]
     # The ROS 2 task command carries the same task position as the JSON state.
-    for st, cmd in zip(s.messages("/master/state"), s.messages("/master/task_command"), strict=True):
+    for st, cmd in zip(
+        s.messages("/master/state"), s.messages("/master/task_command"), strict=True
+    ):
         assert cmd.data["dof"] == list(st.data["task"])
         assert cmd.data["value"] == list(st.data["task"].values())
         assert cmd.data["state"] == st.data["state"]
@@ -104,10 +105,10 @@ def test_check_passes_and_info_shows_latency(recorded, capsys):
     found = check_session(s)
     assert len(found) == _recorder_warnings(s)
     assert all(f.level == "warning" for f in found)
-    code, out, err = run_cli(capsys, "session", "check", str(recorded))
+    code, out, _ = run_cli(capsys, "session", "check", str(recorded))
     assert code == 0
     assert out.strip().startswith(f"{recorded}: ok")
-    code, out, err = run_cli(capsys, "session", "info", str(recorded))
+    code, out, _err = run_cli(capsys, "session", "info", str(recorded))
     assert code == 0
     assert "glove read to recognised" in out and "recognised to sent" in out
     assert "/slave/object_pose" in out and "absent: no slave side in this file" in out
@@ -255,7 +256,9 @@ def test_recorder_that_falls_behind_says_so(tmp_path):
 
     def slow(i):
         gate.wait()
-        return [("/recorder/status", i, {"side": "x", "event": "e", "backlog": i, "message": ""}, 0)]
+        return [
+            ("/recorder/status", i, {"side": "x", "event": "e", "backlog": i, "message": ""}, 0)
+        ]
 
     w = SessionWriter(tmp_path / "r.mcap")
     rec = Recorder(w, side="master", behind=4, notice=told.append)
