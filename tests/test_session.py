@@ -308,3 +308,114 @@ def test_quaternion_of_rotations():
         expect = np.r_[axis * np.sin(angle / 2), np.cos(angle / 2)]
         got = np.array([x, y, z, w])
         assert np.allclose(got, expect, atol=1e-9) or np.allclose(got, -expect, atol=1e-9)
+
+
+def _expected(recorded):
+    """The recorded values an export must reproduce, one row per glove frame."""
+    s = read_session(recorded)
+    glove = s.messages("/glove/raw")
+    states = {m.data["frame"]: m.data for m in s.messages("/master/state")}
+    return {
+        "glove": np.array([m.data["values"] for m in glove]),
+        "t": np.array([m.data["t"] for m in glove]),
+        "features": np.array([m.data["values"] for m in s.messages("/master/features")]),
+        "action": np.array(
+            [list(states[m.data["frame"]]["task"].values()) for m in glove], dtype=float
+        ),
+        "state": [states[m.data["frame"]]["state"] for m in glove],
+    }
+
+
+def test_export_hdf5_round_trip(recorded, tmp_path):
+    import h5py
+
+    from handyman.apps.session.export import TASK_STATES, export_sessions
+
+    want = _expected(recorded)
+    path = export_sessions([read_session(recorded)] * 2, "hdf5", tmp_path / "h5")
+    with h5py.File(path, "r") as f:
+        assert sorted(f["data"]) == ["demo_0", "demo_1"]
+        assert f["data"].attrs["total"] == 2 * len(want["t"]) and f["data"].attrs["rate"] == 90
+        d = f["data/demo_0"]
+        assert np.array_equal(d["obs/glove"][:], want["glove"])
+        assert np.array_equal(d["obs/features"][:], want["features"])
+        assert np.array_equal(d["actions"][:], want["action"])
+        assert [TASK_STATES[i] for i in d["task_state"][:]] == want["state"]
+        assert np.array_equal(d["timestamps"][:], (want["t"] - want["t"][0]).astype(np.float32))
+        assert d["dones"][-1] == 1 and d["dones"][:-1].sum() == 0
+        assert "joint_targets" not in d and "object_pose" not in d["obs"]  # no slave side
+
+
+def _pyarrow_works() -> bool:
+    try:
+        import pyarrow.parquet  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+@pytest.mark.skipif(
+    not _pyarrow_works(), reason="pyarrow cannot be imported (or not with this NumPy)"
+)
+def test_export_lerobot_round_trip(recorded, tmp_path):
+    """The LeRobot v2 layout read back with pyarrow: the reference reader (the ``lerobot``
+    package) cannot be installed here, so this reads the parquet files and the metadata
+    as it would."""
+    import pyarrow.parquet as pq
+
+    from handyman.apps.session.export import export_sessions
+
+    want = _expected(recorded)
+    out = export_sessions([read_session(recorded)], "lerobot", tmp_path / "lr")
+    info = json.loads((out / "meta" / "info.json").read_text())
+    assert (info["codebase_version"], info["fps"], info["total_episodes"]) == ("v2.0", 90.0, 1)
+    assert info["total_frames"] == len(want["t"])
+    table = pq.read_table(out / info["data_path"].format(episode_chunk=0, episode_index=0))
+    cols = table.to_pydict()
+    assert np.array_equal(np.array(cols["observation.glove"]), want["glove"])
+    assert np.array_equal(np.array(cols["observation.features"]), want["features"])
+    assert np.array_equal(np.array(cols["action"]), want["action"])
+    assert cols["index"] == list(range(len(want["t"])))
+    assert set(info["features"]) == set(cols)
+    episodes = [json.loads(line) for line in (out / "meta" / "episodes.jsonl").open()]
+    assert episodes[0]["length"] == len(want["t"]) and episodes[0]["episode_index"] == 0
+
+
+def test_export_never_mixes_rates(recorded, tmp_path, capsys):
+    from handyman.apps.session.export import export_sessions
+    from handyman.errors import HandymanError
+
+    other = tmp_path / "60hz.mcap"
+
+    def same(topic, t, data):
+        return t, data
+
+    _rewrite(recorded, other, same)
+    s60 = read_session(other)
+    s60.info["master"]["rate"] = 60.0  # as if recorded from a 60 Hz glove
+    with pytest.raises(HandymanError, match=r"recorded at 60 Hz, the dataset is at 90 Hz"):
+        export_sessions([read_session(recorded), s60], "hdf5", tmp_path / "mixed")
+    assert not (tmp_path / "mixed").exists()  # refused before anything is written
+    import h5py
+
+    path = export_sessions(
+        [read_session(recorded), s60], "hdf5", tmp_path / "resampled", rate=30.0, resample=True
+    )
+    want = _expected(recorded)
+    with h5py.File(path, "r") as f:
+        g = f["data/demo_0/obs/glove"][:]
+        step = np.round(1 / 30 * 90).astype(int)
+        assert np.array_equal(g, want["glove"][::step][: len(g)])  # zero-order hold at 30 Hz
+    code, out, err = run_cli(
+        capsys,
+        "session",
+        "export",
+        str(recorded),
+        "--format",
+        "hdf5",
+        "--rate",
+        "45",
+        "--out",
+        str(tmp_path / "cli"),
+    )
+    assert code == 1 and out == "" and err.count("\n") == 1 and "--resample" in err
