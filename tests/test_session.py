@@ -234,10 +234,10 @@ def test_slave_side_merges_onto_one_time_base(recorded, tmp_path):
     assert len(s.messages("/link/received")) == len(sent)
     assert [m.data["data"] for m in s.messages("/link/received")] == [b.hex() for b in sent]
     assert sum(m.data["received"] for m in s.messages("/slave/state")) == len(sent)
-    # The datagrams come as fast as the loop takes them: the slave's recorder may fall
+    # Both sides ran as fast as they could: a recorder may fall
     # behind (it says so, and drops nothing); nothing else is wrong.
     found = check_session(s)
-    assert all(f.level == "warning" and f.where == "handyman.recorder.slave" for f in found)
+    assert all(f.level == "warning" and f.where.startswith("handyman.recorder.") for f in found)
     lat = summarise(s)["latency"]
     assert lat["received_to_commanded"]["n"] == len(sent)
     absent = {
@@ -260,14 +260,14 @@ def test_recorder_that_falls_behind_says_so(tmp_path):
             ("/recorder/status", i, {"side": "x", "event": "e", "backlog": i, "message": ""}, 0)
         ]
 
-    w = SessionWriter(tmp_path / "r.mcap")
-    rec = Recorder(w, side="master", behind=4, notice=told.append)
+    # A thread recorder: the gate holds its writing back (a process's would need a
+    # picklable gate).
+    rec = Recorder(tmp_path / "r.mcap", side="master", behind=4, notice=told.append, process=False)
     for i in range(20):
         rec.put(slow, i)
     gate.set()
+    rec.call("metadata", "handyman.recorder.master", rec.summary())
     rec.close()
-    w.metadata("handyman.recorder.master", rec.summary())
-    w.close()
     assert told[0] == "the master recorder is 5 records behind"
     assert rec.summary()["behind_events"] == 1 and rec.summary()["dropped"] == 0
     s = read_session(tmp_path / "r.mcap")
@@ -377,7 +377,7 @@ def test_export_lerobot_round_trip(recorded, tmp_path):
     assert np.array_equal(np.array(cols["action"]), want["action"])
     assert cols["index"] == list(range(len(want["t"])))
     assert set(info["features"]) == set(cols)
-    episodes = [json.loads(line) for line in (out / "meta" / "episodes.jsonl").open()]
+    episodes = [json.loads(x) for x in (out / "meta" / "episodes.jsonl").read_text().splitlines()]
     assert episodes[0]["length"] == len(want["t"]) and episodes[0]["episode_index"] == 0
 
 

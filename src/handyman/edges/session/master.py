@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
+from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -28,7 +29,7 @@ from .records import (
     task_message,
     timing_record,
 )
-from .writer import Record, Recorder, SessionWriter, host_clock, library_attachment
+from .writer import Record, Recorder, host_clock, library_attachment
 
 if TYPE_CHECKING:
     from ...core.frame import GloveFrame
@@ -167,6 +168,14 @@ class RecordingLoop(MasterLoop):
         glove = frame is not None
         features = getattr(inner, "features", None) if glove else None
         result = getattr(inner, "result", None) if glove else None
+        if result is not None:  # plain values: they cross to the recorder's process
+            result = SimpleNamespace(
+                gesture=result.gesture,
+                candidate=result.candidate,
+                output=result.output,
+                ambiguous=result.ambiguous,
+                strengths=dict(result.strengths),
+            )
         self.recording.recorder.put(
             master_records,
             self.n,
@@ -219,13 +228,14 @@ class MasterRecording(Closing):
         notice: Callable[[str], None] | None = None,
     ) -> None:
         self.clock = host_clock()
-        self.writer = SessionWriter(path)
         rate = float(info.get("rate", 90.0))
         self.recorder = Recorder(
-            self.writer, side="master", behind=int(rate), notice=notice, clock=self.clock.now
+            path, side="master", behind=int(rate), notice=notice, clock=self.clock.now
         )
         sha, text = library_attachment(dumps_library(library))
-        self.writer.attach("library.toml", "application/toml", text.encode(), self.clock.now())
+        self.recorder.call(
+            "attach", "library.toml", "application/toml", text.encode(), self.clock.now()
+        )
         self.info = {**info, "library_sha256": sha, "library_source": str(library.source)}
         self.started = self.clock.now()
         self.loop: RecordingLoop | None = None
@@ -242,20 +252,18 @@ class MasterRecording(Closing):
 
     def close(self) -> None:
         """Write what is queued, the metadata, and finish the file."""
-        try:
-            self.recorder.close()
-        finally:
-            self.writer.metadata(
-                "handyman.session",
-                {
-                    "format": FORMAT,
-                    "version": FORMAT_VERSION,
-                    "sides": ["master"],
-                    "clocks": {"master": {**self.clock.as_dict(), "method": "anchor"}},
-                    "started_ns": self.started,
-                    "ended_ns": self.clock.now(),
-                    "master": self.info,
-                },
-            )
-            self.writer.metadata("handyman.recorder.master", self.recorder.summary())
-            self.writer.close()
+        self.recorder.call(
+            "metadata",
+            "handyman.session",
+            {
+                "format": FORMAT,
+                "version": FORMAT_VERSION,
+                "sides": ["master"],
+                "clocks": {"master": {**self.clock.as_dict(), "method": "anchor"}},
+                "started_ns": self.started,
+                "ended_ns": self.clock.now(),
+                "master": self.info,
+            },
+        )
+        self.recorder.call("metadata", "handyman.recorder.master", self.recorder.summary())
+        self.recorder.close()

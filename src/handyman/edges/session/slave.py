@@ -19,7 +19,7 @@ from ...core.link.transport import Address, Receiver
 from .._closing import Closing
 from .channels import FORMAT, FORMAT_VERSION
 from .records import link_received_record, slave_state_record, task_message
-from .writer import Record, Recorder, SessionWriter, host_clock
+from .writer import Record, Recorder, host_clock
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -157,9 +157,8 @@ class SlaveRecording(Closing):
         observe_rate: float = 30.0,
     ) -> None:
         self.clock = host_clock()
-        self.writer = SessionWriter(path)
         self.recorder = Recorder(
-            self.writer, side="slave", behind=1000, notice=notice, clock=self.clock.now
+            path, side="slave", behind=1000, notice=notice, clock=self.clock.now
         )
         self.info = dict(info)
         self.observe_rate = observe_rate
@@ -193,20 +192,18 @@ class SlaveRecording(Closing):
 
     def close(self) -> None:
         """Write what is queued, the metadata, and finish the file."""
-        try:
-            self.recorder.close()
-        finally:
-            self.writer.metadata(
-                "handyman.session",
-                {
-                    "format": FORMAT,
-                    "version": FORMAT_VERSION,
-                    "sides": ["slave"],
-                    "clocks": {"slave": {**self.clock.as_dict(), "method": "anchor"}},
-                    "started_ns": self.started,
-                    "ended_ns": self.clock.now(),
-                    "slave": self.info,
-                },
-            )
-            self.writer.metadata("handyman.recorder.slave", self.recorder.summary())
-            self.writer.close()
+        self.recorder.call(
+            "metadata",
+            "handyman.session",
+            {
+                "format": FORMAT,
+                "version": FORMAT_VERSION,
+                "sides": ["slave"],
+                "clocks": {"slave": {**self.clock.as_dict(), "method": "anchor"}},
+                "started_ns": self.started,
+                "ended_ns": self.clock.now(),
+                "slave": self.info,
+            },
+        )
+        self.recorder.call("metadata", "handyman.recorder.slave", self.recorder.summary())
+        self.recorder.close()

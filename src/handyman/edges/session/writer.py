@@ -180,51 +180,130 @@ class SessionWriter(Closing):
             self._file.close()
 
 
-_STOP = object()
+_STOP = None  # end of the queue (a picklable sentinel)
+_START_TIMEOUT = 30.0  # s for the recorder process to import and open the file
+
+
+def _serve(writer: SessionWriter, item: tuple[Any, ...]) -> None:
+    """One queued item: ``("records", convert, args)`` or ``("call", method, args)``."""
+    kind, fn, args = item
+    if kind == "records":
+        for topic, t, msg, seq in fn(*args):
+            writer.write(topic, t, msg, seq)
+    else:
+        getattr(writer, fn)(*args)
+
+
+def _child(path: str, conn: Any, done: Any) -> None:
+    """The recorder process: write what comes through ``conn`` until the sentinel."""
+    writer = SessionWriter(path)
+    conn.send("ready")
+    error = ""
+    try:
+        while True:
+            item = conn.recv()
+            if item is _STOP:
+                break
+            if not error:
+                try:
+                    _serve(writer, item)
+                except Exception as exc:  # reported to the parent at the end
+                    error = f"{type(exc).__name__}: {exc}"
+            done.value += 1
+    finally:
+        writer.close()
+        conn.send(error)
 
 
 class Recorder(Closing):
-    """Hands the loop's values to a :class:`SessionWriter` on a thread of its own.
+    """Writes a session file off the loop's thread: the loop only queues values.
+
+    By default the file is written by a process of its own (``process=True``): it has its
+    own interpreter, so encoding and compressing never hold up the loop (a thread would
+    share the interpreter lock, and a writer thread preempted while holding it stalls the
+    loop for a scheduler slice). The loop's cost is pickling the values and a pipe write.
 
     Args:
-        writer: the file.
+        path: the file.
         side: ``"master"`` or ``"slave"`` (in the status messages).
-        behind: queue length (items) beyond which the recorder reports it is behind.
+        behind: queued items beyond which the recorder reports it is behind.
         notice: told, in one line, when the recorder falls behind and catches up.
         clock: session time (for the status messages).
+        process: write in a process of its own (else a thread of this one).
+
+    Raises:
+        HandymanError: the file cannot be created.
     """
 
     def __init__(
         self,
-        writer: SessionWriter,
+        path: str | os.PathLike[str],
         *,
         side: str,
         behind: int = 90,
         notice: Callable[[str], None] | None = None,
         clock: Callable[[], int] = time.monotonic_ns,
+        process: bool = True,
     ) -> None:
-        self.writer = writer
+        self.path = Path(path)
         self.side = side
         self.behind = behind
         self.notice = notice
         self.clock = clock
-        self._queue: queue.SimpleQueue[Any] = queue.SimpleQueue()
         self.max_backlog = 0
         self.behind_events = 0
         self._is_behind = False
-        self.error: BaseException | None = None
-        self._thread = threading.Thread(target=self._run, name="session-recorder", daemon=True)
-        self._thread.start()
+        self._puts = 0
+        self._closed = False
+        self.error: str | None = None
+        if process:
+            import multiprocessing as mp
+
+            try:
+                self.path.open("wb").close()  # fails here, in one line, if it cannot
+            except OSError as exc:
+                raise HandymanError(
+                    f"{self.path}: cannot write the session file ({exc.strerror})"
+                ) from None
+            ctx = mp.get_context("spawn")
+            self._done = ctx.Value("q", 0, lock=False)
+            ours, theirs = ctx.Pipe(duplex=True)
+            self._conn = ours
+            self._proc = ctx.Process(
+                target=_child,
+                args=(str(self.path), theirs, self._done),
+                daemon=True,
+                name=f"handyman-{side}-recorder",
+            )
+            self._proc.start()
+            theirs.close()
+            # Started before the loop's first frame: a pipe filled while the process is
+            # still importing would block the loop.
+            if not ours.poll(_START_TIMEOUT) or ours.recv() != "ready":
+                self._proc.kill()
+                raise HandymanError(f"{self.path}: the recorder process did not start")
+            self._send: Callable[[Any], None] = ours.send
+            self._thread = None
+        else:
+            self.writer = SessionWriter(self.path)
+            self._queue: queue.SimpleQueue[Any] = queue.SimpleQueue()
+            self._done = None
+            self._send = self._queue.put
+            self._thread = threading.Thread(target=self._run, name="session-recorder", daemon=True)
+            self._thread.start()
 
     @property
     def backlog(self) -> int:
-        """Items waiting to be written."""
-        return self._queue.qsize()
+        """Items queued and not yet written."""
+        if self._thread is not None:
+            return self._queue.qsize()
+        return self._puts - int(self._done.value)
 
     def put(self, convert: Convert, *args: Any) -> int:
-        """Queue ``convert(*args)`` (run on the recorder's thread); the backlog before."""
-        n = self._queue.qsize()
-        self._queue.put((convert, args))
+        """Queue ``convert(*args)``, run where the file is written; the backlog before.
+        ``convert`` and ``args`` must pickle (a module-level function, plain values)."""
+        n = self.backlog
+        self._queue_item(("records", convert, args))
         if n > self.max_backlog:
             self.max_backlog = n
         if n > self.behind and not self._is_behind:
@@ -236,43 +315,54 @@ class Recorder(Closing):
             self._status("caught_up", n, f"the {self.side} recorder caught up")
         return n
 
+    def call(self, method: str, *args: Any) -> None:
+        """Call the :class:`SessionWriter`'s ``method`` (``metadata``, ``attach``) in order."""
+        self._queue_item(("call", method, args))
+
+    def _queue_item(self, item: tuple[Any, ...]) -> None:
+        self._puts += 1
+        self._send(item)
+
     def _status(self, event: str, n: int, text: str) -> None:
         msg = {"side": self.side, "event": event, "backlog": n, "message": text}
-        self._queue.put((_one, ("/recorder/status", self.clock(), msg)))
+        self._queue_item(("records", _one, ("/recorder/status", self.clock(), msg)))
         if self.notice is not None:
             self.notice(text)
 
     def _run(self) -> None:
-        write = self.writer.write
         while True:
             item = self._queue.get()
             if item is _STOP:
                 return
-            if self.error is not None:
-                continue
-            convert, args = item
-            try:
-                for topic, t, msg, seq in convert(*args):
-                    write(topic, t, msg, seq)
-            except BaseException as exc:  # reported by close(); the loop must not die here
-                self.error = exc
+            if self.error is None:
+                try:
+                    _serve(self.writer, item)
+                except Exception as exc:  # reported by close(); the loop must not die here
+                    self.error = f"{type(exc).__name__}: {exc}"
 
     def close(self) -> None:
-        """Write everything queued, then stop the thread (the writer stays open).
+        """Write everything queued and finish the file.
 
         Raises:
             HandymanError: a record could not be converted or written.
         """
-        if self._thread.is_alive():
+        if self._closed:
+            return
+        self._closed = True
+        if self._thread is not None:
             self._queue.put(_STOP)
             self._thread.join()
+            self.writer.close()
+        else:
+            self._conn.send(_STOP)
+            self.error = self._conn.recv() or None
+            self._proc.join()
+            self._conn.close()
         if self.error is not None:
-            raise HandymanError(
-                f"{self.writer.path}: recording failed: {type(self.error).__name__}: {self.error}"
-            )
+            raise HandymanError(f"{self.path}: recording failed: {self.error}")
 
     def summary(self) -> dict[str, Any]:
-        """The ``handyman.recorder`` metadata."""
+        """The ``handyman.recorder.SIDE`` metadata."""
         return {
             "side": self.side,
             "max_backlog": self.max_backlog,
