@@ -70,7 +70,7 @@ CHANNELS: tuple[Channel, ...] = (
     Channel(
         "/glove/raw",
         "master",
-        "handyman.GloveFrame",
+        "handyman/GloveFrame",
         "json",
         "one glove frame as received: raw counts in wire order and the device's status",
         _object(
@@ -85,7 +85,7 @@ CHANNELS: tuple[Channel, ...] = (
     Channel(
         "/master/features",
         "master",
-        "handyman.Features",
+        "handyman/Features",
         "json",
         "the recogniser's feature vector of the frame (22 values)",
         _object("features", frame=_INT, values={"type": "array", "items": _NUM}),
@@ -93,7 +93,7 @@ CHANNELS: tuple[Channel, ...] = (
     Channel(
         "/master/recognition",
         "master",
-        "handyman.Recognition",
+        "handyman/Recognition",
         "json",
         "the engine's crisp output, candidates and the recognised gesture",
         _object(
@@ -110,7 +110,7 @@ CHANNELS: tuple[Channel, ...] = (
     Channel(
         "/master/state",
         "master",
-        "handyman.MasterState",
+        "handyman/MasterState",
         "json",
         "the master after the frame: state, manipulation, the guard's decision, task position",
         _object(
@@ -133,7 +133,7 @@ CHANNELS: tuple[Channel, ...] = (
     Channel(
         "/link/sent",
         "master",
-        "handyman.LinkSent",
+        "handyman/LinkSent",
         "json",
         "the datagram the master sent (hex), its command byte and sequence number (sealed)",
         _object(
@@ -148,7 +148,7 @@ CHANNELS: tuple[Channel, ...] = (
     Channel(
         "/master/timing",
         "master",
-        "handyman.MasterTiming",
+        "handyman/MasterTiming",
         "json",
         "per-stage times of the frame on the session time base (ns) and the recorder's backlog",
         _object(
@@ -170,7 +170,7 @@ CHANNELS: tuple[Channel, ...] = (
     Channel(
         "/recorder/status",
         "master",
-        "handyman.RecorderStatus",
+        "handyman/RecorderStatus",
         "json",
         "the recorder falling behind its source (backlog in frames) or catching up again",
         _object(
@@ -184,7 +184,7 @@ CHANNELS: tuple[Channel, ...] = (
     Channel(
         "/link/received",
         "slave",
-        "handyman.LinkReceived",
+        "handyman/LinkReceived",
         "json",
         "a datagram as received by the slave, on the slave's clock (log time: session base)",
         _object(
@@ -198,7 +198,7 @@ CHANNELS: tuple[Channel, ...] = (
     Channel(
         "/slave/state",
         "slave",
-        "handyman.SlaveState",
+        "handyman/SlaveState",
         "json",
         "the slave's target after a datagram or a change: state, hold, link, task target",
         _object(
