@@ -142,6 +142,7 @@ def register(subparsers: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from ..core.link.transport import Receiver
     from ..core.slave import SlaveConfig, SlaveMachine
     from ..edges.loops.runner import JsonLog, Robot, handle_signals, run_slave
     from ..edges.net.auth import Opener, ReplayState, load_key, session_floor
@@ -212,12 +213,13 @@ def _run(args: argparse.Namespace) -> int:
             )
         log = JsonLog(args.log)
         rec = None if args.record is None else stack.enter_context(slave_recording(args))
+        rx: Receiver = receiver
         if rec is not None:
-            receiver, robot = rec.wrap(receiver, robot)
+            rx, robot = rec.wrap(receiver, robot)
         try:
             with handle_signals(stop):
                 summary = run_slave(
-                    receiver,
+                    rx,
                     machine,
                     log=log,
                     stop=stop,

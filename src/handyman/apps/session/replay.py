@@ -144,6 +144,8 @@ def replay_session(
         for st, m in zip(states, sent, strict=True):
             n = st.data["frame"]
             if st.data["tail"]:
+                if last_raw is None:
+                    raise HandymanError(f"{session.path}: a tail frame before any glove frame")
                 out = pipeline.hold(last_raw)
             else:
                 frame = frames[n] if n < len(frames) else None

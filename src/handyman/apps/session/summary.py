@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -116,7 +117,7 @@ def match_received(session: Session) -> list[tuple[Message, Message]]:
     return pairs
 
 
-def _percentiles(x: list[float]) -> dict[str, float] | None:
+def _percentiles(x: Sequence[float]) -> dict[str, float] | None:
     if not x:
         return None
     a = np.array(x) / 1e6  # ms

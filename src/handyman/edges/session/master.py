@@ -136,28 +136,28 @@ class RecordingLoop(MasterLoop):
         self.n = 0
         self._t = 0.0
 
-    @property  # type: ignore[override]
-    def sender(self) -> Sender:
+    @property
+    def sender(self) -> Sender:  # type: ignore[override]
         """``loop``'s sender."""
         return self.inner.sender
 
-    @property  # type: ignore[override]
-    def sent(self) -> int:
+    @property
+    def sent(self) -> int:  # type: ignore[override]
         """``loop``'s count of datagrams sent."""
         return self.inner.sent
 
-    @property  # type: ignore[override]
-    def send_errors(self) -> int:
+    @property
+    def send_errors(self) -> int:  # type: ignore[override]
         """``loop``'s count of failed sends."""
         return self.inner.send_errors
 
-    @property  # type: ignore[override]
-    def refused(self) -> int:
+    @property
+    def refused(self) -> int:  # type: ignore[override]
         """``loop``'s count of refused sends."""
         return self.inner.refused
 
-    @property  # type: ignore[override]
-    def last_error(self) -> str | None:
+    @property
+    def last_error(self) -> str | None:  # type: ignore[override]
         """``loop``'s last send error."""
         return self.inner.last_error
 

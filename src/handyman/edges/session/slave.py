@@ -102,6 +102,10 @@ class RecordingReceiver:
         address: Address = self.receiver.address  # type: ignore[attr-defined]
         return address
 
+    def close(self) -> None:
+        """Close the receiver."""
+        self.receiver.close()
+
     def receive(self, timeout: float) -> tuple[bytes, Address] | None:
         """As the receiver's; the datagram is recorded."""
         got = self.receiver.receive(timeout)
