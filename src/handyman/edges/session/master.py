@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -21,11 +20,17 @@ from .._closing import Closing
 from ..loops.master import MasterLoop
 from .channels import FORMAT, FORMAT_VERSION
 from .records import (
+    GloveValues,
+    MasterValues,
+    RecognitionValues,
     features_record,
     glove_record,
+    glove_values,
     link_sent_record,
     master_state_record,
+    master_values,
     recognition_record,
+    recognition_values,
     task_message,
     timing_record,
 )
@@ -74,48 +79,35 @@ class _StampedRecognize:
 
 def master_records(
     n: int,
-    frame: GloveFrame | None,
     t: float,
-    features: Any,
+    glove: GloveValues | None,
+    features: bytes | None,
     state: str | None,
-    result: Any,
-    out: MasterFrame,
+    result: RecognitionValues | None,
+    values: MasterValues,
+    byte: int,
     data: bytes | None,
     stamps: tuple[int, int, int],
     backlog: int,
 ) -> list[Record]:
-    """Frame ``n``'s records (pure). ``frame`` None: a tail frame (no glove frame, no
-    recognition); ``stamps``: (glove read, recognised, sent) ns."""
+    """Frame ``n``'s records (pure), from plain values (:mod:`.records`). ``glove`` None:
+    a tail frame (no glove frame, no recognition); ``stamps``: (glove read, recognised,
+    sent) ns."""
     read, recognised, sent = stamps
     recs: list[Record] = []
-    if frame is not None:
-        recs.append(("/glove/raw", read, glove_record(n, frame), n))
+    if glove is not None:
+        recs.append(("/glove/raw", read, glove_record(n, t, glove), n))
         if features is not None:
             recs.append(("/master/features", recognised, features_record(n, features), n))
         if result is not None:
-            recs.append(
-                ("/master/recognition", recognised, recognition_record(n, state, result), n)
-            )
+            rec = recognition_record(n, state, result)
+            recs.append(("/master/recognition", recognised, rec, n))
     recs.append(
-        ("/master/state", recognised, master_state_record(n, t, out, tail=frame is None), n)
+        ("/master/state", recognised, master_state_record(n, t, values, tail=glove is None), n)
     )
-    recs.append(("/link/sent", sent, link_sent_record(n, out.byte, data), n))
-    s = out.step.status
-    mode = s.state.mode
-    recs.append(
-        (
-            "/master/task_command",
-            sent,
-            task_message(
-                sent,
-                s.state.value,
-                None if mode is None else str(mode.value),
-                None if s.manipulation is None else s.manipulation.value,
-                out.task,
-            ),
-            n,
-        )
-    )
+    recs.append(("/link/sent", sent, link_sent_record(n, byte, data), n))
+    command = task_message(sent, values[0], values[1], values[2], values[10])
+    recs.append(("/master/task_command", sent, command, n))
     recs.append(("/master/timing", sent, timing_record(n, read, recognised, sent, backlog), n))
     return recs
 
@@ -165,29 +157,27 @@ class RecordingLoop(MasterLoop):
         tap = self.tap
         sent = tap.at if tap.last is not None else self.now()
         inner = self._stamped.inner
-        glove = frame is not None
-        features = getattr(inner, "features", None) if glove else None
-        result = getattr(inner, "result", None) if glove else None
-        if result is not None:  # plain values: they cross to the recorder's process
-            result = SimpleNamespace(
-                gesture=result.gesture,
-                candidate=result.candidate,
-                output=result.output,
-                ambiguous=result.ambiguous,
-                strengths=dict(result.strengths),
-            )
-        self.recording.recorder.put(
+        glove = features = result = None
+        if frame is not None:  # plain values only: they are pickled to the recorder
+            glove = glove_values(frame)
+            f = getattr(inner, "features", None)
+            features = None if f is None else np.asarray(f, dtype=np.float64).tobytes()
+            r = getattr(inner, "result", None)
+            result = None if r is None else recognition_values(r)
+        recorder = self.recording.recorder
+        recorder.put(
             master_records,
             self.n,
-            frame,
             self._t,
-            None if features is None else np.array(features, dtype=np.float64),
+            glove,
+            features,
             getattr(inner, "state", None),
             result,
-            out,
+            master_values(out),
+            out.byte,
             tap.last,
-            (read, self._stamped.at if glove else read, sent),
-            self.recording.recorder.backlog,
+            (read, self._stamped.at if frame is not None else read, sent),
+            recorder.backlog,
         )
         self.n += 1
         return out

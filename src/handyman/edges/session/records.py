@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from ...core.taskspace import Dof, TaskPosition
 
 if TYPE_CHECKING:
@@ -18,13 +20,19 @@ if TYPE_CHECKING:
 
 __all__ = [
     "SEALED_SIZE",
+    "GloveValues",
+    "MasterValues",
+    "RecognitionValues",
     "datagram_sequence",
     "features_record",
     "glove_record",
+    "glove_values",
     "link_received_record",
     "link_sent_record",
     "master_state_record",
+    "master_values",
     "recognition_record",
+    "recognition_values",
     "slave_state_record",
     "task_message",
     "timing_record",
@@ -40,33 +48,53 @@ def datagram_sequence(data: bytes) -> int | None:
     return int.from_bytes(data[:8], "big") if len(data) == SEALED_SIZE else None
 
 
-def glove_record(n: int, frame: GloveFrame) -> dict[str, Any]:
-    """Frame ``n`` as received."""
-    return {
-        "frame": n,
-        "t": frame.t,
-        "values": frame.values.tolist(),
-        "status": frame.status,
-        "button": frame.button,
-    }
+#: A frame's glove values as they cross to the recorder: (raw counts as bytes, status,
+#: button).
+GloveValues = tuple[bytes, "int | None", "bool | None"]
+#: A recognition as it crosses: (gesture, candidate, output, ambiguous, strengths).
+RecognitionValues = tuple["str | None", "str | None", float, bool, dict[str, float]]
+#: The master after a frame as it crosses (:func:`master_values`).
+MasterValues = tuple[Any, ...]
 
 
-def features_record(n: int, features: Any) -> dict[str, Any]:
-    """The features (22,) of frame ``n``."""
-    return {"frame": n, "values": [float(v) for v in features]}
+def glove_values(frame: GloveFrame) -> GloveValues:
+    """``frame`` as plain values (cheap to pickle: the recorder runs in another process)."""
+    return frame.values.tobytes(), frame.status, frame.button
 
 
-def recognition_record(n: int, state: str | None, result: Any) -> dict[str, Any]:
-    """A recogniser's :class:`~handyman.core.recognizers.fuzzy.Recognition` of frame ``n``
-    in master state ``state``."""
+def glove_record(n: int, t: float, glove: GloveValues) -> dict[str, Any]:
+    """Frame ``n`` (glove time ``t``) as received."""
+    raw, status, button = glove
+    return {"frame": n, "t": t, "values": list(raw), "status": status, "button": button}
+
+
+def features_record(n: int, features: bytes) -> dict[str, Any]:
+    """The features (22 float64, as bytes) of frame ``n``."""
+    return {"frame": n, "values": np.frombuffer(features, dtype=np.float64).tolist()}
+
+
+def recognition_values(result: Any) -> RecognitionValues:
+    """A recogniser's :class:`~handyman.core.recognizers.fuzzy.Recognition` as plain values."""
+    return (
+        result.gesture,
+        result.candidate,
+        float(result.output),
+        bool(result.ambiguous),
+        dict(result.strengths),
+    )
+
+
+def recognition_record(n: int, state: str | None, result: RecognitionValues) -> dict[str, Any]:
+    """Frame ``n``'s recognition in master state ``state``."""
+    gesture, candidate, output, ambiguous, strengths = result
     return {
         "frame": n,
         "state": state,
-        "gesture": result.gesture,
-        "candidate": result.candidate,
-        "output": float(result.output),
-        "ambiguous": bool(result.ambiguous),
-        "strengths": {k: float(v) for k, v in result.strengths.items()},
+        "gesture": gesture,
+        "candidate": candidate,
+        "output": output,
+        "ambiguous": ambiguous,
+        "strengths": {k: float(v) for k, v in strengths.items()},
     }
 
 
@@ -74,23 +102,43 @@ def _value(x: Any) -> str | None:
     return None if x is None else str(x.value)
 
 
-def master_state_record(n: int, t: float, out: MasterFrame, *, tail: bool) -> dict[str, Any]:
+def master_values(out: MasterFrame) -> MasterValues:
+    """The master after a frame as plain values: (state, mode, manipulation, gesture,
+    applied, admissible, deferred, armed, engaged, events, task as a tuple XR..PG)."""
+    s = out.step.status
+    task = out.task
+    return (
+        s.state.value,
+        _value(s.state.mode),
+        _value(s.manipulation),
+        out.gesture,
+        out.step.gesture,
+        out.step.admissible,
+        out.deferred,
+        out.armed,
+        _value(out.engaged),
+        tuple(e.value for e in out.events),
+        tuple(getattr(task, d) for d in _DOFS),
+    )
+
+
+def master_state_record(n: int, t: float, values: MasterValues, *, tail: bool) -> dict[str, Any]:
     """The master after frame ``n`` (glove time ``t``); ``tail``: a frame of the tail sent
     after the source ended."""
-    s = out.step.status
+    state, _, manipulation, gesture, applied, admissible, deferred, armed, engaged = values[:9]
     return {
         "frame": n,
         "t": t,
-        "state": s.state.value,
-        "manipulation": _value(s.manipulation),
-        "gesture": out.gesture,
-        "applied": out.step.gesture,
-        "admissible": out.step.admissible,
-        "deferred": out.deferred,
-        "armed": out.armed,
-        "engaged": _value(out.engaged),
-        "events": [e.value for e in out.events],
-        "task": out.task.as_dict(),
+        "state": state,
+        "manipulation": manipulation,
+        "gesture": gesture,
+        "applied": applied,
+        "admissible": admissible,
+        "deferred": deferred,
+        "armed": armed,
+        "engaged": engaged,
+        "events": list(values[9]),
+        "task": dict(zip(_DOFS, values[10], strict=True)),
         "tail": tail,
     }
 
@@ -126,12 +174,15 @@ def task_message(
     state: str,
     mode: str | None,
     manipulation: str | None,
-    task: TaskPosition,
+    task: TaskPosition | tuple[float, ...],
     *,
     holding: bool = False,
 ) -> dict[str, Any]:
-    """A ``handyman_msgs/msg/TaskCommand`` stamped ``ns``."""
-    values = task.as_dict()
+    """A ``handyman_msgs/msg/TaskCommand`` stamped ``ns``; ``task`` as a position or as
+    its values XR..PG."""
+    values = (
+        task.as_dict() if isinstance(task, TaskPosition) else dict(zip(_DOFS, task, strict=True))
+    )
     return {
         "header": {"stamp": _stamp(ns), "frame_id": "task"},
         "state": state,
