@@ -8,9 +8,10 @@ master's base and shifts the slave's records by the estimated offset between the
   one monotonic clock, so the shift is exactly the difference of the two anchors
   (``method: shared-monotonic``);
 * otherwise the two wall clocks are trusted (``method: wall-clock``: NTP-synchronised
-  hosts; the shift is 0), and the smallest link delay seen (received − sent, per sealed
-  sequence number or in order) is recorded as a check: a negative value means the clocks
-  disagree by at least that much.
+  hosts; the shift is 0), and the smallest link delay seen over sealed datagrams
+  (received − sent, matched by sequence number) is recorded as a check: a value below
+  minus a few microseconds (``sent`` is stamped when ``sendto`` returns, and on loopback
+  the datagram may already be there) means the clocks disagree by at least that much.
 """
 
 from __future__ import annotations
@@ -33,19 +34,15 @@ def clock_shift(master: dict[str, Any], slave: dict[str, Any]) -> tuple[int, str
 
 
 def min_link_delay(sent: list[Message], received: list[Message], shift: int = 0) -> int | None:
-    """The smallest received − sent (ns) over datagrams matched by sequence number (sealed)
-    or in order (plain), the received times shifted by ``shift``; None without both."""
-    if not sent or not received:
-        return None
+    """The smallest received − sent (ns) over sealed datagrams matched by sequence number,
+    the received times shifted by ``shift``; None without sealed datagrams (plain bytes
+    repeat, so a receipt cannot be told which send it was)."""
     by_seq = {m.data["sequence"]: m.log_time for m in sent if m.data["sequence"] is not None}
-    if by_seq:
-        delays = [
-            r.log_time + shift - by_seq[r.data["sequence"]]
-            for r in received
-            if r.data["sequence"] in by_seq
-        ]
-    else:
-        delays = [r.log_time + shift - s.log_time for s, r in zip(sent, received, strict=False)]
+    delays = [
+        r.log_time + shift - by_seq[r.data["sequence"]]
+        for r in received
+        if r.data["sequence"] in by_seq
+    ]
     return min(delays) if delays else None
 
 
