@@ -23,6 +23,7 @@ __all__ = [
     "GloveValues",
     "MasterValues",
     "RecognitionValues",
+    "TargetValues",
     "datagram_sequence",
     "features_record",
     "glove_record",
@@ -34,6 +35,7 @@ __all__ = [
     "recognition_record",
     "recognition_values",
     "slave_state_record",
+    "target_values",
     "task_message",
     "timing_record",
 ]
@@ -204,17 +206,37 @@ def link_received_record(data: bytes, source: str, slave_clock: int) -> dict[str
     }
 
 
-def slave_state_record(target: TaskTarget, *, received: bool, commanded: int) -> dict[str, Any]:
-    """The slave's ``target``; ``received``: right after a datagram; ``commanded``: when
-    the robot was given it (ns, session base)."""
+#: The slave's target as it crosses to the recorder (:func:`target_values`).
+TargetValues = tuple[Any, ...]
+
+
+def target_values(target: TaskTarget) -> TargetValues:
+    """The slave's ``target`` as plain values: (state, mode, manipulation, grasped,
+    holding, link_lost, task as a tuple XR..PG)."""
+    task = target.task
+    return (
+        target.state.value,
+        _value(target.mode),
+        _value(target.manipulation),
+        target.grasped,
+        target.holding,
+        target.link_lost,
+        tuple(getattr(task, d) for d in _DOFS),
+    )
+
+
+def slave_state_record(target: TargetValues, *, received: bool, commanded: int) -> dict[str, Any]:
+    """The slave's target (:func:`target_values`); ``received``: right after a datagram;
+    ``commanded``: when the robot was given it (ns, session base)."""
+    state, mode, manipulation, grasped, holding, link_lost, task = target
     return {
-        "state": target.state.value,
-        "mode": _value(target.mode),
-        "manipulation": _value(target.manipulation),
-        "grasped": target.grasped,
-        "holding": target.holding,
-        "link_lost": target.link_lost,
-        "task": target.task.as_dict(),
+        "state": state,
+        "mode": mode,
+        "manipulation": manipulation,
+        "grasped": grasped,
+        "holding": holding,
+        "link_lost": link_lost,
+        "task": dict(zip(_DOFS, task, strict=True)),
         "received": received,
         "commanded": commanded,
     }

@@ -18,7 +18,13 @@ import numpy as np
 from ...core.link.transport import Address, Receiver
 from .._closing import Closing
 from .channels import FORMAT, FORMAT_VERSION
-from .records import link_received_record, slave_state_record, task_message
+from .records import (
+    TargetValues,
+    link_received_record,
+    slave_state_record,
+    target_values,
+    task_message,
+)
 from .writer import Record, Recorder, host_clock
 
 if TYPE_CHECKING:
@@ -51,37 +57,36 @@ def _received(ns: int, data: bytes, source: str, raw: int) -> list[Record]:
     return [("/link/received", ns, link_received_record(data, source, raw), 0)]
 
 
-def _target(ns: int, target: TaskTarget, received: bool) -> list[Record]:
-    mode = None if target.mode is None else target.mode.value
-    dof = None if target.manipulation is None else target.manipulation.value
+def _target(ns: int, target: TargetValues, received: bool) -> list[Record]:
+    state, mode, manipulation, _, holding, _, task = target
     return [
         ("/slave/state", ns, slave_state_record(target, received=received, commanded=ns), 0),
         (
             "/slave/task_target",
             ns,
-            task_message(ns, target.state.value, mode, dof, target.task, holding=target.holding),
+            task_message(ns, state, mode, manipulation, task, holding=holding),
             0,
         ),
     ]
 
 
-def _joints(ns: int, names: list[str], q: Any) -> list[Record]:
+def _joints(ns: int, names: tuple[str, ...], q: tuple[float, ...]) -> list[Record]:
     msg = {
         "header": {"stamp": _stamp(ns), "frame_id": "hand"},
-        "name": names,
-        "position": [float(v) for v in q],
+        "name": list(names),
+        "position": list(q),
         "velocity": [],
         "effort": [],
     }
     return [("/slave/joint_targets", ns, msg, 0)]
 
 
-def _pose(ns: int, name: str, pos: Any, rot: Any) -> list[Record]:
-    x, y, z, w = quaternion(rot)
+def _pose(ns: int, name: str, pos: tuple[float, ...], rot: tuple[float, ...]) -> list[Record]:
+    x, y, z, w = quaternion(np.reshape(rot, (3, 3)))
     msg = {
         "header": {"stamp": _stamp(ns), "frame_id": f"palm/{name}"},
         "pose": {
-            "position": {"x": float(pos[0]), "y": float(pos[1]), "z": float(pos[2])},
+            "position": {"x": pos[0], "y": pos[1], "z": pos[2]},
             "orientation": {"x": x, "y": y, "z": z, "w": w},
         },
     }
@@ -135,7 +140,8 @@ class RecordingRobot:
         """Record ``target`` (after a datagram, or when it changed), then pass it on."""
         fresh = self.receiver.fresh
         if fresh or target != self._last:
-            self.recording.recorder.put(_target, self.recording.clock.now(), target, fresh)
+            now = self.recording.clock.now()
+            self.recording.recorder.put(_target, now, target_values(target), fresh)
             self._last = target
             self.receiver.fresh = False
         if self.robot is not None:
@@ -189,10 +195,14 @@ class SlaveRecording(Closing):
         if cmd is None:
             return
         ns = self.clock.now()
-        self.recorder.put(_joints, ns, list(JOINT_NAMES), np.array(cmd.q, dtype=float).ravel())
+        # Plain values (tuples of floats): they are pickled to the recorder's process.
+        q = tuple(np.asarray(cmd.q, dtype=np.float64).ravel().tolist())
+        self.recorder.put(_joints, ns, JOINT_NAMES, q)
         if cmd.object is not None:
             pose = robot.object_pose(cmd.object)
-            self.recorder.put(_pose, ns, cmd.object, pose.pos.copy(), pose.rot.copy())
+            pos = tuple(np.asarray(pose.pos, dtype=np.float64).tolist())
+            rot = tuple(np.asarray(pose.rot, dtype=np.float64).ravel().tolist())
+            self.recorder.put(_pose, ns, cmd.object, pos, rot)
 
     def close(self) -> None:
         """Write what is queued, the metadata, and finish the file."""
