@@ -419,3 +419,30 @@ def test_export_never_mixes_rates(recorded, tmp_path, capsys):
         str(tmp_path / "cli"),
     )
     assert code == 1 and out == "" and err.count("\n") == 1 and "--resample" in err
+
+
+def test_ros2_joint_targets_and_object_pose_round_trip(tmp_path):
+    """The slave's two ROS 2 channels, written as the MuJoCo hand's observer writes them,
+    read back through their stored message definitions."""
+    from handyman.core.hand.model import JOINT_NAMES
+    from handyman.core.hand.pose import rotvec_matrix
+    from handyman.edges.session.slave import _joints, _pose, quaternion
+
+    q = tuple(float(v) for v in np.linspace(-0.5, 1.2, len(JOINT_NAMES)))
+    rot = rotvec_matrix(np.array([0.1, -0.2, 0.3]))
+    pos = (0.01, -0.02, 0.15)
+    w = SessionWriter(tmp_path / "ros.mcap")
+    for topic, t, msg, seq in _joints(5, JOINT_NAMES, q) + _pose(6, "rod", pos, tuple(rot.ravel())):
+        w.write(topic, t, msg, seq)
+    w.close()
+    s = read_session(tmp_path / "ros.mcap")
+    assert s.schemas["/slave/joint_targets"][:2] == ("sensor_msgs/msg/JointState", "ros2msg")
+    assert s.schemas["/slave/object_pose"][:2] == ("geometry_msgs/msg/PoseStamped", "ros2msg")
+    (j,) = s.messages("/slave/joint_targets")
+    assert j.data["name"] == list(JOINT_NAMES) and j.data["position"] == list(q)
+    assert j.data["header"]["stamp"] == {"sec": 0, "nanosec": 5}
+    (p,) = s.messages("/slave/object_pose")
+    assert p.data["header"]["frame_id"] == "palm/rod"
+    assert [p.data["pose"]["position"][k] for k in "xyz"] == list(pos)
+    o = p.data["pose"]["orientation"]
+    assert (o["x"], o["y"], o["z"], o["w"]) == quaternion(rot)

@@ -279,9 +279,17 @@ class Recorder(Closing):
             theirs.close()
             # Started before the loop's first frame: a pipe filled while the process is
             # still importing would block the loop.
-            if not ours.poll(_START_TIMEOUT) or ours.recv() != "ready":
+            try:
+                ready = ours.poll(_START_TIMEOUT) and ours.recv() == "ready"
+            except (EOFError, OSError):  # it died while starting
+                ready = False
+            if not ready:
                 self._proc.kill()
-                raise HandymanError(f"{self.path}: the recorder process did not start")
+                raise HandymanError(
+                    f"{self.path}: the recorder process did not start (exit code "
+                    f"{self._proc.exitcode}); a program read from standard input cannot "
+                    "start it: run it from a file"
+                )
             self._send: Callable[[Any], None] = ours.send
             self._thread = None
         else:
