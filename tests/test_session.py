@@ -446,3 +446,29 @@ def test_ros2_joint_targets_and_object_pose_round_trip(tmp_path):
     assert [p.data["pose"]["position"][k] for k in "xyz"] == list(pos)
     o = p.data["pose"]["orientation"]
     assert (o["x"], o["y"], o["z"], o["w"]) == quaternion(rot)
+
+
+def test_sealed_datagrams_are_recorded_with_their_sequence_numbers():
+    """The tap sits below the sealing: the file has the 17-byte datagrams as they left,
+    and their sequence numbers; the slave's side reads the same number back."""
+    from handyman.edges.net.auth import SealedSender, Sealer
+    from handyman.edges.session import WireTap
+    from handyman.edges.session.records import link_received_record, link_sent_record
+
+    class Wire:
+        def __init__(self):
+            self.sent: list[bytes] = []
+
+        def send(self, data: bytes) -> None:
+            self.sent.append(data)
+
+    wire = Wire()
+    tap = WireTap(wire, lambda: 7)
+    sender = SealedSender(tap, Sealer(bytes(range(32)), first_sequence=1000))
+    for byte in (0xE0, 0xE0, 0x12):
+        sender.send(bytes((byte,)))
+        rec = link_sent_record(0, byte, tap.last)
+        got = link_received_record(wire.sent[-1], "127.0.0.1:1", 0)
+        assert rec["data"] == wire.sent[-1].hex() == got["data"] and len(wire.sent[-1]) == 17
+        assert rec["sequence"] == got["sequence"] == 1000 + len(wire.sent) - 1
+    assert tap.at == 7
