@@ -44,6 +44,7 @@ from typing import Any
 from ..core.master.session import LinkConfig
 from ._engine import engine_backend
 from ._output import add_force, check_output
+from ._record import add_record, check_record, master_recording
 from ._types import (
     add_guard_options,
     add_recognizer_options,
@@ -91,7 +92,8 @@ def register(subparsers: Any) -> None:
         metavar="FILE.jsonl",
         help="JSON-lines log of what was sent (state changes, stats, final); - for stdout",
     )
-    add_force(p, "the --log file")
+    add_force(p, "the --log file (and the --record file)")
+    add_record(p, "master")
     p.add_argument(
         "--bind",
         type=udp_address("--bind"),
@@ -161,6 +163,7 @@ def _run(args: argparse.Namespace) -> int:
     speed = glove_speed(args.parser, args.glove, args.speed)
     if args.log is not None:
         check_output(args.log, force=args.force, option="--log")
+    check_record(args)
     key = load_key(args.auth, insecure_ok=args.insecure_key_ok) if args.auth else None
     lib = load_library(args.library)
     recognizer = make_recognizer(args.engine, lib, debounce=args.debounce, backend=engine_backend())
@@ -182,10 +185,18 @@ def _run(args: argparse.Namespace) -> int:
         )
         log = JsonLog(args.log)
         watch: MasterWatch | None = None
+        rec = (
+            None
+            if args.record is None
+            else master_recording(args, lib, rate=src.rate, sensors=src.sensors)
+        )
         try:
             with frames, UdpSender(destination, bind) as udp, handle_signals(stop):
-                sender = udp if key is None else SealedSender(udp, Sealer(key, sequence_now()))
+                wire = udp if rec is None else rec.tap(udp)
+                sender = wire if key is None else SealedSender(wire, Sealer(key, sequence_now()))
                 loop = MasterLoop.around(pipeline, sender)
+                if rec is not None:
+                    loop = rec.wrap(loop)
                 every = args.status_every
                 watch = MasterWatch(StatusBoard("master"), loop, every) if every > 0 else None
                 summary = run_master(
@@ -204,6 +215,8 @@ def _run(args: argparse.Namespace) -> int:
             if watch is not None:
                 watch.close()
             log.close()
+            if rec is not None:
+                rec.close()
     s = summary.status
     print(
         f"handyman: master: {summary.frames} frames, {summary.sent} "

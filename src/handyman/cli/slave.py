@@ -48,6 +48,7 @@ from typing import Any
 
 from ._joints import add_joints_options, check_joints_options, open_joints_stream
 from ._output import add_force, check_folder, check_output
+from ._record import add_record, check_record, slave_recording
 from ._types import add_status_option, integer, number, require_loopback, udp_address
 from .master import DEFAULT_SLAVE, add_insecure_key_ok, check_auth
 
@@ -137,7 +138,10 @@ def register(subparsers: Any) -> None:
         help=f"with --pose-log: records per second of simulated time (default "
         f"{DEFAULT_POSE_RATE:g}; tick: every 1 ms tick)",
     )
-    add_force(p, "the --log and --pose-log files (and reuse a --snapshots folder not empty)")
+    add_force(
+        p, "the --log, --pose-log and --record files (and reuse a --snapshots folder not empty)"
+    )
+    add_record(p, "slave")
     p.add_argument(
         "--idle-exit",
         type=number(0.0, lo_open=True, what="a number of seconds"),
@@ -176,6 +180,7 @@ def register(subparsers: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from ..core.link.transport import Receiver
     from ..core.slave import SlaveConfig, SlaveMachine
     from ..edges.loops.runner import JsonLog, Robot, handle_signals, run_slave
     from ..edges.net.auth import Opener, ReplayState, load_key, session_floor
@@ -203,6 +208,7 @@ def _run(args: argparse.Namespace) -> int:
         if args.pose_log == "-" or args.pose_log == args.log:
             args.parser.error("--pose-log: a file of its own (not - or the --log file)")
         check_output(args.pose_log, force=args.force, option="--pose-log")
+    check_record(args)
     if args.snapshots:
         check_folder(args.snapshots, force=args.force, option="--snapshots")
     check_joints_options(
@@ -266,10 +272,14 @@ def _run(args: argparse.Namespace) -> int:
             board = StatusBoard("slave")
             watch = SlaveWatch(board, machine, args.status_every, start=start, opener=opener)
             stack.enter_context(watch)
+        rec = None if args.record is None else stack.enter_context(slave_recording(args))
+        rx: Receiver = receiver
+        if rec is not None:
+            rx, robot = rec.wrap(receiver, robot)
         try:
             with handle_signals(stop):
                 summary = run_slave(
-                    receiver,
+                    rx,
                     machine,
                     log=log,
                     stop=stop,
