@@ -157,13 +157,15 @@ class RecordingLoop(MasterLoop):
         tap = self.tap
         sent = tap.at if tap.last is not None else self.now()
         inner = self._stamped.inner
-        glove = features = result = None
+        glove = features = result = state = None
         if frame is not None:  # plain values only: they are pickled to the recorder
             glove = glove_values(frame)
             f = getattr(inner, "features", None)
             features = None if f is None else np.asarray(f, dtype=np.float64).tobytes()
             r = getattr(inner, "result", None)
             result = None if r is None else recognition_values(r)
+            st = getattr(inner, "state", None)  # the MasterState it recognised in
+            state = None if st is None else st.value
         recorder = self.recording.recorder
         recorder.put(
             master_records,
@@ -171,7 +173,7 @@ class RecordingLoop(MasterLoop):
             self._t,
             glove,
             features,
-            getattr(inner, "state", None),
+            state,
             result,
             master_values(out),
             out.byte,
