@@ -1,14 +1,17 @@
 """``handyman slave``: the robot side: one byte per frame from the master → task targets.
 
 ``handyman slave [--listen udp://HOST:PORT] [--peer HOST[:PORT]] [--robot none|sim]
-[--snapshots DIR] [--view none|auto|native|browser] [--log FILE.jsonl]
+[--snapshots DIR] [--poses FILE.npz [--poses-rate HZ]] [--view none|auto|native|browser]
+[--log FILE.jsonl]
 [--idle-exit SECONDS] [--watchdog SECONDS] [--view-port PORT] [--force]
 [--allow-remote] [--auth KEYFILE|env:NAME [--auth-state FILE] [--insecure-key-ok]]``
 
 Listens for the master's datagrams, runs the slave state machine (``docs/protocol.md``,
 ``docs/state-machines.md``) and hands every target to the robot: ``none`` (log only) or
 ``sim``, the MuJoCo hand (:class:`handyman.edges.mujoco.sim.SimRobot`, the ``sim`` extra), which
-``--snapshots DIR`` has write a PNG at the end of every task state. It listens on
+``--snapshots DIR`` has write a PNG at the end of every task state and ``--poses FILE.npz``
+keep the scene's poses for pictures drawn afterwards (:mod:`handyman.edges.mujoco.poses`).
+It listens on
 127.0.0.1 unless ``--allow-remote`` permits another address. Its first line on standard
 error, written once the robot is ready, is ``handyman: slave: listening on
 udp://HOST:PORT`` (with the real port when 0 was asked for). It runs until SIGINT or
@@ -83,6 +86,20 @@ def register(subparsers: Any) -> None:
         help="with --robot sim: write a PNG of the hand at the end of every task state",
     )
     p.add_argument(
+        "--poses",
+        metavar="FILE.npz",
+        help="with --robot sim: keep the scene's poses (--poses-rate per second of the "
+        "simulation) and write them to FILE.npz when stopping (pictures drawn afterwards, "
+        "as the demo's animation)",
+    )
+    p.add_argument(
+        "--poses-rate",
+        type=number(0.0, lo_open=True, what="a number of poses per second"),
+        default=10.0,
+        metavar="HZ",
+        help="with --poses: poses per second (default 10)",
+    )
+    p.add_argument(
         "--view",
         choices=("none", "auto", "native", "browser"),
         default="none",
@@ -103,7 +120,7 @@ def register(subparsers: Any) -> None:
         metavar="FILE.jsonl",
         help="JSON-lines log: state changes, stats once a second, final; - for stdout",
     )
-    add_force(p, "the --log file (and reuse a --snapshots folder that is not empty)")
+    add_force(p, "the --log and --poses files (and reuse a --snapshots folder that is not empty)")
     p.add_argument(
         "--idle-exit",
         type=number(0.0, lo_open=True, what="a number of seconds"),
@@ -147,6 +164,8 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.snapshots and args.robot != "sim":
         args.parser.error("--snapshots needs --robot sim")
+    if args.poses and args.robot != "sim":
+        args.parser.error("--poses needs --robot sim")
     if args.view != "none" and args.robot != "sim":
         args.parser.error("--view needs --robot sim")
     if args.view_port is not None and args.view not in ("browser", "auto"):
@@ -161,6 +180,8 @@ def _run(args: argparse.Namespace) -> int:
         require_loopback(args.parser, "--listen", listen)
     if args.log is not None:
         check_output(args.log, force=args.force, option="--log")
+    if args.poses:
+        check_output(args.poses, force=args.force, option="--poses")
     if args.snapshots:
         check_folder(args.snapshots, force=args.force, option="--snapshots")
     if args.auth_state:  # rewritten every second: its folder must take files
@@ -171,6 +192,7 @@ def _run(args: argparse.Namespace) -> int:
     if replay_state is not None:
         replay_state.load()  # a broken state file is reported before anything starts
     stop = threading.Event()
+    poses = None
     with contextlib.ExitStack() as stack:
         robot: Robot | None = None
         if args.robot == "sim":
@@ -199,6 +221,10 @@ def _run(args: argparse.Namespace) -> int:
             flush=True,
         )
         start = time.monotonic()
+        if args.poses:
+            from ..edges.mujoco.poses import PoseRecorder
+
+            poses = PoseRecorder(sim, args.poses_rate, start)
         machine = SlaveMachine(config, start=start)
         opener: Opener | None = None
         if key is not None:
@@ -223,6 +249,8 @@ def _run(args: argparse.Namespace) -> int:
                 )
         finally:
             log.close()
+            if poses is not None:
+                poses.save(args.poses)
     s, t = summary.stats, summary.target
     a = summary.auth
     print(

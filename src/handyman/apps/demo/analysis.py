@@ -322,3 +322,154 @@ def _snapshots(run: DemoRun) -> list[dict[str, Any]]:
             {"file": f"snapshots/{p.name}", "slave_t": t, "glove_t": glove_t, "label": label}
         )
     return out
+
+
+# -- what the operator meant, what was recognised, what was commanded ---------------------
+
+#: The virtual operator's label between two postures.
+BETWEEN = "transition"
+
+
+def scenario_segments(t: np.ndarray, labels: np.ndarray) -> list[dict[str, Any]]:
+    """The scenario as the operator performed it: runs of one label ``(n,)`` at glove
+    times ``t`` ``(n,)``, each ``{"label", "from", "to", "first", "last"}`` (times in s,
+    frame indices inclusive)."""
+    out: list[dict[str, Any]] = []
+    for i, label in enumerate(labels.tolist()):
+        if out and out[-1]["label"] == label:
+            out[-1]["last"] = i
+            out[-1]["to"] = float(t[i])
+        else:
+            out.append(
+                {"label": label, "from": float(t[i]), "to": float(t[i]), "first": i, "last": i}
+            )
+    return out
+
+
+def _intended(labels: np.ndarray, dofs: set[str]) -> list[frozenset[str]]:
+    """Per frame, the manipulation types the operator means: the frame's label when it is
+    one; between two postures, the manipulation before and the one after (the switch
+    may come on either side of the transition); nothing elsewhere."""
+    n = len(labels)
+    before: list[str | None] = [None] * n
+    after: list[str | None] = [None] * n
+    last: str | None = None
+    for i in range(n):
+        lab = str(labels[i])
+        if lab != BETWEEN:
+            last = lab
+        before[i] = last
+    last = None
+    for i in range(n - 1, -1, -1):
+        lab = str(labels[i])
+        if lab != BETWEEN:
+            last = lab
+        after[i] = last
+    out = []
+    for i in range(n):
+        lab = str(labels[i])
+        names = {lab} if lab != BETWEEN else {before[i], after[i]}
+        out.append(frozenset(x for x in names if x in dofs))
+    return out
+
+
+def manipulation_review(trace: Trace) -> dict[str, Any]:
+    """Intended (the scenario's labels) against recognised against commanded, for the
+    manipulations of ``trace``.
+
+    * ``switches``: every change of the master's manipulation type (entering a
+      manipulation included), ``{"t", "to", "intended", "spurious"}``: spurious when the
+      new type is not one the operator means then (:func:`_intended`).
+    * ``spurious_recognitions``: runs of frames on which a manipulation gesture the
+      operator does not mean was recognised, ``{"t", "gesture", "frames", "intended",
+      "master_followed"}`` (whether the master switched to it during the run; the guard's
+      dwell usually holds brief ones back).
+    * ``per_manipulation``: per scenario manipulation (a run of its label):
+      ``{"intended", "from", "to", "frames", "recognised_share", "others", "entered_t",
+      "entry_offset", "types", "peak", "unit", "others_moved"}``: the share of its frames
+      recognised as it, the other gestures recognised on them (frame counts), when the
+      master entered it (searched from the end of the posture before) and the offset
+      from the label's start (s; negative: before), every type the master commanded
+      while it lasted, the intended DoF's largest |task position| and the net change of
+      the other DoFs over it (deg / mm, DoF → value, only those that moved).
+    """
+    from ...core.taskspace import Dof
+
+    dofs = {d.value for d in Dof}
+    names = [d.value for d in Dof]
+    units = {d.value: d.unit for d in Dof}
+    t, labels = trace.t, trace.labels
+    intended = _intended(labels, dofs)
+    switches = []
+    for i in range(len(trace)):
+        m = trace.manipulation[i]
+        if m is not None and (i == 0 or trace.manipulation[i - 1] != m):
+            switches.append(
+                {
+                    "t": float(t[i]),
+                    "to": m,
+                    "intended": sorted(intended[i]),
+                    "spurious": m not in intended[i],
+                }
+            )
+    recognitions: list[dict[str, Any]] = []
+    run_start: int | None = None
+    for i in range(len(trace) + 1):
+        g = trace.gestures[i] if i < len(trace) else None
+        wrong = g in dofs and g not in intended[i] if i < len(trace) else False
+        if run_start is not None and (not wrong or g != trace.gestures[run_start]):
+            a, b = run_start, i
+            gesture = str(trace.gestures[a])
+            recognitions.append(
+                {
+                    "t": float(t[a]),
+                    "gesture": gesture,
+                    "frames": b - a,
+                    "intended": sorted(intended[a]),
+                    "master_followed": any(trace.manipulation[j] == gesture for j in range(a, b)),
+                }
+            )
+            run_start = None
+        if wrong and run_start is None:
+            run_start = i
+    segments = scenario_segments(t, labels)
+    per = []
+    for seg in segments:
+        m = seg["label"]
+        if m not in dofs:
+            continue
+        a, b = seg["first"], seg["last"] + 1
+        search = a
+        while search > 0 and str(labels[search - 1]) == BETWEEN:
+            search -= 1
+        entered = next((j for j in range(search, b) if trace.manipulation[j] == m), None)
+        got = [trace.gestures[j] or "none" for j in range(a, b)]
+        others = {g: got.count(g) for g in dict.fromkeys(got) if g != m}
+        col = names.index(m)
+        moved = {
+            d: float(trace.sent[b - 1, j] - trace.sent[a, j])
+            for j, d in enumerate(names)
+            if d != m and trace.sent[b - 1, j] != trace.sent[a, j]
+        }
+        per.append(
+            {
+                "intended": m,
+                "from": seg["from"],
+                "to": seg["to"],
+                "frames": b - a,
+                "recognised_share": got.count(m) / (b - a),
+                "others": others,
+                "entered_t": None if entered is None else float(t[entered]),
+                "entry_offset": None if entered is None else float(t[entered] - t[a]),
+                "types": sorted({x for x in trace.manipulation[a:b] if x is not None}),
+                "peak": float(np.max(np.abs(trace.sent[a:b, col]))),
+                "unit": units[m],
+                "others_moved": moved,
+            }
+        )
+    return {
+        "switches": switches,
+        "spurious_switches": sum(s["spurious"] for s in switches),
+        "spurious_recognitions": recognitions,
+        "per_manipulation": per,
+    }

@@ -27,6 +27,13 @@ from ...edges.loops.runner import MasterLoop
 from ...errors import HandymanError
 from ..experiments import Trace, TraceRecorder, trace_master
 from .analysis import expected_slave, slave_state_name
+from .animation import (
+    ANIMATION_FPS,
+    INPUT_NAME,
+    AnimationProcess,
+    animation_plan,
+    pose_glove_times,
+)
 
 if TYPE_CHECKING:
     from ...core.frame import GloveFrame
@@ -44,6 +51,7 @@ _SLAVE_STOP_TIMEOUT = 20.0  # s for the final snapshot and log line after SIGTER
 _SETTLE = 0.5  # s of wall time the hand gets to finish its last motion before SIGTERM
 _CATCH_UP_TIMEOUT = 15.0  # s the slave gets to reach the master's final state (a busy machine)
 _CATCH_UP_POLL = 0.05  # s between reads of the slave's log while waiting for that
+_ANIMATION_TIMEOUT = 120.0  # s the animation may still need once the report is drawn
 
 #: ``progress(message)``: one line of progress.
 Progress = Callable[[str], None]
@@ -133,6 +141,8 @@ class DemoRun:
         timings: wall-clock seconds of the phases.
         slave_stderr: what the slave printed.
         library: the master's gesture library.
+        animation: the process rendering the animation (robot ``sim``), None without.
+        animation_error: why there is no animation, when it could not be started.
     """
 
     config: DemoConfig
@@ -147,6 +157,18 @@ class DemoRun:
     timings: dict[str, float] = field(default_factory=dict)
     slave_stderr: list[str] = field(default_factory=list)
     library: GestureLibrary | None = None
+    animation: AnimationProcess | None = None
+    animation_error: str | None = None
+
+    def finish_animation(self, timeout: float = _ANIMATION_TIMEOUT) -> dict[str, Any] | None:
+        """Wait for the animation; ``animation.json``'s content, ``{"error": why}`` when it
+        failed, None when there is none."""
+        if self.animation is None:
+            return None if self.animation_error is None else {"error": self.animation_error}
+        try:
+            return self.animation.finish(timeout)
+        except HandymanError as exc:
+            return {"error": str(exc)}
 
 
 def read_log(path: Path) -> list[dict[str, Any]]:
@@ -361,6 +383,7 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
     for old in out.glob("snapshots/*.png"):
         old.unlink()
     master_log, slave_log = out / "master.jsonl", out / "slave.jsonl"
+    poses_file = out / "slave-poses.npz"
     snapdir = out / "snapshots"
     timings: dict[str, float] = {}
     t_start = time.monotonic()
@@ -378,7 +401,10 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
     ]
     if config.robot == "sim":
         snapdir.mkdir(exist_ok=True)
-        slave_args += ["--snapshots", str(snapdir)]
+        # Poses at the animation's rate in glove time, which runs speed × the slave's clock.
+        rate = ANIMATION_FPS * config.speed
+        slave_args += ["--snapshots", str(snapdir), "--poses", str(poses_file)]
+        slave_args += ["--poses-rate", f"{rate:g}"]
     key: bytes | None = None
     env: dict[str, str] | None = None
     if config.auth:
@@ -451,6 +477,15 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
 
     recording = Recording.from_frames(kept, rate=src.rate)
     trace = capture.recorder.trace(recording, lib)
+    send_wall = np.array(capture.send_wall)
+    animation, animation_error = None, None
+    if config.robot == "sim":
+        try:
+            animation = _start_animation(out, poses_file, trace, send_wall, slave_start)
+            progress("animation: rendering the slave's poses in the background")
+        except HandymanError as exc:
+            animation_error = str(exc)
+            progress(f"animation: none ({exc})")
     progress("offline: the same frames through both recognisers")
     offline = {
         e: trace_master(recording, make_recognizer(e, lib), lib, guard=config.guard)
@@ -463,10 +498,29 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
         offline=offline,
         master_events=read_log(master_log),
         slave_events=read_log(slave_log),
-        send_wall=np.array(capture.send_wall),
+        send_wall=send_wall,
         slave_start=slave_start,
         snapshots=sorted(snapdir.glob("*.png")) if snapdir.is_dir() else [],
         timings=timings,
         slave_stderr=slave.lines,
         library=lib,
+        animation=animation,
+        animation_error=animation_error,
     )
+
+
+def _start_animation(
+    out: Path, poses_file: Path, trace: Trace, send_wall: np.ndarray, slave_start: float
+) -> AnimationProcess:
+    """Put the slave's poses on the glove's clock, write the animation's input and start
+    rendering it (:mod:`.animation`)."""
+    from ...edges.mujoco.poses import load_poses
+    from .animation import write_input
+
+    for name in ("animation.json", "animation.mp4", "animation-strip.png"):
+        (out / name).unlink(missing_ok=True)
+    poses = load_poses(poses_file)
+    glove = pose_glove_times(poses.t, slave_start, send_wall[: len(trace)], trace.t)
+    frames, index = animation_plan(trace, glove, ANIMATION_FPS)
+    write_input(out / INPUT_NAME, frames, poses.qpos[index])
+    return AnimationProcess(out, ANIMATION_FPS)
