@@ -147,6 +147,7 @@ def demo_results(run: DemoRun) -> dict[str, Any]:
         ).as_dict()
         for e, t in run.offline.items()
     }
+    latency = ev.latency(tr.latency if tr.latency is not None else []).as_dict()
     changes = [
         {
             "t": float(tr.t[i]),
@@ -193,7 +194,17 @@ def demo_results(run: DemoRun) -> dict[str, Any]:
             "auth": slave_final["stats"].get("auth"),
             "lag": _lags(run),
         },
-        "latency": ev.latency(tr.latency if tr.latency is not None else []).as_dict(),
+        "latency": latency,
+        "latency_ms": {
+            k.removesuffix("_us"): v / 1e3
+            for k, v in latency.items()
+            if k.endswith("_us") and isinstance(v, float)
+        },
+        "scenario": [
+            {"label": s["label"], "from": s["from"], "to": s["to"]}
+            for s in scenario_segments(tr.t, tr.labels)
+        ],
+        "review": manipulation_review(tr),
         "manipulations": manipulations,
         "not_entered": not_entered,
         "recognition": recognition,
@@ -390,8 +401,9 @@ def manipulation_review(trace: Trace) -> dict[str, Any]:
       recognised as it, the other gestures recognised on them (frame counts), when the
       master entered it (searched from the end of the posture before) and the offset
       from the label's start (s; negative: before), every type the master commanded
-      while it lasted, the intended DoF's largest |task position| and the net change of
-      the other DoFs over it (deg / mm, DoF → value, only those that moved).
+      from then until the label's end, the intended DoF's largest |task position| and
+      the net change of the other DoFs over it (deg / mm, DoF → value, only those that moved); the
+      ``*_text`` fields put ``others``, ``types`` and ``others_moved`` in words.
     """
     from ...core.taskspace import Dof
 
@@ -443,6 +455,8 @@ def manipulation_review(trace: Trace) -> dict[str, Any]:
         while search > 0 and str(labels[search - 1]) == BETWEEN:
             search -= 1
         entered = next((j for j in range(search, b) if trace.manipulation[j] == m), None)
+        since = b if entered is None else max(entered, a)
+        types = sorted({x for x in trace.manipulation[since:b] if x is not None})
         got = [trace.gestures[j] or "none" for j in range(a, b)]
         others = {g: got.count(g) for g in dict.fromkeys(got) if g != m}
         col = names.index(m)
@@ -461,10 +475,14 @@ def manipulation_review(trace: Trace) -> dict[str, Any]:
                 "others": others,
                 "entered_t": None if entered is None else float(t[entered]),
                 "entry_offset": None if entered is None else float(t[entered] - t[a]),
-                "types": sorted({x for x in trace.manipulation[a:b] if x is not None}),
+                "types": types,
                 "peak": float(np.max(np.abs(trace.sent[a:b, col]))),
                 "unit": units[m],
                 "others_moved": moved,
+                "others_text": ", ".join(f"{g} ×{c}" for g, c in others.items()) or "–",
+                "types_text": ", ".join(types) or "none",
+                "moved_text": ", ".join(f"{d} {v:+.0f} {units[d]}" for d, v in moved.items())
+                or "–",
             }
         )
     return {

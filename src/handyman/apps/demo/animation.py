@@ -109,7 +109,7 @@ def animation_plan(
 
 
 def _renderer(model: Any, width: int, height: int) -> Any:
-    """MuJoCo's offscreen renderer without shadows, reflections and skybox: on a CPU
+    """MuJoCo's offscreen renderer without shadows and reflections: on a CPU
     (Mesa) a 320×240 picture then costs about a third (35 ms against 105 ms measured
     here), which is what makes a whole session's video affordable; the snapshots keep
     the full look (:mod:`handyman.edges.mujoco.render`)."""
@@ -122,7 +122,7 @@ def _renderer(model: Any, width: int, height: int) -> Any:
         raise HandymanError(
             f"cannot start offscreen rendering ({exc}); set MUJOCO_GL=egl or MUJOCO_GL=osmesa"
         ) from None
-    for flag in ("mjRND_SHADOW", "mjRND_REFLECTION", "mjRND_SKYBOX"):
+    for flag in ("mjRND_SHADOW", "mjRND_REFLECTION"):
         renderer.scene.flags[getattr(mujoco.mjtRndFlag, flag)] = 0
     return renderer
 
@@ -157,15 +157,26 @@ def render_poses(
 
 
 @dataclass
+class _Held:
+    """The state being shown: its best picture so far, when it began, its last time."""
+
+    frame: AnimationFrame
+    picture: NDArray[np.uint8]
+    start: float
+    last: float
+    score: float
+
+
+@dataclass
 class KeyFrames:
     """The strip's pictures, chosen as the animation goes: one per master state (with
     its manipulation type) held at least :data:`STRIP_MIN_S`: in a manipulation the
     picture where the commanded DoF is furthest from the grasp pose, else the state's
-    last picture."""
+    last picture. At most :data:`STRIP_MAX`."""
 
     pictures: list[NDArray[np.uint8]]
     frames: list[AnimationFrame]
-    _current: tuple[AnimationFrame, NDArray[np.uint8], float, float] | None = None
+    _held: _Held | None = None
 
     @classmethod
     def empty(cls) -> KeyFrames:
@@ -175,24 +186,23 @@ class KeyFrames:
     def add(self, frame: AnimationFrame, picture: NDArray[np.uint8]) -> None:
         """Take one rendered frame."""
         score = _displacement(frame)
-        cur = self._current
-        if cur is not None and cur[0].master == frame.master:
-            keep = frame.manipulation is not None and score <= cur[3]
-            if not keep:
-                self._current = (frame, picture, cur[2], score)
+        held = self._held
+        if held is not None and held.frame.master == frame.master:
+            held.last = frame.t
+            if frame.manipulation is None or score > held.score:
+                held.frame, held.picture, held.score = frame, picture, score
             return
         self.close()
-        self._current = (frame, picture, frame.t, score)
+        self._held = _Held(frame, picture, frame.t, frame.t, score)
 
     def close(self) -> None:
         """End the current state (at the end of the animation)."""
-        cur, self._current = self._current, None
-        if cur is None or len(self.frames) >= STRIP_MAX:
+        held, self._held = self._held, None
+        if held is None or len(self.frames) >= STRIP_MAX:
             return
-        frame, picture, start, _ = cur
-        if frame.t - start >= STRIP_MIN_S or not self.frames:
-            self.frames.append(frame)
-            self.pictures.append(picture)
+        if held.last - held.start >= STRIP_MIN_S or not self.frames:
+            self.frames.append(held.frame)
+            self.pictures.append(held.picture)
 
 
 def _displacement(frame: AnimationFrame) -> float:

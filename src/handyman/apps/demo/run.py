@@ -417,9 +417,15 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
     try:
         # The recogniser's engines are built while the slave starts up.
         recognizer = make_recognizer(config.engine, lib)
+        timings["recognizer_s"] = time.monotonic() - t_start
         address, slave_start = slave.wait_listening(_SLAVE_START_TIMEOUT)
         timings["slave_start_s"] = slave_start - t_start
-        progress(f"slave listening on {address} (robot {config.robot})")
+        timings["ready_s"] = time.monotonic() - t_start
+        progress(
+            f"slave listening on {address} (robot {config.robot}) after "
+            f"{timings['slave_start_s']:.1f} s; the master's recogniser was built in "
+            f"{timings['recognizer_s']:.1f} s meanwhile"
+        )
         kept: list[GloveFrame] = []
         with open_glove(config.url, paced=False) as src:
             pipeline = MasterPipeline.for_library(

@@ -20,7 +20,15 @@ and figures), :mod:`.eval_page` and :mod:`.demo_page` (the two reports) and
 
 from .demo_page import write_demo_report
 from .eval_page import write_eval_report
-from .figures import DOF_COLORS, new_figure, plot_gestures, plot_states, plot_task, save_figure
+from .figures import (
+    DOF_COLORS,
+    new_figure,
+    plot_gestures,
+    plot_states,
+    plot_task,
+    plot_task_split,
+    save_figure,
+)
 from .page import Page, format_value, lookup, provenance, write_json
 from .summary import markdown_summary
 
@@ -34,6 +42,7 @@ __all__ = [
     "plot_gestures",
     "plot_states",
     "plot_task",
+    "plot_task_split",
     "provenance",
     "save_figure",
     "write_demo_report",

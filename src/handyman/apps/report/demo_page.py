@@ -1,6 +1,15 @@
-"""The ``handyman demo`` report: :func:`write_demo_report` (outcome, per-frame timeline,
-the simulated hand's snapshots, each manipulation by both recognisers, recognition, link
-and timing, files, provenance) and its missed-frames section."""
+"""The ``handyman demo`` report: :func:`write_demo_report`.
+
+The page, top to bottom: what ran; how to read it (the scenario in words, the one time
+base); the glossary (gestures with their postures, DoFs, the master's state diagram); the
+outcome; the animation and its frame strip; intended against recognised against
+commanded per manipulation; the per-frame timeline; the slave's snapshots; both
+recognisers on the same frames; recognition; missed frames; link and timing; files and
+provenance. Each section is one function, called in that order by
+:func:`write_demo_report` (a new section goes in as one more call).
+
+Every time on the page is glove time: seconds since the glove's first frame.
+"""
 
 from __future__ import annotations
 
@@ -9,53 +18,234 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from .diagrams import draw_gesture_postures, draw_state_diagram
 from .figures import _demo_engines, _demo_timeline
-from .page import Page, _provenance_table, format_value, lookup, write_json
+from .page import (
+    Page,
+    _provenance_table,
+    format_duration,
+    format_size,
+    format_value,
+    lookup,
+    write_json,
+)
 
 if TYPE_CHECKING:
+    from ...core.gestures import GestureLibrary
     from ..demo import DemoRun
 
-__all__ = ["write_demo_report"]
+__all__ = ["glossary", "write_demo_report"]
+
+_ENGINE_LABEL = {"fuzzy": "fuzzy logic", "command": "command algorithm"}
+#: What each kind of gesture makes the master do.
+_DOES = {
+    "standby": "starts and restarts everything; from a grasp or manipulation it releases "
+    "the object",
+    "formation": "chooses the finger mode; the matching grasp may follow",
+    "grasp": "the robot hand closes on the object in this mode",
+    "manipulation": "moves the held object along one DoF while its joint moves",
+}
+#: The task DoFs in words.
+_DOFS = {
+    "XR": "rotation of the held object about the hand's x axis (roll)",
+    "XT": "translation along the hand's x axis",
+    "YR": "rotation about the y axis (pitch)",
+    "YT": "translation along the y axis",
+    "ZR": "rotation about the z axis (yaw)",
+    "ZT": "translation along the z axis",
+    "PG": "the pistol-grip tool's trigger travel",
+}
+
+
+def glossary(library: GestureLibrary) -> dict[str, Any]:
+    """The words of the page: per gesture its kind, what the hand does and what the
+    master does with it; per DoF what it moves and its unit (JSON-ready)."""
+    from ...core.taskspace import Dof
+
+    return {
+        "gestures": {
+            n: {
+                "kind": library.gesture(n).kind,
+                "posture": library.gesture(n).description,
+                "does": _DOES[library.gesture(n).kind],
+            }
+            for n in library.names
+        },
+        "dofs": {d.value: {"moves": _DOFS[d.value], "unit": d.unit} for d in Dof},
+    }
 
 
 def write_demo_report(out: Path, run: DemoRun, results: dict[str, Any]) -> Path:
     """Write ``index.html``, the figures and ``results.json`` of ``handyman demo``.
 
-    ``results`` is :func:`handyman.apps.demo.demo_results` plus ``provenance``. Returns the
-    path of ``index.html``.
+    ``results`` is :func:`handyman.apps.demo.demo_results` plus ``provenance``; the
+    figures are drawn first, then the animation is waited for (it renders meanwhile in
+    its own process) and ``results["animation"]`` and ``results["glossary"]`` are added.
+    Returns the path of ``index.html``.
     """
+    from ...edges.library import load_library
     from ..demo import slave_per_frame
 
     out.mkdir(parents=True, exist_ok=True)
-    write_json(out / "results.json", results)
+    library = run.library if run.library is not None else load_library()
     lib_names = results["recognition"][next(iter(results["recognition"]))]["classes"]
-    cfg = results["config"]
-    page = Page(
-        "handyman demo: glove → master → one byte per frame over UDP → slave → hand", results
+    figures = {
+        "timeline": _demo_timeline(out / "timeline.png", run, slave_per_frame(run), lib_names),
+        "engines": _demo_engines(out / "engines.png", run),
+        "states": draw_state_diagram(out / "states.png"),
+        "postures": draw_gesture_postures(out / "postures.png", library),
+    }
+    results["glossary"] = glossary(library)
+    animation = run.finish_animation()
+    if animation is not None:
+        results["animation"] = animation
+    # The folder as a user would mail it, but for this page and results.json (written next).
+    results["folder_bytes"] = sum(
+        p.stat().st_size
+        for p in out.rglob("*")
+        if p.is_file() and p.name not in ("index.html", "results.json")
     )
+    write_json(out / "results.json", results)
+    page = Page("handyman demo: a virtual operator's glove drives a simulated robot hand", results)
+    _intro(page)
+    _how_to_read(page)
+    _glossary(page, figures)
+    _outcome(page)
+    _animation(page)
+    _review(page)
+    _timeline(page, figures)
+    # The object's measured motion goes here (apps/report/motion_figures.py).
+    _snapshots(page)
+    _engines(page, figures)
+    _recognition(page)
+    if "missed" in results:
+        _missed_section(page, results)
+    _link(page)
+    _files(page)
+    _provenance_table(page)
+    index = out / "index.html"
+    index.write_text(page.render(), encoding="utf-8")
+    return index
+
+
+def _intro(page: Page) -> None:
+    results = page.results
+    cfg = results["config"]
     fit = cfg.get("fit", 1.0)
     page.para(
-        f"The virtual operator (subject {cfg['subject']}, seed {cfg['seed']}, "
+        f"A virtual operator (simulated subject {cfg['subject']}, seed {cfg['seed']}, "
         f"{cfg['mode']}-finger mode"
         + (f", glove misfit {fit:g}" if fit != 1.0 else "")
-        + f") performs the '{cfg['scenario']}' scenario; the master "
-        f"recognises it with the {cfg['engine']} recogniser"
+        + f") wears a simulated data glove and performs the '{cfg['scenario']}' scenario. "
+        f"The master recognises each glove frame's hand posture with the "
+        f"{_ENGINE_LABEL.get(cfg['engine'], cfg['engine'])} recogniser"
         + (f" and the user library {cfg['library']}" if cfg.get("library") else "")
-        + " and sends "
+        + ", turns it into a task command and sends "
         + (
             "one sealed datagram (authenticated mode) per glove frame"
             if cfg.get("auth")
             else "one byte per glove frame"
         )
         + " over UDP on 127.0.0.1 to a separate slave process driving the "
-        + ("simulated MuJoCo hand" if cfg["robot"] == "sim" else "no robot (--robot none)")
-        + f". Glove frames were played at {cfg['speed']:g}× real time. Every number on this "
+        + ("simulated MuJoCo robot hand" if cfg["robot"] == "sim" else "no robot (--robot none)")
+        + f". The glove was played at {cfg['speed']:g}× real time. Every number on this "
         "page is in results.json.",
         cls="meta",
     )
     page.code(str(results["provenance"]["command"]))
 
+
+def _scenario_words(results: Mapping[str, Any]) -> list[str]:
+    """The scenario as list items: ``0.0–1.8 s: standby`` (between-posture spans left
+    out)."""
+    items = []
+    for seg in results["scenario"]:
+        if seg["label"] in ("transition", ""):
+            continue
+        kind = results["glossary"]["gestures"].get(seg["label"], {}).get("kind", "")
+        what = {
+            "standby": "opens the hand (standby)",
+            "formation": f"shows the {seg['label']} formation",
+            "grasp": f"makes the {seg['label']} grasp",
+            "manipulation": f"performs {seg['label']} strokes",
+        }.get(kind, seg["label"])
+        items.append(f"{seg['from']:.1f}–{seg['to']:.1f} s: the operator {what}")
+    return items
+
+
+def _how_to_read(page: Page) -> None:
+    results = page.results
+    page.heading("How to read this page", anchor="how-to-read")
+    steps = "".join(f"<li>{html.escape(x)}</li>" for x in _scenario_words(results))
+    page.raw(
+        '<div class="howto"><p>The operator does a fixed sequence of hand postures (the '
+        "scenario); each posture is a <em>gesture</em> of the glossary below. A "
+        "<em>formation</em> picks how many fingers will hold the object, a <em>grasp</em> "
+        "closes the robot hand on it, a <em>manipulation</em> gesture moves the held object "
+        "along one degree of freedom (DoF) while one finger joint moves, and "
+        "<em>standby</em> (the open hand) releases it and starts over. The master's state "
+        "machine admits only some gestures in each state (the diagram below).</p>"
+        "<p>What the operator did, in glove time:</p>"
+        f"<ol>{steps}</ol>"
+        "<p><strong>One time base:</strong> every time on this page (tables, captions, "
+        "plots, the animation) is <em>glove time</em>, seconds since the glove's first "
+        "frame. The slave runs on its own clock; its events are placed on glove time by "
+        "the master's send times.</p>"
+        "<p>Read, in order: the outcome (did the slave end where the master did), the "
+        "animation (what the robot hand did), the table of intended against recognised "
+        "against commanded (where it went wrong), then the details.</p></div>"
+    )
+
+
+def _glossary(page: Page, figures: Mapping[str, str]) -> None:
+    page.heading("Glossary: gestures, DoFs and the master's states", anchor="glossary")
+    rows = []
+    for n in page.results["glossary"]["gestures"]:
+        k = f"glossary.gestures.{n}"
+        rows.append(
+            [
+                n,
+                page.cell(f"{k}.kind"),
+                page.cell(f"{k}.posture", cls="gloss"),
+                page.cell(f"{k}.does", cls="gloss"),
+            ]
+        )
+    page.table(["gesture", "kind", "the operator's hand", "what the master does"], rows)
+    page.figure(
+        figures["postures"],
+        "Each gesture's prototype posture, the five fingers (T thumb, I index, M middle, R "
+        "ring, P pinky) seen from the side, bending as the glove's joints do: a straight "
+        "line is a straight finger. Drawn from the gesture library (flexion read off each "
+        "joint's 5/45/90 degree labels); a manipulation is its posture plus the motion of "
+        "one joint.",
+    )
+    rows = [
+        [
+            d,
+            page.cell(f"glossary.dofs.{d}.moves", cls="gloss"),
+            page.cell(f"glossary.dofs.{d}.unit"),
+        ]
+        for d in page.results["glossary"]["dofs"]
+    ]
+    page.table(["DoF", "what it moves", "unit"], rows)
+    page.para(
+        "The task position is the held object's displacement from where it was grasped, "
+        "one value per DoF; rotations are in degrees, translations and the trigger in "
+        "millimetres, and the two never share a plot axis on this page."
+    )
+    page.figure(
+        figures["states"],
+        "The master's task states, drawn from its transition table "
+        "(handyman.core.master.machine.TRANSITIONS). A manipulation gesture in a "
+        "manipulation state switches the type without leaving the state, and the grasp "
+        "gesture there pauses; those keep the state and are not drawn.",
+    )
+
+
+def _outcome(page: Page) -> None:
+    results = page.results
     page.heading("Outcome", anchor="outcome")
+    live = results["config"]["engine"]
     page.table(
         ["check", "value"],
         [
@@ -70,66 +260,184 @@ def write_demo_report(out: Path, run: DemoRun, results: dict[str, Any]) -> Path:
                 "offline replay of the frames equals the live master",
                 page.cell("consistency.offline_matches_live"),
             ],
+            [
+                f"recognition accuracy, counted frames ({live})",
+                page.cell(f"recognition.{live}.accuracy", 3),
+            ],
+            [
+                "manipulation switches to a type the operator did not mean",
+                page.cell("review.spurious_switches", cls="bad")
+                if results["review"]["spurious_switches"]
+                else page.cell("review.spurious_switches"),
+            ],
             ["glove frames", page.cell("glove.frames")],
             ["glove time (s)", page.cell("glove.seconds", 1)],
             ["datagrams sent", page.cell("link.sent")],
             ["datagrams received by the slave", page.cell("link.received")],
         ],
     )
-
-    page.heading("Per frame: gesture, master and slave state, task position", anchor="timeline")
-    slave_names = slave_per_frame(run)
-    page.figure(
-        _demo_timeline(out / "timeline.png", run, slave_names, lib_names),
-        "Top: the gesture recognised on each frame. Middle: the master's state and the "
-        "slave's (its state and mode on the same scale; the slave has release instead "
-        "of formations). Bottom: the task position of every DoF as sent on the link.",
-    )
-    rows = [
-        [f"{c['t']:.2f} s", page.cell(f"changes.{i}.master")]
-        for i, c in enumerate(results["changes"])
-    ]
-    page.table(["glove time", "master state (and manipulation type) from then on"], rows)
-
-    if results["snapshots"]:
-        page.heading("The simulated hand at key moments", anchor="snapshots")
-        cells = []
-        for i, snap in enumerate(results["snapshots"]):
-            label = str(lookup(results, f"snapshots.{i}.label"))
-            when = snap["glove_t"]
-            caption = (f"glove t ≈ {format_value(when, 1)} s: " if when is not None else "") + label
-            cells.append(
-                f'<figure><img src="{html.escape(snap["file"])}" alt="{html.escape(label)}">'
-                f"<figcaption>{html.escape(caption)}</figcaption></figure>"
-            )
-        page.raw(f'<div class="snaps">{"".join(cells)}</div>')
+    wrong = results["review"]["spurious_recognitions"]
+    if wrong:
         page.para(
-            "Written by the slave process (handyman slave --robot sim --snapshots DIR) at the "
-            "end of every task state, and when it stops. The glove time is that of the last "
-            "frame the master had sent by then."
+            f"The recogniser saw a manipulation gesture the operator did not mean {len(wrong)} "
+            "time(s), briefly: "
+            + "; ".join(
+                f"{w['gesture']} at {w['t']:.2f} s for {w['frames']} frame(s)"
+                + (" (the master switched to it)" if w["master_followed"] else " (held back)")
+                for w in wrong
+            )
+            + ". Held back means the guard's dwell did not let it through, so nothing "
+            "moved; the table of manipulations below has the details."
         )
 
+
+def _animation(page: Page) -> None:
+    anim = page.results.get("animation")
+    if anim is None:
+        return
+    page.heading("The session as moving pictures", anchor="animation")
+    if "error" in anim:
+        page.para(f"No animation: {anim['error']}")
+        return
+    page.raw(
+        f'<video src="{html.escape(anim["file"])}" controls loop muted playsinline '
+        f'preload="metadata" width="{anim["size"][0]}" height="{anim["size"][1]}"></video>'
+    )
+    page.para(
+        f"The slave's simulated hand (left) as the live slave moved it, one picture every "
+        f"{1 / anim['fps']:.1f} s of glove time; right: the glove time, what the operator "
+        "does (the scenario), the gesture the master recognised, the master's state and a "
+        "bar per DoF of the task position it sent (the commanded type outlined; full scale "
+        "40 deg or 20 mm). The slave kept its poses (handyman slave --poses) and each is "
+        "shown at the glove time of the frame the master was sending then, so the hand "
+        "lags the panel by the link and the controller. "
+        f"The video is a sibling file ({anim['file']}, "
+        f"{format_size(int(anim['bytes']))}, H.264) rather than embedded in the page: the "
+        "report is a folder of figures anyway, and the page stays small. The whole folder "
+        "zipped is small enough to mail (see Files)."
+    )
+    strip = anim["strip"]
+    page.figure(
+        strip["file"],
+        "Key moments (glove time): for each state the master held at least 0.6 s, the "
+        "moment its commanded DoF was furthest out (in a manipulation) or its last moment.",
+    )
+
+
+def _review(page: Page) -> None:
+    review = page.results["review"]
+    if not review["per_manipulation"]:
+        return
+    page.heading("Each manipulation: intended, recognised, commanded (live run)", anchor="review")
+    rows = []
+    for i, m in enumerate(review["per_manipulation"]):
+        k = f"review.per_manipulation.{i}"
+        rows.append(
+            [
+                m["intended"],
+                page.cell(f"{k}.from", 2),
+                page.cell(f"{k}.to", 2),
+                page.cell(f"{k}.recognised_share", 2),
+                page.cell(f"{k}.others_text"),
+                page.cell(f"{k}.entry_offset", 2),
+                page.cell(f"{k}.types_text"),
+                page.cell(f"{k}.peak", 0),
+                page.cell(f"{k}.unit"),
+                page.cell(f"{k}.moved_text"),
+            ]
+        )
+    page.table(
+        [
+            "intended (scenario)",
+            "from (s)",
+            "to (s)",
+            "recognised as intended (share of its frames)",
+            "recognised otherwise (frames)",
+            "master entered it, after the label's start (s)",
+            "types the master commanded meanwhile",
+            "peak commanded",
+            "unit",
+            "other DoFs' net change",
+        ],
+        rows,
+    )
+    n_spurious = review["spurious_switches"]
+    page.para(
+        "Intended: the scenario's label (what the operator means). Recognised: the gesture "
+        "on each of those frames; none includes the rest between strokes. Entered: when "
+        "the master first switched to this type, searched from the end of the posture "
+        "before (negative: already in the transition); the guard's dwell makes it a few "
+        "hundred ms late. Commanded: the largest |task position| of the intended DoF and "
+        "the net change of the others over the span (deg or mm by DoF). "
+        f"Spurious manipulation switches (to a type the operator did not mean): {n_spurious}."
+    )
+
+
+def _timeline(page: Page, figures: Mapping[str, str]) -> None:
+    results = page.results
+    page.heading("Per frame: gesture, master and slave state, task position", anchor="timeline")
+    page.figure(
+        figures["timeline"],
+        "Glove time on the x axis. Top: the gesture recognised on each frame. Second: the "
+        "master's state and the slave's (its state and mode on the same scale; the slave "
+        "has release instead of formations). Bottom two: the task position the master "
+        "sent, rotations in degrees and translations in millimetres.",
+    )
+    rows = [
+        [f"change {i + 1}", page.cell(f"changes.{i}.t", 2), page.cell(f"changes.{i}.master")]
+        for i in range(len(results["changes"]))
+    ]
+    page.table(["", "glove time (s)", "master state (and manipulation type) from then on"], rows)
+
+
+def _snapshots(page: Page) -> None:
+    results = page.results
+    if not results["snapshots"]:
+        return
+    page.heading("The slave's simulated hand at key moments", anchor="snapshots")
+    cells = []
+    for i, snap in enumerate(results["snapshots"]):
+        label = str(lookup(results, f"snapshots.{i}.label"))
+        when = snap["glove_t"]
+        caption = (f"glove t ≈ {format_value(when, 1)} s: " if when is not None else "") + label
+        cells.append(
+            f'<figure><img src="{html.escape(snap["file"])}" alt="{html.escape(label)}">'
+            f"<figcaption>{html.escape(caption)}</figcaption></figure>"
+        )
+    page.raw(
+        "<details><summary>The slave's own snapshots, full quality (click to show)</summary>"
+        f'<div class="snaps">{"".join(cells)}</div></details>'
+    )
+    page.para(
+        "Written by the slave process (handyman slave --robot sim --snapshots DIR) at the "
+        "end of every task state, and when it stops. The glove time is that of the last "
+        "frame the master had sent by then."
+    )
+
+
+def _engines(page: Page, figures: Mapping[str, str]) -> None:
+    results = page.results
     page.heading(
         "Each manipulation of the session, both recognisers on the same frames",
         anchor="manipulations",
     )
     page.figure(
-        _demo_engines(out / "engines.png", run),
-        "The same glove frames through the master with each recogniser (offline): "
-        "task position of every DoF; dotted lines mark where the operator starts each "
-        "manipulation.",
+        figures["engines"],
+        "The same glove frames through the master with each recogniser (offline): task "
+        "position of every DoF (rotations in deg, translations in mm); dotted lines mark "
+        "where the operator starts each manipulation.",
     )
     header = [
         "type / engine",
         "frames",
-        "unintended travel (deg/mm)",
-        "unintended recognised",
+        "unintended travel (deg or mm)",
+        "unintended recognised (share)",
         "jitter (/s)",
         "dropouts (/s)",
-        "recognised",
+        "recognised (share)",
         "strokes",
-        "ROM mean",
-        "ROM peak",
+        "ROM mean (deg or mm)",
+        "ROM peak (deg or mm)",
     ]
     rows = []
     for m, per in results["manipulations"].items():
@@ -155,7 +463,7 @@ def write_demo_report(out: Path, run: DemoRun, results: dict[str, Any]) -> Path:
         "this manipulation. Unintended recognised: share of its frames recognised as another "
         "manipulation. Jitter: reversals of the commanded displacement per second of steady "
         "motion. Dropouts: the intended gesture lost per second of steady motion. ROM: each "
-        "stroke's peak command in the direction of motion (deg or mm). Definitions: "
+        "stroke's peak command in the direction of motion, in the type's unit. Definitions: "
         "handyman.apps.evaluation."
     )
     for i, item in enumerate(results["not_entered"]):
@@ -166,6 +474,10 @@ def write_demo_report(out: Path, run: DemoRun, results: dict[str, Any]) -> Path:
             "leading to it are not admissible (docs/state-machines.md), so the rows above "
             "show nothing commanded."
         )
+
+
+def _recognition(page: Page) -> None:
+    results = page.results
     page.heading("Recognition", anchor="recognition")
     engines = list(results["recognition"])
     rows = [
@@ -179,15 +491,21 @@ def write_demo_report(out: Path, run: DemoRun, results: dict[str, Any]) -> Path:
         ]
     )
     page.table(["gesture", *[f"{e} recall" for e in engines]], rows)
+    review = results["review"]
     page.para(
         "Labelled frames, closed loop (the recogniser sees the master's state); between "
         "postures nothing is counted, and a manipulation's frames count while its tested "
-        "joints move."
+        "joints move. Recall alone hides what happens between postures: in the live run "
+        f"the master made {review['spurious_switches']} spurious manipulation switch(es) "
+        f"and the recogniser saw {len(review['spurious_recognitions'])} brief run(s) of a "
+        "manipulation gesture the operator did not mean (Outcome; the entry offsets are "
+        "in the table of manipulations)."
     )
 
-    if "missed" in results:
-        _missed_section(page, results)
 
+def _link(page: Page) -> None:
+    results = page.results
+    t = results["timings"]
     page.heading("Link, latency and timing", anchor="link")
     page.table(
         ["item", "value"],
@@ -203,15 +521,33 @@ def write_demo_report(out: Path, run: DemoRun, results: dict[str, Any]) -> Path:
                 page.cell("link.bandwidth.payload_bps", 0),
             ],
             ["wire bit/s with IPv4 + UDP headers", page.cell("link.bandwidth.wire_bps", 0)],
-            ["master per-frame latency p50 (µs)", page.cell("latency.p50_us", 1)],
-            ["master per-frame latency p99 (µs)", page.cell("latency.p99_us", 1)],
-            ["master per-frame latency max (µs)", page.cell("latency.max_us", 1)],
+            ["master per-frame latency p50 (ms)", page.cell("latency_ms.p50", 3)],
+            ["master per-frame latency p99 (ms)", page.cell("latency_ms.p99", 3)],
+            ["master per-frame latency max (ms)", page.cell("latency_ms.max", 1)],
             ["master state change → slave in step, p50 (ms)", page.cell("link.lag.p50_ms", 1)],
             ["master state change → slave in step, max (ms)", page.cell("link.lag.max_ms", 1)],
             ["state changes followed", page.cell("link.lag.changes")],
-            ["slave start-up (s)", page.cell("timings.slave_start_s", 2)],
-            ["master run, wall clock (s)", page.cell("timings.master_s", 2)],
-            ["start to slave stopped (s)", page.cell("timings.live_s", 2)],
+            [
+                "slave listening, after the demo started it (s)",
+                page.cell("timings.slave_start_s", 1),
+            ],
+            *(
+                [["master's recogniser built, meanwhile (s)", page.cell("timings.recognizer_s", 1)]]
+                if "recognizer_s" in t
+                else []
+            ),
+            *(
+                [["both ready: the live run starts (s)", page.cell("timings.ready_s", 1)]]
+                if "ready_s" in t
+                else []
+            ),
+            ["master's live run, wall clock (s)", page.cell("timings.master_s", 1)],
+            ["start to slave stopped (s)", page.cell("timings.live_s", 1)],
+            *(
+                [["animation rendered in, in the background (s)", page.cell("animation.wall_s", 1)]]
+                if "wall_s" in results.get("animation", {})
+                else []
+            ),
             *(
                 [
                     [f"authenticated mode: datagrams {k}", page.cell(f"link.auth.{k}")]
@@ -222,24 +558,45 @@ def write_demo_report(out: Path, run: DemoRun, results: dict[str, Any]) -> Path:
             ),
         ],
     )
+    lat = results["latency_ms"]
     page.para(
         "Latency: a glove frame entering the master's per-frame path (features, recogniser, "
-        "state machine, displacement, schedule) until its byte has left the UDP socket. "
+        "state machine, displacement, schedule) until its byte has left the UDP socket; "
+        f"typically {format_duration(lat['p50'] / 1e3 if lat.get('p50') is not None else None)}"
+        ", the maximum is usually the first frame (compilation, caches). "
         "State change → slave in step: from the master's first state word of a change to the "
         "slave's log event, by wall clock; the slave acts on the second copy, one frame "
         "later, i.e. 1/(90·speed) s. A gap or watchdog loss is the slave's loop pausing "
-        "(the simulation or a snapshot taking longer than a frame), not the network."
+        "(the simulation or a snapshot taking longer than a frame), not the network. "
+        "Start-up times are wall-clock seconds since the demo started the slave (the "
+        "progress lines count from the command's own start, a moment earlier)."
     )
+
+
+def _files(page: Page) -> None:
+    results = page.results
+    anim = results.get("animation", {})
+    extra = (
+        f'<li><a href="{html.escape(anim["file"])}">{html.escape(anim["file"])}</a>: the '
+        "animation (H.264 MP4), "
+        f'<a href="{html.escape(anim["strip"]["file"])}">{html.escape(anim["strip"]["file"])}'
+        "</a>: its key frames; animation.json describes them; slave-poses.npz: the poses "
+        "they are rendered from</li>"
+        if "file" in anim
+        else ""
+    )
+    size = format_size(int(results["folder_bytes"]))
     page.heading("Files", anchor="files")
     page.raw(
         '<ul><li><a href="results.json">results.json</a>: every number above</li>'
         '<li><a href="master.jsonl">master.jsonl</a>, <a href="slave.jsonl">slave.jsonl</a>: '
-        "the two processes' logs (docs/protocol.md, Logs)</li></ul>"
+        "the two processes' logs (docs/protocol.md, Logs)</li>"
+        f"{extra}</ul>"
     )
-    _provenance_table(page)
-    index = out / "index.html"
-    index.write_text(page.render(), encoding="utf-8")
-    return index
+    page.para(
+        f"The folder holds {size} besides this page and results.json (a few hundred kB "
+        "more): zipped, it is small enough to mail."
+    )
 
 
 def _missed_section(page: Page, results: Mapping[str, Any]) -> None:
@@ -247,7 +604,11 @@ def _missed_section(page: Page, results: Mapping[str, Any]) -> None:
     one frame of each of the longest spans (``results["missed"]``,
     :func:`handyman.apps.demo.missed_frames`)."""
     missed = results["missed"]
-    page.heading("Missed frames: what the hand did wrong", anchor="missed")
+    page.heading(
+        "Missed frames: where the operator's (simulated) hand did not make the gesture "
+        "the recogniser expects",
+        anchor="missed",
+    )
     page.table(
         ["frames", "count"],
         [

@@ -23,7 +23,17 @@ if TYPE_CHECKING:
     from ..demo import DemoRun
     from ..experiments import Trace
 
-__all__ = ["DOF_COLORS", "new_figure", "plot_gestures", "plot_states", "plot_task", "save_figure"]
+__all__ = [
+    "DOF_COLORS",
+    "ROTATIONS",
+    "TRANSLATIONS",
+    "new_figure",
+    "plot_gestures",
+    "plot_states",
+    "plot_task",
+    "plot_task_split",
+    "save_figure",
+]
 
 #: One colour per DoF in every figure.
 DOF_COLORS: Mapping[str, str] = {
@@ -56,6 +66,11 @@ def save_figure(fig: Figure, path: Path) -> str:
     return path.name
 
 
+#: The DoFs in degrees and those in millimetres: never on one y-axis.
+ROTATIONS: tuple[str, ...] = ("XR", "YR", "ZR")
+TRANSLATIONS: tuple[str, ...] = ("XT", "YT", "ZT", "PG")
+
+
 def plot_task(
     ax: Axes,
     t: NDArray[np.float64],
@@ -63,28 +78,48 @@ def plot_task(
     *,
     intended: str | None = None,
     title: str | None = None,
-    dofs: Sequence[str] = DOF_NAMES,
+    dofs: Sequence[str] = ROTATIONS,
     legend: bool = True,
 ) -> None:
-    """Every DoF's task position over time on one axis, the intended DoF bold; the legend
-    goes to the right of the axis."""
-    for i, d in enumerate(dofs):
+    """The task position of ``dofs`` (all in one unit: :data:`ROTATIONS` in deg or
+    :data:`TRANSLATIONS` in mm) over time on one axis, the intended DoF bold; ``task`` is
+    ``(n, 7)`` in :data:`DOF_NAMES` order. The legend goes to the right of the axis."""
+    units = {"deg" if d in ROTATIONS else "mm" for d in dofs}
+    if len(units) != 1:
+        raise ValueError(f"degrees and millimetres on one axis: {list(dofs)}")
+    for d in dofs:
         bold = d == intended
         ax.plot(
             t,
-            task[:, i],
+            task[:, DOF_NAMES.index(d)],
             color=DOF_COLORS[d],
             lw=2.4 if bold else 1.1,
             zorder=3 if bold else 2,
             label=f"{d} (intended)" if bold else d,
         )
     ax.axhline(0.0, color="#999", lw=0.6, zorder=1)
-    ax.set_ylabel("task position (deg / mm)")
+    unit = units.pop()
+    ax.set_ylabel(f"{'rotation' if unit == 'deg' else 'translation'} ({unit})")
     ax.grid(alpha=0.3)
     if legend:
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small", frameon=False)
     if title:
         ax.set_title(title, fontsize="medium", loc="left")
+
+
+def plot_task_split(
+    ax_deg: Axes,
+    ax_mm: Axes,
+    t: NDArray[np.float64],
+    task: NDArray[np.float64],
+    *,
+    intended: str | None = None,
+    legend: bool = True,
+) -> None:
+    """:func:`plot_task` twice: the rotations (deg) on ``ax_deg``, the translations and
+    the trigger (mm) on ``ax_mm``."""
+    plot_task(ax_deg, t, task, intended=intended, dofs=ROTATIONS, legend=legend)
+    plot_task(ax_mm, t, task, intended=intended, dofs=TRANSLATIONS, legend=legend)
 
 
 def plot_gestures(
@@ -128,28 +163,40 @@ def plot_states(
 def _thesis_figure(
     path: Path, manipulation: str, traces: Mapping[str, Trace], names: Sequence[str]
 ) -> str:
+    """Per engine (a column): the rotations (deg), the translations (mm) and the
+    recognised gesture over time, the intended DoF bold."""
     engines = list(traces)
-    fig = new_figure(6.2 * len(engines), 6.0)
+    fig = new_figure(6.2 * len(engines), 7.0)
     axes = fig.subplots(
-        2, len(engines), squeeze=False, sharex="col", gridspec_kw={"height_ratios": [2.2, 1]}
+        3, len(engines), squeeze=False, sharex="col", gridspec_kw={"height_ratios": [1.6, 1.6, 1]}
     )
-    lo = min(float(tr.sent.min()) for tr in traces.values())
-    hi = max(float(tr.sent.max()) for tr in traces.values())
-    pad = 0.08 * max(hi - lo, 1.0)
+    for row, dofs in ((0, ROTATIONS), (1, TRANSLATIONS)):
+        cols = [DOF_NAMES.index(d) for d in dofs]
+        lo = min(float(tr.sent[:, cols].min()) for tr in traces.values())
+        hi = max(float(tr.sent[:, cols].max()) for tr in traces.values())
+        pad = 0.08 * max(hi - lo, 1.0)
+        for j, engine in enumerate(engines):
+            tr = traces[engine]
+            plot_task(
+                axes[row, j],
+                tr.t,
+                tr.sent,
+                intended=manipulation,
+                dofs=dofs,
+                title=(
+                    f"{manipulation} using {_ENGINE_LABEL.get(engine, engine)}: the bold line "
+                    "should move, the others stay flat"
+                    if row == 0
+                    else None
+                ),
+                legend=j == len(engines) - 1,
+            )
+            axes[row, j].set_ylim(lo - pad, hi + pad)
     for j, engine in enumerate(engines):
         tr = traces[engine]
-        plot_task(
-            axes[0, j],
-            tr.t,
-            tr.sent,
-            intended=manipulation,
-            title=f"{manipulation} using {_ENGINE_LABEL.get(engine, engine)}",
-            legend=j == len(engines) - 1,
-        )
-        axes[0, j].set_ylim(lo - pad, hi + pad)
-        plot_gestures(axes[1, j], tr.t, tr.gestures, names)
-        axes[1, j].set_xlabel("time (s)")
-        axes[1, j].set_ylabel("recognised")
+        plot_gestures(axes[2, j], tr.t, tr.gestures, names)
+        axes[2, j].set_xlabel("glove time (s)")
+        axes[2, j].set_ylabel("recognised")
     return save_figure(fig, path)
 
 
@@ -267,38 +314,46 @@ def _demo_timeline(
     from ..demo import STATE_ORDER
 
     tr = run.trace
-    fig = new_figure(12.0, 9.0)
-    axes = fig.subplots(3, 1, sharex=True, gridspec_kw={"height_ratios": [1.5, 1.4, 2.0]})
+    fig = new_figure(12.0, 10.5)
+    axes = fig.subplots(4, 1, sharex=True, gridspec_kw={"height_ratios": [1.5, 1.4, 1.2, 1.2]})
     plot_gestures(axes[0], tr.t, tr.gestures, names)
-    axes[0].set_ylabel("recognised")
+    axes[0].set_ylabel("recognised gesture")
     axes[0].set_title(
-        f"{run.config.engine} recogniser, {run.config.url}: gesture, states and task position "
-        "per frame",
+        f"The live run ({run.config.engine} recogniser): what was recognised, the master's "
+        "and slave's state, and the task position the master sent, per glove frame",
         fontsize="medium",
     )
     plot_states(axes[1], tr.t, {"master": tr.states, "slave": slave_names}, STATE_ORDER)
     axes[1].set_ylabel("state")
-    plot_task(axes[2], tr.t, tr.sent)
-    axes[2].set_xlabel("glove time (s)")
+    plot_task_split(axes[2], axes[3], tr.t, tr.sent)
+    axes[3].set_xlabel("glove time (s)")
     return save_figure(fig, path)
 
 
 def _demo_engines(path: Path, run: DemoRun) -> str:
     traces = run.offline
-    fig = new_figure(12.0, 3.4 * len(traces))
-    axes = fig.subplots(len(traces), 1, sharex=True, sharey=True, squeeze=False)
-    for ax, (engine, tr) in zip(axes[:, 0], traces.items(), strict=True):
-        plot_task(ax, tr.t, tr.sent, title=f"{_ENGINE_LABEL.get(engine, engine)}")
-        for i in range(1, len(tr)):
-            if tr.labels[i] != tr.labels[i - 1] and tr.labels[i] in DOF_NAMES:
-                ax.axvline(tr.t[i], color="#bbb", lw=0.6, ls=":")
-                ax.annotate(
-                    str(tr.labels[i]),
-                    (tr.t[i], 0.98),
-                    xycoords=("data", "axes fraction"),
-                    fontsize="x-small",
-                    va="top",
-                    ha="left",
-                )
+    fig = new_figure(12.0, 4.4 * len(traces))
+    axes = fig.subplots(2 * len(traces), 1, sharex=True, squeeze=False)
+    for k, (engine, tr) in enumerate(traces.items()):
+        ax_deg, ax_mm = axes[2 * k, 0], axes[2 * k + 1, 0]
+        plot_task_split(ax_deg, ax_mm, tr.t, tr.sent)
+        ax_deg.set_title(
+            f"{_ENGINE_LABEL.get(engine, engine)}: task position sent (each DoF should move "
+            "only during its own manipulation, marked by the dotted lines)",
+            fontsize="medium",
+            loc="left",
+        )
+        for ax in (ax_deg, ax_mm):
+            for i in range(1, len(tr)):
+                if tr.labels[i] != tr.labels[i - 1] and tr.labels[i] in DOF_NAMES:
+                    ax.axvline(tr.t[i], color="#bbb", lw=0.6, ls=":")
+                    ax.annotate(
+                        str(tr.labels[i]),
+                        (tr.t[i], 0.98),
+                        xycoords=("data", "axes fraction"),
+                        fontsize="x-small",
+                        va="top",
+                        ha="left",
+                    )
     axes[-1, 0].set_xlabel("glove time (s)")
     return save_figure(fig, path)

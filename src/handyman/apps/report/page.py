@@ -15,7 +15,15 @@ from typing import Any
 
 from ... import __version__
 
-__all__ = ["Page", "format_value", "lookup", "provenance", "write_json"]
+__all__ = [
+    "Page",
+    "format_duration",
+    "format_size",
+    "format_value",
+    "lookup",
+    "provenance",
+    "write_json",
+]
 
 _MISSING = "–"
 
@@ -38,6 +46,10 @@ figcaption { font-size: 0.9em; color: #555; }
 .snaps { display: flex; flex-wrap: wrap; gap: 0.8em; } .snaps figure { width: 260px; margin: 0; }
 code, pre { background: #f6f8fa; padding: 0.1em 0.3em; } pre { padding: 0.6em; overflow-x: auto; }
 .meta { color: #555; font-size: 0.9em; }
+.howto { background: #f6f8fa; border-left: 4px solid #1f4e79; padding: 0.4em 1em; }
+.howto li { margin: 0.2em 0; } td.gloss { text-align: left; max-width: 40em; }
+video { max-width: 100%; border: 1px solid #ddd; }
+.bad { color: #cf222e; font-weight: bold; }
 """
 
 
@@ -52,6 +64,30 @@ def format_value(value: Any, digits: int = 2) -> str:
     if isinstance(value, float):
         return f"{value:.{digits}f}"
     return str(value)
+
+
+def format_duration(seconds: float | None) -> str:
+    """A duration in the unit a person reads best: ``268 ms``, ``1.5 s``, ``850 µs``."""
+    if seconds is None:
+        return _MISSING
+    a = abs(seconds)
+    if a >= 10.0:
+        return f"{seconds:.1f} s"
+    if a >= 1.0:
+        return f"{seconds:.2f} s"
+    if a >= 1e-3 or a == 0.0:
+        ms = seconds * 1e3
+        return f"{ms:.0f} ms" if abs(ms) >= 10 else f"{ms:.1f} ms"
+    return f"{seconds * 1e6:.0f} µs"
+
+
+def format_size(size: int) -> str:
+    """A file size: ``812 kB``, ``3.4 MB`` (powers of 1000)."""
+    if size >= 1_000_000:
+        return f"{size / 1e6:.1f} MB"
+    if size >= 1_000:
+        return f"{size / 1e3:.0f} kB"
+    return f"{size} B"
 
 
 def lookup(results: Mapping[str, Any] | Sequence[Any], key: str) -> Any:
