@@ -224,7 +224,7 @@ def render_animation(
     """Write ``animation.mp4`` (each of ``frames`` with its pose, ``qpos`` (m, nq)),
     ``animation-strip.png`` and ``animation.json`` into ``out``; returns what
     ``animation.json`` holds (files and their sizes, frames, fps, size, the strip's
-    captions in glove time, the wall time spent).
+    captions in glove time, the wall and CPU time spent).
 
     Raises:
         HandymanError: no frames, or rendering or encoding failed.
@@ -233,7 +233,7 @@ def render_animation(
         raise HandymanError(
             f"the animation needs one pose per frame ({len(frames)} frames, {len(qpos)} poses)"
         )
-    t0 = time.monotonic()
+    t0, cpu0 = time.monotonic(), time.process_time()
     video = out / "animation.mp4"
     keys = KeyFrames.empty()
     with VideoWriter(video, fps) as writer:
@@ -258,6 +258,9 @@ def render_animation(
             "captions": [{"t": f.t, "caption": frame_caption(f)} for f in keys.frames],
         },
         "wall_s": time.monotonic() - t0,
+        # CPU of this process's threads (Mesa renders on threads of its own; ffmpeg, a
+        # process of its own, is not in it): what the animation costs on an idle machine.
+        "cpu_s": time.process_time() - cpu0,
     }
     (out / "animation.json").write_text(json.dumps(info, indent=1) + "\n", encoding="utf-8")
     return info

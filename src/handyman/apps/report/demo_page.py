@@ -301,7 +301,8 @@ def _animation(page: Page) -> None:
         return
     page.raw(
         f'<video src="{html.escape(anim["file"])}" controls loop muted playsinline '
-        f'preload="metadata" width="{anim["size"][0]}" height="{anim["size"][1]}"></video>'
+        f'preload="metadata" width="{int(anim["size"][0] * 1.5)}" '
+        f'height="{int(anim["size"][1] * 1.5)}"></video>'
     )
     page.para(
         f"The slave's simulated hand (left) as the live slave moved it, one picture every "
@@ -544,8 +545,14 @@ def _link(page: Page) -> None:
             ["master's live run, wall clock (s)", page.cell("timings.master_s", 1)],
             ["start to slave stopped (s)", page.cell("timings.live_s", 1)],
             *(
-                [["animation rendered in, in the background (s)", page.cell("animation.wall_s", 1)]]
-                if "wall_s" in results.get("animation", {})
+                [
+                    [
+                        "animation rendered, in the background: wall clock (s)",
+                        page.cell("animation.wall_s", 1),
+                    ],
+                    ["animation rendered: CPU (s)", page.cell("animation.cpu_s", 1)],
+                ]
+                if "cpu_s" in results.get("animation", {})
                 else []
             ),
             *(

@@ -10,7 +10,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .figures import _bars, _confusion_figure, _sweep_figure, _thesis_figure
+from .figures import _bars, _confusion_figure, _subject_figure, _sweep_figure, _thesis_figure
 from .page import _MISSING, Page, _provenance_table, _subject_phrase, write_json
 from .summary import markdown_summary
 
@@ -134,10 +134,11 @@ def write_eval_report(out: Path, experiment: ExperimentResults) -> Path:
                 out / f"drift-{mode}.png",
                 summary,
                 mode,
-                "drift_total_sum",
-                "travel in unintended DoFs (deg/mm)",
+                "drift_fraction",
+                "share of frames with another DoF moved",
                 engines,
-                f"Drift per trial, {title} (mean over trials)",
+                f"Drift, {title}: frames on which a DoF other than the intended one was "
+                "off zero (0 is ideal)",
             )
             reach = _bars(
                 out / f"reach-{mode}.png",
@@ -146,7 +147,7 @@ def write_eval_report(out: Path, experiment: ExperimentResults) -> Path:
                 "reach",
                 "mean stroke peak / DoF limit",
                 engines,
-                f"Range of motion, {title}",
+                f"Range of motion, {title}: how far a stroke takes the DoF (1 = its limit)",
             )
             page.figures([(drift, f"Drift, {title}"), (reach, f"Range of motion, {title}")])
     page.para(
@@ -166,6 +167,14 @@ def write_eval_report(out: Path, experiment: ExperimentResults) -> Path:
         "(across trials, per subject). All means are over trials."
     )
 
+    trials = results["manipulation"].get("trials") or []
+    if len({t["subject"] for t in trials}) > 1:
+        page.figure(
+            _subject_figure(out / "subjects.png", trials, engines),
+            "Per subject: recall on the frames where the manipulating joint moves, and the "
+            "share of strokes the command followed, per type (results.json: "
+            "manipulation.trials).",
+        )
     _following_section(page, summary, engines)
     if results.get("sweep"):
         _sweep_section(page, out, results["sweep"], engines)

@@ -209,13 +209,17 @@ def _bars(
     engines: Sequence[str],
     title: str,
 ) -> str:
+    """One bar per (type, engine) of ``summary[mode][type][engine][key]``, a unitless
+    value (a share or a ratio), so every type shares the axis; the axis starts at 0."""
     cells = summary[mode]
     types = list(cells)
     fig = new_figure(7.5, 3.2)
     ax = fig.add_subplot()
     width = 0.8 / max(len(engines), 1)
+    top = 0.0
     for j, e in enumerate(engines):
         vals = [cells[m][e][key] or 0.0 for m in types]
+        top = max(top, *vals)
         ax.bar(
             np.arange(len(types)) + (j - (len(engines) - 1) / 2) * width,
             vals,
@@ -224,10 +228,71 @@ def _bars(
             color=("#1f4e79", "#e07b00")[j % 2],
         )
     ax.set_xticks(range(len(types)), types)
+    ax.set_ylim(0.0, max(0.05, 1.15 * top))
     ax.set_ylabel(ylabel)
     ax.set_title(title, fontsize="medium")
     ax.grid(alpha=0.3, axis="y")
     ax.legend(fontsize="small")
+    return save_figure(fig, path)
+
+
+def per_subject(
+    trials: Sequence[Mapping[str, Any]], metric: Sequence[str]
+) -> dict[str, dict[str, dict[int, float]]]:
+    """``engine → type → subject → mean`` of one trial metric (a key path into each
+    trial's ``metrics``, e.g. ``("moving_recall", "recall")``) over that subject's trials
+    and finger modes; trials without the value are left out."""
+    sums: dict[tuple[str, str, int], list[float]] = {}
+    for t in trials:
+        node: Any = t["metrics"]
+        for k in metric:
+            node = node.get(k) if isinstance(node, Mapping) else None
+        if isinstance(node, int | float) and not isinstance(node, bool):
+            sums.setdefault((t["engine"], t["manipulation"], int(t["subject"])), []).append(
+                float(node)
+            )
+    out: dict[str, dict[str, dict[int, float]]] = {}
+    for (e, m, subj), vals in sums.items():
+        out.setdefault(e, {}).setdefault(m, {})[subj] = float(np.mean(vals))
+    return out
+
+
+def _subject_figure(path: Path, trials: Sequence[Mapping[str, Any]], engines: Sequence[str]) -> str:
+    """Per subject, per type: recall on the frames where the joint moves and the share
+    of strokes the command followed (one row each, one column per engine)."""
+    metrics = (
+        (("moving_recall", "recall"), "recall on moving frames"),
+        (("follow", "fraction"), "strokes followed (share)"),
+    )
+    data = [per_subject(trials, key) for key, _ in metrics]
+    types = [m for m in DOF_NAMES if any(m in d.get(e, {}) for d in data for e in engines)]
+    subjects = sorted({s for d in data for e in d.values() for v in e.values() for s in v})
+    fig = new_figure(4.8 * len(engines) + 1.6, 5.4)
+    axes = fig.subplots(len(metrics), len(engines), squeeze=False, sharey="row", sharex=True)
+    marks = "os^Dv<>ph*"
+    for r, ((_, label), d) in enumerate(zip(metrics, data, strict=True)):
+        for c, e in enumerate(engines):
+            ax = axes[r, c]
+            for k, subj in enumerate(subjects):
+                xs = [i + (k - (len(subjects) - 1) / 2) * 0.12 for i, m in enumerate(types)
+                      if subj in d.get(e, {}).get(m, {})]  # fmt: skip
+                ys = [d[e][m][subj] for m in types if subj in d.get(e, {}).get(m, {})]
+                ax.plot(xs, ys, marks[k % len(marks)], ms=5, label=f"subject {subj}")
+            ax.set_xticks(range(len(types)), types)
+            ax.set_ylim(-0.02, 1.05)
+            ax.grid(alpha=0.3)
+            if r == 0:
+                ax.set_title(_ENGINE_LABEL.get(e, e), fontsize="medium")
+            if c == 0:
+                ax.set_ylabel(label)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=min(len(labels), 8),
+               fontsize="small", frameon=False)  # fmt: skip
+    fig.suptitle(
+        "Per subject (each marker one subject, mean over its trials and finger modes):\n"
+        "markers far apart mean a type works for some operators and not others",
+        fontsize="medium",
+    )
     return save_figure(fig, path)
 
 
