@@ -109,10 +109,11 @@ def animation_plan(
 
 
 def _renderer(model: Any, width: int, height: int) -> Any:
-    """MuJoCo's offscreen renderer without shadows and reflections: on a CPU
-    (Mesa) a 320×240 picture then costs about a third (35 ms against 105 ms measured
-    here), which is what makes a whole session's video affordable; the snapshots keep
-    the full look (:mod:`handyman.edges.mujoco.render`)."""
+    """MuJoCo's offscreen renderer without shadows and reflections (and, in
+    :func:`render_poses`, without multisampling): on a CPU (Mesa) a 320×240 picture then
+    costs about 15 ms of CPU against about 60 ms with the scene's full look (measured
+    here), which is what makes a whole session's video affordable; the slave's snapshots
+    keep the full look (:mod:`handyman.edges.mujoco.render`)."""
     from ...edges.mujoco.sim import import_mujoco
 
     mujoco = import_mujoco()
@@ -142,6 +143,7 @@ def render_poses(
 
     mujoco = import_mujoco()
     model = mujoco.MjModel.from_xml_path(str(scene_path()))
+    model.vis.quality.offsamples = 0  # no multisampling: see _renderer
     data = mujoco.MjData(model)
     renderer = _renderer(model, *size)
     try:

@@ -154,12 +154,12 @@ def compose_frame(picture: NDArray[np.uint8], frame: AnimationFrame) -> NDArray[
     bar_x0, bar_x1 = x + 96, w + PANEL_WIDTH - 8
     mid = (bar_x0 + bar_x1) // 2
     for i, d in enumerate(Dof):
-        value = frame.task[i]
+        pos = frame.task[i]
         yy = y + i * row_h
         active = frame.manipulation == d.value
-        draw.text((x, yy), f"{d.value} {value:+5.0f} {d.unit}", fill=(20, 20, 20), font=small)
+        draw.text((x, yy), f"{d.value} {pos:+5.0f} {d.unit}", fill=(20, 20, 20), font=small)
         scale = _BAR_SCALE[d.unit]
-        end = mid + int(np.clip(value / scale, -1.0, 1.0) * (bar_x1 - mid))
+        end = mid + int(np.clip(pos / scale, -1.0, 1.0) * (bar_x1 - mid))
         top, bottom = yy + 2, yy + row_h - 3
         draw.rectangle((bar_x0, top, bar_x1, bottom), outline=(200, 200, 200))
         draw.line((mid, top, mid, bottom), fill=(150, 150, 150))
@@ -192,7 +192,7 @@ class VideoWriter:
         self._size: tuple[int, int] | None = None
         self._writer = imageio.get_writer(
             str(path),
-            format="FFMPEG",  # type: ignore[arg-type]
+            format="FFMPEG",
             fps=fps,
             codec="libx264",
             quality=quality,
