@@ -87,6 +87,13 @@ def test_report_folder_is_consistent(demo):
         snaps = results["snapshots"]
         assert len(snaps) >= 4 and all((out / s["file"]).is_file() for s in snaps)
         assert snaps[-1]["label"] == "final standby"
+        anim = results["animation"]
+        # one picture per 0.1 s of glove time, first frame to last, all in the MP4
+        expected = round(results["glove"]["seconds"] * anim["fps"])
+        assert abs(anim["frames"] - expected) <= 1, (anim["frames"], expected)
+        assert (out / anim["file"]).stat().st_size == anim["bytes"] > 0
+        assert (out / anim["strip"]["file"]).is_file() and anim["strip"]["captions"]
+        assert not (out / "animation-input.npz").exists()
     assert set(results["manipulations"]) == {"XT", "ZR"}
     assert results["consistency"]["offline_matches_live"] is True
 

@@ -367,9 +367,10 @@ def _review(page: Page) -> None:
         "Intended: the scenario's label (what the operator means). Recognised: the gesture "
         "on each of those frames; none includes the rest between strokes. Entered: when "
         "the master first switched to this type, searched from the end of the posture "
-        "before (negative: already in the transition); the guard's dwell makes it a few "
-        "hundred ms late. Commanded: the largest |task position| of the intended DoF and "
-        "the net change of the others over the span (deg or mm by DoF). "
+        "before (negative: already in the transition); the guard's dwell (results.json: "
+        "config.guard) holds it back at least that long. Commanded: the largest |task "
+        "position| of the intended DoF and the net change of the others over the span "
+        "(deg or mm by DoF). "
         f"Spurious manipulation switches (to a type the operator did not mean): {n_spurious}."
     )
 
@@ -570,7 +571,7 @@ def _link(page: Page) -> None:
         "Latency: a glove frame entering the master's per-frame path (features, recogniser, "
         "state machine, displacement, schedule) until its byte has left the UDP socket; "
         f"typically {format_duration(lat['p50'] / 1e3 if lat.get('p50') is not None else None)}"
-        ", the maximum is usually the first frame (compilation, caches). "
+        " (p50). "
         "State change → slave in step: from the master's first state word of a change to the "
         "slave's log event, by wall clock; the slave acts on the second copy, one frame "
         "later, i.e. 1/(90·speed) s. A gap or watchdog loss is the slave's loop pausing "
