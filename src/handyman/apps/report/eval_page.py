@@ -137,8 +137,8 @@ def write_eval_report(out: Path, experiment: ExperimentResults) -> Path:
                 "drift_fraction",
                 "share of frames with another DoF moved",
                 engines,
-                f"Drift, {title}: frames on which a DoF other than the intended one was "
-                "off zero (0 is ideal)",
+                f"Drift, {title}: share of the frames on which a DoF\nother than the "
+                "intended one was off zero (0 is ideal)",
             )
             reach = _bars(
                 out / f"reach-{mode}.png",
@@ -147,7 +147,7 @@ def write_eval_report(out: Path, experiment: ExperimentResults) -> Path:
                 "reach",
                 "mean stroke peak / DoF limit",
                 engines,
-                f"Range of motion, {title}: how far a stroke takes the DoF (1 = its limit)",
+                f"Range of motion, {title}:\nhow far a stroke takes the DoF (1 = its limit)",
             )
             page.figures([(drift, f"Drift, {title}"), (reach, f"Range of motion, {title}")])
     page.para(

@@ -172,8 +172,9 @@ def _thesis_figure(
     )
     for row, dofs in ((0, ROTATIONS), (1, TRANSLATIONS)):
         cols = [DOF_NAMES.index(d) for d in dofs]
-        lo = min(float(tr.sent[:, cols].min()) for tr in traces.values())
-        hi = max(float(tr.sent[:, cols].max()) for tr in traces.values())
+        # A panel where nothing moves still spans ±1 deg or mm, so a flat line reads as 0.
+        lo = min(-1.0, *(float(tr.sent[:, cols].min()) for tr in traces.values()))
+        hi = max(1.0, *(float(tr.sent[:, cols].max()) for tr in traces.values()))
         pad = 0.08 * max(hi - lo, 1.0)
         for j, engine in enumerate(engines):
             tr = traces[engine]
