@@ -398,7 +398,12 @@ def _sweep_section(page: Page, out: Path, sweep: Mapping[str, Any], engines: Seq
         "At the glove's 0.6-1.6 deg per count, 20 counts/s is about 12-32 deg/s."
     )
     src = _sweep_figure(out / "sweep.png", sweep, engines)
-    page.figure(src, "Recall on moving frames against mean stroke speed, per type")
+    page.figure(
+        src,
+        "Recall against mean stroke speed, one panel per manipulation type: blue fuzzy "
+        "logic, orange the command algorithm, grey the glove's ceiling; a point in the red "
+        "area misses the target for that speed band.",
+    )
     header = ["type / engine", *[f"{v:g} counts/s" for v in sweep["speeds"]]]
     rows = []
     for m in sweep["by_speed"]:

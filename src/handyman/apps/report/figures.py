@@ -329,7 +329,7 @@ def _sweep_figure(path: Path, sweep: Mapping[str, Any], engines: Sequence[str]) 
         ax = axes[i // cols, i % cols]
         for lo, hi, r in ((t["from"], t["to"], t["recall"]) for t in sweep["targets"]):
             ax.fill_between([lo, hi], 0, r, color="#cf222e", alpha=0.10, lw=0, label="below target")
-            ax.hlines(r, lo, hi, color="#cf222e", lw=1.0, ls="--")
+            ax.hlines(r, lo, hi, color="#cf222e", lw=1.2, ls="-.")
 
         def arr(values: Sequence[float | None]) -> Any:
             return np.array([np.nan if v is None else v for v in values])
@@ -364,8 +364,8 @@ def _sweep_figure(path: Path, sweep: Mapping[str, Any], engines: Sequence[str]) 
     fig.legend(seen.values(), seen.keys(), loc="outside lower center", ncol=3, fontsize="small")
     fig.suptitle(
         "Recall on the frames where the manipulating joint moves (solid) and on those the "
-        "glove already shows (dashed), by mean stroke speed: below the dashed target line "
-        "misses it",
+        "glove already shows (dashed), by mean stroke speed:\na point in the red area, "
+        "below the red target line, misses the target",
         fontsize="medium",
     )
     return save_figure(fig, path)
