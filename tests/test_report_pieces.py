@@ -241,3 +241,25 @@ def test_pose_recorder_saves_what_load_poses_reads(tmp_path):
     (tmp_path / "bad.npz").write_bytes(b"not a zip")
     with pytest.raises(HandymanError, match=r"bad\.npz: not a poses file"):
         load_poses(tmp_path / "bad.npz")
+
+
+def test_per_subject_means_over_trials_and_modes_and_its_figure(tmp_path):
+    from handyman.apps.report.figures import _subject_figure, per_subject
+
+    def trial(engine, m, subject, recall, followed):
+        metrics = {"moving_recall": {"recall": recall}, "follow": {"fraction": followed}}
+        return {"engine": engine, "manipulation": m, "subject": subject, "metrics": metrics}
+
+    trials = [
+        trial("fuzzy", "XR", 12, 0.9, 1.0),
+        trial("fuzzy", "XR", 12, 0.7, 0.5),  # another trial or mode of the same subject
+        trial("fuzzy", "XR", 13, 0.2, None),  # no follow value: left out there
+        trial("command", "ZT", 13, 0.5, 0.25),
+    ]
+    assert per_subject(trials, ("moving_recall", "recall")) == {
+        "fuzzy": {"XR": {12: pytest.approx(0.8), 13: 0.2}},
+        "command": {"ZT": {13: 0.5}},
+    }
+    assert per_subject(trials, ("follow", "fraction"))["fuzzy"] == {"XR": {12: 0.75}}
+    assert _subject_figure(tmp_path / "s.png", trials, ["fuzzy", "command"]) == "s.png"
+    assert (tmp_path / "s.png").stat().st_size > 0
