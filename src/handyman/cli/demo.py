@@ -48,7 +48,8 @@ def register(subparsers: Any) -> None:
         "simulated hand) and write a report",
         description="The virtual operator performs a session; the master recognises it and "
         "sends one byte per frame over UDP on 127.0.0.1 to a slave process driving the "
-        "simulated hand. Writes index.html, PNG figures and results.json.",
+        "simulated hand. Writes index.html, PNG figures, an MP4 animation of the hand "
+        "and results.json.",
     )
     p.add_argument(
         "--out",
