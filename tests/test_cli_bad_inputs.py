@@ -206,6 +206,8 @@ CASES = [
     case("slave --peer foo://x", 2, "--peer"),
     case("slave --view browser", 2, "--view needs --robot sim"),
     case("slave --snapshots {folder}", 2, "--snapshots needs --robot sim"),
+    case("slave --poses p.npz", 2, "--poses needs --robot sim"),
+    case("slave --robot sim --poses p.npz --poses-rate 0", 2, "--poses-rate"),
     case("slave --auth-state s.json", 2, "--auth-state needs --auth"),
     case("slave --view-port 70000", 2, "--view-port"),
     case("slave --watchdog 0", 2, "--watchdog"),
