@@ -1,19 +1,21 @@
 """``handyman slave``: the robot side: one byte per frame from the master → task targets.
 
 ``handyman slave [--listen udp://HOST:PORT] [--peer HOST[:PORT]] [--robot none|sim]
-[--snapshots DIR] [--view none|auto|native|browser] [--log FILE.jsonl]
-[--pose-log FILE.jsonl [--pose-rate HZ|tick]] [--idle-exit SECONDS] [--watchdog SECONDS]
-[--view-port PORT] [--force]
+[--snapshots DIR] [--poses FILE.npz [--poses-rate HZ]] [--view none|auto|native|browser]
+[--log FILE.jsonl] [--pose-log FILE.jsonl [--pose-rate HZ|tick]] [--idle-exit SECONDS]
+[--watchdog SECONDS] [--view-port PORT] [--force]
 [--allow-remote] [--auth KEYFILE|env:NAME [--auth-state FILE] [--insecure-key-ok]]
 [--joints-out URL [--joints-rate HZ]] [--status-every SECONDS]``
 
 Listens for the master's datagrams, runs the slave state machine (``docs/protocol.md``,
 ``docs/state-machines.md``) and hands every target to the robot: ``none`` (log only) or
 ``sim``, the MuJoCo hand (:class:`handyman.edges.mujoco.sim.SimRobot`, the ``sim`` extra), which
-``--snapshots DIR`` has write a PNG at the end of every task state, ``--pose-log FILE``
-log the object's pose (:mod:`handyman.edges.mujoco.pose_log`) at ``--pose-rate`` records a
-second of simulated time (default 30; ``tick``: every 1 ms tick), and ``--joints-out``
-stream its controller's joint targets to a real hand's driver (``docs/joints-out.md``). It
+``--snapshots DIR`` has write a PNG at the end of every task state, ``--poses FILE.npz``
+keep the scene's poses for pictures drawn afterwards (:mod:`handyman.edges.mujoco.poses`),
+``--pose-log FILE`` log the object's pose against the command
+(:mod:`handyman.edges.mujoco.pose_log`) at ``--pose-rate`` records a second of simulated
+time (default 30; ``tick``: every 1 ms tick), and ``--joints-out`` stream its controller's
+joint targets to a real hand's driver (``docs/joints-out.md``). It
 listens on 127.0.0.1 unless ``--allow-remote`` permits another address. Its first line on
 standard error, written once the robot is ready, is ``handyman: slave: listening on
 udp://HOST:PORT`` (with the real port when 0 was asked for). It runs until SIGINT or
@@ -104,6 +106,20 @@ def register(subparsers: Any) -> None:
         help="with --robot sim: write a PNG of the hand at the end of every task state",
     )
     p.add_argument(
+        "--poses",
+        metavar="FILE.npz",
+        help="with --robot sim: keep the scene's poses (--poses-rate per second of the "
+        "simulation) and write them to FILE.npz when stopping (pictures drawn afterwards, "
+        "as the demo's animation)",
+    )
+    p.add_argument(
+        "--poses-rate",
+        type=number(0.0, lo_open=True, what="a number of poses per second"),
+        default=10.0,
+        metavar="HZ",
+        help="with --poses: poses per second (default 10)",
+    )
+    p.add_argument(
         "--view",
         choices=("none", "auto", "native", "browser"),
         default="none",
@@ -139,7 +155,9 @@ def register(subparsers: Any) -> None:
         f"{DEFAULT_POSE_RATE:g}; tick: every 1 ms tick)",
     )
     add_force(
-        p, "the --log, --pose-log and --record files (and reuse a --snapshots folder not empty)"
+        p,
+        "the --log, --poses, --pose-log and --record files (and reuse a --snapshots folder "
+        "that is not empty)",
     )
     add_record(p, "slave")
     p.add_argument(
@@ -188,6 +206,8 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.snapshots and args.robot != "sim":
         args.parser.error("--snapshots needs --robot sim")
+    if args.poses and args.robot != "sim":
+        args.parser.error("--poses needs --robot sim")
     if args.view != "none" and args.robot != "sim":
         args.parser.error("--view needs --robot sim")
     if args.pose_log and args.robot != "sim":
@@ -204,6 +224,8 @@ def _run(args: argparse.Namespace) -> int:
         require_loopback(args.parser, "--listen", listen)
     if args.log is not None:
         check_output(args.log, force=args.force, option="--log")
+    if args.poses:
+        check_output(args.poses, force=args.force, option="--poses")
     if args.pose_log is not None:
         if args.pose_log == "-" or args.pose_log == args.log:
             args.parser.error("--pose-log: a file of its own (not - or the --log file)")
@@ -222,6 +244,7 @@ def _run(args: argparse.Namespace) -> int:
     if replay_state is not None:
         replay_state.load()  # a broken state file is reported before anything starts
     stop = threading.Event()
+    poses = None
     with contextlib.ExitStack() as stack:
         robot: Robot | None = None
         sim = None
@@ -251,6 +274,10 @@ def _run(args: argparse.Namespace) -> int:
             flush=True,
         )
         start = time.monotonic()
+        if args.poses and sim is not None:
+            from ..edges.mujoco.poses import PoseRecorder
+
+            poses = PoseRecorder(sim, args.poses_rate, start)
         machine = SlaveMachine(config, start=start)
         if args.pose_log is not None and sim is not None:
             from ..edges.mujoco.pose_log import PoseLog
@@ -291,6 +318,8 @@ def _run(args: argparse.Namespace) -> int:
                 )
         finally:
             log.close()
+            if poses is not None:
+                poses.save(args.poses)
     s, t = summary.stats, summary.target
     a = summary.auth
     print(

@@ -27,6 +27,13 @@ from ...edges.loops.runner import MasterLoop
 from ...errors import HandymanError
 from ..experiments import Trace, TraceRecorder, trace_master
 from .analysis import expected_slave, slave_state_name
+from .animation import (
+    ANIMATION_FPS,
+    INPUT_NAME,
+    AnimationProcess,
+    animation_plan,
+    pose_glove_times,
+)
 from .recording import master_recording, merge_recording, slave_record_args
 
 if TYPE_CHECKING:
@@ -49,6 +56,7 @@ _CATCH_UP_POLL = 0.05  # s between reads of the slave's log while waiting for th
 #: The slave's object-pose log rate in the demo (records/s): a 4 ms grid for the latency
 #: from a stroke to the object's first motion, a few MB for the session.
 DEMO_POSE_RATE = 250.0
+_ANIMATION_TIMEOUT = 120.0  # s the animation may still need once the report is drawn
 
 #: ``progress(message)``: one line of progress.
 Progress = Callable[[str], None]
@@ -144,6 +152,8 @@ class DemoRun:
         pose_events: the slave's object-pose log (``--pose-log``), empty without the hand.
         truth: what the virtual operator intended on each frame (its strokes), None if the
             frames cannot be simulated again (a scenario that is not the source's).
+        animation: the process rendering the animation (robot ``sim``), None without.
+        animation_error: why there is no animation, when it could not be started.
     """
 
     config: DemoConfig
@@ -160,6 +170,18 @@ class DemoRun:
     library: GestureLibrary | None = None
     pose_events: list[dict[str, Any]] = field(default_factory=list)
     truth: Truth | None = None
+    animation: AnimationProcess | None = None
+    animation_error: str | None = None
+
+    def finish_animation(self, timeout: float = _ANIMATION_TIMEOUT) -> dict[str, Any] | None:
+        """Wait for the animation; ``animation.json``'s content, ``{"error": why}`` when it
+        failed, None when there is none."""
+        if self.animation is None:
+            return None if self.animation_error is None else {"error": self.animation_error}
+        try:
+            return self.animation.finish(timeout)
+        except HandymanError as exc:
+            return {"error": str(exc)}
 
 
 def read_log(path: Path) -> list[dict[str, Any]]:
@@ -377,6 +399,7 @@ def run_demo(config: DemoConfig, progress: Progress, *, backend: str = "auto") -
         old.unlink()
     master_log, slave_log = out / "master.jsonl", out / "slave.jsonl"
     pose_log = out / "pose.jsonl"
+    poses_file = out / "slave-poses.npz"
     snapdir = out / "snapshots"
     timings: dict[str, float] = {}
     t_start = time.monotonic()
@@ -391,11 +414,16 @@ def run_demo(config: DemoConfig, progress: Progress, *, backend: str = "auto") -
         "--force",  # the report folder's own files, from an earlier run
         "--idle-exit",
         f"{config.idle_exit:g}",
+        "--status-every",
+        "0",  # the demo prints its own progress; the slave's lines stay its notices
     ]
     slave_args += slave_record_args(config)
     if config.robot == "sim":
         snapdir.mkdir(exist_ok=True)
-        slave_args += ["--snapshots", str(snapdir)]
+        # Poses at the animation's rate in glove time, which runs speed × the slave's clock.
+        rate = ANIMATION_FPS * config.speed
+        slave_args += ["--snapshots", str(snapdir), "--poses", str(poses_file)]
+        slave_args += ["--poses-rate", f"{rate:g}"]
         slave_args += ["--pose-log", str(pose_log), "--pose-rate", f"{DEMO_POSE_RATE:g}"]
     elif pose_log.exists():
         pose_log.unlink()  # an earlier run's, not this one's
@@ -411,9 +439,15 @@ def run_demo(config: DemoConfig, progress: Progress, *, backend: str = "auto") -
     try:
         # The recogniser's engines are built while the slave starts up.
         recognizer = make_recognizer(config.engine, lib, backend=backend)
+        timings["recognizer_s"] = time.monotonic() - t_start
         address, slave_start = slave.wait_listening(_SLAVE_START_TIMEOUT)
         timings["slave_start_s"] = slave_start - t_start
-        progress(f"slave listening on {address} (robot {config.robot})")
+        timings["ready_s"] = time.monotonic() - t_start
+        progress(
+            f"slave listening on {address} (robot {config.robot}) after "
+            f"{timings['slave_start_s']:.1f} s; the master's recogniser was built in "
+            f"{timings['recognizer_s']:.1f} s meanwhile"
+        )
         kept: list[GloveFrame] = []
         with open_glove(config.url, paced=False) as src:
             pipeline = MasterPipeline.for_library(
@@ -490,6 +524,15 @@ def run_demo(config: DemoConfig, progress: Progress, *, backend: str = "auto") -
         # recogniser's engines are built meanwhile; seconds on a busy machine).
         slave_start = float(pose_events[0]["start"])
     trace = capture.recorder.trace(recording, lib)
+    send_wall = np.array(capture.send_wall)
+    animation, animation_error = None, None
+    if config.robot == "sim":
+        try:
+            animation = _start_animation(out, poses_file, trace, send_wall, slave_start)
+            progress("animation: rendering the slave's poses in the background")
+        except HandymanError as exc:
+            animation_error = str(exc)
+            progress(f"animation: none ({exc})")
     progress("offline: the same frames through both recognisers")
     offline = {
         e: trace_master(
@@ -504,7 +547,7 @@ def run_demo(config: DemoConfig, progress: Progress, *, backend: str = "auto") -
         offline=offline,
         master_events=read_log(master_log),
         slave_events=read_log(slave_log),
-        send_wall=np.array(capture.send_wall),
+        send_wall=send_wall,
         slave_start=slave_start,
         snapshots=sorted(snapdir.glob("*.png")) if snapdir.is_dir() else [],
         timings=timings,
@@ -512,6 +555,8 @@ def run_demo(config: DemoConfig, progress: Progress, *, backend: str = "auto") -
         library=lib,
         pose_events=pose_events,
         truth=truth,
+        animation=animation,
+        animation_error=animation_error,
     )
 
 
@@ -531,3 +576,20 @@ def _truth(config: DemoConfig, recording: Recording) -> Truth | None:
     if again.raw.shape != recording.raw.shape or not np.array_equal(again.raw, recording.raw):
         return None
     return truth
+
+
+def _start_animation(
+    out: Path, poses_file: Path, trace: Trace, send_wall: np.ndarray, slave_start: float
+) -> AnimationProcess:
+    """Put the slave's poses on the glove's clock, write the animation's input and start
+    rendering it (:mod:`.animation`)."""
+    from ...edges.mujoco.poses import load_poses
+    from .animation import write_input
+
+    for name in ("animation.json", "animation.mp4", "animation-strip.png"):
+        (out / name).unlink(missing_ok=True)
+    poses = load_poses(poses_file)
+    glove = pose_glove_times(poses.t, slave_start, send_wall[: len(trace)], trace.t)
+    frames, index = animation_plan(trace, glove, ANIMATION_FPS)
+    write_input(out / INPUT_NAME, frames, poses.qpos[index])
+    return AnimationProcess(out, ANIMATION_FPS)

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ...core.vocabulary import DOFS
-from .figures import _bars, _confusion_figure, _sweep_figure, _thesis_figure
+from .figures import _bars, _confusion_figure, _subject_figure, _sweep_figure, _thesis_figure
 from .page import _MISSING, Page, _provenance_table, _subject_phrase, write_json
 from .summary import markdown_summary
 
@@ -131,10 +131,11 @@ def write_eval_report(out: Path, experiment: ExperimentResults) -> Path:
                 out / f"drift-{mode}.png",
                 summary,
                 mode,
-                "drift_total_sum",
-                "travel in unintended DoFs (deg/mm)",
+                "drift_fraction",
+                "share of frames with another DoF moved",
                 engines,
-                f"Drift per trial, {title} (mean over trials)",
+                f"Drift, {title}: share of the frames on which a DoF\nother than the "
+                "intended one was off zero (0 is ideal)",
             )
             reach = _bars(
                 out / f"reach-{mode}.png",
@@ -143,7 +144,7 @@ def write_eval_report(out: Path, experiment: ExperimentResults) -> Path:
                 "reach",
                 "mean stroke peak / DoF limit",
                 engines,
-                f"Range of motion, {title}",
+                f"Range of motion, {title}:\nhow far a stroke takes the DoF (1 = its limit)",
             )
             page.figures([(drift, f"Drift, {title}"), (reach, f"Range of motion, {title}")])
     page.para(
@@ -163,6 +164,14 @@ def write_eval_report(out: Path, experiment: ExperimentResults) -> Path:
         "(across trials, per subject). All means are over trials."
     )
 
+    trials = results["manipulation"].get("trials") or []
+    if len({t["subject"] for t in trials}) > 1:
+        page.figure(
+            _subject_figure(out / "subjects.png", trials, engines),
+            "Per subject: recall on the frames where the manipulating joint moves, and the "
+            "share of strokes the command followed, per type (results.json: "
+            "manipulation.trials).",
+        )
     _following_section(page, summary, engines)
     if results.get("sweep"):
         _sweep_section(page, out, results["sweep"], engines)
@@ -388,7 +397,12 @@ def _sweep_section(page: Page, out: Path, sweep: Mapping[str, Any], engines: Seq
         "At the glove's 0.6-1.6 deg per count, 20 counts/s is about 12-32 deg/s."
     )
     src = _sweep_figure(out / "sweep.png", sweep, engines)
-    page.figure(src, "Recall on moving frames against mean stroke speed, per type")
+    page.figure(
+        src,
+        "Recall against mean stroke speed, one panel per manipulation type: blue fuzzy "
+        "logic, orange the command algorithm, grey the glove's ceiling; a point in the red "
+        "area misses the target for that speed band.",
+    )
     header = ["type / engine", *[f"{v:g} counts/s" for v in sweep["speeds"]]]
     rows = []
     for m in sweep["by_speed"]:
