@@ -8,6 +8,7 @@ caller (and the CLI) can catch one type. The tree::
     │   ├── FisFormatError       .fis text: syntax, unknown MF type, bad parameters, bad rules
     │   ├── RecordingError       glove recording CSV / NinaPro .mat
     │   ├── LibraryError         gesture library (TOML) or calibration file
+    │   ├── HandFileError        robot hand file (hand.toml) or its MJCF disagrees with it
     │   └── ScenarioError        virtual-operator scenario file
     ├── FisError                 a well-formed FIS cannot do what was asked
     │   └── NoRuleFiredError     no rule fired and the caller asked for an error, not a warning
@@ -35,6 +36,7 @@ __all__ = [
     "FisFormatWarning",
     "GloveDisconnected",
     "GloveError",
+    "HandFileError",
     "HandymanError",
     "HandymanWarning",
     "InputRangeWarning",
@@ -131,6 +133,10 @@ class RecordingError(DataFileError):
 
 class LibraryError(DataFileError):
     """A gesture library or calibration file is malformed or inconsistent."""
+
+
+class HandFileError(DataFileError):
+    """A robot hand file (``hand.toml``) is malformed, or its MJCF does not match it."""
 
 
 class ScenarioError(DataFileError):

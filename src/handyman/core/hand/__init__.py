@@ -1,7 +1,9 @@
-"""The robot side's hand (numpy): a 15-DoF hand after the DLR/HIT Hand II and its
-task-space controller.
+"""The robot side's hand (numpy): a hand described as data and its task-space controller.
 
-* :mod:`~handyman.core.hand.model`: names, dimensions, grasp contact points, the MJCF paths.
+* :mod:`~handyman.core.hand.spec`: :class:`HandSpec`, a hand file parsed (fingers, limits,
+  grasps, objects, task-space limits).
+* :mod:`~handyman.core.hand.model`: the default hand (the shipped 15-DoF ``hand15``, after
+  the DLR/HIT Hand II) and its values as constants.
 * :mod:`~handyman.core.hand.kinematics`: closed-form finger kinematics and inverse kinematics.
 * :mod:`~handyman.core.hand.pose`: rigid transforms and the task displacement.
 * :mod:`~handyman.core.hand.controller`: task targets at 90 Hz → joint targets at 1 kHz.
@@ -15,13 +17,21 @@ from __future__ import annotations
 from .controller import ControllerConfig, HandCommand, HandController, Phase
 from .kinematics import FingerKinematics, IKResult
 from .pose import Pose
+from .spec import FingerSpec, Grasp, HandSpec, ObjectSpec, Role, TaskLimits, loads_hand
 
 __all__ = [
     "ControllerConfig",
     "FingerKinematics",
+    "FingerSpec",
+    "Grasp",
     "HandCommand",
     "HandController",
+    "HandSpec",
     "IKResult",
+    "ObjectSpec",
     "Phase",
     "Pose",
+    "Role",
+    "TaskLimits",
+    "loads_hand",
 ]

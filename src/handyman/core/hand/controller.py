@@ -1,13 +1,15 @@
 """The slave's local task-space controller: 90 Hz task targets in, 1 kHz joint targets out.
 
 Pure numpy: the controller sees the world only through the object poses it is given each
-tick and answers with a :class:`HandCommand` (15 joint targets, and where a held object
-should be). :class:`~handyman.edges.mujoco.sim.SimRobot` connects it to MuJoCo; a real hand would
+tick and answers with a :class:`HandCommand` (the hand's joint targets, and where a held
+object should be). Everything about the hand (fingers, limits, grasps, objects, speed
+limits) comes from its :class:`~handyman.core.hand.spec.HandSpec`.
+:class:`~handyman.edges.mujoco.sim.SimRobot` connects it to MuJoCo; a real hand would
 connect it the same way.
 
 What it does per slave state (``docs/hand.md``, "Controller"):
 
-* ``standby``: move to the open hand (:data:`~handyman.core.hand.model.STANDBY_Q`).
+* ``standby``: move to the open hand (the spec's ``standby`` posture).
 * ``grasp`` / ``manipulation`` in a mode: the preprogrammed approach (a joint-space move to
   the mode's pre-grasp posture), the close (the used fingertips move in straight lines onto
   their contact points on the object as it is now), then hold: the object counts as
@@ -17,8 +19,8 @@ What it does per slave state (``docs/hand.md``, "Controller"):
   displacement (about the grasp centre, in the grasp-time object axes); the fingertip
   targets are the contact points carried along; per-finger inverse kinematics
   (:class:`~handyman.core.hand.kinematics.FingerKinematics`) gives the joints. In pistol-grip
-  mode the tool stays put and the trigger travel moves the index fingertip along the
-  trigger's stroke.
+  mode the tool stays put and the trigger travel moves the trigger finger's fingertip
+  along the trigger's stroke.
 * ``release``: let go at once and open to the pre-grasp posture.
 * ``holding`` or ``link_lost``: repeat the last command exactly.
 
@@ -42,19 +44,10 @@ from numpy.typing import NDArray
 
 from ..slave import SlaveState, TaskTarget
 from ..taskspace import MODE_DOFS, Dof, Mode, TaskPosition
-from .kinematics import LINK_DISTAL, FingerKinematics
-from .model import (
-    GRASPS,
-    LINKS,
-    OBJECT_HOME,
-    ROD_HALF_LENGTH,
-    ROD_RADIUS,
-    STANDBY_Q,
-    TIP_RADIUS,
-    TRIGGER_TRAVEL,
-    Grasp,
-)
+from .kinematics import FingerKinematics
+from .model import DEFAULT_HAND
 from .pose import DOFS, Pose, matrix_rotvec, task_pose
+from .spec import Grasp, HandSpec
 
 __all__ = ["ControllerConfig", "HandCommand", "HandController", "Phase"]
 
@@ -62,11 +55,6 @@ Array = NDArray[np.float64]
 
 _N = len(DOFS)
 _PG = DOFS.index(Dof.PG)
-# How far (m) a finger's link points can move per radian of [abd, mcp, pip]: the finger's
-# length, twice for the PIP (the coupled DIP turns with it).
-_JOINT_REACH = np.array([1.0, 1.0, 2.0]) * sum(LINKS)
-# The farthest a rod point lies from the rod's origin (m).
-_ROD_EXTENT = math.hypot(ROD_HALF_LENGTH, ROD_RADIUS)
 
 
 class Phase(Enum):
@@ -85,7 +73,7 @@ class HandCommand:
     """The controller's output for one tick.
 
     Attributes:
-        q: ``(5, 3)`` joint targets [abd, mcp, pip] per finger (rad).
+        q: ``(n, 3)`` joint targets [abd, mcp, pip] per finger (rad).
         phase: the controller's phase.
         mode: the grasp mode (None in standby).
         object: body name of the object the phase is about (None in standby).
@@ -113,9 +101,10 @@ class ControllerConfig:
     Attributes:
         dt: tick (s).
         command_period: the period of incoming task targets (s): the interpolation ramp.
-        joint_speed: joint-target speed limit (rad/s), hithand.xacro's velocity limit.
-        linear_speed: task translation and trigger speed limit (mm/s).
-        angular_speed: task rotation speed limit (deg/s).
+        joint_speed: joint-target speed limit (rad/s); :meth:`for_hand` takes the hand's.
+        linear_speed: task translation and trigger speed limit (mm/s); the hand's task
+            limits in :meth:`for_hand`.
+        angular_speed: task rotation speed limit (deg/s); same.
         close_speed: fingertip speed while closing on the object (m/s).
         approach_gap: pre-grasp distance of the fingertip surface from the object (m).
         reach_tol: largest fingertip IK error (m) that still counts as reached.
@@ -142,9 +131,21 @@ class ControllerConfig:
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ValueError(f"ControllerConfig.{name} must be positive, got {value!r}")
 
+    @classmethod
+    def for_hand(cls, hand: HandSpec, **overrides: float) -> ControllerConfig:
+        """The settings with ``hand``'s joint speed and task-space limits, then
+        ``overrides``."""
+        values: dict[str, float] = {
+            "joint_speed": hand.joint_speed,
+            "linear_speed": hand.task.linear_speed,
+            "angular_speed": hand.task.angular_speed,
+        }
+        values.update(overrides)
+        return cls(**values)  # type: ignore[arg-type]
 
-def _mask(grasp: Grasp) -> NDArray[np.bool_]:
-    mask = np.zeros(5, dtype=bool)
+
+def _mask(grasp: Grasp, n: int) -> NDArray[np.bool_]:
+    mask = np.zeros(n, dtype=bool)
     mask[list(grasp.fingers)] = True
     return mask
 
@@ -153,10 +154,12 @@ class HandController:
     """Task targets → joint targets; call :meth:`set_target` at 90 Hz, :meth:`step` at 1 kHz.
 
     Args:
-        config: speeds, tolerances and the tick.
-        kinematics: finger kinematics (default: the shipped hand's).
+        config: speeds, tolerances and the tick (default: :meth:`ControllerConfig.for_hand`).
+        kinematics: finger kinematics (default: the hand's).
         home: the object pose the preprogrammed approach postures are made for (default:
             the presenter's home, axes aligned with the palm).
+        hand: the hand (default: the kinematics' hand, else
+            :data:`~handyman.core.hand.model.DEFAULT_HAND`).
     """
 
     def __init__(
@@ -164,25 +167,36 @@ class HandController:
         config: ControllerConfig | None = None,
         kinematics: FingerKinematics | None = None,
         home: Pose | None = None,
+        hand: HandSpec | None = None,
     ) -> None:
-        self.config = config or ControllerConfig()
-        self.kin = kinematics or FingerKinematics()
-        home = home or Pose(OBJECT_HOME.copy(), np.eye(3))
+        hand = hand or (kinematics.hand if kinematics is not None else DEFAULT_HAND)
+        self.hand = hand
+        self.config = config or ControllerConfig.for_hand(hand)
+        self.kin = kinematics or FingerKinematics(hand)
+        if self.kin.hand is not hand:
+            raise ValueError("the kinematics are of another hand")
+        n = self.kin.n
+        home = home or Pose(hand.object_home.copy(), np.eye(3))
+        self._standby = hand.standby  # (n, 3)
+        self._grasps = hand.grasps
         self._vmax = np.array(
             [self.config.angular_speed if d.rotational else self.config.linear_speed for d in DOFS]
         )
-        self._open_tips = self.kin.fingertips(STANDBY_Q)  # (5, 3)
-        self._eye = np.eye(5, dtype=bool)
-        self._masks = {Mode(m): _mask(g) for m, g in GRASPS.items()}
+        # How far (m) a finger's link points can move per radian of [abd, mcp, pip]: the
+        # longest finger's length, twice for the PIP (the coupled DIP turns with it).
+        self._joint_reach = np.array([1.0, 1.0, 2.0]) * float(hand.links.sum(axis=1).max())
+        self._open_tips = self.kin.fingertips(self._standby)  # (n, 3)
+        self._eye = np.eye(n, dtype=bool)
+        self._masks = {m: _mask(g, n) for m, g in self._grasps.items()}
         self._allowed = {
             mode: np.array([d in MODE_DOFS[mode] for d in DOFS]) for mode in self._masks
         }
-        self._need = {Mode(m): self._link_need(g) for m, g in GRASPS.items()}
-        #: Per mode, the preprogrammed approach posture ``(5, 3)``.
-        self.pregrasp = {Mode(m): self._pregrasp(g, home) for m, g in GRASPS.items()}
+        self._need = {m: self._link_need(g) for m, g in self._grasps.items()}
+        #: Per mode, the preprogrammed approach posture ``(n, 3)``.
+        self.pregrasp = {m: self._pregrasp(g, home) for m, g in self._grasps.items()}
         self._target: TaskTarget | None = None
-        self._q = STANDBY_Q.copy()  # commanded joints (rate-limited)
-        self._q_des = STANDBY_Q.copy()  # where the phase wants the joints
+        self._q = self._standby.copy()  # commanded joints (rate-limited)
+        self._q_des = self._standby.copy()  # where the phase wants the joints
         self._phase = Phase.STANDBY
         self._mode: Mode | None = None
         self._phase_t = 0.0
@@ -201,48 +215,56 @@ class HandController:
     def _pregrasp(self, grasp: Grasp, home: Pose) -> Array:
         """The approach posture: used fingertips ``approach_gap`` off their contact points
         (as near as the joints allow)."""
-        mask = _mask(grasp)
+        mask = _mask(grasp, self.kin.n)
         target = self._open_tips.copy()
         target[mask] = home.apply(grasp.tips + grasp.normals * self.config.approach_gap)
-        q0 = STANDBY_Q.copy()
+        q0 = self._standby.copy()
         q0[:, 1:] += 0.5  # start from a bent finger: the straight one is singular
         sol = self.kin.solve(target, q0, iterations=200, tol=1e-7, mask=mask)
-        return np.where(mask[:, None], sol.q, STANDBY_Q)
+        return np.where(mask[:, None], sol.q, self._standby)
 
     def _link_need(self, grasp: Grasp) -> Array:
-        """``(5, K)``: the least distance (m) each link point's capsule keeps from the rod:
+        """``(n, K)``: the least distance (m) each link point's capsule keeps from the object:
         ``link_gap``, but a touching finger's distal phalanx may dip as deep as its squeeze
         plus ``link_gap``, and its fingertip is the IK's business."""
         gap = self.config.link_gap
-        need = np.full((5, LINK_DISTAL.size), gap)
+        distal = self.kin.link_distal
+        need = np.full((self.kin.n, distal.size), gap)
         for f, squeeze in zip(grasp.fingers, grasp.squeeze, strict=True):
-            need[f, LINK_DISTAL] = -(squeeze + gap)
+            need[f, distal] = -(squeeze + gap)
             need[f, -1] = -np.inf
         return need
 
     def clearance(self, q: Array, mode: Mode, rod: Pose | None) -> float:
-        """The smallest margin (m) of the hand at ``q (5, 3)`` over its collision rules;
+        """The smallest margin (m) of the hand at ``q (n, 3)`` over its collision rules;
         negative means a rule is broken.
 
-        Rules: the fingers' link capsules keep ``link_gap`` from each other; given the
-        rod's pose, every link keeps the distance :meth:`_link_need` sets from it.
+        Rules: the fingers' link capsules keep ``link_gap`` from each other; given the pose
+        of the mode's object (``rod``), every link keeps the distance :meth:`_link_need`
+        sets from its cylinder.
         """
-        pts = self.kin.link_points(q)  # (5, K, 3)
-        k = pts.shape[1]
+        tip = self.hand.tip_radius
+        pts = self.kin.link_points(q)  # (n, K, 3)
+        n, k = pts.shape[:2]
         flat = pts.reshape(-1, 3)
         sq = np.einsum("ij,ij->i", flat, flat)
-        d2 = sq[:, None] + sq[None, :] - 2.0 * (flat @ flat.T)  # (5K, 5K) squared distances
-        pair = d2.reshape(5, k, 5 * k).min(axis=1).reshape(5, 5, k).min(axis=2)  # (5, 5)
+        d2 = sq[:, None] + sq[None, :] - 2.0 * (flat @ flat.T)  # (nK, nK) squared distances
+        pair = d2.reshape(n, k, n * k).min(axis=1).reshape(n, n, k).min(axis=2)  # (n, n)
         pair[self._eye] = np.inf
-        worst = math.sqrt(max(float(pair.min()), 0.0)) - 2.0 * TIP_RADIUS - self.config.link_gap
+        worst = (
+            math.sqrt(max(float(pair.min()), 0.0)) - 2.0 * tip - self.config.link_gap
+            if n > 1
+            else math.inf
+        )
         if rod is None:
             return worst
-        loc = (pts - rod.pos) @ rod.rot  # rod frame; its axis is y
-        radial = np.sqrt(loc[..., 0] ** 2 + loc[..., 2] ** 2) - ROD_RADIUS
-        axial = np.abs(loc[..., 1]) - ROD_HALF_LENGTH
+        obj = self.hand.objects[self._grasps[mode].object]
+        loc = (pts - rod.pos) @ rod.rot  # object frame; its axis is y
+        radial = np.sqrt(loc[..., 0] ** 2 + loc[..., 2] ** 2) - obj.radius
+        axial = np.abs(loc[..., 1] - obj.centre) - obj.half_length
         out_r, out_a = np.maximum(radial, 0.0), np.maximum(axial, 0.0)
         inside = np.minimum(np.maximum(radial, axial), 0.0)
-        dist = np.sqrt(out_r**2 + out_a**2) + inside - TIP_RADIUS  # (5, K)
+        dist = np.sqrt(out_r**2 + out_a**2) + inside - tip  # (n, K)
         return min(worst, float((dist - self._need[mode]).min()))
 
     # -- state -------------------------------------------------------------------------
@@ -260,7 +282,7 @@ class HandController:
     @property
     def object_name(self) -> str | None:
         """The object the current phase is about."""
-        return None if self._mode is None else GRASPS[self._mode.value].object
+        return None if self._mode is None else self._grasps[self._mode].object
 
     @property
     def grasp_pose(self) -> Pose | None:
@@ -314,7 +336,7 @@ class HandController:
         self._transition(target, t)
         phase = self._phase
         if phase is Phase.STANDBY:
-            self._q_des = STANDBY_Q
+            self._q_des = self._standby
         elif phase is Phase.APPROACH or phase is Phase.RELEASE:
             assert self._mode is not None
             self._q_des = self.pregrasp[self._mode]
@@ -374,7 +396,7 @@ class HandController:
 
     def _do_close(self, t: float, objects: Mapping[str, Pose]) -> None:
         assert self._mode is not None
-        grasp = GRASPS[self._mode.value]
+        grasp = self._grasps[self._mode]
         mask = self._masks[self._mode]
         if self._close is None:
             # The first close tick only plans, from the next observation on: a presenter
@@ -391,7 +413,7 @@ class HandController:
         target = self._open_tips.copy()
         target[mask] = start + (goal - start) * f
         sol = self.kin.solve(target, self._q_des, iterations=self.config.ik_iterations, mask=mask)
-        self._q_des = np.where(mask[:, None], sol.q, STANDBY_Q)
+        self._q_des = np.where(mask[:, None], sol.q, self._standby)
         reached = bool(np.all(sol.error[mask] < self.config.reach_tol))
         if f >= 1.0 and reached and np.array_equal(self._q, self._q_des):
             self._phase = Phase.HOLD
@@ -415,14 +437,15 @@ class HandController:
     def _do_hold(self, t: float) -> None:
         assert self._mode is not None and self._target is not None
         mode = self._mode
-        grasp = GRASPS[mode.value]
+        grasp = self._grasps[mode]
         mask = self._masks[mode]
         if self._target.state is SlaveState.MANIPULATION:
             ref = np.where(self._allowed[mode], self._reference(t), 0.0)
         else:
             ref = np.zeros(_N)
         if grasp.trigger is not None:
-            ref[_PG] = min(max(ref[_PG], 0.0), TRIGGER_TRAVEL * 1e3)
+            travel = self.hand.objects[grasp.object].trigger_travel
+            ref[_PG] = min(max(ref[_PG], 0.0), travel * 1e3)
         vmax = self._vmax * self.config.dt
         step = np.clip(ref - self._task, -vmax, vmax)
         for i in [i for i in self._blocked if step[i] == 0.0]:
@@ -445,7 +468,7 @@ class HandController:
             sol = self.kin.solve(
                 target, self._q_des, iterations=self.config.ik_iterations, mask=mask
             )
-            q = np.where(mask[:, None], sol.q, STANDBY_Q)
+            q = np.where(mask[:, None], sol.q, self._standby)
             if not np.all(sol.error[mask] < self.config.reach_tol):
                 self._blocked[i] = (direction, key, "reach")
             elif not self._clear(q, mode, None if grasp.trigger is not None else pose):
@@ -462,16 +485,17 @@ class HandController:
         constant, so it changes by at most how far the points moved relative to each
         other since then: a finger's points move at most ``L·(|Δa| + |Δb| + 2|Δc|)`` (L
         its length, the PIP counted twice for the coupled DIP), the rod's by its
-        translation plus its rotation angle times its half-diagonal.
+        translation plus its rotation angle times its farthest point's distance.
         """
         ref = self._clear_ref
         if ref is not None:
             q_ref, rod_ref, margin = ref
-            dq = np.abs(q - q_ref) @ _JOINT_REACH  # (5,)
+            dq = np.abs(q - q_ref) @ self._joint_reach  # (n,)
             moved = 2.0 * float(dq.max())
             if rod is not None and rod_ref is not None:
+                extent = self.hand.objects[self._grasps[mode].object].extent
                 turn = float(np.linalg.norm(matrix_rotvec(rod_ref.rot.T @ rod.rot)))
-                moved += float(np.linalg.norm(rod.pos - rod_ref.pos)) + turn * _ROD_EXTENT
+                moved += float(np.linalg.norm(rod.pos - rod_ref.pos)) + turn * extent
             if margin - moved > 0.0:
                 return True
         margin = self.clearance(q, mode, rod)

@@ -1,6 +1,6 @@
-"""Finger kinematics of the 15-DoF hand: forward kinematics, Jacobian, inverse kinematics.
+"""Finger kinematics of a hand: forward kinematics, Jacobian, inverse kinematics.
 
-Pure numpy, no MuJoCo: every finger is the same planar chain on a 2-DoF base joint
+Pure numpy, no MuJoCo: every finger is a planar chain on a 2-DoF base joint
 (``docs/hand.md``, "Model"), so its fingertip position has a closed form. In the finger's
 base frame (x along the extended finger, z the abduction axis), with abduction ``a``, MCP
 flexion ``b`` and PIP flexion ``c`` (the DIP is coupled, q_DIP = q_PIP)::
@@ -10,11 +10,14 @@ flexion ``b`` and PIP flexion ``c`` (the DIP is coupled, q_DIP = q_PIP)::
     p = (u cos a, u sin a, w)
 
 and the palm-frame fingertip is ``origin + R · p``. ``L3`` reaches the fingertip site (the
-centre of the fingertip's hemisphere), not the extremity. ``tests/test_hand_model.py``
-checks these formulas against MuJoCo's forward kinematics of the shipped MJCF.
+centre of the fingertip's hemisphere), not the extremity. The base frames, link lengths
+and limits of each finger come from the hand's :class:`~handyman.core.hand.spec.HandSpec`;
+``tests/test_hand_model.py`` checks these formulas against MuJoCo's forward kinematics of
+the shipped MJCF files.
 
-Shapes: ``q`` is ``(..., 5, 3)`` (finger, [abd, mcp, pip]); positions are ``(..., 5, 3)``
-in metres in the palm frame; Jacobians are ``(..., 5, 3, 3)`` (finger, xyz, joint).
+Shapes, for a hand of ``n`` fingers: ``q`` is ``(..., n, 3)`` (finger, [abd, mcp, pip]);
+positions are ``(..., n, 3)`` in metres in the palm frame; Jacobians are
+``(..., n, 3, 3)`` (finger, xyz, joint).
 
 Inverse kinematics is damped least squares per finger with joint limits and a backtracking
 step: every iteration either lowers a finger's fingertip error or leaves the finger where
@@ -24,41 +27,50 @@ chain above, which is what makes it cheap enough to run many times per 1 ms tick
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .model import BASE_POS, BASE_RPY, JOINT_LOWER, JOINT_UPPER, LINKS
+from .model import DEFAULT_HAND
+from .spec import HandSpec
 
-__all__ = ["LINK_DISTAL", "LINK_WEIGHTS", "FingerKinematics", "IKResult", "rpy_matrix"]
+__all__ = ["LINK_SPACING", "FingerKinematics", "IKResult", "link_weights", "rpy_matrix"]
 
 Array = NDArray[np.float64]
 
+#: Largest spacing (m) of the points :meth:`FingerKinematics.link_points` puts along a link.
+LINK_SPACING = 0.007
 
-def _link_weights() -> Array:
-    """Interpolation weights ``(K, 4)`` over [MCP, PIP, DIP, tip]: points every ≤ 7 mm
-    along the proximal, medial and distal links, the fingertip site last."""
+
+def link_weights(links: Array) -> Array:
+    """Interpolation weights ``(K, 4)`` over [MCP, PIP, DIP, tip]: points at most
+    :data:`LINK_SPACING` apart along the proximal, medial and distal links (of the longest
+    finger, ``links (n, 3)``), both ends of the proximal one, the fingertip site last."""
+    longest = np.max(np.asarray(links, dtype=float).reshape(-1, 3), axis=0)
+    n1, n2, n3 = (max(1, math.ceil(x / LINK_SPACING - 1e-9)) for x in longest)
     rows = []
-    for i in range(9):  # proximal, 55 mm
-        rows.append([1 - i / 8, i / 8, 0.0, 0.0])
-    for i in range(1, 5):  # medial, 25 mm
-        rows.append([0.0, 1 - i / 4, i / 4, 0.0])
-    for i in range(1, 4):  # distal up to, not including, the fingertip site
-        rows.append([0.0, 0.0, 1 - i / 4, i / 4])
+    for i in range(n1 + 1):  # proximal, both ends
+        rows.append([1 - i / n1, i / n1, 0.0, 0.0])
+    for i in range(1, n2 + 1):  # medial
+        rows.append([0.0, 1 - i / n2, i / n2, 0.0])
+    for i in range(1, n3):  # distal up to, not including, the fingertip site
+        rows.append([0.0, 0.0, 1 - i / n3, i / n3])
     rows.append([0.0, 0.0, 0.0, 1.0])
     return np.array(rows)
 
-
-#: ``(K, 4)`` weights that place :meth:`FingerKinematics.link_points` on the skeleton.
-LINK_WEIGHTS = _link_weights()
-#: ``(K,)`` which link points lie on the distal phalanx (the fingertip site included).
-LINK_DISTAL = LINK_WEIGHTS[:, 3] > 0
 
 # [abd, mcp, pip] → [a, b, b + c, b + 2c]: the abduction and the three link directions in
 # the flexion plane (the DIP adds its coupled c to the last).
 _EYE3 = np.eye(3)
 _ANGLES = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 1.0, 1.0], [0.0, 0.0, 1.0, 2.0]])
+
+
+def _per_finger(x: Array, weights: Array) -> Array:
+    """``(..., n)``: each finger's row of ``x (..., n, k)`` dotted with its ``weights (n, k)``."""
+    out: Array = np.einsum("...fk,fk->...f", x, weights)
+    return out
 
 
 def rpy_matrix(rpy: Array) -> Array:
@@ -90,8 +102,8 @@ class IKResult:
     """The outcome of :meth:`FingerKinematics.solve`.
 
     Attributes:
-        q: ``(..., 5, 3)`` joint angles within the limits.
-        error: ``(..., 5)`` fingertip position error (m) at ``q``.
+        q: ``(..., n, 3)`` joint angles within the limits.
+        error: ``(..., n)`` fingertip position error (m) at ``q``.
         iterations: iterations run.
     """
 
@@ -101,49 +113,50 @@ class IKResult:
 
 
 class FingerKinematics:
-    """Closed-form fingertip kinematics of the five identical fingers.
+    """Closed-form fingertip kinematics of a hand's fingers.
 
     Args:
-        base_pos: ``(5, 3)`` finger base origins in the palm frame (m).
-        base_rot: ``(5, 3, 3)`` finger base orientations in the palm frame (default: from
-            :data:`~handyman.core.hand.model.BASE_RPY`).
-        links: ``(L1, L2, L3)``: MCP→PIP, PIP→DIP and DIP→fingertip site (m).
-        lower, upper: ``(3,)`` joint limits of [abd, mcp, pip] (rad), the same for every
-            finger.
+        hand: the hand (default: :data:`~handyman.core.hand.model.DEFAULT_HAND`). Its
+            fingers' base frames, links ``(L1, L2, L3)`` (MCP→PIP, PIP→DIP, DIP→fingertip
+            site) and [abd, mcp, pip] limits are read once.
     """
 
-    def __init__(
-        self,
-        base_pos: Array = BASE_POS,
-        base_rot: Array | None = None,
-        links: tuple[float, float, float] = LINKS,
-        lower: Array = JOINT_LOWER,
-        upper: Array = JOINT_UPPER,
-    ) -> None:
-        self.base_pos = np.asarray(base_pos, dtype=float)  # (5, 3)
-        self.base_rot = rpy_matrix(BASE_RPY) if base_rot is None else np.asarray(base_rot)
-        self.links = links
-        self.lower = np.asarray(lower, dtype=float)  # (3,)
-        self.upper = np.asarray(upper, dtype=float)
-        self._l = np.array(links)  # (3,)
-        self._lc = np.array([links[1], 2.0 * links[2]])  # d/dc weights of the last two links
-        self._rot_t = np.swapaxes(self.base_rot, -1, -2)  # (5, 3, 3) palm → finger base
+    def __init__(self, hand: HandSpec | None = None) -> None:
+        self.hand = hand or DEFAULT_HAND
+        self.n = len(self.hand.fingers)
+        self.base_pos = self.hand.base_pos  # (n, 3)
+        self.base_rot = rpy_matrix(self.hand.base_rpy)  # (n, 3, 3)
+        self.links = self.hand.links  # (n, 3)
+        self.lower = self.hand.lower  # (n, 3)
+        self.upper = self.hand.upper
+        #: ``(K, 4)`` weights that place :meth:`link_points` on the skeleton.
+        self.link_weights = link_weights(self.links)
+        #: ``(K,)`` which link points lie on the distal phalanx (the fingertip site included).
+        self.link_distal = self.link_weights[:, 3] > 0
+        lc = self.links[:, 1:] * np.array([1.0, 2.0])  # (n, 2) d/dc weights of the last two
+        # Fingers of one length (the common case) take a plain matrix-vector product,
+        # cheaper per tick than the per-finger contraction.
+        same = bool(np.all(self.links == self.links[0]))
+        self._l = self.links[0] if same else self.links  # (3,) or (n, 3)
+        self._lc = lc[0] if same else lc
+        self._dot = np.matmul if same else _per_finger
+        self._rot_t = np.swapaxes(self.base_rot, -1, -2)  # (n, 3, 3) palm → finger base
 
     def clip(self, q: Array) -> Array:
         """``q`` clipped to the joint limits."""
         return np.clip(q, self.lower, self.upper)
 
     def to_base(self, points: Array) -> Array:
-        """Palm-frame points ``(..., 5, 3)`` in each finger's base frame."""
+        """Palm-frame points ``(..., n, 3)`` in each finger's base frame."""
         out: Array = (self._rot_t @ (np.asarray(points) - self.base_pos)[..., None])[..., 0]
         return out
 
     def _local(self, q: Array, jacobian: bool) -> tuple[Array, Array | None]:
-        """Fingertips ``(..., 5, 3)`` (and Jacobians) in the finger base frames."""
-        ang = q @ _ANGLES  # (..., 5, 4): a, b, b + c, b + 2c
+        """Fingertips ``(..., n, 3)`` (and Jacobians) in the finger base frames."""
+        ang = q @ _ANGLES  # (..., n, 4): a, b, b + c, b + 2c
         cs, sn = np.cos(ang), np.sin(ang)
-        u = cs[..., 1:] @ self._l  # (..., 5): reach in the flexion plane
-        w = sn[..., 1:] @ self._l  # (..., 5): height along the abduction axis
+        u = self._dot(cs[..., 1:], self._l)  # (..., n): reach in the flexion plane
+        w = self._dot(sn[..., 1:], self._l)  # (..., n): height along the abduction axis
         ca, sa = cs[..., 0], sn[..., 0]
         p = np.empty(q.shape)
         p[..., 0] = u * ca
@@ -151,8 +164,8 @@ class FingerKinematics:
         p[..., 2] = w
         if not jacobian:
             return p, None
-        uc = -(sn[..., 2:] @ self._lc)
-        wc = cs[..., 2:] @ self._lc
+        uc = -self._dot(sn[..., 2:], self._lc)
+        wc = self._dot(cs[..., 2:], self._lc)
         j = np.empty((*q.shape, 3))
         j[..., 0, 0] = -p[..., 1]
         j[..., 1, 0] = p[..., 0]
@@ -166,10 +179,10 @@ class FingerKinematics:
         return p, j
 
     def skeleton(self, q: Array) -> Array:
-        """Joint centres and fingertip site ``(..., 5, 4, 3)``: [MCP, PIP, DIP, tip], palm frame."""
-        ang = np.asarray(q, dtype=float) @ _ANGLES  # (..., 5, 4)
+        """Joint centres and fingertip site ``(..., n, 4, 3)``: [MCP, PIP, DIP, tip], palm frame."""
+        ang = np.asarray(q, dtype=float) @ _ANGLES  # (..., n, 4)
         cs, sn = np.cos(ang), np.sin(ang)
-        u = np.cumsum(cs[..., 1:] * self._l, axis=-1)  # (..., 5, 3): PIP, DIP, tip
+        u = np.cumsum(cs[..., 1:] * self._l, axis=-1)  # (..., n, 3): PIP, DIP, tip
         w = np.cumsum(sn[..., 1:] * self._l, axis=-1)
         local = np.zeros((*u.shape[:-1], 4, 3))  # MCP at the base origin
         local[..., 1:, 0] = u * cs[..., :1]
@@ -179,18 +192,18 @@ class FingerKinematics:
         return out
 
     def link_points(self, q: Array) -> Array:
-        """Points along each finger's links ``(..., 5, K, 3)`` (palm frame), in the order
-        of :data:`LINK_SAMPLES`; a link is a capsule of radius ``TIP_RADIUS`` around them."""
-        return LINK_WEIGHTS @ self.skeleton(q)
+        """Points along each finger's links ``(..., n, K, 3)`` (palm frame), in the order
+        of :attr:`link_weights`; a link is a capsule of the hand's ``tip_radius`` around them."""
+        return self.link_weights @ self.skeleton(q)
 
     def fingertips(self, q: Array) -> Array:
-        """Fingertip site positions ``(..., 5, 3)`` in the palm frame for ``q (..., 5, 3)``."""
+        """Fingertip site positions ``(..., n, 3)`` in the palm frame for ``q (..., n, 3)``."""
         p, _ = self._local(np.asarray(q, dtype=float), jacobian=False)
         out: Array = self.base_pos + (self.base_rot @ p[..., None])[..., 0]
         return out
 
     def jacobian(self, q: Array) -> tuple[Array, Array]:
-        """Fingertips ``(..., 5, 3)`` and their Jacobians ``(..., 5, 3, 3)`` w.r.t. ``q``.
+        """Fingertips ``(..., n, 3)`` and their Jacobians ``(..., n, 3, 3)`` w.r.t. ``q``.
 
         Column k of finger f's Jacobian is the fingertip velocity per unit rate of joint k
         (abd, mcp, pip); the pip column includes the coupled DIP.
@@ -221,18 +234,18 @@ class FingerKinematics:
         base frames (distances do not change).
 
         Args:
-            target: ``(..., 5, 3)`` fingertip site targets in the palm frame (m).
-            q0: ``(..., 5, 3)`` start angles (clipped to the limits first).
+            target: ``(..., n, 3)`` fingertip site targets in the palm frame (m).
+            q0: ``(..., n, 3)`` start angles (clipped to the limits first).
             iterations: most iterations.
             tol: stop when every solved finger's error is below this (m).
             damping: λ (m); larger is steadier near singular poses, slower to converge.
             max_step: largest joint change per iteration (rad).
-            mask: ``(5,)`` booleans: fingers to solve; the others keep ``q0``.
+            mask: ``(n,)`` booleans: fingers to solve; the others keep ``q0``.
 
         Returns:
             The angles, the per-finger error and the number of iterations run.
         """
-        goal = self.to_base(target)  # (..., 5, 3)
+        goal = self.to_base(target)  # (..., n, 3)
         q = self.clip(np.array(q0, dtype=float))
         shape = q.shape[:-1]
         active = np.ones(shape, dtype=bool) if mask is None else np.broadcast_to(mask, shape)
@@ -240,7 +253,7 @@ class FingerKinematics:
         p, jac = self._local(q, jacobian=True)
         assert jac is not None
         err = goal - p
-        norm = np.linalg.norm(err, axis=-1)  # (..., 5)
+        norm = np.linalg.norm(err, axis=-1)  # (..., n)
         done = 0
         while done < iterations and np.any(active & (norm >= tol)):
             done += 1

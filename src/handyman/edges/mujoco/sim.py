@@ -3,15 +3,15 @@
 :class:`SimRobot` is what ``handyman slave --robot sim`` drives: it implements the link
 runner's ``Robot`` protocol (``update(target, t)``), advances the simulation to the
 slave's clock one 1 ms tick at a time, runs the controller every tick and applies its
-command: the 15 position actuators get the joint targets, and a held object follows the
+command: the hand's position actuators get the joint targets, and a held object follows the
 controller's object target through a weld to a mocap *carrier* (the kinematic grasp
 attachment, ``docs/hand.md``).
 
 The scene also has a *presenter* standing in for the person who hands the robot its
-objects: when a grasp's approach is done it places the mode's object (the rod, or the
-pistol-grip tool) at the home pose in front of the palm, held by its carrier, and parks
-the other object on the table; a released object falls and lies where it lands until the
-next grasp.
+objects: when a grasp's approach is done it places the mode's object (on the shipped
+hands the rod, or the pistol-grip tool) at the home pose in front of the palm, held by its
+carrier, and parks the other objects on the table; a released object falls and lies
+where it lands until the next grasp.
 
 MuJoCo is imported lazily; without it :func:`import_mujoco` raises a
 :class:`~handyman.errors.HandymanError` naming the ``sim`` extra.
@@ -32,25 +32,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...core.hand.controller import ControllerConfig, HandCommand, HandController, Phase
-from ...core.hand.model import (
-    ACTUATOR_NAMES,
-    FINGERS,
-    JOINT_NAMES,
-    OBJECT_HOME,
-    PARKING,
-    STANDBY_Q,
-    scene_path,
-)
+from ...core.hand.model import DEFAULT_HAND
 from ...core.hand.pose import Pose
+from ...core.hand.spec import HandSpec
 from ...core.slave import SlaveStatus, TaskTarget
+from ...core.taskspace import Mode
 from ...errors import HandymanError
 from .._closing import Closing
+from ..hands import scene_path
 from .render import Camera, RenderWorker
 
-__all__ = ["OBJECTS", "SimRobot", "SimStats", "Snapshot", "import_mujoco"]
-
-#: The grasped objects of ``scene.xml`` (body names).
-OBJECTS: tuple[str, ...] = ("rod", "pistol")
+__all__ = ["SimRobot", "SimStats", "Snapshot", "import_mujoco"]
 
 
 def import_mujoco() -> ModuleType:
@@ -144,8 +136,11 @@ class SimRobot(Closing):
     """The MuJoCo hand behind the slave.
 
     Args:
-        scene: the MJCF scene (default: the shipped ``scene.xml``).
-        config: controller settings (its ``dt`` must equal the model's timestep).
+        scene: the MJCF scene (default: the hand's scene file).
+        hand: the hand (default: :data:`~handyman.core.hand.model.DEFAULT_HAND`); the
+            scene must have its joints, actuators, fingertip sites and objects.
+        config: controller settings (its ``dt`` must equal the model's timestep; default:
+            the hand's, :meth:`ControllerConfig.for_hand`).
         present: run the presenter (see the module docstring).
         max_lag: in :meth:`update`, the most simulated time (s) the simulation may be
             behind the caller's clock; beyond it the simulation skips ahead, so a stalled
@@ -169,6 +164,7 @@ class SimRobot(Closing):
         self,
         scene: str | Path | None = None,
         *,
+        hand: HandSpec | None = None,
         config: ControllerConfig | None = None,
         present: bool = True,
         max_lag: float = 0.25,
@@ -179,22 +175,28 @@ class SimRobot(Closing):
     ) -> None:
         mj = import_mujoco()
         self._mj = mj
-        path = Path(scene) if scene is not None else scene_path()
+        hand = hand or DEFAULT_HAND
+        self.hand = hand
+        path = Path(scene) if scene is not None else scene_path(hand)
         try:
             self.model = mj.MjModel.from_xml_path(str(path))
         except ValueError as exc:
             raise HandymanError(f"{path}: cannot load the MJCF scene: {exc}") from None
         self.data = mj.MjData(self.model)
         try:
-            self._act = np.array([self.model.actuator(n).id for n in ACTUATOR_NAMES])
-            self._tips = np.array([self.model.site(f"{f}_tip").id for f in FINGERS])
-            joints = [self.model.joint(n) for n in JOINT_NAMES]
-            dips = [self.model.joint(f"{f}_dip") for f in FINGERS]
-            self._objects = {n: _Object(self.model, n) for n in OBJECTS}
-            self._trigger = int(self.model.joint("trigger").qposadr[0])
+            self._act = np.array([self.model.actuator(n).id for n in hand.joint_names])
+            self._tips = np.array([self.model.site(s).id for s in hand.tip_sites])
+            joints = [self.model.joint(n) for n in hand.joint_names]
+            coupled = [[self.model.joint(n) for n in f.coupled] for f in hand.fingers]
+            self._objects = {n: _Object(self.model, n) for n in hand.objects}
+            self._triggers = {
+                n: int(self.model.joint(o.trigger_joint).qposadr[0])
+                for n, o in hand.objects.items()
+                if o.trigger_joint is not None
+            }
         except KeyError as exc:
-            raise HandymanError(f"{path}: not a hand15 scene: {exc}") from None
-        self.controller = HandController(config)
+            raise HandymanError(f"{path}: not a {hand.name} scene: {exc}") from None
+        self.controller = HandController(config, hand=hand)
         if abs(self.controller.config.dt - self.model.opt.timestep) > 1e-12:
             raise HandymanError(
                 f"controller tick {self.controller.config.dt} s differs from the model's "
@@ -214,11 +216,13 @@ class SimRobot(Closing):
         self._size = snapshot_size
         self._worker: RenderWorker | None = None
         # Start in the standby pose, at rest.
-        q = STANDBY_Q.ravel()
+        standby = hand.standby  # (n, 3)
+        q = standby.ravel()
         for j, value in zip(joints, q, strict=True):
             self.data.qpos[j.qposadr[0]] = value
-        for f, dip in enumerate(dips):
-            self.data.qpos[dip.qposadr[0]] = STANDBY_Q[f, 2]
+        for f, follow in enumerate(coupled):
+            for joint in follow:
+                self.data.qpos[joint.qposadr[0]] = standby[f, 2]
         self.data.ctrl[self._act] = q
         mj.mj_forward(self.model, self.data)
         if self._snapshot_dir is not None:
@@ -258,7 +262,7 @@ class SimRobot(Closing):
 
     def step(self) -> HandCommand:
         """One tick: observe, run the controller, apply its command, ``mj_step``."""
-        objects = {name: self.object_pose(name) for name in OBJECTS}
+        objects = {name: self.object_pose(name) for name in self._objects}
         cmd = self.controller.step(self.time, objects)
         self._apply(cmd)
         self._mj.mj_step(self.model, self.data)
@@ -324,22 +328,22 @@ class SimRobot(Closing):
         self.data.mocap_pos[obj.mocap] = pos
         self.data.mocap_quat[obj.mocap] = (1.0, 0.0, 0.0, 0.0)
         self.data.eq_active[obj.weld] = 1 if hold else 0
-        if obj.name == "pistol":
-            self.data.qpos[self._trigger] = 0.0
+        if obj.name in self._triggers:
+            self.data.qpos[self._triggers[obj.name]] = 0.0
         obj.state = "presented" if hold else "parked"
 
     def _present(self, name: str) -> None:
         for obj in self._objects.values():
             if obj.name == name and obj.state != "presented":
-                self._place(obj, OBJECT_HOME, hold=True)
+                self._place(obj, self.hand.object_home, hold=True)
                 self.stats.presented += 1
             elif obj.name != name and obj.state != "parked":
-                self._place(obj, PARKING[obj.name], hold=False)
+                self._place(obj, self.hand.objects[obj.name].parking, hold=False)
 
     # -- observations ------------------------------------------------------------------
 
     def object_pose(self, name: str) -> Pose:
-        """The pose of object ``name`` (``rod`` or ``pistol``) in the world (palm) frame."""
+        """The pose of object ``name`` (one of the hand's objects) in the world (palm) frame."""
         obj = self._objects[name]
         q = self.data.qpos[obj.qpos : obj.qpos + 7]
         return Pose(q[:3].copy(), _quat_matrix(self._mj, q[3:]))
@@ -354,14 +358,15 @@ class SimRobot(Closing):
         return self._last_cmd
 
     def fingertips(self) -> NDArray[np.float64]:
-        """``(5, 3)`` fingertip site positions in the simulation now."""
+        """``(n, 3)`` fingertip site positions in the simulation now."""
         self._mj.mj_kinematics(self.model, self.data)
         tips: NDArray[np.float64] = self.data.site_xpos[self._tips].copy()
         return tips
 
     def trigger(self) -> float:
-        """The trigger's travel (m)."""
-        return float(self.data.qpos[self._trigger])
+        """The pistol grip's trigger travel (m)."""
+        obj = self.controller.hand.grasps[Mode.PISTOL].object
+        return float(self.data.qpos[self._triggers[obj]])
 
     def warnings(self) -> dict[str, int]:
         """MuJoCo's warning counters that are not zero, by name."""
