@@ -11,34 +11,41 @@ each hill-climbed into feasibility and then scored; the best is printed in the f
 ``handyman.core.hand.model.GRASPS``.
 
 Run: ``python scripts/design_grasps.py --check`` (the shipped grasps, a few
-seconds) or ``... --mode 3 --restarts 200 --seed 4`` (a search, minutes). No MuJoCo needed.
+seconds) or ``... --mode 3 --restarts 200 --seed 4`` (a search, minutes); ``--hand NAME``
+takes another hand (default: hand15). No MuJoCo needed.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 
 import numpy as np
 
 from handyman.core.hand.controller import HandController
-from handyman.core.hand.model import (
-    GRASPS,
-    OBJECT_HOME,
-    ROD_HALF_LENGTH,
-    ROD_RADIUS,
-    SQUEEZE,
-    STANDBY_Q,
-    TIP_RADIUS,
-)
 from handyman.core.hand.pose import DOFS, Pose, task_pose
 from handyman.core.taskspace import MODE_DOFS, Dof, Mode
+from handyman.edges.hands import load_hand
 
-CTL = HandController()
+_hand = sys.argv[sys.argv.index("--hand") + 1] if "--hand" in sys.argv else None
+HAND = load_hand(_hand)
+CTL = HandController(hand=HAND)
 KIN = CTL.kin
-HOME = Pose(OBJECT_HOME.copy(), np.eye(3))
+GRASPS = {m.value: g for m, g in HAND.grasps.items()}
+_ROD = HAND.objects[HAND.grasps[Mode.FIVE].object]
+ROD_RADIUS, ROD_HALF_LENGTH = _ROD.radius, _ROD.half_length
+SQUEEZE = float(HAND.grasps[Mode.FIVE].squeeze[0])
+STANDBY_Q = HAND.standby
+TIP_RADIUS = HAND.tip_radius
+HOME = Pose(HAND.object_home.copy(), np.eye(3))
 REACH_TOL = CTL.config.reach_tol
-#: Where each finger's contact starts in a search: (angle, position along the axis).
-START = {0: (0.3, 0.018), 1: (2.0, 0.03), 2: (1.8, 0.008), 3: (1.9, -0.01), 4: (2.4, -0.033)}
+#: Where each finger's contact starts in a search: (angle, position along the axis); the
+#: five-finger grasp's contacts.
+_FIVE = HAND.grasps[Mode.FIVE]
+START = {
+    f: (float(np.arctan2(n[2], n[0])), float(p[1]))
+    for f, n, p in zip(_FIVE.fingers, _FIVE.normals, _FIVE.points, strict=True)
+}
 
 
 def contacts(x: np.ndarray, fingers: list[int]) -> tuple[np.ndarray, np.ndarray]:
@@ -51,7 +58,7 @@ def contacts(x: np.ndarray, fingers: list[int]) -> tuple[np.ndarray, np.ndarray]
 
 def hold(tips: np.ndarray, fingers: list[int], mode: Mode, pose: Pose, q0: np.ndarray):
     """The joints that hold the rod at ``pose``, and whether every rule is met."""
-    mask = np.zeros(5, dtype=bool)
+    mask = np.zeros(KIN.n, dtype=bool)
     mask[fingers] = True
     target = KIN.fingertips(STANDBY_Q)
     target[mask] = pose.apply(tips)
@@ -153,6 +160,7 @@ def main() -> None:
     parser.add_argument("--mode", choices=["2", "3", "5"], default="3")
     parser.add_argument("--restarts", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--hand", help="a shipped hand's name or a hand folder (hand15)")
     args = parser.parse_args()
     if args.check:
         check()

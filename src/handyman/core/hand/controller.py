@@ -228,10 +228,10 @@ class HandController:
         ``link_gap``, but a touching finger's distal phalanx may dip as deep as its squeeze
         plus ``link_gap``, and its fingertip is the IK's business."""
         gap = self.config.link_gap
-        distal = self.kin.link_distal
-        need = np.full((self.kin.n, distal.size), gap)
+        distal = self.kin.link_distal  # (n, K)
+        need = np.full(distal.shape, gap)
         for f, squeeze in zip(grasp.fingers, grasp.squeeze, strict=True):
-            need[f, distal] = -(squeeze + gap)
+            need[f, distal[f]] = -(squeeze + gap)
             need[f, -1] = -np.inf
         return need
 

@@ -9,7 +9,10 @@ flexion ``b`` and PIP flexion ``c`` (the DIP is coupled, q_DIP = q_PIP)::
     w = L1 sin b + L2 sin(b + c) + L3 sin(b + 2c)
     p = (u cos a, u sin a, w)
 
-and the palm-frame fingertip is ``origin + R · p``. ``L3`` reaches the fingertip site (the
+and the palm-frame fingertip is ``origin + R · p``. A finger whose abduction axis lies
+along it (``roll``, :class:`~handyman.core.hand.spec.Abduction`) has the base frame's x as
+that axis instead: ``p = (u, -w sin a, w cos a)``. A finger without a coupled DIP may have
+``L3 = 0``. ``L3`` reaches the fingertip site (the
 centre of the fingertip's hemisphere), not the extremity. The base frames, link lengths
 and limits of each finger come from the hand's :class:`~handyman.core.hand.spec.HandSpec`;
 ``tests/test_hand_model.py`` checks these formulas against MuJoCo's forward kinematics of
@@ -34,7 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .model import DEFAULT_HAND
-from .spec import HandSpec
+from .spec import Abduction, HandSpec
 
 __all__ = ["LINK_SPACING", "FingerKinematics", "IKResult", "link_weights", "rpy_matrix"]
 
@@ -131,8 +134,12 @@ class FingerKinematics:
         self.upper = self.hand.upper
         #: ``(K, 4)`` weights that place :meth:`link_points` on the skeleton.
         self.link_weights = link_weights(self.links)
-        #: ``(K,)`` which link points lie on the distal phalanx (the fingertip site included).
-        self.link_distal = self.link_weights[:, 3] > 0
+        #: ``(n, K)`` which link points lie on each finger's last phalanx (the fingertip site
+        #: included): the distal one, or the medial one of a finger whose third link is 0.
+        w = self.link_weights
+        self.link_distal = np.where(
+            (self.links[:, 2] > 0)[:, None], w[:, 3] > 0, (w[:, 2] > 0) | (w[:, 3] > 0)
+        )
         lc = self.links[:, 1:] * np.array([1.0, 2.0])  # (n, 2) d/dc weights of the last two
         # Fingers of one length (the common case) take a plain matrix-vector product,
         # cheaper per tick than the per-finger contraction.
@@ -141,6 +148,8 @@ class FingerKinematics:
         self._lc = lc[0] if same else lc
         self._dot = np.matmul if same else _per_finger
         self._rot_t = np.swapaxes(self.base_rot, -1, -2)  # (n, 3, 3) palm → finger base
+        roll = np.array([f.abduction is Abduction.ROLL for f in self.hand.fingers])
+        self._roll = roll if roll.any() else None  # (n,) the fingers with a roll abduction
 
     def clip(self, q: Array) -> Array:
         """``q`` clipped to the joint limits."""
@@ -163,6 +172,9 @@ class FingerKinematics:
         p[..., 1] = u * sa
         p[..., 2] = w
         if not jacobian:
+            if self._roll is not None:
+                pr = np.stack([u, -w * sa, w * ca], axis=-1)
+                p = np.where(self._roll[:, None], pr, p)
             return p, None
         uc = -self._dot(sn[..., 2:], self._lc)
         wc = self._dot(cs[..., 2:], self._lc)
@@ -176,6 +188,14 @@ class FingerKinematics:
         j[..., 0, 2] = uc * ca
         j[..., 1, 2] = uc * sa
         j[..., 2, 2] = wc
+        if self._roll is not None:
+            pr = np.stack([u, -w * sa, w * ca], axis=-1)
+            jr = np.empty_like(j)
+            jr[..., :, 0] = np.stack([np.zeros_like(u), -w * ca, -w * sa], axis=-1)
+            jr[..., :, 1] = np.stack([-w, -u * sa, u * ca], axis=-1)
+            jr[..., :, 2] = np.stack([uc, -wc * sa, wc * ca], axis=-1)
+            p = np.where(self._roll[:, None], pr, p)
+            j = np.where(self._roll[:, None, None], jr, j)
         return p, j
 
     def skeleton(self, q: Array) -> Array:
@@ -185,9 +205,15 @@ class FingerKinematics:
         u = np.cumsum(cs[..., 1:] * self._l, axis=-1)  # (..., n, 3): PIP, DIP, tip
         w = np.cumsum(sn[..., 1:] * self._l, axis=-1)
         local = np.zeros((*u.shape[:-1], 4, 3))  # MCP at the base origin
-        local[..., 1:, 0] = u * cs[..., :1]
-        local[..., 1:, 1] = u * sn[..., :1]
+        ca, sa = cs[..., :1], sn[..., :1]
+        local[..., 1:, 0] = u * ca
+        local[..., 1:, 1] = u * sa
         local[..., 1:, 2] = w
+        if self._roll is not None:
+            roll = self._roll[:, None]
+            local[..., 1:, 0] = np.where(roll, u, local[..., 1:, 0])
+            local[..., 1:, 1] = np.where(roll, -w * sa, local[..., 1:, 1])
+            local[..., 1:, 2] = np.where(roll, w * ca, local[..., 1:, 2])
         out: Array = self.base_pos[:, None, :] + local @ self._rot_t
         return out
 

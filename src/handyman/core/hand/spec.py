@@ -9,7 +9,11 @@ pistol-grip trigger finger and the task-space speed limits.
 
 The kinematic model every finger follows is the one of ``docs/hand.md`` ("Model"): a 2-DoF
 base joint (abduction, then MCP flexion about axes through one point), a PIP flexion and
-any number of joints coupled 1:1 to the PIP (the DIP), each link straight.
+any number of joints coupled 1:1 to the PIP (the DIP), each link straight. The abduction
+axis is across the finger (``side``: the whole finger swings sideways) or along it
+(``roll``: the flexion plane turns about the finger, as on the Allegro hand). A finger
+without a coupled joint may have a zero-length third link (a two-link thumb). Joints the
+controller does not command (a thumb's rotation at the palm) are held at a fixed value.
 
 Text in, values out: :func:`loads_hand` reads no file; :mod:`handyman.edges.hands` does.
 """
@@ -30,6 +34,7 @@ from ...errors import HandFileError
 from ..taskspace import Mode
 
 __all__ = [
+    "Abduction",
     "FingerSpec",
     "Grasp",
     "HandSpec",
@@ -52,6 +57,13 @@ class Role(Enum):
     LITTLE = "little"
 
 
+class Abduction(Enum):
+    """Where a finger's abduction axis lies relative to the extended finger."""
+
+    SIDE = "side"  # across it, in the flexion plane: the finger swings sideways
+    ROLL = "roll"  # along it: the flexion plane turns about the finger
+
+
 @dataclass(frozen=True, eq=False)
 class FingerSpec:
     """One finger.
@@ -65,9 +77,11 @@ class FingerSpec:
         coupled: MJCF joints that follow the pip 1:1 (the DIP), not commanded.
         base_pos: ``(3,)`` the base origin in the palm frame (m).
         base_rpy: ``(3,)`` the base orientation, URDF roll-pitch-yaw (rad).
-        links: MCP→PIP, PIP→DIP and DIP→fingertip site (m).
+        links: MCP→PIP, PIP→DIP and DIP→fingertip site (m); the last may be 0 on a
+            finger without a coupled joint.
         lower, upper: ``(3,)`` joint limits of [abd, mcp, pip] (rad).
         standby: ``(3,)`` the open posture (rad).
+        abduction: where the abduction axis lies.
     """
 
     name: str
@@ -81,6 +95,7 @@ class FingerSpec:
     lower: Array
     upper: Array
     standby: Array
+    abduction: Abduction = Abduction.SIDE
 
 
 @dataclass(frozen=True, eq=False)
@@ -185,6 +200,8 @@ class HandSpec:
             frame, m); objects are presented with their axes aligned with the palm.
         grasps: the grasp per mode.
         task: the task-space speed limits.
+        fixed: MJCF joints the controller does not command, held at these values (rad);
+            the finger base frames are given for them.
     """
 
     name: str
@@ -200,6 +217,7 @@ class HandSpec:
     object_home: Array
     grasps: dict[Mode, Grasp]
     task: TaskLimits
+    fixed: dict[str, float]
 
     @property
     def finger_names(self) -> tuple[str, ...]:
@@ -277,18 +295,12 @@ def loads_hand(text: str, source: str = "<string>") -> HandSpec:
 
 
 _HAND_KEYS = {
-    "name",
-    "description",
-    "mjcf",
-    "scene",
-    "palm",
-    "tip_radius",
-    "joint_speed",
-    "squeeze",
-}
+    "name", "description", "mjcf", "scene", "palm", "tip_radius", "joint_speed", "squeeze",
+    "fixed",
+}  # fmt: skip
 _FINGER_KEYS = {
     "name", "role", "tip", "joints", "coupled", "base_pos", "base_rpy", "links", "lower",
-    "upper", "standby",
+    "upper", "standby", "abduction",
 }  # fmt: skip
 _OBJECT_KEYS = {"radius", "half_length", "centre", "parking", "trigger_joint", "trigger_travel"}
 _GRASP_KEYS = {"object", "contacts", "trigger", "note"}
@@ -406,6 +418,17 @@ class _Parser:
         fingers = self.fingers(doc)
         objects = self.objects(doc)
         grasps = self.grasps(doc, fingers, objects, tip_radius, squeeze)
+        fixed_raw = hand.get("fixed", {})
+        if not isinstance(fixed_raw, dict):
+            self.fail("hand.fixed", "must be a table of joint = value")
+        fixed = {
+            joint: self.number(fixed_raw, joint, "hand.fixed", "hand", positive=False)
+            for joint in fixed_raw
+        }
+        used = {j for f in fingers for j in (*f.joints, *f.coupled)}
+        for joint in fixed:
+            if joint in used:
+                self.fail(f"hand.fixed.{joint}", "is a finger joint; it cannot also be fixed")
         return HandSpec(
             name=name,
             description=description,
@@ -423,6 +446,7 @@ class _Parser:
                 linear_speed=self.number(task, "linear_speed", "task", "task"),
                 angular_speed=self.number(task, "angular_speed", "task", "task"),
             ),
+            fixed=fixed,
         )
 
     def fingers(self, doc: dict[str, Any]) -> tuple[FingerSpec, ...]:
@@ -444,9 +468,21 @@ class _Parser:
                     f"{field}.role", f"must be one of {roles}, got {role_text!r}", "finger", i
                 )
             links = self.vector(t, "links", field, "finger", i)
-            if np.any(links <= 0):
+            coupled = self.names(t, "coupled", field, "finger", i, None) if "coupled" in t else ()
+            abd_text = t.get("abduction", "side")
+            try:
+                abduction = Abduction(abd_text)
+            except ValueError:
                 self.fail(
-                    f"{field}.links", f"must be positive lengths, got {list(links)}", "finger", i
+                    f"{field}.abduction", f"must be side or roll, got {abd_text!r}", "finger", i
+                )
+            if np.any(links[:2] <= 0) or links[2] < 0 or (links[2] == 0 and coupled):
+                self.fail(
+                    f"{field}.links",
+                    "must be positive lengths (the last may be 0 without coupled joints), "
+                    f"got {list(links)}",
+                    "finger",
+                    i,
                 )
             lower = self.vector(t, "lower", field, "finger", i)
             upper = self.vector(t, "upper", field, "finger", i)
@@ -456,7 +492,6 @@ class _Parser:
             if np.any(standby < lower) or np.any(standby > upper):
                 self.fail(f"{field}.standby", "lies outside [lower, upper]", "finger", i)
             joints = self.names(t, "joints", field, "finger", i, 3)
-            coupled = self.names(t, "coupled", field, "finger", i, None) if "coupled" in t else ()
             out.append(
                 FingerSpec(
                     name=name,
@@ -470,6 +505,7 @@ class _Parser:
                     lower=lower,
                     upper=upper,
                     standby=standby,
+                    abduction=abduction,
                 )
             )
         for what, values in (

@@ -188,6 +188,9 @@ class SimRobot(Closing):
             self._tips = np.array([self.model.site(s).id for s in hand.tip_sites])
             joints = [self.model.joint(n) for n in hand.joint_names]
             coupled = [[self.model.joint(n) for n in f.coupled] for f in hand.fingers]
+            fixed = {self.model.joint(n): v for n, v in hand.fixed.items()}
+            # A fixed joint's position actuator (same name) holds it.
+            held = {self.model.actuator(n).id: v for n, v in hand.fixed.items()}
             self._objects = {n: _Object(self.model, n) for n in hand.objects}
             self._triggers = {
                 n: int(self.model.joint(o.trigger_joint).qposadr[0])
@@ -223,6 +226,10 @@ class SimRobot(Closing):
         for f, follow in enumerate(coupled):
             for joint in follow:
                 self.data.qpos[joint.qposadr[0]] = standby[f, 2]
+        for joint, value in fixed.items():
+            self.data.qpos[joint.qposadr[0]] = value
+        for act, value in held.items():
+            self.data.ctrl[act] = value
         self.data.ctrl[self._act] = q
         mj.mj_forward(self.model, self.data)
         if self._snapshot_dir is not None:
