@@ -101,6 +101,12 @@ def register(subparsers: Any) -> None:
         default=None,
         help="what the slave drives (default sim when MuJoCo is installed, else none)",
     )
+    p.add_argument(
+        "--hand",
+        metavar="NAME|PATH",
+        help="the simulated hand: a shipped one's name (hand15, the default, or allegro16) "
+        "or a folder with a hand.toml",
+    )
     add_virtual_operator_options(p)
     p.add_argument(
         "--auth",
@@ -133,6 +139,10 @@ def _run(args: argparse.Namespace) -> int:
         user = load_user_library(args.library, load_library())
         warn_subject(args.library, user.description, (args.subject,))
     check_folder(args.out, force=args.force)  # and so does an output that cannot be written
+    if args.hand is not None:
+        from ..edges.hands import load_hand
+
+        load_hand(args.hand)  # and a bad hand file
     new_figure(1, 1)  # and a missing matplotlib
     robot = args.robot
     if robot is None:
@@ -151,6 +161,7 @@ def _run(args: argparse.Namespace) -> int:
         mode=args.mode,
         speed=args.speed,
         robot=robot,
+        hand=args.hand,
         fit=args.fit,
         library=args.library,
         auth=args.auth,

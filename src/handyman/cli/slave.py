@@ -1,7 +1,7 @@
 """``handyman slave``: the robot side: one byte per frame from the master → task targets.
 
 ``handyman slave [--listen udp://HOST:PORT] [--peer HOST[:PORT]] [--robot none|sim]
-[--snapshots DIR] [--view none|auto|native|browser] [--log FILE.jsonl]
+[--hand NAME|PATH] [--snapshots DIR] [--view none|auto|native|browser] [--log FILE.jsonl]
 [--idle-exit SECONDS] [--watchdog SECONDS] [--view-port PORT] [--force]
 [--allow-remote] [--auth KEYFILE|env:NAME [--auth-state FILE] [--insecure-key-ok]]``
 
@@ -78,6 +78,12 @@ def register(subparsers: Any) -> None:
         "sim extra)",
     )
     p.add_argument(
+        "--hand",
+        metavar="NAME|PATH",
+        help="with --robot sim: the hand, a shipped one's name (hand15, the default, or "
+        "allegro16) or a folder with a hand.toml (docs/hand-file.md)",
+    )
+    p.add_argument(
         "--snapshots",
         metavar="DIR",
         help="with --robot sim: write a PNG of the hand at the end of every task state",
@@ -149,6 +155,8 @@ def _run(args: argparse.Namespace) -> int:
         args.parser.error("--snapshots needs --robot sim")
     if args.view != "none" and args.robot != "sim":
         args.parser.error("--view needs --robot sim")
+    if args.hand is not None and args.robot != "sim":
+        args.parser.error("--hand needs --robot sim")
     if args.view_port is not None and args.view not in ("browser", "auto"):
         args.parser.error("--view-port goes with --view browser (or auto)")
     if args.auth_state and not args.auth:
@@ -174,9 +182,11 @@ def _run(args: argparse.Namespace) -> int:
     with contextlib.ExitStack() as stack:
         robot: Robot | None = None
         if args.robot == "sim":
+            from ..edges.hands import load_hand
             from ..edges.mujoco.sim import SimRobot
 
-            sim = stack.enter_context(SimRobot(snapshot_dir=args.snapshots))
+            hand = load_hand(args.hand)  # a bad hand file is one line, before anything runs
+            sim = stack.enter_context(SimRobot(hand=hand, snapshot_dir=args.snapshots))
             robot = sim
             if args.view != "none":
                 from ..edges.mujoco.viewer import BrowserView, open_view

@@ -31,8 +31,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     p.add_argument("--mode", choices=[m.value for m in Mode], default="3")
     p.add_argument("--loops", type=int, default=1, help="times to play the session")
+    p.add_argument("--hand", metavar="NAME|PATH", help="the hand (default hand15)")
     args = p.parse_args(argv)
-    robot = SimRobot()
+    from ..edges.hands import load_hand
+
+    robot = SimRobot(hand=load_hand(args.hand))
     port = 8765 if args.port is None else args.port
     view = open_view(robot, args.view, port=port, fallback=args.port is None)
     if isinstance(view, BrowserView):

@@ -67,6 +67,8 @@ class DemoConfig:
         mode: finger mode (2, 3, 5).
         speed: replay speed of the glove source (1 = real time).
         robot: the slave's ``--robot`` (``sim`` or ``none``).
+        hand: the slave's ``--hand`` (a shipped hand's name or a hand folder), None for
+            the default hand.
         idle_exit: the slave's ``--idle-exit``: a safety net should this process die.
         fit: the simulated glove's misfit factor (``sim://...&fit=``; 1 = as built in).
         library: a user gesture library for the master's recogniser (``handyman
@@ -84,6 +86,7 @@ class DemoConfig:
     mode: int = 3
     speed: float = DEFAULT_SPEED
     robot: str = "sim"
+    hand: str | None = None
     idle_exit: float = 30.0
     fit: float = 1.0
     library: str | None = None
@@ -109,6 +112,7 @@ class DemoConfig:
             "mode": self.mode,
             "speed": self.speed,
             "robot": self.robot,
+            "hand": self.hand,
             "url": self.url,
             "fit": self.fit,
             "library": self.library,
@@ -379,6 +383,8 @@ def run_demo(config: DemoConfig, progress: Progress) -> DemoRun:
     if config.robot == "sim":
         snapdir.mkdir(exist_ok=True)
         slave_args += ["--snapshots", str(snapdir)]
+        if config.hand is not None:
+            slave_args += ["--hand", config.hand]
     key: bytes | None = None
     env: dict[str, str] | None = None
     if config.auth:
