@@ -26,6 +26,7 @@ __all__ = ["main"]
 # Verb modules, in the order their help is listed (data flow order).
 _COMMANDS = (
     "fis",
+    "hand",
     "glove",
     "record",
     "gestures",
