@@ -5,7 +5,7 @@ For every mode and each of its DoFs, grasp the object, command the link's extrem
 go as far as the hand can, and read from the simulation how far the object (or the
 trigger) actually went, and the largest motion in any other DoF on the way there.
 
-Run: ``MUJOCO_GL=egl python scripts/range_of_motion.py`` (about 30 s);
+Run: ``MUJOCO_GL=egl python scripts/range_of_motion.py [--hand NAME|PATH]`` (about 30 s);
 it prints the Markdown table of ``docs/range-of-motion.md``.
 """
 
@@ -20,6 +20,8 @@ from handyman.core.hand.pose import DOFS, task_vector
 from handyman.core.link.codec import LEVELS, STEP
 from handyman.core.slave import SlaveState, TaskTarget
 from handyman.core.taskspace import MODE_DOFS, Dof, Mode, TaskPosition
+from handyman.core.hand.spec import HandSpec
+from handyman.edges.hands import load_hand
 from handyman.edges.mujoco.sim import SimRobot
 
 RATE = 90.0  # Hz, the slave's target rate
@@ -50,11 +52,11 @@ class Run:
             self.robot.update(target, self.t)
 
 
-def measure(mode: Mode) -> list[tuple[Dof, float, float, float, list[str]]]:
+def measure(mode: Mode, hand: HandSpec) -> list[tuple[Dof, float, float, float, list[str]]]:
     """(DoF, reached minimum, reached maximum, largest other-DoF motion, what stopped each
     side) per DoF."""
     rows = []
-    with SimRobot() as robot:
+    with SimRobot(hand=hand) as robot:
         run = Run(robot, mode)
         run.go(SlaveState.GRASP, GRASP_S)
         name = robot.controller.object_name
@@ -90,7 +92,9 @@ def main() -> None:
     parser.add_argument(
         "--modes", nargs="*", choices=[m.value for m in Mode], default=[m.value for m in Mode]
     )
+    parser.add_argument("--hand", help="a shipped hand's name or a hand folder (hand15)")
     args = parser.parse_args()
+    hand = load_hand(args.hand)
     start = time.perf_counter()
     print(
         "| mode | DoF | link range | reached | share | stopped by (− side, + side) "
@@ -99,7 +103,7 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|")
     for value in args.modes:
         mode = Mode(value)
-        for dof, lo, hi, drift, why in measure(mode):
+        for dof, lo, hi, drift, why in measure(mode, hand):
             a, b = link_range(dof)
             share = (hi - lo) / (b - a)
             unit = dof.unit
