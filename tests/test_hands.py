@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from _helpers import run_cli
 from handyman.core.hand.controller import HandController, Phase
 from handyman.core.hand.kinematics import FingerKinematics
 from handyman.core.hand.pose import Pose, task_vector
@@ -231,3 +232,34 @@ def test_the_allegro_trigger_follows_pg():
         trigger0 = robot.trigger()
         s.run(tgt(SlaveState.MANIPULATION, Mode.PISTOL, Dof.PG, TaskPosition(PG=10.0)), 1.0)
         assert (robot.trigger() - trigger0) * 1e3 == pytest.approx(10.0, abs=0.5)
+
+
+# -- the command line ------------------------------------------------------------------
+
+
+def test_hand_list_names_the_shipped_hands(capsys):
+    code, out, _ = run_cli(capsys, "hand", "list")
+    assert code == 0
+    assert [line.split("\t")[0] for line in out.splitlines()] == list(shipped_hands())
+
+
+def test_hand_check_of_a_bad_file_is_one_line_and_exit_1(capsys, tmp_path):
+    folder = three_finger_hand(tmp_path)
+    path = folder / "hand.toml"
+    path.write_text(path.read_text(encoding="utf-8").replace("tip_radius = 0.008", ""))
+    code, out, err = run_cli(capsys, "hand", "check", str(folder))
+    assert code == 1 and out == ""
+    assert err.strip().count("\n") == 0
+    assert re.search(r"hand\.toml:\d+: hand\.tip_radius: missing", err), err
+
+
+def test_hand_check_of_the_synthetic_hand_prints_its_range(capsys, tmp_path):
+    _mujoco()
+    folder = three_finger_hand(tmp_path)
+    code, out, err = run_cli(capsys, "hand", "check", str(folder))
+    assert code == 0, err
+    assert "tri3: 3 fingers" in out and "forward kinematics agree" in out
+    rows = [line.split() for line in out.splitlines() if re.match(r"(2|3|5|pistol) +[A-Z]", line)]
+    assert {(r[0], r[1]) for r in rows} == {(m.value, d.value) for m in Mode for d in MODE_DOFS[m]}
+    xr = next(r for r in rows if r[:2] == ["5", "XR"])
+    assert float(xr[2]) < 0.0 < float(xr[3])
