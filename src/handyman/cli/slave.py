@@ -1,9 +1,9 @@
 """``handyman slave``: the robot side: one byte per frame from the master → task targets.
 
 ``handyman slave [--listen udp://HOST:PORT] [--peer HOST[:PORT]] [--robot none|sim]
-[--snapshots DIR] [--poses FILE.npz [--poses-rate HZ]] [--view none|auto|native|browser]
-[--log FILE.jsonl] [--pose-log FILE.jsonl [--pose-rate HZ|tick]] [--idle-exit SECONDS]
-[--watchdog SECONDS] [--view-port PORT] [--force]
+[--hand NAME|PATH] [--snapshots DIR] [--poses FILE.npz [--poses-rate HZ]]
+[--view none|auto|native|browser] [--log FILE.jsonl] [--pose-log FILE.jsonl
+[--pose-rate HZ|tick]] [--idle-exit SECONDS] [--watchdog SECONDS] [--view-port PORT] [--force]
 [--allow-remote] [--auth KEYFILE|env:NAME [--auth-state FILE] [--insecure-key-ok]]
 [--joints-out URL [--joints-rate HZ]] [--status-every SECONDS]``
 
@@ -99,6 +99,12 @@ def register(subparsers: Any) -> None:
         default="none",
         help="what to drive: none (log only, default) or sim (the MuJoCo hand; needs the "
         "sim extra)",
+    )
+    p.add_argument(
+        "--hand",
+        metavar="NAME|PATH",
+        help="with --robot sim: the hand, a shipped one's name (hand15, the default, or "
+        "allegro16) or a folder with a hand.toml (docs/hand-file.md)",
     )
     p.add_argument(
         "--snapshots",
@@ -212,6 +218,8 @@ def _run(args: argparse.Namespace) -> int:
         args.parser.error("--view needs --robot sim")
     if args.pose_log and args.robot != "sim":
         args.parser.error("--pose-log needs --robot sim")
+    if args.hand is not None and args.robot != "sim":
+        args.parser.error("--hand needs --robot sim")
     if args.view_port is not None and args.view not in ("browser", "auto"):
         args.parser.error("--view-port goes with --view browser (or auto)")
     if args.auth_state and not args.auth:
@@ -249,9 +257,11 @@ def _run(args: argparse.Namespace) -> int:
         robot: Robot | None = None
         sim = None
         if args.robot == "sim":
+            from ..edges.hands import load_hand
             from ..edges.mujoco.sim import SimRobot
 
-            sim = stack.enter_context(SimRobot(snapshot_dir=args.snapshots))
+            hand = load_hand(args.hand)  # a bad hand file is one line, before anything runs
+            sim = stack.enter_context(SimRobot(hand=hand, snapshot_dir=args.snapshots))
             robot = open_joints_stream(args, stack, sim)
             if args.view != "none":
                 from ..edges.mujoco.viewer import BrowserView, open_view

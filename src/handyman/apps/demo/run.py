@@ -80,6 +80,8 @@ class DemoConfig:
         mode: finger mode (2, 3, 5).
         speed: replay speed of the glove source (1 = real time).
         robot: the slave's ``--robot`` (``sim`` or ``none``).
+        hand: the slave's ``--hand`` (a shipped hand's name or a hand folder), None for
+            the default hand.
         idle_exit: the slave's ``--idle-exit``: a safety net should this process die.
         fit: the simulated glove's misfit factor (``sim://...&fit=``; 1 = as built in).
         library: a user gesture library for the master's recogniser (``handyman
@@ -98,6 +100,7 @@ class DemoConfig:
     mode: int = 3
     speed: float = DEFAULT_SPEED
     robot: str = "sim"
+    hand: str | None = None
     idle_exit: float = 30.0
     fit: float = 1.0
     library: str | None = None
@@ -124,6 +127,7 @@ class DemoConfig:
             "mode": self.mode,
             "speed": self.speed,
             "robot": self.robot,
+            "hand": self.hand,
             "url": self.url,
             "fit": self.fit,
             "library": self.library,
@@ -425,6 +429,8 @@ def run_demo(config: DemoConfig, progress: Progress, *, backend: str = "auto") -
         slave_args += ["--snapshots", str(snapdir), "--poses", str(poses_file)]
         slave_args += ["--poses-rate", f"{rate:g}"]
         slave_args += ["--pose-log", str(pose_log), "--pose-rate", f"{DEMO_POSE_RATE:g}"]
+        if config.hand is not None:
+            slave_args += ["--hand", config.hand]
     elif pose_log.exists():
         pose_log.unlink()  # an earlier run's, not this one's
     key: bytes | None = None
