@@ -293,6 +293,19 @@ def test_stroke_latency_stages_on_a_constructed_stroke():
     assert summary["all"]["stages_p50_ms"]["guard"] == pytest.approx(1e3 / 90)
 
 
+def test_the_logs_four_decimals_still_match_the_values_sent():
+    """The pose log writes the command to 4 decimals; a sent value that is not exact at 4
+    decimals (a link step of 0.46875 deg, say) is still found in it."""
+    args, *_ = _constructed_stroke()
+    exact = 2.0 * 0.2343753  # not representable in 4 decimals
+    args["sent"] = np.where(args["sent"] != 0, exact, 0.0)
+    series = args["series"]
+    logged = np.round(np.where(series.command != 0, exact, 0.0), 4)  # what the file holds
+    args["series"] = _series(series.wall, logged, series.pose)
+    (s,) = stroke_latencies(**args)
+    assert s.total is not None and "link" in s.stages and "controller" in s.stages
+
+
 def test_a_stroke_that_never_moves_the_object_has_no_total():
     args, *_ = _constructed_stroke()
     series = args["series"]

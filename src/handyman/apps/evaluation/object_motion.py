@@ -65,6 +65,11 @@ STAGES: tuple[str, ...] = (
 _ROTATIONAL = {"XR", "YR", "ZR"}
 
 
+#: Half the last digit of the pose log's task values (written to 4 decimals), plus float
+#: error: a logged value within it of a sent one is that value.
+_LOG_TOLERANCE = 0.5e-4 + 1e-9
+
+
 def _unit(dof: str) -> str:
     return "deg" if dof in _ROTATIONAL else "mm"
 
@@ -289,8 +294,11 @@ def stroke_latencies(
             # machine) shows old values, and the object may still be moving back.
             cmd = series.command[:, col]
             changed = np.r_[False, cmd[1:] != cmd[:-1]]
-            ours = np.isin(cmd, sent[i3:until, col])
-            r = _first(window & changed & ours & ((cmd - old) * sign > 1e-9), 0, len(series))
+            # The log writes the command to 4 decimals: compare within half its last digit.
+            values = np.unique(sent[i3:until, col])  # (v,)
+            ours = np.any(np.abs(cmd[:, None] - values[None, :]) <= _LOG_TOLERANCE, axis=1)
+            past = (cmd - old) * sign > _LOG_TOLERANCE
+            r = _first(window & changed & ours & past, 0, len(series))
             if r is not None:
                 stages["link"] = float(rec_wall[r] - sent_at)
                 ahead = (series.pose[r:, col] - series.pose[r, col]) * sign  # (m - r,)
