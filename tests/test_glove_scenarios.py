@@ -54,7 +54,7 @@ def test_mode_placeholders():
 @pytest.mark.parametrize(
     ("text", "line", "column", "problem"),
     [
-        ("[[steps]\n", 1, 8, "not valid TOML"),
+        ("[[steps]\n", 1, 8, "invalid TOML"),
         (
             'colour = "red"\n[[steps]]\ngesture = "standby"\n',
             None,

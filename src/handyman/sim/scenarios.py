@@ -42,12 +42,12 @@ from __future__ import annotations
 
 import math
 import re
-import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from ..core.tomltext import parse_toml
 from ..errors import ScenarioError, SourceURLError
 
 __all__ = [
@@ -184,16 +184,7 @@ def loads_scenario(text: str, *, name: str, source: str = "<string>") -> Scenari
     Raises:
         ScenarioError: bad TOML, unknown or ill-typed keys, no steps.
     """
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        m = re.search(r"line (\d+), column (\d+)", str(exc))
-        raise ScenarioError(
-            f"not valid TOML: {exc}",
-            source=source,
-            line=int(m.group(1)) if m else None,
-            column=int(m.group(2)) if m else None,
-        ) from None
+    data = parse_toml(text, source=source, error=ScenarioError)
     unknown = sorted(set(data) - _TOP_KEYS)
     if unknown:
         raise ScenarioError(

@@ -11,13 +11,13 @@ from __future__ import annotations
 import itertools
 import math
 import re
-import tomllib
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 from ...errors import FisFormatError, LibraryError
 from ..features import ANGLE_INPUTS, FEATURE_NAMES, RATE_INPUTS
 from ..fuzzy.system import MembershipFunction, Variable
+from ..tomltext import parse_toml
 from .model import (
     DOFS,
     KINDS,
@@ -47,17 +47,7 @@ def loads_library(text: str, source: str = "<string>") -> GestureLibrary:
         LibraryError: the text is not valid TOML or breaks the schema; the message names
             ``source``, the line and the field.
     """
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        m = re.search(r"\(at line (\d+), column (\d+)\)", str(exc))
-        msg = re.sub(r"\s*\(at line \d+, column \d+\)", "", str(exc))
-        raise LibraryError(
-            f"invalid TOML: {msg}",
-            source=source,
-            line=int(m.group(1)) if m else None,
-            column=int(m.group(2)) if m else None,
-        ) from None
+    doc = parse_toml(text, source=source, error=LibraryError)
     return _Builder(text, source).build(doc)
 
 

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import math
 import re
-import tomllib
 from dataclasses import dataclass
 from enum import Enum
 from typing import Any
@@ -31,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...errors import HandFileError
+from ..tomltext import parse_toml
 from ..vocabulary import Mode
 
 __all__ = [
@@ -280,17 +280,7 @@ def loads_hand(text: str, source: str = "<string>") -> HandSpec:
             inconsistent; the message names ``source``, the line of the table and the
             field.
     """
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        m = re.search(r"\(at line (\d+), column (\d+)\)", str(exc))
-        msg = re.sub(r"\s*\(at line \d+, column \d+\)", "", str(exc))
-        raise HandFileError(
-            f"invalid TOML: {msg}",
-            source=source,
-            line=int(m.group(1)) if m else None,
-            column=int(m.group(2)) if m else None,
-        ) from None
+    doc = parse_toml(text, source=source, error=HandFileError)
     return _Parser(text, source).build(doc)
 
 

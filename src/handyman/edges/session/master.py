@@ -18,7 +18,6 @@ from ...core.gestures.tomlfile import dumps_library
 from ...core.link.transport import Sender
 from .._closing import Closing
 from ..loops.master import MasterLoop
-from .channels import FORMAT, FORMAT_VERSION
 from .records import (
     GloveValues,
     MasterValues,
@@ -244,18 +243,4 @@ class MasterRecording(Closing):
 
     def close(self) -> None:
         """Write what is queued, the metadata, and finish the file."""
-        self.recorder.call(
-            "metadata",
-            "handyman.session",
-            {
-                "format": FORMAT,
-                "version": FORMAT_VERSION,
-                "sides": ["master"],
-                "clocks": {"master": {**self.clock.as_dict(), "method": "anchor"}},
-                "started_ns": self.started,
-                "ended_ns": self.clock.now(),
-                "master": self.info,
-            },
-        )
-        self.recorder.call("metadata", "handyman.recorder.master", self.recorder.summary())
-        self.recorder.close()
+        self.recorder.finish(self.clock, self.started, self.info)

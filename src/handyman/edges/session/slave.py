@@ -17,7 +17,6 @@ import numpy as np
 
 from ...core.link.transport import Address, Receiver
 from .._closing import Closing
-from .channels import FORMAT, FORMAT_VERSION
 from .records import (
     TargetValues,
     link_received_record,
@@ -206,18 +205,4 @@ class SlaveRecording(Closing):
 
     def close(self) -> None:
         """Write what is queued, the metadata, and finish the file."""
-        self.recorder.call(
-            "metadata",
-            "handyman.session",
-            {
-                "format": FORMAT,
-                "version": FORMAT_VERSION,
-                "sides": ["slave"],
-                "clocks": {"slave": {**self.clock.as_dict(), "method": "anchor"}},
-                "started_ns": self.started,
-                "ended_ns": self.clock.now(),
-                "slave": self.info,
-            },
-        )
-        self.recorder.call("metadata", "handyman.recorder.slave", self.recorder.summary())
-        self.recorder.close()
+        self.recorder.finish(self.clock, self.started, self.info)

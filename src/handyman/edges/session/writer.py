@@ -379,6 +379,30 @@ class Recorder(Closing):
             "dropped": 0,
         }
 
+    def finish(self, clock: Clock, started: int, info: dict[str, Any]) -> None:
+        """Write the one-side session metadata and the recorder's, and close the file.
+
+        Args:
+            clock: the side's clock (its anchor goes into the file).
+            started: when the side began recording (the clock's ns).
+            info: what the side says about itself (``handyman.session``'s ``SIDE`` key).
+        """
+        self.call(
+            "metadata",
+            "handyman.session",
+            {
+                "format": FORMAT,
+                "version": FORMAT_VERSION,
+                "sides": [self.side],
+                "clocks": {self.side: {**clock.as_dict(), "method": "anchor"}},
+                "started_ns": started,
+                "ended_ns": clock.now(),
+                self.side: info,
+            },
+        )
+        self.call("metadata", f"handyman.recorder.{self.side}", self.summary())
+        self.close()
+
 
 def _one(topic: str, t: int, msg: Any) -> list[Record]:
     return [(topic, t, msg, 0)]
