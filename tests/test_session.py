@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 import json
 import socket
 import threading
@@ -130,7 +131,23 @@ def test_replay_reproduces_the_recording(recorded, capsys):
     assert any(name.startswith("manipulation XT") for name, _ in c.slave_states)
     code, out, err = run_cli(capsys, "session", "replay", str(recorded), "--hand", "allegro")
     assert code == 1 and out == ""
-    assert err.count("\n") == 1 and "unknown hand" in err and "hand15" in err
+    assert err.count("\n") == 1 and "no hand file" in err and "allegro16, hand15" in err
+
+
+@pytest.mark.skipif(importlib.util.find_spec("mujoco") is None, reason="needs the sim extra")
+def test_replay_retargets_the_recorded_session_onto_the_second_hand(recorded):
+    """The same recorded commands drive the four-finger hand: its own joints move."""
+    from handyman.edges.hands import load_hand
+
+    s = read_session(recorded)
+    by_hand = {h: replay_session(s, commands=True, hand=h) for h in ("hand15", "allegro16")}
+    assert by_hand["hand15"].slave_states == by_hand["allegro16"].slave_states
+    for name, r in by_hand.items():
+        joints = r.hand_final["joint_targets"]
+        assert r.hand == name and len(joints) == len(load_hand(name).joint_names)
+    assert len(by_hand["allegro16"].hand_final["joint_targets"]) != len(
+        by_hand["hand15"].hand_final["joint_targets"]
+    )
 
 
 def test_replay_reports_differences_with_another_engine(recorded):

@@ -50,7 +50,8 @@ def register(subparsers: Any) -> None:
     replay.add_argument(
         "--hand",
         metavar="NAME",
-        help="also drive the simulated hand NAME (this version ships hand15 only)",
+        help="also drive the simulated hand NAME|PATH: a shipped hand (handyman hand list) or "
+        "a hand folder",
     )
     replay.add_argument(
         "--library", metavar="FILE", help="recognise with this library (default: the file's)"

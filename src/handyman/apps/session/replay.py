@@ -27,11 +27,8 @@ if TYPE_CHECKING:
     from ...core.gestures import GestureLibrary
     from ...edges.session import Session
 
-__all__ = ["HANDS", "Difference", "ReplayResult", "recorded_library", "replay_session"]
+__all__ = ["Difference", "ReplayResult", "recorded_library", "replay_session"]
 
-#: The hands ``--hand`` can name. One hand ships today (``data/mjcf/hand15``); when the
-#: slave takes ``--hand NAME`` (issue 17), its names belong here.
-HANDS = ("hand15",)
 _PEER = ("127.0.0.1", 50090)
 
 
@@ -114,15 +111,17 @@ def replay_session(
     kept (all are counted).
 
     Raises:
-        HandymanError: no master side, an unknown hand, or the library does not fit.
+        HandymanError: no master side, an unknown hand or a bad hand file (a shipped hand's
+            name or a hand folder, :func:`handyman.edges.hands.load_hand`), or the library
+            does not fit.
     """
     master = session.info.get("master")
     if master is None:
         raise HandymanError(f"{session.path}: no master side to replay")
-    if hand is not None and hand not in HANDS:
-        raise HandymanError(
-            f"--hand {hand}: unknown hand; this version has {', '.join(HANDS)} only"
-        )
+    if hand is not None:
+        from ...edges.hands import load_hand
+
+        load_hand(hand)  # an unknown hand or a bad hand file: one line, before any work
     rate = float(master["rate"])
     sent = session.messages("/link/sent")
     states = session.messages("/master/state")
@@ -176,9 +175,10 @@ def _drive(stream: list[tuple[float, int]], rate: float, result: ReplayResult) -
     machine = SlaveMachine(SlaveConfig(), start=0.0)
     robot = None
     if result.hand is not None:
+        from ...edges.hands import load_hand
         from ...edges.mujoco.sim import SimRobot
 
-        robot = SimRobot(present=True)
+        robot = SimRobot(hand=load_hand(result.hand), present=True)
     try:
         last = None
         for i, (t, byte) in enumerate(stream):
