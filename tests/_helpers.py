@@ -97,6 +97,30 @@ def assert_one_line_error(err: str, *fragments: str) -> None:
         assert fragment in err
 
 
+def short_scenario(
+    description: str,
+    strokes: list[tuple[str, int]],
+    *,
+    pause: float | None = 0.3,
+    release: bool = False,
+) -> str:
+    """A short scenario's TOML: standby, the formation, the grasp (1 s each), then each
+    ``(manipulation, repetitions)`` (30 counts, 0.4 s holds), and with ``release`` the
+    formation and standby again."""
+    step = '[[steps]]\ngesture = "{}"\nhold = 1.0\n'
+    text = f'description = "{description}"\n' + "".join(
+        step.format(g) for g in ("standby", "@formation", "@grasp")
+    )
+    for gesture, repetitions in strokes:
+        text += (
+            f'[[steps]]\ngesture = "{gesture}"\nhold = 0.4\namplitude = 30.0\n'
+            f"repetitions = {repetitions}\n" + ("" if pause is None else f"pause = {pause}\n")
+        )
+    if release:
+        text += step.format("@formation") + step.format("standby")
+    return text
+
+
 def read_jsonl(path: Path) -> list[dict[str, Any]]:
     """The events of a JSON-lines log (the master's and the slave's ``--log``); of a log
     still being written, the complete lines so far."""

@@ -10,6 +10,7 @@ import shutil
 
 import pytest
 
+from _helpers import short_scenario
 from handyman.cli import main
 from handyman.cli.coach import _coach, _tasks
 from handyman.edges.library import load_library
@@ -17,24 +18,7 @@ from handyman.edges.library import load_library
 LIB = load_library()
 
 # A short practice: open hand, formation, grasp, a few X translations.
-SCENARIO = """
-description = "short practice for the tests"
-[[steps]]
-gesture = "standby"
-hold = 1.0
-[[steps]]
-gesture = "@formation"
-hold = 1.0
-[[steps]]
-gesture = "@grasp"
-hold = 1.0
-[[steps]]
-gesture = "XT"
-hold = 0.4
-amplitude = 30.0
-repetitions = 4
-pause = 0.3
-"""
+SCENARIO = short_scenario("short practice for the tests", [("XT", 4)])
 
 
 @pytest.fixture(scope="module")

@@ -11,41 +11,13 @@ import pytest
 
 pytest.importorskip("matplotlib", reason="reports need matplotlib (extra 'plots')")
 
+from _helpers import short_scenario
 from handyman.apps.demo import expected_slave, read_log, slave_state_name, snapshot_label
 from handyman.core.master.session import LinkConfig
 from test_report import check_report
 
 # A short session: formation, grasp, two manipulation types, release.
-SCENARIO = """
-description = "short demo for the tests"
-[[steps]]
-gesture = "standby"
-hold = 1.0
-[[steps]]
-gesture = "@formation"
-hold = 1.0
-[[steps]]
-gesture = "@grasp"
-hold = 1.0
-[[steps]]
-gesture = "XT"
-hold = 0.4
-amplitude = 30.0
-repetitions = 3
-pause = 0.3
-[[steps]]
-gesture = "ZR"
-hold = 0.4
-amplitude = 30.0
-repetitions = 2
-pause = 0.3
-[[steps]]
-gesture = "@formation"
-hold = 1.0
-[[steps]]
-gesture = "standby"
-hold = 1.0
-"""
+SCENARIO = short_scenario("short demo for the tests", [("XT", 3), ("ZR", 2)], release=True)
 SPEED = "4"
 RESYNC_S = LinkConfig().resync_frames / 90.0  # glove seconds within which the slave catches up
 HANG_GUARD = 180  # s: the run takes about 15 s; this only stops a hung slave

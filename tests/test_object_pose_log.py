@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 
+from _helpers import short_scenario
 from handyman.apps.evaluation.object_motion import (
     PoseSeries,
     first_departure,
@@ -352,23 +353,7 @@ def test_pose_series_names_a_bad_record():
     assert pose_series([good]).start == 5.0 and len(pose_series([good])) == 0
 
 
-SHORT = """
-description = "grasp and one XR stroke out and back"
-[[steps]]
-gesture = "standby"
-hold = 1.0
-[[steps]]
-gesture = "@formation"
-hold = 1.0
-[[steps]]
-gesture = "@grasp"
-hold = 1.0
-[[steps]]
-gesture = "XR"
-hold = 0.4
-amplitude = 30.0
-repetitions = 1
-"""
+SHORT = short_scenario("grasp and one XR stroke out and back", [("XR", 1)], pause=None)
 
 
 @needs_sim
