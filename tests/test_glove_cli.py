@@ -133,8 +133,9 @@ def test_emulate_serves_until_interrupted():
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=PROC_TIMEOUT)
     finally:
-        if proc.poll() is None:
+        if proc.poll() is None:  # reap it and close its pipes: nothing leaks into later tests
             proc.kill()
+            proc.communicate()
     assert proc.returncode == 0
     assert "emulating a 22-sensor CyberGlove on " + port in err
     assert "interrupted: sent" in err and "garbage" in err

@@ -42,6 +42,9 @@ _SOCKET_CALLS = {
 REVIEWED = {
     "edges/net/udp.py": "slave UDP receiver (loopback unless allow_remote) and master sender",
     "edges/mujoco/viewer.py": "browser view HTTP server (loopback unless allow_remote)",
+    "edges/joints.py": "the joint-target stream's UDP sender: sends only, bound to "
+    "127.0.0.1 for a loopback destination; another host only when the --joints-out URL "
+    "names one",
 }
 
 
