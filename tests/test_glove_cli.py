@@ -108,6 +108,14 @@ def test_glove_info_and_record_on_the_emulator(tmp_path, capsys):
     assert 250 < len(rec) < 300 and rec.button is not None  # info used the first frames
 
 
+def _interruptible() -> None:
+    """In the child before exec: Ctrl-C as in a terminal. A signal ignored or blocked in
+    the parent (which a library or an earlier test may leave so) is inherited across exec,
+    and Python installs its KeyboardInterrupt only for a SIGINT that is not ignored."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_SETMASK, [])
+
+
 def run_emulate(args):
     """Start ``handyman glove emulate``; returns (port, process)."""
     proc = subprocess.Popen(
@@ -115,6 +123,7 @@ def run_emulate(args):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=_interruptible,
     )
     port = proc.stdout.readline().strip()
     return port, proc
