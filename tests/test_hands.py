@@ -202,7 +202,7 @@ def test_each_dof_moves_the_object_and_nothing_else(name, mode, tri):
 
     hand = tri if name == "tri3" else load_hand(name)
     # A generous step budget: the simulation keeps up with the session on a loaded machine.
-    with SimRobot(hand=hand, step_budget=10.0, max_lag=100.0) as robot:
+    with SimRobot(hand=hand, step_budget=None, max_lag=100.0) as robot:
         s = Session(robot)
         s.run(tgt(SlaveState.GRASP, mode), 2.0)
         ctl = robot.controller
@@ -225,7 +225,7 @@ def test_the_allegro_trigger_follows_pg():
     _mujoco()
     from handyman.edges.mujoco.sim import SimRobot
 
-    with SimRobot(hand=load_hand("allegro16"), step_budget=10.0, max_lag=100.0) as robot:
+    with SimRobot(hand=load_hand("allegro16"), step_budget=None, max_lag=100.0) as robot:
         s = Session(robot)
         s.run(tgt(SlaveState.GRASP, Mode.PISTOL), 2.0)
         assert robot.controller.phase is Phase.HOLD

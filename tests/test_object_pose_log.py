@@ -81,7 +81,7 @@ def xr_session(tmp_path_factory):
     from handyman.edges.mujoco.sim import SimRobot
 
     path = tmp_path_factory.mktemp("pose") / "pose.jsonl"
-    with SimRobot(step_budget=float("inf")) as robot:  # every update reaches its time
+    with SimRobot(step_budget=None) as robot:  # every update reaches its time
         log = PoseLog(path, rate=30.0, start=123.0)
         log.attach(robot)
         slave = _Slave(robot)
@@ -141,7 +141,7 @@ def test_every_tick(tmp_path):
     from handyman.edges.mujoco.sim import SimRobot
 
     path = tmp_path / "pose.jsonl"
-    with SimRobot(step_budget=float("inf")) as robot:
+    with SimRobot(step_budget=None) as robot:
         log = PoseLog(path, rate=None)
         log.attach(robot)
         _Slave(robot).run(_target(SlaveState.STANDBY), 0.1)
@@ -178,7 +178,7 @@ def test_displacement_is_the_controllers_composition():
     from handyman.edges.mujoco.pose_log import displacement
     from handyman.edges.mujoco.sim import SimRobot
 
-    with SimRobot(step_budget=float("inf")) as robot:
+    with SimRobot(step_budget=None) as robot:
         slave = _Slave(robot)
         assert displacement(robot) is None
         slave.run(_target(SlaveState.GRASP), 1.5)

@@ -55,7 +55,7 @@ def replay_on_hand(trace: Trace, *, rate: float = REPLAY_RATE) -> PoseSeries:
     machine = SlaveMachine(SlaveConfig(), start=0.0)
     lines: list[str] = []
     # No step budget: every update simulates all the way to the frame's time.
-    with SimRobot(step_budget=float("inf")) as robot:
+    with SimRobot(step_budget=None) as robot:
         robot.add_observer(lambda r: lines.append(pose_line(r, r.caller_time)), 1.0 / rate)
         for t, byte in zip(trace.t.tolist(), trace.bytes.tolist(), strict=True):
             robot.update(machine.receive(bytes((byte,)), _SOURCE, t), t)
