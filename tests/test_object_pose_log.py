@@ -82,7 +82,7 @@ def xr_session(tmp_path_factory):
 
     path = tmp_path_factory.mktemp("pose") / "pose.jsonl"
     with SimRobot(step_budget=None) as robot:  # every update reaches its time
-        log = PoseLog(path, rate=30.0, start=123.0)
+        log = PoseLog(path, rate=30.0, start=123.0, fingers=robot.controller.hand.finger_names)
         log.attach(robot)
         slave = _Slave(robot)
         slave.run(_target(SlaveState.GRASP), 1.5)
@@ -104,6 +104,7 @@ def test_pose_log_header_and_record_schema(xr_session):
         "rate": 30.0,
         "start": 123.0,
         "dofs": list(DOFS),
+        "fingers": ["thumb", "index", "middle", "ring", "little"],
     }
     assert body
     for r in body:
@@ -136,19 +137,23 @@ def test_pose_log_rate_is_30_hz_of_simulated_time(xr_session):
 
 
 @needs_sim
-def test_every_tick(tmp_path):
+def test_every_tick_on_a_four_finger_hand(tmp_path):
+    from handyman.edges.hands import load_hand
     from handyman.edges.mujoco.pose_log import PoseLog
     from handyman.edges.mujoco.sim import SimRobot
 
     path = tmp_path / "pose.jsonl"
-    with SimRobot(step_budget=None) as robot:
-        log = PoseLog(path, rate=None)
+    hand = load_hand("allegro16")
+    with SimRobot(hand=hand, step_budget=None) as robot:
+        log = PoseLog(path, rate=None, fingers=hand.finger_names)
         log.attach(robot)
         _Slave(robot).run(_target(SlaveState.STANDBY), 0.1)
         log.close()
         steps = robot.stats.steps
     records = _read(path)
     assert records[0]["rate"] is None
+    assert records[0]["fingers"] == list(hand.finger_names) and len(hand.finger_names) == 4
+    assert all(len(r["tips"]) == 4 for r in records[1:])
     sim_t = np.array([r["sim_t"] for r in records[1:]])
     assert len(sim_t) == steps
     assert np.allclose(np.diff(sim_t), 0.001)

@@ -292,7 +292,12 @@ def _run(args: argparse.Namespace) -> int:
         if args.pose_log is not None and sim is not None:
             from ..edges.mujoco.pose_log import PoseLog
 
-            pose_log = PoseLog(args.pose_log, rate=args.pose_rate, start=start)
+            pose_log = PoseLog(
+                args.pose_log,
+                rate=args.pose_rate,
+                start=start,
+                fingers=sim.controller.hand.finger_names,
+            )
             stack.callback(pose_log.close)
             pose_log.attach(sim)
         opener: Opener | None = None

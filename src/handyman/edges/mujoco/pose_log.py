@@ -21,6 +21,7 @@ import functools
 import json
 import math
 import time
+from collections.abc import Sequence
 from operator import attrgetter
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -48,17 +49,21 @@ def _task_template() -> str:
 
 
 # One record, formatted with % on the 1 kHz stepping thread (no dict is built, no encoder
-# walks it).
-_RECORD = (
-    '{"event":"pose","t":%.6f,"wall":%.6f,"sim_t":%.6f,"state":%s,"mode":%s,"manipulation":%s,'
-    '"phase":%s,"object":%s,"held":%s,"command":'
-    + _task_template()
-    + ',"target":'
-    + _task_template()
-    + ',"pose":%s,"tips":['
-    + ",".join(["[%.3f,%.3f,%.3f]"] * 5)
-    + "]}\n"
-)
+# walks it); one template per number of fingertips, as hands differ.
+@functools.cache
+def _record(tips: int) -> str:
+    return (
+        '{"event":"pose","t":%.6f,"wall":%.6f,"sim_t":%.6f,"state":%s,"mode":%s,'
+        '"manipulation":%s,"phase":%s,"object":%s,"held":%s,"command":'
+        + _task_template()
+        + ',"target":'
+        + _task_template()
+        + ',"pose":%s,"tips":['
+        + ",".join(["[%.3f,%.3f,%.3f]"] * tips)
+        + "]}\n"
+    )
+
+
 _POSE = _task_template()
 
 
@@ -109,10 +114,11 @@ def pose_line(robot: SimRobot, wall: float) -> str:
     clock of the robot's :attr:`~handyman.edges.mujoco.sim.SimRobot.caller_time`."""
     target, cmd = robot.target, robot.command
     measured = displacement(robot)
-    tips = (robot.fingertips() * 1e3).ravel().tolist()  # (15,) mm
+    points = robot.fingertips()  # (fingers, 3) m
+    tips = (points * 1e3).ravel().tolist()  # (fingers * 3,) mm
     command = _VALUES(TaskPosition.ZERO if target is None else target.task)
     given = _VALUES(TaskPosition.ZERO if cmd is None else cmd.task)
-    return _RECORD % (
+    return _record(len(points)) % (
         robot.caller_time,
         wall,
         robot.time,
@@ -139,13 +145,20 @@ class PoseLog:
             the header so that another process on the same machine can put the records
             on its clock; each record's ``wall`` is the monotonic time of writing minus
             it.
+        fingers: the hand's finger names in fingertip order, written in the header (the
+            records' ``tips`` follow it; hands differ in their fingers).
 
     Raises:
         HandymanError: the file cannot be written, or ``rate`` is not positive.
     """
 
     def __init__(
-        self, path: str | Path, *, rate: float | None = DEFAULT_RATE, start: float | None = None
+        self,
+        path: str | Path,
+        *,
+        rate: float | None = DEFAULT_RATE,
+        start: float | None = None,
+        fingers: Sequence[str] = (),
     ) -> None:
         if rate is not None and not rate > 0:
             raise HandymanError(f"pose log rate must be positive, got {rate}")
@@ -164,6 +177,7 @@ class PoseLog:
             "rate": rate,
             "start": self.start,
             "dofs": [d.value for d in DOFS],
+            "fingers": list(fingers),
         }
         self._file.write(json.dumps(header, separators=(",", ":")) + "\n")
 
