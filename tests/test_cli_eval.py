@@ -71,6 +71,7 @@ def test_subject_sets(seen, args, subjects, name, tmp_path):
         (["--subjects", "0,24"], "subject 24 is not built in"),
         (["--sweep", "slow"], "invalid choice"),
         (["--everyday-minutes", "-1"], "must be"),
+        (["--hand", "allegro16"], "--hand goes with --hand-sessions"),
     ],
 )
 def test_bad_options_are_usage_errors(seen, capsys, args, message):
@@ -79,3 +80,10 @@ def test_bad_options_are_usage_errors(seen, capsys, args, message):
     assert exc.value.code == 2
     assert message in capsys.readouterr().err
     assert seen == []
+
+
+def test_a_bad_hand_is_a_one_line_error_before_the_run(seen, capsys, tmp_path):
+    code = main(["eval", "--out", str(tmp_path / "r"), "--hand-sessions", "1", "--hand", "nohand"])
+    err = capsys.readouterr().err
+    assert code == 1 and seen == []
+    assert len(err.strip().splitlines()) == 1 and "nohand" in err

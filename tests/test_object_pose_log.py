@@ -361,11 +361,19 @@ def test_pose_series_names_a_bad_record():
 SHORT = short_scenario("grasp and one XR stroke out and back", [("XR", 1)], pause=None)
 
 
+# Unintended motion in a replayed session, deg / mm: hand15 measures under 0.01; allegro16's
+# four-finger grip lets the rod roll about 0.09 deg (docs/range-of-motion.md). Both well
+# inside the 0.5 deg / 0.5 mm the task space is held to.
+HAND_UNINTENDED_TOL = {"hand15": UNINTENDED_TOL, "allegro16": 0.15}
+
+
 @needs_sim
-def test_a_session_replayed_on_the_hand(tmp_path):
+@pytest.mark.parametrize("hand_name", ["hand15", "allegro16"])
+def test_a_session_replayed_on_the_hand(tmp_path, hand_name):
     from handyman.apps.experiments import trace_master
     from handyman.apps.experiments.hand_replay import hand_motion
     from handyman.core.recognizers import make_recognizer
+    from handyman.edges.hands import load_hand
     from handyman.edges.library import load_library
     from handyman.sim.operator import simulate_with_truth
     from handyman.sim.scenarios import resolve_scenario
@@ -375,12 +383,13 @@ def test_a_session_replayed_on_the_hand(tmp_path):
     lib = load_library()
     rec, truth = simulate_with_truth(resolve_scenario(str(path)), subject=0, seed=0, mode=3)
     trace = trace_master(rec, make_recognizer("fuzzy", lib), lib)
-    motion, strokes = hand_motion(trace, truth)
+    motion, strokes = hand_motion(trace, truth, hand=load_hand(hand_name))
     assert motion["records"] == pytest.approx(rec.t[-1] * 250, abs=2)
     assert set(motion["unintended"]) == {"XR"}
     xr = motion["unintended"]["XR"]
     assert xr["commanded"] > 5.0  # the strokes turned the rod
-    assert xr["rotation_deg"] <= UNINTENDED_TOL and xr["translation_mm"] <= UNINTENDED_TOL
+    tol = HAND_UNINTENDED_TOL[hand_name]
+    assert xr["rotation_deg"] <= tol and xr["translation_mm"] <= tol
     assert len(strokes) == 2 and {s.dof for s in strokes} == {"XR"}
     moved = [s for s in strokes if s.total is not None]
     assert moved and all(s.stages["sim_lag"] == pytest.approx(0.0, abs=1e-6) for s in moved)

@@ -154,6 +154,12 @@ def register(subparsers: Any) -> None:
         "on the simulated hand: the object's unintended motion and the stroke-to-object "
         "latency (about 50 000 simulation ticks each; default 0: skip; needs the sim extra)",
     )
+    p.add_argument(
+        "--hand",
+        metavar="NAME|PATH",
+        help="with --hand-sessions: the simulated hand, a shipped one's name (hand15, the "
+        "default, or allegro16) or a folder with a hand.toml",
+    )
     add_guard_options(p)
     p.set_defaults(func=_run, parser=p)
 
@@ -218,6 +224,11 @@ def _run(args: argparse.Namespace) -> int:
         if not Path(path).is_file():
             raise FileNotFoundError(2, "no such file", path)
     new_figure(1, 1)  # fail now, not after the run, when matplotlib is missing
+    if args.hand is not None and not args.hand_sessions:
+        args.parser.error("--hand goes with --hand-sessions N")
+    from ..edges.hands import load_hand
+
+    hand = load_hand(args.hand)  # a bad hand file is an error now, not after the run
     library = operator = None
     if args.library:
         from ..apps.calibration import load_user_library
@@ -267,9 +278,9 @@ def _run(args: argparse.Namespace) -> int:
     skipped = results.get("everyday", {}).get("skipped")
     if skipped and skipped != "not asked for":
         print(f"handyman: eval: everyday movement skipped: {skipped}", file=sys.stderr)
-    hand = _hand_motion(args, config, library, operator)
-    if hand is not None:
-        results["object_motion"] = hand
+    motion = _hand_motion(args, config, library, operator, hand)
+    if motion is not None:
+        results["object_motion"] = motion
     experiment.results = results
     index = write_eval_report(Path(args.out), experiment)
     print(f"handyman: eval: report written to {index}", file=sys.stderr)
@@ -277,7 +288,9 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _hand_motion(args: argparse.Namespace, config: Any, library: Any, operator: Any) -> Any:
+def _hand_motion(
+    args: argparse.Namespace, config: Any, library: Any, operator: Any, hand: Any
+) -> Any:
     """``results["object_motion"]``: a few sessions replayed on the simulated hand, or None
     (asked for none, no sessions, or no MuJoCo: said on standard error)."""
     import importlib.util
@@ -296,7 +309,7 @@ def _hand_motion(args: argparse.Namespace, config: Any, library: Any, operator: 
 
     subjects = config.subjects[: args.hand_sessions]
     print(
-        f"handyman: eval: replaying {len(subjects)} session(s) on the simulated hand",
+        f"handyman: eval: replaying {len(subjects)} session(s) on the simulated hand {hand.name}",
         file=sys.stderr,
     )
     lib = library if library is not None else load_library()
@@ -307,4 +320,5 @@ def _hand_motion(args: argparse.Namespace, config: Any, library: Any, operator: 
         operator=operator,
         guard=config.guard,
         fit=config.fit,
+        hand=hand,
     )

@@ -31,6 +31,7 @@ from ..evaluation.object_motion import (
 
 if TYPE_CHECKING:
     from ...core.gestures import GestureLibrary
+    from ...core.hand.spec import HandSpec
     from ...core.master.guard import GuardConfig
     from ...sim.operator import Truth
     from .trace import Trace
@@ -42,9 +43,11 @@ REPLAY_RATE = 250.0
 _SOURCE = ("127.0.0.1", 50091)  # the one master the replayed slave pairs with
 
 
-def replay_on_hand(trace: Trace, *, rate: float = REPLAY_RATE) -> PoseSeries:
-    """Replay ``trace``'s bytes on the simulated hand; its pose records on glove time
-    (``t`` and ``wall`` are both the glove time, ``start`` 0).
+def replay_on_hand(
+    trace: Trace, *, rate: float = REPLAY_RATE, hand: HandSpec | None = None
+) -> PoseSeries:
+    """Replay ``trace``'s bytes on the simulated ``hand`` (default: the default hand); its
+    pose records on glove time (``t`` and ``wall`` are both the glove time, ``start`` 0).
 
     Raises:
         HandymanError: MuJoCo is not installed.
@@ -55,7 +58,7 @@ def replay_on_hand(trace: Trace, *, rate: float = REPLAY_RATE) -> PoseSeries:
     machine = SlaveMachine(SlaveConfig(), start=0.0)
     lines: list[str] = []
     # No step budget: every update simulates all the way to the frame's time.
-    with SimRobot(step_budget=None) as robot:
+    with SimRobot(hand=hand, step_budget=None) as robot:
         robot.add_observer(lambda r: lines.append(pose_line(r, r.caller_time)), 1.0 / rate)
         for t, byte in zip(trace.t.tolist(), trace.bytes.tolist(), strict=True):
             robot.update(machine.receive(bytes((byte,)), _SOURCE, t), t)
@@ -63,11 +66,14 @@ def replay_on_hand(trace: Trace, *, rate: float = REPLAY_RATE) -> PoseSeries:
     return pose_series([header, *(json.loads(line) for line in lines)], "replay")
 
 
-def hand_motion(trace: Trace, truth: Truth) -> tuple[dict[str, Any], list[StrokeLatency]]:
-    """The object's motion of one replayed session: ``tracking``, ``unintended`` and the
-    stroke-to-object ``latency`` without a link (its ``link`` stage is the slave's own
-    rule for values, on the records' grid), and the strokes one by one."""
-    series = replay_on_hand(trace)
+def hand_motion(
+    trace: Trace, truth: Truth, *, hand: HandSpec | None = None
+) -> tuple[dict[str, Any], list[StrokeLatency]]:
+    """The object's motion of one replayed session on ``hand``: ``tracking``,
+    ``unintended`` and the stroke-to-object ``latency`` without a link (its ``link`` stage
+    is the slave's own rule for values, on the records' grid), and the strokes one by
+    one."""
+    series = replay_on_hand(trace, hand=hand)
     strokes = stroke_latencies(
         frame_t=trace.t,
         labels=trace.labels,
@@ -98,13 +104,16 @@ def eval_hand_motion(
     fit: float = 1.0,
     mode: int = 3,
     engine: str = "fuzzy",
+    hand: HandSpec | None = None,
 ) -> dict[str, Any]:
     """``handyman eval``'s ``object_motion``: the mixed session of each subject (``mode``,
-    ``seed``) through the master with ``engine`` and replayed on the simulated hand; per
+    ``seed``) through the master with ``engine`` and replayed on the simulated ``hand``
+    (default: the default hand); per
     session :func:`hand_motion`, and over them the unintended motion
     (:func:`merge_unintended`) and the latency of every stroke.
     """
     from ...core.recognizers import make_recognizer
+    from ...edges.hands import load_hand
     from ...sim.operator import simulate_with_truth
     from ...sim.scenarios import resolve_scenario
     from .trace import trace_master
@@ -118,11 +127,12 @@ def eval_hand_motion(
             scenario, subject=subject, seed=seed, mode=mode, fit=fit, library=operator
         )
         trace = trace_master(rec, recognizer, library, guard=guard)
-        motion, got = hand_motion(trace, truth)
+        motion, got = hand_motion(trace, truth, hand=hand)
         sessions.append({"subject": subject, "mode": str(mode), "seed": seed, **motion})
         strokes += got
     return {
         "engine": engine,
+        "hand": (hand if hand is not None else load_hand()).name,
         "subjects": list(subjects),
         "unintended": merge_unintended(sessions),
         "latency": latency_summary(strokes),

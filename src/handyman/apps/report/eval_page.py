@@ -577,7 +577,8 @@ def _object_motion_section(page: Page, motion: Mapping[str, Any]) -> None:
     subjects = ", ".join(str(s) for s in motion["subjects"])
     page.para(
         f"The mixed session of subject(s) {subjects} (3-finger mode, {motion['engine']} "
-        "recogniser) replayed byte by byte on the simulated hand in-process, on glove time "
+        f"recogniser) replayed byte by byte on the simulated hand {motion.get('hand', 'hand15')} "
+        "in-process, on glove time "
         "(no link, no second process). Unintended motion: the largest distance of each DoF "
         "not commanded from where it was when the manipulation began, the physical "
         "counterpart of the command's drift. Stroke → object: from the stroke's onset in "
