@@ -204,4 +204,8 @@ def test_demo_on_the_four_finger_hand(tmp_path):
     header = json.loads((out / "pose.jsonl").open().readline())
     assert header["fingers"] == ["thumb", "index", "middle", "ring"]
     motion = results["object_motion"]
+    assert motion["hand"] == "allegro16" and motion["fingers"] == header["fingers"]
     assert motion["records"] > 0 and {"XT", "ZR"} <= set(motion["unintended"])
+    assert (
+        "hand allegro16 (4 fingers: thumb, index, middle, ring)" in (out / "index.html").read_text()
+    )

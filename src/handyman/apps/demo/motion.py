@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ...core.hand.model import DEFAULT_HAND_NAME
 from ...core.vocabulary import DOFS
 from ..evaluation.object_motion import (
     MOTION_THRESHOLD,
@@ -58,6 +59,8 @@ def object_motion(run: DemoRun) -> dict[str, Any] | None:
     header = next((e for e in run.pose_events if e.get("event") == "pose_log"), {})
     behind = series.wall - series.t  # (m,) how far the simulation ran behind the clock
     out: dict[str, Any] = {
+        "hand": run.config.hand or DEFAULT_HAND_NAME,
+        "fingers": header.get("fingers", []),
         "records": len(series),
         "rate": header.get("rate"),
         "sim_behind_s": {"p50": float(np.median(behind)), "max": float(behind.max())},

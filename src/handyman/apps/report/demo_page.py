@@ -114,12 +114,25 @@ def _intro(page: Page) -> None:
             else "one byte per glove frame"
         )
         + " over UDP on 127.0.0.1 to a separate slave process driving the "
-        + ("simulated MuJoCo robot hand" if cfg["robot"] == "sim" else "no robot (--robot none)")
+        + (
+            f"simulated MuJoCo robot hand {_hand_words(results)}"
+            if cfg["robot"] == "sim"
+            else "no robot (--robot none)"
+        )
         + f". The glove was played at {cfg['speed']:g}× real time. Every number on this "
         "page is in results.json.",
         cls="meta",
     )
     page.code(str(results["provenance"]["command"]))
+
+
+def _hand_words(results: Mapping[str, Any]) -> str:
+    """``hand15 (thumb, index, middle, ring, little)``: the hand's name and its fingers as
+    the slave's pose log names them."""
+    motion = results.get("object_motion") or {}
+    name = motion.get("hand") or results["config"].get("hand") or "hand15"
+    fingers = motion.get("fingers") or []
+    return f"{name} ({len(fingers)} fingers: {', '.join(fingers)})" if fingers else name
 
 
 def _outcome(page: Page) -> None:
@@ -576,7 +589,7 @@ def _object_motion_section(page: Page, out: Path, run: DemoRun, results: Mapping
                 series.pose,
                 manipulation=tr.manipulation,
             ),
-            "The slave's object-pose log (pose.jsonl, "
+            f"The slave's object-pose log of the hand {_hand_words(results)} (pose.jsonl, "
             f"{format_value(motion['rate'], 0)} records/s) on glove time: the held object's "
             "displacement from its pose at grasp, measured in the simulation, against the "
             "task position the master sent. Rotations in deg, translations and the trigger "
