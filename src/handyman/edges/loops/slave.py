@@ -18,8 +18,13 @@ if TYPE_CHECKING:
     pass
 
 
+#: The most datagrams read in one pass before the robot is stepped (and ``stop`` checked).
+DRAIN = 64
+
+
 class Robot(Protocol):
-    """What the slave drives: called with every target (on each datagram and tick)."""
+    """What the slave drives: called with the target after each pass over the waiting
+    datagrams, and on each watchdog tick."""
 
     def update(self, target: TaskTarget, t: float) -> None:
         """Take the latest target; ``t`` is seconds since the slave started."""
@@ -96,7 +101,9 @@ def run_slave(
         start: the machine's start time on ``clock`` (default: now).
         idle_exit: stop after this many seconds without a valid byte from the master
             (counted from the start until the first one); None: never.
-        robot: gets every target.
+        robot: gets the target after every pass: the datagrams waiting (up to
+            :data:`DRAIN`, and up to the first that changes the status) all reach
+            ``machine`` first; or the watchdog's tick.
         poll: longest wait for a datagram before the watchdog and ``stop`` are checked.
         stats_period: seconds between ``stats`` events.
         opener: authenticated mode (:mod:`handyman.edges.net.auth`): every datagram must open,
@@ -181,13 +188,24 @@ def run_slave(
                 reason = "idle"
                 break
             got = receiver.receive(poll)
-            now = clock()
-            if got is not None:
-                got = unseal(got, now)
-            target = machine.receive(got[0], got[1], now) if got else machine.tick(now)
-            if target.status != last_status:
-                log.write(_slave_state_event(now - t0, target))
-                last_status = target.status
+            # The datagrams already waiting reach the machine before the robot is
+            # stepped: a robot slower than the link (a loaded machine) then costs
+            # simulation time, never datagrams (the socket's buffer overflowing). A
+            # change of status ends the pass, so the robot is given every status.
+            for read in range(DRAIN):
+                if read:
+                    got = receiver.receive(0.0)
+                    if got is None:
+                        break
+                now = clock()
+                opened = None if got is None else unseal(got, now)
+                target = machine.receive(*opened, now) if opened else machine.tick(now)
+                changed = target.status != last_status
+                if changed:
+                    log.write(_slave_state_event(now - t0, target))
+                    last_status = target.status
+                if got is None or changed:  # the robot sees every status
+                    break
             if robot is not None:
                 robot.update(target, now - t0)
             if now >= next_stats:
