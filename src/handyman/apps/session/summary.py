@@ -9,12 +9,14 @@ from typing import Any
 import numpy as np
 
 from ...edges.session import CHANNELS, Message, Session
+from ..evaluation.object_motion import MOTION_THRESHOLD
 
 __all__ = [
     "ChannelSummary",
     "absent_channels",
     "channel_summary",
     "match_received",
+    "moved_times",
     "stage_latencies",
     "summarise",
 ]
@@ -130,10 +132,60 @@ def _percentiles(x: Sequence[float]) -> dict[str, float] | None:
     }
 
 
+def _command_runs(states: list[Message]) -> list[tuple[int, int, str, float]]:
+    """(start ns, end ns, DoF, sign) of each run of the slave's task target changing in
+    its manipulation's DoF in one direction; a run ends where the next one begins or the
+    manipulation ends."""
+    runs: list[tuple[int, int, str, float]] = []
+    last: dict[str, float] | None = None
+    current: tuple[int, str, float] | None = None  # (start, dof, sign)
+    for m in states:
+        dof, task = m.data["manipulation"], m.data["task"]
+        step = 0.0 if dof is None or last is None else float(np.sign(task[dof] - last[dof]))
+        last = task
+        if current is not None and (dof != current[1] or (step and step != current[2])):
+            runs.append((current[0], m.log_time, current[1], current[2]))
+            current = None
+        if step and current is None:
+            current = (m.log_time, dof, step)
+    if current is not None:
+        runs.append((current[0], np.iinfo(np.int64).max, current[1], current[2]))
+    return runs
+
+
+def moved_times(session: Session) -> list[tuple[int, int]]:
+    """(commanded ns, moved ns) of each command that moved the held object: the first
+    change of the slave's target in its manipulation's DoF in one direction, and the first
+    ``/slave/motion`` sample after it whose displacement in that DoF is
+    :data:`~handyman.apps.evaluation.object_motion.MOTION_THRESHOLD` past where it was
+    then, in that direction, before the next such run begins (the definition of
+    object latency of :func:`~handyman.apps.evaluation.object_motion.stroke_latencies`)."""
+    samples = session.messages("/slave/motion")
+    if not samples:
+        return []
+    t = np.array([m.log_time for m in samples], dtype=np.int64)  # (m,) ns
+    states = sorted(session.messages("/slave/state"), key=lambda m: m.log_time)
+    out = []
+    for start, end, dof, sign in _command_runs(states):
+        a = int(np.searchsorted(t, start, side="left"))
+        b = int(np.searchsorted(t, end, side="left"))
+        if a >= b:
+            continue
+        # The displacement where the command found it: the last sample before it.
+        base = samples[a - 1] if a > 0 else samples[a]
+        moved = np.array([m.data["displacement"][dof] for m in samples[a:b]])  # (b - a,)
+        hit = np.flatnonzero((moved - base.data["displacement"][dof]) * sign >= MOTION_THRESHOLD)
+        if hit.size:
+            out.append((start, int(t[a + int(hit[0])])))
+    return out
+
+
 def stage_latencies(session: Session) -> dict[str, dict[str, float] | None]:
     """Per stage: p50/p95/p99/max in ms. Master: glove read → recognised → sent; link:
     sent → received (:func:`match_received`); slave: received → commanded (the target
-    given to the robot after the datagram)."""
+    given to the robot after the datagram); object: commanded → moved (:func:`moved_times`,
+    per run of commands in one direction) and glove read → moved (the frame whose
+    datagram the slave had received last when it commanded the run)."""
     timing = [m.data for m in session.messages("/master/timing")]
     glove = {m.data["frame"] for m in session.messages("/glove/raw")}
     rec = [t["recognised"] - t["glove_read"] for t in timing if t["frame"] in glove]
@@ -154,12 +206,25 @@ def stage_latencies(session: Session) -> dict[str, dict[str, float] | None]:
             commanded.append(states[j].log_time - r.log_time)
     read_at = {t["frame"]: t["glove_read"] for t in timing}
     total = [r.log_time - read_at[s.data["frame"]] for s, r in pairs if s.data["frame"] in read_at]
+    moved = moved_times(session)
+    arrivals = np.array([r.log_time for _, r in pairs], dtype=np.int64)  # (p,) ns, sorted
+    order = np.argsort(arrivals)
+    arrivals = arrivals[order]
+    first_read = []
+    for commanded, at in moved:
+        k = int(np.searchsorted(arrivals, commanded, side="right")) - 1
+        if k >= 0:
+            frame = pairs[int(order[k])][0].data["frame"]
+            if frame in read_at:
+                first_read.append(at - read_at[frame])
     return {
         "glove_read_to_recognised": _percentiles(rec),
         "recognised_to_sent": _percentiles(send),
         "sent_to_received": _percentiles(link),
         "received_to_commanded": _percentiles(commanded),
         "glove_read_to_received": _percentiles(total),
+        "commanded_to_moved": _percentiles([at - c for c, at in moved]),
+        "glove_read_to_moved": _percentiles(first_read),
     }
 
 

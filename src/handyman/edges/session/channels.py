@@ -229,6 +229,21 @@ CHANNELS: tuple[Channel, ...] = (
         "the controller's joint targets (rad); absent until the robot reports them",
     ),
     Channel(
+        "/slave/motion",
+        "slave",
+        "handyman/ObjectMotion",
+        "json",
+        "the held object's displacement from its grasp pose and the command, at 250 Hz of "
+        "simulated time while an object is held (the first motion a command causes)",
+        _object(
+            "held object's motion",
+            sim_t=_NUM,
+            manipulation=_NSTR,
+            command=_TASK,
+            displacement=_TASK,
+        ),
+    ),
+    Channel(
         "/slave/object_pose",
         "slave",
         "geometry_msgs/msg/PoseStamped",

@@ -5,17 +5,25 @@ a :class:`RecordingReceiver` around its receiver and a :class:`RecordingRobot` a
 robot. Every datagram is recorded with the slave's clock (``received``), and the target
 the robot was given after it (``commanded``); the robot's joint targets and the object's
 pose are recorded at ``observe_rate`` when the robot reports them (the MuJoCo hand does;
-``--robot none`` has neither, and the file then has no such channel).
+``--robot none`` has neither, and the file then has no such channel), and the held
+object's displacement from its grasp pose at ``motion_rate`` (``/slave/motion``: the
+first motion a command causes, ``session info``'s ``commanded → moved``).
+
+The hooks run on the slave loop's thread, inside the simulation's 1 kHz ticks: they only
+copy values; the motion samples are sent to the recorder's process in one batch per
+``observe_rate`` period, not one pipe write per sample.
 """
 
 from __future__ import annotations
 
+from operator import attrgetter
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ...core.link.transport import Address, Receiver
+from ...core.vocabulary import DOFS
 from .._closing import Closing
 from .records import (
     TargetValues,
@@ -32,7 +40,13 @@ if TYPE_CHECKING:
     from ...core.slave import TaskTarget
     from ..loops.slave import Robot
 
-__all__ = ["RecordingReceiver", "RecordingRobot", "SlaveRecording", "quaternion"]
+__all__ = ["MOTION_RATE", "RecordingReceiver", "RecordingRobot", "SlaveRecording", "quaternion"]
+
+#: Samples a second of simulated time on ``/slave/motion`` (as the demo's pose log).
+MOTION_RATE = 250.0
+_TASK_VALUES = attrgetter(*DOFS)  # TaskPosition → (7,) in DOFS order
+#: A motion sample as it crosses: (ns, sim_t, manipulation, command (7,), displacement (7,)).
+MotionSample = tuple[int, float, "str | None", tuple[float, ...], tuple[float, ...]]
 
 
 def quaternion(rot: Any) -> tuple[float, float, float, float]:
@@ -90,6 +104,23 @@ def _pose(ns: int, name: str, pos: tuple[float, ...], rot: tuple[float, ...]) ->
         },
     }
     return [("/slave/object_pose", ns, msg, 0)]
+
+
+def _motion(samples: list[MotionSample]) -> list[Record]:
+    return [
+        (
+            "/slave/motion",
+            ns,
+            {
+                "sim_t": sim_t,
+                "manipulation": manipulation,
+                "command": dict(zip(DOFS, command, strict=True)),
+                "displacement": dict(zip(DOFS, moved, strict=True)),
+            },
+            0,
+        )
+        for ns, sim_t, manipulation, command, moved in samples
+    ]
 
 
 class RecordingReceiver:
@@ -154,7 +185,9 @@ class SlaveRecording(Closing):
         path: the ``.mcap`` file.
         info: what ran (listen address, robot, auth), stored as metadata.
         notice: told when the recorder falls behind and catches up.
-        observe_rate: Hz of the joint-target and object-pose records.
+        observe_rate: Hz of the joint-target and object-pose records (and of the
+            batches of motion samples).
+        motion_rate: Hz of simulated time of the motion samples.
     """
 
     def __init__(
@@ -164,6 +197,7 @@ class SlaveRecording(Closing):
         info: dict[str, Any],
         notice: Callable[[str], None] | None = None,
         observe_rate: float = 30.0,
+        motion_rate: float = MOTION_RATE,
     ) -> None:
         self.clock = host_clock()
         self.recorder = Recorder(
@@ -171,6 +205,8 @@ class SlaveRecording(Closing):
         )
         self.info = dict(info)
         self.observe_rate = observe_rate
+        self.motion_rate = motion_rate
+        self._samples: list[MotionSample] = []
         self.started = self.clock.now()
 
     def clock_raw(self) -> int:
@@ -185,11 +221,31 @@ class SlaveRecording(Closing):
         rx = RecordingReceiver(receiver, self)
         if robot is not None and hasattr(robot, "add_observer"):
             robot.add_observer(self._observe, 1.0 / self.observe_rate)
+            if hasattr(robot, "controller"):  # the MuJoCo hand: the object's displacement
+                robot.add_observer(self._sample, 1.0 / self.motion_rate)
         return rx, RecordingRobot(robot, self, rx)
+
+    def _sample(self, robot: Any) -> None:
+        from ..mujoco.pose_log import displacement
+
+        moved = displacement(robot)
+        target = robot.target
+        if moved is None or target is None:
+            return
+        manipulation = None if target.manipulation is None else target.manipulation.value
+        self._samples.append(
+            (self.clock.now(), robot.time, manipulation, _TASK_VALUES(target.task), moved)
+        )
+
+    def _flush(self) -> None:
+        if self._samples:
+            self.recorder.put(_motion, self._samples)
+            self._samples = []
 
     def _observe(self, robot: Any) -> None:
         from ...core.hand.model import JOINT_NAMES
 
+        self._flush()
         cmd = robot.command
         if cmd is None:
             return
@@ -205,4 +261,5 @@ class SlaveRecording(Closing):
 
     def close(self) -> None:
         """Write what is queued, the metadata, and finish the file."""
+        self._flush()
         self.recorder.finish(self.clock, self.started, self.info)
