@@ -250,7 +250,9 @@ def test_slave_side_merges_onto_one_time_base(recorded, tmp_path):
     assert s.info["sides"] == ["master", "slave"]
     assert len(s.messages("/link/received")) == len(sent)
     assert [m.data["data"] for m in s.messages("/link/received")] == [b.hex() for b in sent]
-    assert sum(m.data["received"] for m in s.messages("/slave/state")) == len(sent)
+    # One target per pass of the loop over the datagrams waiting (here all of them).
+    passes = sum(m.data["received"] for m in s.messages("/slave/state"))
+    assert 0 < passes <= len(sent)
     # Both sides ran as fast as they could: a recorder may fall
     # behind (it says so, and drops nothing); nothing else is wrong.
     found = check_session(s)
@@ -260,6 +262,8 @@ def test_slave_side_merges_onto_one_time_base(recorded, tmp_path):
     absent = {
         "/slave/joint_targets": "the robot reported no joint targets (--robot none, or no slave)",
         "/slave/object_pose": "the robot reported no object pose (--robot none, nothing "
+        "grasped, or no slave)",
+        "/slave/motion": "no object was held in the simulation (--robot none, nothing "
         "grasped, or no slave)",
     }
     if "/recorder/status" not in s.channels:

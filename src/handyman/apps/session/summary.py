@@ -29,6 +29,8 @@ _ABSENT = {
     "/slave/joint_targets": "the robot reported no joint targets (--robot none, or no slave)",
     "/slave/object_pose": "the robot reported no object pose (--robot none, nothing grasped, "
     "or no slave)",
+    "/slave/motion": "no object was held in the simulation (--robot none, nothing grasped, "
+    "or no slave)",
     "/recorder/status": "the recorders never fell behind",
 }
 
@@ -211,8 +213,8 @@ def stage_latencies(session: Session) -> dict[str, dict[str, float] | None]:
     order = np.argsort(arrivals)
     arrivals = arrivals[order]
     first_read = []
-    for commanded, at in moved:
-        k = int(np.searchsorted(arrivals, commanded, side="right")) - 1
+    for begun, at in moved:
+        k = int(np.searchsorted(arrivals, begun, side="right")) - 1
         if k >= 0:
             frame = pairs[int(order[k])][0].data["frame"]
             if frame in read_at:

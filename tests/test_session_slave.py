@@ -1,0 +1,158 @@
+"""The slave's side of a session: the loop's passes over waiting datagrams, the held
+object's motion samples and the commanded → moved stage (``docs/sessions.md``)."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import threading
+from pathlib import Path
+
+import pytest
+
+from handyman.apps.evaluation.object_motion import MOTION_THRESHOLD
+from handyman.apps.session.summary import moved_times, stage_latencies
+from handyman.core.slave import SlaveConfig, SlaveMachine, SlaveState, TaskTarget
+from handyman.core.vocabulary import DOFS, Dof, Mode, TaskPosition
+from handyman.edges.loops.runner import run_slave
+from handyman.edges.session import SlaveRecording, read_session
+from handyman.edges.session.reader import Message, Session
+
+SOURCE = ("127.0.0.1", 50000)
+
+
+class _Burst:
+    """A receiver whose datagrams are all waiting at once (a slave that fell behind),
+    then nothing, and ``stop`` set."""
+
+    def __init__(self, datagrams: list[bytes], stop: threading.Event) -> None:
+        self.datagrams = list(datagrams)
+        self.stop = stop
+        self.reads = 0
+
+    def receive(self, timeout: float):
+        self.reads += 1
+        if not self.datagrams:
+            self.stop.set()
+            return None
+        return self.datagrams.pop(0), SOURCE
+
+
+class _Robot:
+    def __init__(self) -> None:
+        self.targets: list[TaskTarget] = []
+
+    def update(self, target: TaskTarget, t: float) -> None:
+        self.targets.append(target)
+
+
+def test_slave_loop_reads_every_waiting_datagram_before_stepping_the_robot():
+    """A burst of 60 waiting datagrams reaches the machine in a few passes (not one robot
+    step per datagram), and the robot is still given every status the machine went
+    through, in order, and the same last target."""
+    burst = [b"\xe0"] * 30 + [b"\xe4"] * 30  # standby, then grasp3
+    clock = iter(i * 1e-4 for i in range(10_000))  # 0.1 ms a read: no watchdog
+    reference = SlaveMachine(SlaveConfig(), start=0.0)
+    statuses = []
+    for k, data in enumerate(burst):
+        target = reference.receive(data, SOURCE, k * 1e-4)
+        if not statuses or statuses[-1] != target.status:
+            statuses.append(target.status)
+    stop = threading.Event()
+    robot = _Robot()
+    summary = run_slave(
+        _Burst(burst, stop),
+        SlaveMachine(SlaveConfig(), start=0.0),
+        stop=stop,
+        clock=lambda: next(clock),
+        start=0.0,
+        robot=robot,
+    )
+    assert summary.stats.received == len(burst)
+    assert len(robot.targets) < len(burst) // 4
+    seen = []
+    for t in robot.targets:
+        if not seen or seen[-1] != t.status:
+            seen.append(t.status)
+    assert seen == statuses and len(statuses) >= 2
+    assert robot.targets[-1].task == reference.target.task
+    assert robot.targets[-1].state == reference.target.state == SlaveState.GRASP
+
+
+def _state(ns: int, dof: str | None, value: float) -> Message:
+    task = {d: 0.0 for d in DOFS}
+    if dof is not None:
+        task[dof] = value
+    data = {"manipulation": dof, "task": task, "received": True, "commanded": ns}
+    return Message(ns, 0, data)
+
+
+def _sample(ns: int, dof: str, moved: float) -> Message:
+    displacement = {d: 0.0 for d in DOFS}
+    displacement[dof] = moved
+    return Message(ns, 0, {"manipulation": dof, "displacement": displacement})
+
+
+def test_moved_is_the_first_motion_past_the_threshold_after_a_run_of_commands():
+    ms = 1_000_000
+    states = [
+        _state(0, None, 0.0),
+        _state(100 * ms, "XT", 1.0),  # run 1: XT out, begins at 100 ms
+        _state(130 * ms, "XT", 2.0),
+        _state(400 * ms, "XT", 1.0),  # run 2: back, begins at 400 ms
+        _state(700 * ms, "YT", 0.0),  # run 3 would need a change in YT: none
+        _state(800 * ms, None, 0.0),
+    ]
+    th = MOTION_THRESHOLD
+    samples = [_sample(k * 4 * ms, "XT", 0.0) for k in range(0, 40)]  # still until 160 ms
+    samples += [_sample(160 * ms, "XT", 0.9 * th)]  # not yet past the threshold
+    samples += [_sample(164 * ms, "XT", 1.1 * th)]  # run 1 moved at 164 ms
+    samples += [_sample(k * 4 * ms, "XT", 2.0) for k in range(42, 110)]  # out, then still
+    samples += [_sample(440 * ms + k * 4 * ms, "XT", 2.0 - k * 0.05) for k in range(1, 40)]
+    samples.sort(key=lambda m: m.log_time)
+    s = Session(Path("x.mcap"), channels={"/slave/state": states, "/slave/motion": samples})
+    # Run 2 starts from 2.0 at 400 ms; 2.0 - 0.05 k is th past it at k = 2 (448 ms).
+    assert moved_times(s) == [(100 * ms, 164 * ms), (400 * ms, 448 * ms)]
+    lat = stage_latencies(s)["commanded_to_moved"]
+    assert lat is not None and lat["n"] == 2 and lat["max_ms"] == 64.0
+
+
+def test_moved_times_without_motion_samples_is_empty():
+    s = Session(Path("x.mcap"), channels={"/slave/state": [_state(0, "XT", 1.0)]})
+    assert moved_times(s) == []
+    assert stage_latencies(s)["commanded_to_moved"] is None
+
+
+@pytest.mark.skipif(importlib.util.find_spec("mujoco") is None, reason="needs the sim extra")
+def test_the_simulated_hand_records_the_held_objects_motion(tmp_path):
+    """Grasp, then XT out 8 mm: the file has the motion samples while the rod is held,
+    and the command's first motion comes after it, within a second of simulated time."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    from handyman.edges.mujoco.sim import SimRobot
+
+    def target(state: SlaveState, value: float = 0.0) -> TaskTarget:
+        manipulation = Dof.XT if state is SlaveState.MANIPULATION else None
+        task = TaskPosition.ZERO.with_value(Dof.XT, value)
+        held = state in (SlaveState.GRASP, SlaveState.MANIPULATION)
+        return TaskTarget(state, Mode.THREE, manipulation, held, task, False, False)
+
+    class _Quiet:
+        def receive(self, timeout: float):
+            return None
+
+    with SimRobot(step_budget=None) as sim, SlaveRecording(tmp_path / "s.mcap", info={}) as rec:
+        _, robot = rec.wrap(_Quiet(), sim)
+        t = 0.0
+        plan = [(target(SlaveState.STANDBY), 0.3), (target(SlaveState.GRASP), 1.5)]
+        plan += [(target(SlaveState.MANIPULATION, 8.0 * k / 10), 0.05) for k in range(1, 11)]
+        plan += [(target(SlaveState.MANIPULATION, 8.0), 1.0)]
+        for tgt, seconds in plan:
+            for _ in range(round(seconds * 100)):  # the slave's passes, 10 ms apart
+                t += 0.01
+                robot.update(tgt, t)
+    s = read_session(tmp_path / "s.mcap")
+    motion = s.messages("/slave/motion")
+    assert motion and all(m.data["manipulation"] in (None, "XT") for m in motion)
+    assert max(m.data["displacement"]["XT"] for m in motion) > 4.0
+    (run,) = moved_times(s)
+    assert 0 < run[1] - run[0] < 1_000_000_000
