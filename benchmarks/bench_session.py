@@ -13,10 +13,22 @@ Run: ``python benchmarks/bench_session.py``.
 * **File size** per minute of glove time, master side (the ``unpaced`` recording).
 * **Export time** of that file to HDF5 and (when pyarrow imports) LeRobot, extrapolated
   linearly to one hour of session.
+* **The slave's side** (needs MuJoCo): the per-tick time of the simulated hand's 1 kHz
+  tick with and without ``--record``'s hooks (a datagram's receive and target every 11th
+  tick, as at 90 Hz; the held object's motion sample at 250 Hz; the joint targets, the
+  object pose and the batch of motion samples at 30 Hz), passes alternating, and the
+  hooks' own cost per call. ``--demo`` also runs ``handyman demo --speed 1`` with and
+  without ``--record`` one after the other (``nice``), with the load average before and
+  after each, and prints the datagrams the slave received of those sent (minutes).
 """
 
 from __future__ import annotations
 
+import argparse
+import os
+import re
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -83,7 +95,8 @@ def _stats(lat: np.ndarray) -> str:
     )
 
 
-def main() -> None:
+def master_side() -> None:
+    """The master's overhead per frame, the file size and the export time."""
     lib = load_library()
     with open_glove(SESSION, paced=False) as src:
         frames = list(src)
@@ -140,6 +153,146 @@ def main() -> None:
             f"{per_hour / 60:.1f} min per session-hour (linear extrapolation)"
         )
     del session
+
+
+# -- the slave's side ------------------------------------------------------------------
+
+SLAVE_ROUNDS = 2  # passes per variant, alternating
+_RECEIVED = re.compile(r"slave: stopped: (\d+) datagrams")
+_SENT = re.compile(r"master: done, \d+ frames, (\d+) datagrams")
+
+
+def _target(state, dof=None, value: float = 0.0):
+    from handyman.core.slave import SlaveState, TaskTarget
+    from handyman.core.vocabulary import Mode, TaskPosition
+
+    task = TaskPosition.ZERO if dof is None else TaskPosition.ZERO.with_value(dof, value)
+    held = state in (SlaveState.GRASP, SlaveState.MANIPULATION)
+    return TaskTarget(state, Mode.THREE, dof, held, task, False, False)
+
+
+def _slave_plan() -> list:
+    """One target per 1 ms tick: standby 0.5 s, grasp 1.5 s, XT out 8 mm and back (2 s)."""
+    from handyman.core.slave import SlaveState
+    from handyman.core.vocabulary import Dof
+
+    plan = [_target(SlaveState.STANDBY)] * 500 + [_target(SlaveState.GRASP)] * 1500
+    for k in range(40):
+        plan += [_target(SlaveState.MANIPULATION, Dof.XT, 8.0 * min(k, 40 - k) / 20)] * 50
+    return plan
+
+
+class _Waiting:
+    """A receiver with a datagram waiting whenever asked."""
+
+    address = ("127.0.0.1", 1)
+
+    def receive(self, timeout: float):
+        return b"\xe0", ("127.0.0.1", 50000)
+
+    def close(self) -> None:
+        """Nothing to close."""
+
+
+def _slave_pass(folder: Path | None) -> tuple[np.ndarray, np.ndarray | None]:
+    """µs per tick of the slave's work, with ``--record``'s hooks when ``folder`` is
+    given; and then µs per call of the hooks alone, ``(n, 3)``: a datagram (its receive
+    and target records), a motion sample, a 30 Hz observation."""
+    from handyman.edges.mujoco.sim import SimRobot
+    from handyman.edges.session import SlaveRecording
+    from handyman.edges.session.slave import RecordingRobot
+
+    with SimRobot(step_budget=None) as sim:
+        rec = None if folder is None else SlaveRecording(folder / "slave.mcap", info={})
+        rx, robot = (_Waiting(), sim) if rec is None else rec.wrap(_Waiting(), sim)
+        plan = _slave_plan()
+        ticks = np.empty(len(plan))
+        t = 0.0
+        for k, target in enumerate(plan):
+            t += 0.001
+            t0 = time.perf_counter()
+            if k % 11 == 0:
+                rx.receive(0.0)
+            robot.update(target, t)
+            ticks[k] = time.perf_counter() - t0
+        if rec is None:
+            return ticks * 1e6, None
+        bare = RecordingRobot(None, rec, rx)  # the target's recording alone
+        calls = np.empty((300, 3))
+        for i in range(len(calls)):  # the rod held: the plan ends in XT
+            t0 = time.perf_counter()
+            rx.receive(0.0)
+            bare.update(plan[-1], t)
+            t1 = time.perf_counter()
+            rec._sample(sim)
+            t2 = time.perf_counter()
+            rec._observe(sim)
+            calls[i] = (t1 - t0, t2 - t1, time.perf_counter() - t2)
+        rec.close()
+        return ticks * 1e6, calls * 1e6
+
+
+def slave_side() -> None:
+    """The slave's tick with and without the recording hooks, and the hooks' cost."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    tmp = Path(tempfile.mkdtemp())
+    print(f"slave, µs per 1 ms tick of the simulated hand (load average {_load()}):")
+    hooks = []
+    for k in range(SLAVE_ROUNDS):
+        for on in (False, True):
+            ticks, calls = _slave_pass(tmp if on else None)
+            print(
+                f"  pass {k} {'record' if on else 'plain '}: {_stats(ticks)}  "
+                f"mean {ticks.mean():6.1f}"
+            )
+            if calls is not None:
+                hooks.append(calls)
+    calls = np.concatenate(hooks)
+    per_tick = calls[:, 0] / 11 + calls[:, 1] / 4 + calls[:, 2] / 33
+    for name, col in (("datagram", 0), ("motion sample", 1), ("30 Hz observation", 2)):
+        print(f"  hook, {name:17}: {_stats(calls[:, col])}")
+    print(
+        f"  the hooks per tick (a datagram per 11 ticks, a sample per 4, an observation "
+        f"per 33): mean {per_tick.mean():.1f} µs, p99 {np.percentile(per_tick, 99):.1f} µs"
+    )
+
+
+def _load() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def demo_runs() -> None:
+    """``handyman demo --speed 1`` without and with ``--record``, one after the other."""
+    tmp = Path(tempfile.mkdtemp())
+    for on in (False, True):
+        cmd = [sys.executable, "-m", "handyman", "demo", "--speed", "1", "--force"]
+        cmd += ["--out", str(tmp / f"demo-{on}")]
+        if on:
+            cmd += ["--record", str(tmp / "demo.mcap")]
+        before = _load()
+        out = subprocess.run(["nice", *cmd], capture_output=True, text=True, check=False)
+        text = out.stdout + out.stderr
+        received, sent = _RECEIVED.search(text), _SENT.search(text)
+        got = "?" if received is None else received.group(1)
+        of = "?" if sent is None else sent.group(1)
+        print(
+            f"demo {'--record' if on else 'plain   '}: slave received {got} of {of} "
+            f"datagrams; load average before {before}, after {_load()}"
+        )
+    print(f"  the session file: {tmp / 'demo.mcap'} (handyman session info FILE)")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--side", choices=("both", "master", "slave"), default="both")
+    parser.add_argument("--demo", action="store_true", help="also the two demo runs")
+    args = parser.parse_args()
+    if args.side in ("both", "master"):
+        master_side()
+    if args.side in ("both", "slave"):
+        slave_side()
+    if args.demo:
+        demo_runs()
 
 
 if __name__ == "__main__":
