@@ -284,7 +284,7 @@ def demo_runs() -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--side", choices=("both", "master", "slave"), default="both")
+    parser.add_argument("--side", choices=("both", "master", "slave", "none"), default="both")
     parser.add_argument("--demo", action="store_true", help="also the two demo runs")
     args = parser.parse_args()
     if args.side in ("both", "master"):
