@@ -8,6 +8,7 @@ import os
 import threading
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from handyman.apps.evaluation.object_motion import MOTION_THRESHOLD
@@ -123,10 +124,15 @@ def test_moved_times_without_motion_samples_is_empty():
     assert stage_latencies(s)["commanded_to_moved"] is None
 
 
-@pytest.mark.skipif(importlib.util.find_spec("mujoco") is None, reason="needs the sim extra")
-def test_the_simulated_hand_records_the_held_objects_motion(tmp_path):
-    """Grasp, then XT out 8 mm: the file has the motion samples while the rod is held,
-    and the command's first motion comes after it, within a second of simulated time."""
+needs_sim = pytest.mark.skipif(
+    importlib.util.find_spec("mujoco") is None, reason="needs the sim extra"
+)
+
+
+@pytest.fixture(scope="module")
+def sim_session(tmp_path_factory) -> Path:
+    """The slave's side of a short session on the simulated hand: standby, grasp, then
+    XT out 8 mm in ten steps, the recording hooks attached as ``slave --record`` does."""
     os.environ.setdefault("MUJOCO_GL", "egl")
     from handyman.edges.mujoco.sim import SimRobot
 
@@ -140,7 +146,8 @@ def test_the_simulated_hand_records_the_held_objects_motion(tmp_path):
         def receive(self, timeout: float):
             return None
 
-    with SimRobot(step_budget=None) as sim, SlaveRecording(tmp_path / "s.mcap", info={}) as rec:
+    path = tmp_path_factory.mktemp("sim") / "slave.mcap"
+    with SimRobot(step_budget=None) as sim, SlaveRecording(path, info={}) as rec:
         _, robot = rec.wrap(_Quiet(), sim)
         t = 0.0
         plan = [(target(SlaveState.STANDBY), 0.3), (target(SlaveState.GRASP), 1.5)]
@@ -150,9 +157,44 @@ def test_the_simulated_hand_records_the_held_objects_motion(tmp_path):
             for _ in range(round(seconds * 100)):  # the slave's passes, 10 ms apart
                 t += 0.01
                 robot.update(tgt, t)
-    s = read_session(tmp_path / "s.mcap")
+    return path
+
+
+@needs_sim
+def test_the_simulated_hand_records_the_held_objects_motion(sim_session):
+    """The file has the motion samples while the rod is held, and the command's first
+    motion comes after it, within a second."""
+    s = read_session(sim_session)
     motion = s.messages("/slave/motion")
     assert motion and all(m.data["manipulation"] in (None, "XT") for m in motion)
     assert max(m.data["displacement"]["XT"] for m in motion) > 4.0
     (run,) = moved_times(s)
     assert 0 < run[1] - run[0] < 1_000_000_000
+
+
+@needs_sim
+def test_the_hand_camera_video_has_a_frame_per_row(sim_session, tmp_path):
+    """The scene poses (30 Hz) rendered into an MP4 of one frame per row at the dataset's
+    rate, read back with imageio."""
+    imageio = pytest.importorskip("imageio.v2", reason="the video extra (imageio-ffmpeg)")
+    from handyman.apps.session.video import VIDEO_SIZE, video_feature, write_video
+
+    s = read_session(sim_session)
+    assert s.info["slave"]["hand"] == "hand15"
+    poses = s.messages("/slave/scene")
+    assert poses and {len(m.data["qpos"]) for m in poses} == {len(poses[0].data["qpos"])}
+    fps = 90.0
+    first, last = poses[0].log_time, poses[-1].log_time
+    at = np.arange(first - 50_000_000, last, round(1e9 / fps), dtype=np.int64)  # (n,)
+    video = write_video(s, at, tmp_path / "episode_000000.mp4", fps)
+    assert video.frames == len(at) and 0 < video.rendered <= len(poses)
+    with imageio.get_reader(video.path, format="FFMPEG") as reader:
+        meta = reader.get_meta_data()
+        count = reader.count_frames()
+        first_frame, last_frame = reader.get_data(0), reader.get_data(count - 1)
+    assert count == len(at) and first_frame.shape == (VIDEO_SIZE[1], VIDEO_SIZE[0], 3)
+    assert meta["fps"] == pytest.approx(fps) and meta["codec"] == "h264"
+    assert not np.array_equal(first_frame, last_frame)  # the hand moved: not one picture
+    feature = video_feature(fps)
+    assert feature["shape"] == [VIDEO_SIZE[1], VIDEO_SIZE[0], 3]
+    assert feature["info"]["video.fps"] == fps and feature["info"]["video.codec"] == "h264"

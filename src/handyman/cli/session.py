@@ -7,7 +7,7 @@ error. ``handyman session replay SESSION.mcap [--commands] [--hand NAME] [--libr
 [--engine E]``: the recorded glove stream through the current recogniser (or the recorded
 commands), the differences, and the slave (and the simulated hand) driven by the result.
 ``handyman session export SESSION.mcap [MORE.mcap ...] --format lerobot|hdf5 --out DIR
-[--rate HZ] [--resample] [--force]``: a learning dataset (``docs/sessions.md``).
+[--rate HZ] [--resample] [--video] [--force]``: a learning dataset (``docs/sessions.md``).
 """
 
 from __future__ import annotations
@@ -75,6 +75,12 @@ def register(subparsers: Any) -> None:
         "--resample",
         action="store_true",
         help="resample sessions recorded at another rate (refused without it)",
+    )
+    export.add_argument(
+        "--video",
+        action="store_true",
+        help="with --format lerobot: also the hand's camera per episode, rendered from the "
+        "recorded scene poses (MuJoCo offscreen; about a minute of CPU per session minute)",
     )
     export.add_argument(
         "--force", action="store_true", help="reuse an existing output folder that is not empty"
@@ -193,6 +199,13 @@ def _export(args: argparse.Namespace) -> int:
 
     check_folder(args.out, force=args.force, option="--out")
     sessions = [_read(f) for f in args.files]
-    out = export_sessions(sessions, args.format, args.out, rate=args.rate, resample=args.resample)
+    out = export_sessions(
+        sessions,
+        args.format,
+        args.out,
+        rate=args.rate,
+        resample=args.resample,
+        video=args.video,
+    )
     print(out)
     return 0

@@ -19,6 +19,9 @@ Columns (LeRobot names; HDF5 uses the part after the dot under ``obs/``):
 
 Rates are never mixed silently: a session whose glove rate is not the dataset's is
 refused unless ``resample`` is asked for.
+
+With ``video`` (LeRobot only) every episode also gets the hand's camera as an MP4,
+rendered again from its scene poses (:mod:`.video`): ``observation.images.front``.
 """
 
 from __future__ import annotations
@@ -59,6 +62,8 @@ class Episode:
         columns: name → array, batch first (``(n,)`` or ``(n, k)``).
         channels: the optional channels present (``object_pose``, ``joint_targets``).
         joint_names: names of the joint-target columns (empty without them).
+        at: ``(n,)`` each row's glove-read time, ns on the session base (where the slave's
+            channels are taken).
     """
 
     source: str
@@ -66,6 +71,7 @@ class Episode:
     columns: dict[str, NDArray[Any]]
     channels: tuple[str, ...]
     joint_names: tuple[str, ...]
+    at: NDArray[np.int64]
 
     @property
     def length(self) -> int:
@@ -160,7 +166,7 @@ def episode(session: Session, rate: float | None = None, *, resample: bool = Fal
     done = np.zeros(n, dtype=bool)
     done[-1] = True
     cols["next.done"] = done
-    return Episode(str(session.path), rate, cols, tuple(channels), names)
+    return Episode(str(session.path), rate, cols, tuple(channels), names, at)
 
 
 def _consistent(episodes: list[Episode]) -> None:
@@ -221,7 +227,26 @@ def _pyarrow() -> Any:
     return pa, pq
 
 
-def _write_lerobot(episodes: list[Episode], out: Path, rate: float, tasks: list[str]) -> None:
+#: The video's column in LeRobot's features (``observation.images.<camera>``).
+VIDEO_KEY = "observation.images.front"
+VIDEO_PATH = "videos/chunk-{episode_chunk:03d}/{video_key}/episode_{episode_index:06d}.mp4"
+
+
+def _write_videos(sessions: list[Session], episodes: list[Episode], out: Path) -> None:
+    from .video import write_video
+
+    for i, (s, e) in enumerate(zip(sessions, episodes, strict=True)):
+        rel = VIDEO_PATH.format(
+            episode_chunk=i // CHUNKS_SIZE, video_key=VIDEO_KEY, episode_index=i
+        )
+        video = write_video(s, e.at, out / rel, e.rate)
+        if video.frames != e.length:  # one frame per row, or the dataset is wrong
+            raise HandymanError(f"{video.path}: {video.frames} frames for {e.length} rows")
+
+
+def _write_lerobot(
+    episodes: list[Episode], out: Path, rate: float, tasks: list[str], *, video: bool
+) -> None:
     pa, pq = _pyarrow()
 
     keys = _union(episodes)
@@ -253,19 +278,23 @@ def _write_lerobot(episodes: list[Episode], out: Path, rate: float, tasks: list[
     features = {k: _feature(first[k], _names(k, episodes[0])) for k in first}
     for k, dtype in (("episode_index", "int64"), ("index", "int64"), ("task_index", "int64")):
         features[k] = {"dtype": dtype, "shape": [1], "names": None}
+    if video:
+        from .video import video_feature
+
+        features[VIDEO_KEY] = video_feature(rate)
     info = {
         "codebase_version": "v2.0",
         "robot_type": "handyman-hand15",
         "total_episodes": len(episodes),
         "total_frames": index,
         "total_tasks": len(tasks),
-        "total_videos": 0,
+        "total_videos": len(episodes) if video else 0,
         "total_chunks": (len(episodes) - 1) // CHUNKS_SIZE + 1,
         "chunks_size": CHUNKS_SIZE,
         "fps": rate,
         "splits": {"train": f"0:{len(episodes)}"},
         "data_path": "data/chunk-{episode_chunk:03d}/episode_{episode_index:06d}.parquet",
-        "video_path": None,
+        "video_path": VIDEO_PATH if video else None,
         "features": features,
         "task_states": list(TASK_STATES),
         "units": {"action": "deg (XR, YR, ZR), mm (XT, YT, ZT, PG)", "joint_targets": "rad"},
@@ -344,15 +373,25 @@ def export_sessions(
     *,
     rate: float | None = None,
     resample: bool = False,
+    video: bool = False,
 ) -> Path:
     """Write ``sessions`` as one dataset in ``out``; returns the dataset's path.
+    ``video``: also the hand's camera per episode (LeRobot only).
 
     Raises:
         HandymanError: an unknown format, mixed rates without ``resample``, a session
-            without glove frames, or sessions of different hands.
+            without glove frames, sessions of different hands, or ``video`` with HDF5 or
+            with a session that has no scene poses.
     """
     if fmt not in FORMATS:
         raise HandymanError(f"--format {fmt}: one of {', '.join(FORMATS)}")
+    if video and fmt != "lerobot":
+        raise HandymanError("--video goes with --format lerobot")
+    if video:
+        from .video import scene_hand
+
+        for s in sessions:  # every episode has its video, or none does: refuse first
+            scene_hand(s)
     if rate is None:
         rate = float(sessions[0].info.get("master", {}).get("rate", 0) or 0) or None
     episodes = [episode(s, rate, resample=resample) for s in sessions]
@@ -364,5 +403,7 @@ def export_sessions(
     if fmt == "hdf5":
         return _write_hdf5(episodes, dest, episodes[0].rate)
     tasks = sorted({_task(e) for e in episodes})
-    _write_lerobot(episodes, dest, episodes[0].rate, tasks)
+    _write_lerobot(episodes, dest, episodes[0].rate, tasks, video=video)
+    if video:
+        _write_videos(sessions, episodes, dest)
     return dest

@@ -244,6 +244,16 @@ CHANNELS: tuple[Channel, ...] = (
         ),
     ),
     Channel(
+        "/slave/scene",
+        "slave",
+        "handyman/ScenePose",
+        "json",
+        "the simulated scene's generalised positions (MuJoCo qpos of the hand's scene, "
+        "named in the slave's metadata) at 30 Hz: the hand camera's video is rendered "
+        "from them",
+        _object("scene pose", qpos={"type": "array", "items": _NUM}),
+    ),
+    Channel(
         "/slave/object_pose",
         "slave",
         "geometry_msgs/msg/PoseStamped",

@@ -7,7 +7,10 @@ the robot was given after it (``commanded``); the robot's joint targets and the 
 pose are recorded at ``observe_rate`` when the robot reports them (the MuJoCo hand does;
 ``--robot none`` has neither, and the file then has no such channel), and the held
 object's displacement from its grasp pose at ``motion_rate`` (``/slave/motion``: the
-first motion a command causes, ``session info``'s ``commanded → moved``).
+first motion a command causes, ``session info``'s ``commanded → moved``), and the
+simulated scene's pose (``/slave/scene``, MuJoCo's ``qpos``, at ``observe_rate``; the
+hand is named in the slave's metadata, ``hand`` and ``hand_folder``) from which
+``session export --video`` renders the hand's camera.
 
 The hooks run on the slave loop's thread, inside the simulation's 1 kHz ticks: they only
 copy values; the motion samples are sent to the recorder's process in one batch per
@@ -16,6 +19,7 @@ copy values; the motion samples are sent to the recorder's process in one batch 
 
 from __future__ import annotations
 
+import contextlib
 from operator import attrgetter
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -24,6 +28,7 @@ import numpy as np
 
 from ...core.link.transport import Address, Receiver
 from ...core.vocabulary import DOFS
+from ...errors import HandymanError
 from .._closing import Closing
 from .records import (
     TargetValues,
@@ -92,6 +97,10 @@ def _joints(ns: int, names: tuple[str, ...], q: tuple[float, ...]) -> list[Recor
         "effort": [],
     }
     return [("/slave/joint_targets", ns, msg, 0)]
+
+
+def _scene(ns: int, qpos: tuple[float, ...]) -> list[Record]:
+    return [("/slave/scene", ns, {"qpos": list(qpos)}, 0)]
 
 
 def _pose(ns: int, name: str, pos: tuple[float, ...], rot: tuple[float, ...]) -> list[Record]:
@@ -219,6 +228,13 @@ class SlaveRecording(Closing):
         """The receiver and robot to give the slave loop. A robot with ``command`` (joint
         targets, ``q``) and ``object_pose`` (the MuJoCo hand) is also observed."""
         rx = RecordingReceiver(receiver, self)
+        hand = getattr(robot, "hand", None)
+        if hand is not None:  # the simulated hand: its scene can be rendered again
+            from ..hands import hand_folder
+
+            self.info["hand"] = hand.name
+            with contextlib.suppress(HandymanError):  # a hand not read from a file
+                self.info["hand_folder"] = str(hand_folder(hand))
         if robot is not None and hasattr(robot, "add_observer"):
             robot.add_observer(self._observe, 1.0 / self.observe_rate)
             if hasattr(robot, "controller"):  # the MuJoCo hand: the object's displacement
@@ -246,6 +262,9 @@ class SlaveRecording(Closing):
         from ...core.hand.model import JOINT_NAMES
 
         self._flush()
+        data = getattr(robot, "data", None)  # the MuJoCo hand's state
+        if data is not None:
+            self.recorder.put(_scene, self.clock.now(), tuple(data.qpos.tolist()))
         cmd = robot.command
         if cmd is None:
             return
