@@ -265,6 +265,7 @@ def test_slave_side_merges_onto_one_time_base(recorded, tmp_path):
         "grasped, or no slave)",
         "/slave/motion": "no object was held in the simulation (--robot none, nothing "
         "grasped, or no slave)",
+        "/slave/scene": "no simulated scene (--robot none, or no slave)",
     }
     if "/recorder/status" not in s.channels:
         absent["/recorder/status"] = "the recorders never fell behind"

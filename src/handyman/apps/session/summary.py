@@ -31,6 +31,7 @@ _ABSENT = {
     "or no slave)",
     "/slave/motion": "no object was held in the simulation (--robot none, nothing grasped, "
     "or no slave)",
+    "/slave/scene": "no simulated scene (--robot none, or no slave)",
     "/recorder/status": "the recorders never fell behind",
 }
 
