@@ -80,7 +80,8 @@ def register(subparsers: Any) -> None:
         "--video",
         action="store_true",
         help="with --format lerobot: also the hand's camera per episode, rendered from the "
-        "recorded scene poses (MuJoCo offscreen; about a minute of CPU per session minute)",
+        "recorded scene poses (MuJoCo offscreen on the CPU: slow, docs/sessions.md has "
+        "the cost)",
     )
     export.add_argument(
         "--force", action="store_true", help="reuse an existing output folder that is not empty"

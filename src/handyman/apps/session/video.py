@@ -124,6 +124,7 @@ def write_video(
                     picture = renderer.render()
                     rendered += 1
                     last = i
+                assert picture is not None  # the first row renders
                 writer.append(picture)
             frames = writer.frames
     finally:
