@@ -198,3 +198,19 @@ def test_the_hand_camera_video_has_a_frame_per_row(sim_session, tmp_path):
     feature = video_feature(fps)
     assert feature["shape"] == [VIDEO_SIZE[1], VIDEO_SIZE[0], 3]
     assert feature["info"]["video.fps"] == fps and feature["info"]["video.codec"] == "h264"
+
+
+def test_video_is_refused_without_scene_poses_or_with_hdf5(tmp_path):
+    """Every episode has its video or the export stops before writing: a session
+    recorded without the simulated hand is named; HDF5 has no video layout."""
+    from handyman.apps.session.export import export_sessions
+    from handyman.errors import HandymanError
+
+    bare = Session(
+        tmp_path / "bare.mcap", metadata={"handyman.session": {"sides": ["master", "slave"]}}
+    )
+    with pytest.raises(HandymanError, match=r"bare\.mcap: no scene poses to render"):
+        export_sessions([bare], "lerobot", tmp_path / "out", video=True)
+    with pytest.raises(HandymanError, match="--video goes with --format lerobot"):
+        export_sessions([bare], "hdf5", tmp_path / "out", video=True)
+    assert not (tmp_path / "out").exists()
