@@ -214,3 +214,24 @@ def test_video_is_refused_without_scene_poses_or_with_hdf5(tmp_path):
     with pytest.raises(HandymanError, match="--video goes with --format lerobot"):
         export_sessions([bare], "hdf5", tmp_path / "out", video=True)
     assert not (tmp_path / "out").exists()
+
+
+@needs_sim
+@pytest.mark.parametrize("name", ["hand15", "allegro16"])
+def test_joint_targets_name_the_simulated_hands_own_joints(name, tmp_path):
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    from handyman.edges.hands import load_hand
+    from handyman.edges.mujoco.sim import SimRobot
+
+    standby = TaskTarget(SlaveState.STANDBY, None, None, False, TaskPosition.ZERO, False, False)
+    with SimRobot(hand=load_hand(name), step_budget=None) as sim:
+        with SlaveRecording(tmp_path / "s.mcap", info={}) as rec:
+            _, robot = rec.wrap(None, sim)  # type: ignore[arg-type]
+            for k in range(1, 11):
+                robot.update(standby, k * 0.01)
+        joints = sim.joint_names
+    s = read_session(tmp_path / "s.mcap")
+    assert s.info["slave"]["hand"] == name
+    msgs = s.messages("/slave/joint_targets")
+    assert msgs and {tuple(m.data["name"]) for m in msgs} == {joints}
+    assert {len(m.data["position"]) for m in msgs} == {len(joints)}

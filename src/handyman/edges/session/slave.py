@@ -270,8 +270,13 @@ class SlaveRecording(Closing):
             return
         ns = self.clock.now()
         # Plain values (tuples of floats): they are pickled to the recorder's process.
-        q = tuple(np.asarray(cmd.q, dtype=np.float64).ravel().tolist())
-        self.recorder.put(_joints, ns, JOINT_NAMES, q)
+        # The MuJoCo hand names its own joints (a hand other than the default one has
+        # other joints); another robot's command is the default hand's.
+        if hasattr(robot, "joint_names"):
+            names, q = tuple(robot.joint_names), tuple(robot.joint_targets().tolist())
+        else:
+            names, q = JOINT_NAMES, tuple(np.asarray(cmd.q, dtype=np.float64).ravel().tolist())
+        self.recorder.put(_joints, ns, names, q)
         if cmd.object is not None:
             pose = robot.object_pose(cmd.object)
             pos = tuple(np.asarray(pose.pos, dtype=np.float64).tolist())
