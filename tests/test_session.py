@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from _helpers import run_cli
+from _sessions import record_sim_slave
 from handyman.apps.session.check import check_session
 from handyman.apps.session.replay import replay_session
 from handyman.apps.session.summary import summarise
@@ -401,6 +402,36 @@ def test_export_lerobot_round_trip(recorded, tmp_path):
     assert set(info["features"]) == set(cols)
     episodes = [json.loads(x) for x in (out / "meta" / "episodes.jsonl").read_text().splitlines()]
     assert episodes[0]["length"] == len(want["t"]) and episodes[0]["episode_index"] == 0
+
+
+@pytest.mark.skipif(
+    not _pyarrow_works() or importlib.util.find_spec("mujoco") is None,
+    reason="needs pyarrow importable with this NumPy, and the sim extra",
+)
+def test_export_lerobot_with_the_hand_camera_video(recorded, tmp_path):
+    """Master and simulated slave merged, exported with --video: the LeRobot v2 video
+    layout and feature, one frame per row at the dataset's fps (read back with imageio)."""
+    imageio = pytest.importorskip("imageio.v2", reason="the video extra (imageio-ffmpeg)")
+    from handyman.apps.session.export import export_sessions
+
+    slave = record_sim_slave(tmp_path / "slave.mcap")
+    merge_sessions(recorded, slave, tmp_path / "merged.mcap")
+    out = export_sessions(
+        [read_session(tmp_path / "merged.mcap")], "lerobot", tmp_path / "lr", video=True
+    )
+    info = json.loads((out / "meta" / "info.json").read_text())
+    rows = info["total_frames"]
+    feature = info["features"]["observation.images.front"]
+    assert feature["dtype"] == "video" and feature["shape"] == [240, 320, 3]
+    assert feature["info"]["video.fps"] == info["fps"] and info["total_videos"] == 1
+    video = out / info["video_path"].format(
+        episode_chunk=0, video_key="observation.images.front", episode_index=0
+    )
+    assert video == out / "videos/chunk-000/observation.images.front/episode_000000.mp4"
+    with imageio.get_reader(video, format="FFMPEG") as reader:
+        assert reader.count_frames() == rows
+        assert reader.get_meta_data()["fps"] == pytest.approx(info["fps"])
+        assert reader.get_data(0).shape == (240, 320, 3)
 
 
 def test_export_never_mixes_rates(recorded, tmp_path, capsys):

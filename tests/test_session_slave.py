@@ -11,10 +11,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from _sessions import record_sim_slave
 from handyman.apps.evaluation.object_motion import MOTION_THRESHOLD
 from handyman.apps.session.summary import moved_times, stage_latencies
 from handyman.core.slave import SlaveConfig, SlaveMachine, SlaveState, TaskTarget
-from handyman.core.vocabulary import DOFS, Dof, Mode, TaskPosition
+from handyman.core.vocabulary import DOFS, TaskPosition
 from handyman.edges.loops.runner import run_slave
 from handyman.edges.session import SlaveRecording, read_session
 from handyman.edges.session.reader import Message, Session
@@ -131,33 +132,8 @@ needs_sim = pytest.mark.skipif(
 
 @pytest.fixture(scope="module")
 def sim_session(tmp_path_factory) -> Path:
-    """The slave's side of a short session on the simulated hand: standby, grasp, then
-    XT out 8 mm in ten steps, the recording hooks attached as ``slave --record`` does."""
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    from handyman.edges.mujoco.sim import SimRobot
-
-    def target(state: SlaveState, value: float = 0.0) -> TaskTarget:
-        manipulation = Dof.XT if state is SlaveState.MANIPULATION else None
-        task = TaskPosition.ZERO.with_value(Dof.XT, value)
-        held = state in (SlaveState.GRASP, SlaveState.MANIPULATION)
-        return TaskTarget(state, Mode.THREE, manipulation, held, task, False, False)
-
-    class _Quiet:
-        def receive(self, timeout: float):
-            return None
-
-    path = tmp_path_factory.mktemp("sim") / "slave.mcap"
-    with SimRobot(step_budget=None) as sim, SlaveRecording(path, info={}) as rec:
-        _, robot = rec.wrap(_Quiet(), sim)
-        t = 0.0
-        plan = [(target(SlaveState.STANDBY), 0.3), (target(SlaveState.GRASP), 1.5)]
-        plan += [(target(SlaveState.MANIPULATION, 8.0 * k / 10), 0.05) for k in range(1, 11)]
-        plan += [(target(SlaveState.MANIPULATION, 8.0), 1.0)]
-        for tgt, seconds in plan:
-            for _ in range(round(seconds * 100)):  # the slave's passes, 10 ms apart
-                t += 0.01
-                robot.update(tgt, t)
-    return path
+    """The slave's side of a short session on the simulated hand (:func:`record_sim_slave`)."""
+    return record_sim_slave(tmp_path_factory.mktemp("sim") / "slave.mcap")
 
 
 @needs_sim

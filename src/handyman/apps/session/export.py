@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -313,13 +314,25 @@ def _write_lerobot(
     all_cols = [_filled(e, keys) for e in episodes]
     for k in keys:
         v = np.concatenate([c[k] for c in all_cols]).astype(np.float64)
-        stats[k] = {
-            "mean": np.nanmean(v, axis=0).tolist(),
-            "std": np.nanstd(v, axis=0).tolist(),
-            "min": np.nanmin(v, axis=0).tolist(),
-            "max": np.nanmax(v, axis=0).tolist(),
-        }
+        with warnings.catch_warnings():  # a column with no value at all: null
+            warnings.simplefilter("ignore", RuntimeWarning)
+            stats[k] = {
+                name: _nulls(fn(v, axis=0))
+                for name, fn in (
+                    ("mean", np.nanmean),
+                    ("std", np.nanstd),
+                    ("min", np.nanmin),
+                    ("max", np.nanmax),
+                )
+            }
     (meta / "stats.json").write_text(json.dumps(stats) + "\n", encoding="utf-8")
+
+
+def _nulls(x: NDArray[np.float64]) -> Any:
+    """``x`` as JSON values, NaN as null (JSON has no NaN)."""
+    if x.ndim == 0:
+        return None if np.isnan(x) else float(x)
+    return [_nulls(v) for v in x]
 
 
 def _task(e: Episode) -> str:
