@@ -229,6 +229,31 @@ CHANNELS: tuple[Channel, ...] = (
         "the controller's joint targets (rad); absent until the robot reports them",
     ),
     Channel(
+        "/slave/motion",
+        "slave",
+        "handyman/ObjectMotion",
+        "json",
+        "the held object's displacement from its grasp pose and the command, at 250 Hz of "
+        "simulated time while an object is held (the first motion a command causes)",
+        _object(
+            "held object's motion",
+            sim_t=_NUM,
+            manipulation=_NSTR,
+            command=_TASK,
+            displacement=_TASK,
+        ),
+    ),
+    Channel(
+        "/slave/scene",
+        "slave",
+        "handyman/ScenePose",
+        "json",
+        "the simulated scene's generalised positions (MuJoCo qpos of the hand's scene, "
+        "named in the slave's metadata) at 30 Hz: the hand camera's video is rendered "
+        "from them",
+        _object("scene pose", qpos={"type": "array", "items": _NUM}),
+    ),
+    Channel(
         "/slave/object_pose",
         "slave",
         "geometry_msgs/msg/PoseStamped",

@@ -5,17 +5,30 @@ a :class:`RecordingReceiver` around its receiver and a :class:`RecordingRobot` a
 robot. Every datagram is recorded with the slave's clock (``received``), and the target
 the robot was given after it (``commanded``); the robot's joint targets and the object's
 pose are recorded at ``observe_rate`` when the robot reports them (the MuJoCo hand does;
-``--robot none`` has neither, and the file then has no such channel).
+``--robot none`` has neither, and the file then has no such channel), and the held
+object's displacement from its grasp pose at ``motion_rate`` (``/slave/motion``: the
+first motion a command causes, ``session info``'s ``commanded → moved``), and the
+simulated scene's pose (``/slave/scene``, MuJoCo's ``qpos``, at ``observe_rate``; the
+hand is named in the slave's metadata, ``hand`` and ``hand_folder``) from which
+``session export --video`` renders the hand's camera.
+
+The hooks run on the slave loop's thread, inside the simulation's 1 kHz ticks: they only
+copy values; the motion samples are sent to the recorder's process in one batch per
+``observe_rate`` period, not one pipe write per sample.
 """
 
 from __future__ import annotations
 
+import contextlib
+from operator import attrgetter
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ...core.link.transport import Address, Receiver
+from ...core.vocabulary import DOFS
+from ...errors import HandymanError
 from .._closing import Closing
 from .records import (
     TargetValues,
@@ -32,7 +45,13 @@ if TYPE_CHECKING:
     from ...core.slave import TaskTarget
     from ..loops.slave import Robot
 
-__all__ = ["RecordingReceiver", "RecordingRobot", "SlaveRecording", "quaternion"]
+__all__ = ["MOTION_RATE", "RecordingReceiver", "RecordingRobot", "SlaveRecording", "quaternion"]
+
+#: Samples a second of simulated time on ``/slave/motion`` (as the demo's pose log).
+MOTION_RATE = 250.0
+_TASK_VALUES = attrgetter(*DOFS)  # TaskPosition → (7,) in DOFS order
+#: A motion sample as it crosses: (ns, sim_t, manipulation, command (7,), displacement (7,)).
+MotionSample = tuple[int, float, "str | None", tuple[float, ...], tuple[float, ...]]
 
 
 def quaternion(rot: Any) -> tuple[float, float, float, float]:
@@ -80,6 +99,10 @@ def _joints(ns: int, names: tuple[str, ...], q: tuple[float, ...]) -> list[Recor
     return [("/slave/joint_targets", ns, msg, 0)]
 
 
+def _scene(ns: int, qpos: tuple[float, ...]) -> list[Record]:
+    return [("/slave/scene", ns, {"qpos": list(qpos)}, 0)]
+
+
 def _pose(ns: int, name: str, pos: tuple[float, ...], rot: tuple[float, ...]) -> list[Record]:
     x, y, z, w = quaternion(np.reshape(rot, (3, 3)))
     msg = {
@@ -90,6 +113,23 @@ def _pose(ns: int, name: str, pos: tuple[float, ...], rot: tuple[float, ...]) ->
         },
     }
     return [("/slave/object_pose", ns, msg, 0)]
+
+
+def _motion(samples: list[MotionSample]) -> list[Record]:
+    return [
+        (
+            "/slave/motion",
+            ns,
+            {
+                "sim_t": sim_t,
+                "manipulation": manipulation,
+                "command": dict(zip(DOFS, command, strict=True)),
+                "displacement": dict(zip(DOFS, moved, strict=True)),
+            },
+            0,
+        )
+        for ns, sim_t, manipulation, command, moved in samples
+    ]
 
 
 class RecordingReceiver:
@@ -154,7 +194,9 @@ class SlaveRecording(Closing):
         path: the ``.mcap`` file.
         info: what ran (listen address, robot, auth), stored as metadata.
         notice: told when the recorder falls behind and catches up.
-        observe_rate: Hz of the joint-target and object-pose records.
+        observe_rate: Hz of the joint-target and object-pose records (and of the
+            batches of motion samples).
+        motion_rate: Hz of simulated time of the motion samples.
     """
 
     def __init__(
@@ -164,6 +206,7 @@ class SlaveRecording(Closing):
         info: dict[str, Any],
         notice: Callable[[str], None] | None = None,
         observe_rate: float = 30.0,
+        motion_rate: float = MOTION_RATE,
     ) -> None:
         self.clock = host_clock()
         self.recorder = Recorder(
@@ -171,6 +214,8 @@ class SlaveRecording(Closing):
         )
         self.info = dict(info)
         self.observe_rate = observe_rate
+        self.motion_rate = motion_rate
+        self._samples: list[MotionSample] = []
         self.started = self.clock.now()
 
     def clock_raw(self) -> int:
@@ -183,20 +228,55 @@ class SlaveRecording(Closing):
         """The receiver and robot to give the slave loop. A robot with ``command`` (joint
         targets, ``q``) and ``object_pose`` (the MuJoCo hand) is also observed."""
         rx = RecordingReceiver(receiver, self)
+        hand = getattr(robot, "hand", None)
+        if hand is not None:  # the simulated hand: its scene can be rendered again
+            from ..hands import hand_folder
+
+            self.info["hand"] = hand.name
+            with contextlib.suppress(HandymanError):  # a hand not read from a file
+                self.info["hand_folder"] = str(hand_folder(hand))
         if robot is not None and hasattr(robot, "add_observer"):
             robot.add_observer(self._observe, 1.0 / self.observe_rate)
+            if hasattr(robot, "controller"):  # the MuJoCo hand: the object's displacement
+                robot.add_observer(self._sample, 1.0 / self.motion_rate)
         return rx, RecordingRobot(robot, self, rx)
+
+    def _sample(self, robot: Any) -> None:
+        from ..mujoco.pose_log import displacement
+
+        moved = displacement(robot)
+        target = robot.target
+        if moved is None or target is None:
+            return
+        manipulation = None if target.manipulation is None else target.manipulation.value
+        self._samples.append(
+            (self.clock.now(), robot.time, manipulation, _TASK_VALUES(target.task), moved)
+        )
+
+    def _flush(self) -> None:
+        if self._samples:
+            self.recorder.put(_motion, self._samples)
+            self._samples = []
 
     def _observe(self, robot: Any) -> None:
         from ...core.hand.model import JOINT_NAMES
 
+        self._flush()
+        data = getattr(robot, "data", None)  # the MuJoCo hand's state
+        if data is not None:
+            self.recorder.put(_scene, self.clock.now(), tuple(data.qpos.tolist()))
         cmd = robot.command
         if cmd is None:
             return
         ns = self.clock.now()
         # Plain values (tuples of floats): they are pickled to the recorder's process.
-        q = tuple(np.asarray(cmd.q, dtype=np.float64).ravel().tolist())
-        self.recorder.put(_joints, ns, JOINT_NAMES, q)
+        # The MuJoCo hand names its own joints (a hand other than the default one has
+        # other joints); another robot's command is the default hand's.
+        if hasattr(robot, "joint_names"):
+            names, q = tuple(robot.joint_names), tuple(robot.joint_targets().tolist())
+        else:
+            names, q = JOINT_NAMES, tuple(np.asarray(cmd.q, dtype=np.float64).ravel().tolist())
+        self.recorder.put(_joints, ns, names, q)
         if cmd.object is not None:
             pose = robot.object_pose(cmd.object)
             pos = tuple(np.asarray(pose.pos, dtype=np.float64).tolist())
@@ -205,4 +285,5 @@ class SlaveRecording(Closing):
 
     def close(self) -> None:
         """Write what is queued, the metadata, and finish the file."""
+        self._flush()
         self.recorder.finish(self.clock, self.started, self.info)
