@@ -82,3 +82,51 @@ def test_the_stored_definitions_have_the_ros2_fields():
     for name in ("sensor_msgs/msg/JointState", "geometry_msgs/msg/PoseStamped"):
         ours = typesys.get_types_from_msg(ROS2_SCHEMAS[name], name)
         assert [f[0] for f in ours[name][1]] == [f[0] for f in store.fielddefs[name][1]]
+
+
+def test_export_rosbag2_is_a_bag_that_rosbags_opens(tmp_path):
+    """``session export --format rosbag2``: a bag folder (metadata.yaml + an MCAP file with
+    the ros2 profile) that rosbags' own bag reader opens, with every ROS 2 message of the
+    session, in time order and byte for byte; the JSON channels stay out."""
+    pytest.importorskip("mujoco", reason="the sim extra")
+    from rosbags.rosbag2 import Reader
+
+    from _sessions import record_sim_slave
+    from handyman.cli import main
+    from handyman.edges.session import read_session
+
+    session = read_session(record_sim_slave(tmp_path / "slave.mcap"))
+    assert main(["session", "export", str(session.path), "--format", "rosbag2",
+                 "--out", str(tmp_path / "bag")]) == 0  # fmt: skip
+    ros = {t: raw for t, raw in session.raw.items() if session.schemas[t][2] == "cdr"}
+    assert {"/slave/joint_targets", "/slave/object_pose", "/slave/task_target"} <= set(ros)
+    store = typesys.get_typestore(typesys.Stores.ROS2_HUMBLE)
+    name = "handyman_msgs/msg/TaskCommand"
+    store.register(typesys.get_types_from_msg(ROS2_SCHEMAS[name], name))
+    with Reader(tmp_path / "bag") as bag:
+        assert {c.topic: c.msgtype for c in bag.connections} == {
+            t: session.schemas[t][0] for t in ros
+        }
+        got: dict[str, list] = {t: [] for t in ros}
+        times = []
+        for conn, t, data in bag.messages():
+            store.deserialize_cdr(data, conn.msgtype)  # decodes with ROS 2's definitions
+            got[conn.topic].append((t, data))
+            times.append(t)
+        assert bag.message_count == sum(len(r) for r in ros.values())
+    assert times == sorted(times)
+    for topic, raw in ros.items():
+        assert got[topic] == [(t, data) for t, _, data in raw], topic
+
+
+def test_export_rosbag2_refuses_a_rate(tmp_path, capsys):
+    from handyman.cli import main
+
+    path = tmp_path / "s.mcap"
+    path.write_bytes(b"")
+    with pytest.raises(SystemExit) as exc:
+        main(["session", "export", str(path), "--format", "rosbag2", "--out",
+              str(tmp_path / "bag"), "--rate", "30"])  # fmt: skip
+    assert exc.value.code == 2
+    assert "--rate and --resample do not go with --format rosbag2" in capsys.readouterr().err
+    assert not (tmp_path / "bag").exists()  # refused before anything was written

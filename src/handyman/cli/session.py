@@ -7,7 +7,8 @@ error. ``handyman session replay SESSION.mcap [--commands] [--hand NAME] [--libr
 [--engine E]``: the recorded glove stream through the current recogniser (or the recorded
 commands), the differences, and the slave (and the simulated hand) driven by the result.
 ``handyman session export SESSION.mcap [MORE.mcap ...] --format lerobot|hdf5 --out DIR
-[--rate HZ] [--resample] [--video] [--force]``: a learning dataset (``docs/sessions.md``).
+[--rate HZ] [--resample] [--video] [--force]``: a learning dataset; ``--format rosbag2``:
+the ROS 2 channels as a bag folder for ``ros2 bag play`` (``docs/sessions.md``).
 """
 
 from __future__ import annotations
@@ -63,7 +64,13 @@ def register(subparsers: Any) -> None:
     replay.set_defaults(func=_replay, parser=replay)
     export = sub.add_parser("export", help="write a LeRobot or HDF5 learning dataset")
     export.add_argument("files", nargs="+", metavar="SESSION.mcap")
-    export.add_argument("--format", required=True, choices=("lerobot", "hdf5"))
+    export.add_argument(
+        "--format",
+        required=True,
+        choices=("lerobot", "hdf5", "rosbag2"),
+        help="lerobot: LeRobot v2 dataset; hdf5: robomimic-style HDF5; rosbag2: the ROS 2 "
+        "channels as a bag folder for ros2 bag play (one per session)",
+    )
     export.add_argument("--out", required=True, metavar="DIR")
     export.add_argument(
         "--rate",
@@ -198,6 +205,8 @@ def _replay(args: argparse.Namespace) -> int:
 def _export(args: argparse.Namespace) -> int:
     from ..apps.session.export import export_sessions
 
+    if args.format == "rosbag2" and (args.rate is not None or args.resample):
+        args.parser.error("--rate and --resample do not go with --format rosbag2")
     check_folder(args.out, force=args.force, option="--out")
     sessions = [_read(f) for f in args.files]
     out = export_sessions(

@@ -1,4 +1,5 @@
-"""``handyman session export``: sessions as a learning dataset (LeRobot v2 or HDF5).
+"""``handyman session export``: sessions as a learning dataset (LeRobot v2 or HDF5), or
+their ROS 2 channels as ROS 2 bags (:mod:`.rosbag`).
 
 One session is one episode. Rows are on the glove's time: at the glove's own rate one row
 per glove frame (the recorded values exactly); at another ``rate`` (``resample``) the
@@ -46,7 +47,7 @@ if TYPE_CHECKING:
 
 __all__ = ["FORMATS", "TASK_STATES", "Episode", "episode", "export_sessions"]
 
-FORMATS = ("lerobot", "hdf5")
+FORMATS = ("lerobot", "hdf5", "rosbag2")
 #: ``action.task_state`` indexes this list.
 TASK_STATES: tuple[str, ...] = tuple(s.value for s in MasterState)
 _DOFS = tuple(d.value for d in Dof)
@@ -400,6 +401,23 @@ def export_sessions(
         raise HandymanError(f"--format {fmt}: one of {', '.join(FORMATS)}")
     if video and fmt != "lerobot":
         raise HandymanError("--video goes with --format lerobot")
+    if fmt == "rosbag2":  # the recorded messages as they are: no rows, no rate
+        if rate is not None or resample:
+            raise HandymanError("--rate and --resample do not go with --format rosbag2")
+        from .rosbag import write_rosbag2
+
+        dest = Path(out)
+        if len(sessions) == 1:
+            return write_rosbag2(sessions[0], dest)
+        stems = [s.path.stem for s in sessions]
+        if len(set(stems)) < len(stems):
+            raise HandymanError(
+                "--format rosbag2 names each bag after its session file: "
+                "give sessions with different file names"
+            )
+        for s in sessions:
+            write_rosbag2(s, dest / s.path.stem)
+        return dest
     if video:
         from .video import scene_hand
 
