@@ -188,20 +188,22 @@ def test_demo_with_a_user_library_a_misfitted_glove_and_the_authenticated_link(t
 @pytest.mark.skipif(not importlib.util.find_spec("mujoco"), reason="needs MuJoCo (extra 'sim')")
 def test_demo_on_the_four_finger_hand(tmp_path):
     """The same session on allegro16: the slave's pose log, the object's motion and the
-    report all follow the hand's four fingers."""
+    report all follow the hand's four fingers. At the demo's default speed 2: at 4 times
+    real time the short scenario's grasp ends before allegro16 has closed on the rod."""
     scenario = tmp_path / "short.toml"
     scenario.write_text(SCENARIO)
     out = tmp_path / "report"
     proc = subprocess.run(
         [sys.executable, "-m", "handyman", "demo", "--out", str(out), "--scenario", str(scenario),
-         "--speed", SPEED, "--robot", "sim", "--seed", "3", "--hand", "allegro16"],
+         "--speed", "2", "--robot", "sim", "--seed", "3", "--hand", "allegro16"],
         capture_output=True, text=True, timeout=HANG_GUARD,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     results = check_report(out)
     assert results["config"]["hand"] == "allegro16"
     assert results["consistency"]["state_in_step"]
-    header = json.loads((out / "pose.jsonl").open().readline())
+    with (out / "pose.jsonl").open() as f:
+        header = json.loads(f.readline())
     assert header["fingers"] == ["thumb", "index", "middle", "ring"]
     motion = results["object_motion"]
     assert motion["hand"] == "allegro16" and motion["fingers"] == header["fingers"]
