@@ -256,6 +256,7 @@ def _run(args: argparse.Namespace) -> int:
     with contextlib.ExitStack() as stack:
         robot: Robot | None = None
         sim = None
+        live = None  # the browser view, shown the slave machine once it exists
         if args.robot == "sim":
             from ..edges.hands import load_hand
             from ..edges.mujoco.sim import SimRobot
@@ -270,6 +271,7 @@ def _run(args: argparse.Namespace) -> int:
                 view = open_view(sim, args.view, port=port, fallback=args.view_port is None)
                 stack.callback(view.close)
                 if isinstance(view, BrowserView):
+                    live = view
                     if view.port != port and port != 0:
                         print(
                             f"handyman: slave: port {port} is taken; the live view uses "
@@ -302,6 +304,8 @@ def _run(args: argparse.Namespace) -> int:
                 if replay_state is None
                 else replay_state.opener(key, session_floor())
             )
+        if live is not None:
+            live.watch(machine, start=start, opener=opener)
         log = JsonLog(args.log)
         if args.status_every > 0:
             from ..edges.loops.status import SlaveWatch, StatusBoard

@@ -1,12 +1,14 @@
 """A live view of the simulated hand for a person watching.
 
-Two kinds, both fed from the simulation's own stepping thread through
-:meth:`SimRobot.add_observer <handyman.edges.mujoco.sim.SimRobot.add_observer>`:
+Two kinds:
 
-* ``native``: MuJoCo's passive viewer window (needs a display).
-* ``browser``: a small page served by the standard library's HTTP server, bound to
-  127.0.0.1, showing a PNG frame rendered offscreen a few times a second, with the
-  controller's phase and task displacement beside it. Open the printed URL.
+* ``native``: MuJoCo's passive viewer window (needs a display), synced from the
+  simulation's stepping thread through
+  :meth:`SimRobot.add_observer <handyman.edges.mujoco.sim.SimRobot.add_observer>`.
+* ``browser``: the live page (:mod:`handyman.edges.live`) on 127.0.0.1: the master's state
+  and the gesture it implies, the slave's state, the glove time, the task position as a
+  rolling plot, the link's health and the hand, rendered offscreen a few times a second.
+  Open the printed URL; ``docs/hand.md`` ("The live page") describes it.
 
 ``auto`` picks ``native`` when a display exists, else ``browser``.
 
@@ -16,38 +18,20 @@ every DoF in turn, release) at real time; ``docs/hand.md`` shows how.
 
 from __future__ import annotations
 
-import errno
-import json
 import os
 import threading
-from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 from ...errors import HandymanError
+from ..live import LiveServer
+from ..live.sides import SlaveSide
 from .sim import SimRobot
 
-__all__ = ["BrowserView", "LiveView", "NativeView", "has_display", "open_view"]
+if TYPE_CHECKING:
+    from ...core.slave import SlaveMachine
+    from ..net.auth import Opener
 
-_PAGE = """<!doctype html>
-<html><head><meta charset="utf-8"><title>handyman: simulated hand</title>
-<style>body{{font:14px sans-serif;margin:1em;background:#222;color:#ddd}}
-img{{border:1px solid #555}}pre{{display:inline-block;vertical-align:top;margin-left:1em}}</style>
-</head><body><h3>handyman: simulated hand</h3>
-<img id="f" src="frame.png" width="{w}" height="{h}" alt="the hand"><pre id="s"></pre>
-<script>
-const period = {period};
-function tick() {{
-  const img = new Image();
-  img.onload = () => {{ document.getElementById("f").src = img.src; setTimeout(tick, period); }};
-  img.onerror = () => setTimeout(tick, 1000);
-  img.src = "frame.png?t=" + Date.now();
-  fetch("state.json").then(r => r.json())
-    .then(s => document.getElementById("s").textContent = JSON.stringify(s, null, 1))
-    .catch(() => {{}});
-}}
-tick();
-</script></body></html>
-"""
+__all__ = ["BrowserView", "LiveView", "NativeView", "has_display", "open_view"]
 
 
 class LiveView(Protocol):
@@ -88,16 +72,22 @@ class NativeView:
 
 
 class BrowserView:
-    """Frames of ``robot`` served over HTTP on ``host:port`` (port 0: a free one).
+    """The live page of ``robot`` (and, once :meth:`watch` is called, of the slave
+    machine driving it) served over HTTP on ``host:port`` (port 0: a free one).
+
+    The snapshot is read ``rate`` times a second on the page's own sampler thread; the
+    simulation's stepping thread only queues a picture ``fps`` times a simulated second
+    (drawn and encoded on the render thread).
 
     Args:
         robot: the simulation to show.
         host: the address to bind; only loopback addresses unless ``allow_remote``.
         port: the TCP port, 0 for any free one (see :attr:`url`).
-        fps: frames rendered per simulated second (at the robot's snapshot size).
+        fps: pictures rendered per simulated second (at the robot's snapshot size).
         camera: the scene camera to show.
         allow_remote: permit binding a non-loopback address.
         fallback: when ``port`` is taken, serve on a free one instead (see :attr:`port`).
+        rate: snapshots a second, and the page's polls of them.
 
     Raises:
         HandymanError: the address cannot be served (a taken port without ``fallback``).
@@ -113,96 +103,56 @@ class BrowserView:
         camera: str = "front",
         allow_remote: bool = False,
         fallback: bool = False,
+        rate: float = 20.0,
     ) -> None:
-        if not allow_remote and host not in ("127.0.0.1", "localhost", "::1"):
-            raise HandymanError(f"the live view binds loopback only, not {host!r}")
         self._lock = threading.Lock()
         self._png = b""
-        self._state: dict[str, Any] = {}
         self._camera = camera
         self._robot = robot
+        self.side = SlaveSide(robot)
+        self.server = LiveServer(
+            "slave",
+            self.side,
+            self._frame,
+            host=host,
+            port=port,
+            rate=rate,
+            frame_rate=fps,
+            size=robot.snapshot_size,
+            allow_remote=allow_remote,
+            fallback=fallback,
+        )
         self._render(robot)
-        view = self
-
-        class Handler(BaseHTTPRequestHandler):
-            def do_GET(self) -> None:
-                path = self.path.split("?", 1)[0]
-                if path == "/":
-                    w, h = robot.snapshot_size
-                    body = _PAGE.format(w=w, h=h, period=int(1000 / fps)).encode()
-                    kind = "text/html; charset=utf-8"
-                elif path == "/frame.png":
-                    with view._lock:
-                        body = view._png
-                    if not body:  # the first frame is still on the render thread
-                        self.send_error(503, "no frame rendered yet")
-                        return
-                    kind = "image/png"
-                elif path == "/state.json":
-                    with view._lock:
-                        body = json.dumps(view._state).encode()
-                    kind = "application/json"
-                else:
-                    self.send_error(404)
-                    return
-                self.send_response(200)
-                self.send_header("Content-Type", kind)
-                self.send_header("Content-Length", str(len(body)))
-                self.send_header("Cache-Control", "no-store")
-                self.end_headers()
-                self.wfile.write(body)
-
-            def log_message(self, format: str, *args: Any) -> None:
-                return  # keep the terminal for the slave's own messages
-
-        try:
-            self._server = ThreadingHTTPServer((host, port), Handler)
-        except OSError as exc:
-            if not (fallback and port != 0 and exc.errno == errno.EADDRINUSE):
-                raise HandymanError(
-                    f"cannot serve the live view on {host}:{port}: {exc.strerror or exc}"
-                    + (" (give another --view-port, or 0 for any free one)" if port else "")
-                ) from None
-            self._server = ThreadingHTTPServer((host, 0), Handler)  # taken: any free one
-        self._thread = threading.Thread(target=self._server.serve_forever, daemon=True)
-        self._thread.start()
         robot.add_observer(self._render, 1.0 / fps)
+
+    def watch(self, machine: SlaveMachine, *, start: float, opener: Opener | None = None) -> None:
+        """Show ``machine`` (the slave started at ``start``, monotonic seconds) too."""
+        self.side.attach(machine, start=start, opener=opener)
 
     @property
     def port(self) -> int:
         """The TCP port served."""
-        return int(self._server.server_address[1])
+        return self.server.port
 
     @property
     def url(self) -> str:
         """Where to point a browser."""
-        host, port = self._server.server_address[:2]
-        name = host.decode() if isinstance(host, bytes) else host
-        return f"http://{name}:{port}/"
+        return self.server.url
 
-    def _render(self, robot: SimRobot) -> None:
+    def _render(self, robot: SimRobot) -> None:  # on the stepping thread: queue only
         robot.render_async(self._store, self._camera)
-        cmd = robot.command
-        state: dict[str, Any] = {"t": round(robot.time, 3)}
-        if cmd is not None:
-            state.update(
-                phase=cmd.phase.value,
-                mode=None if cmd.mode is None else cmd.mode.value,
-                holding=cmd.holding,
-                task={k: round(v, 2) for k, v in cmd.task.as_dict().items()},
-            )
-        with self._lock:
-            self._state = state
 
     def _store(self, png: bytes) -> None:  # on the render thread
         with self._lock:
             self._png = png
 
+    def _frame(self) -> bytes:
+        with self._lock:
+            return self._png
+
     def close(self) -> None:
         """Stop serving."""
-        self._server.shutdown()
-        self._server.server_close()
-        self._thread.join(timeout=5)
+        self.server.close()
 
 
 def has_display() -> bool:
@@ -214,7 +164,7 @@ def open_view(robot: SimRobot, kind: str = "auto", **options: Any) -> NativeView
     """Start a live view of ``robot``: ``native``, ``browser`` or ``auto``.
 
     ``options`` go to :class:`BrowserView` (host, port, fps, camera, allow_remote,
-    fallback).
+    fallback, rate).
     """
     if kind not in ("auto", "native", "browser"):
         raise HandymanError(f"unknown view {kind!r}: use auto, native or browser")

@@ -1,0 +1,229 @@
+"""The live page: one HTML file with its style and a small plain-JS plot (no CDN: the page
+must work offline). It polls ``state.json`` and, where there is a hand, ``frame.png``."""
+
+from __future__ import annotations
+
+__all__ = ["page_html"]
+
+_PAGE = r"""<!doctype html>
+<html lang="en"><head><meta charset="utf-8">
+<title>handyman __ROLE__: live</title>
+<style>
+*{box-sizing:border-box}
+body{margin:0;font:14px system-ui,sans-serif;background:#1b1d21;color:#e4e4e4}
+header{display:flex;align-items:baseline;gap:1em;padding:8px 16px;background:#26292f}
+header h1{font-size:18px;margin:0;font-weight:600}
+header .note{color:#9aa0a6;font-size:12px}
+#conn{margin-left:auto;font-size:12px;padding:2px 8px;border-radius:8px;background:#2e7d32}
+#conn.bad{background:#b71c1c}
+main{display:grid;grid-template-columns:repeat(4,1fr);gap:10px;padding:10px 16px}
+.card{background:#26292f;border-radius:8px;padding:8px 12px;min-width:0}
+.card h2{margin:0 0 2px;font-size:12px;font-weight:600;color:#9aa0a6;
+  text-transform:uppercase;letter-spacing:.06em}
+.big{font-size:30px;font-weight:700;line-height:1.15;white-space:nowrap;overflow:hidden;
+  text-overflow:ellipsis}
+.sub{color:#9aa0a6;font-size:12px;margin-top:2px}
+.wide2{grid-column:span 2}.wide4{grid-column:span 4}
+#hand{grid-column:span 2;display:flex;flex-direction:column}
+#hand img{width:100%;height:auto;border-radius:4px;background:#000;aspect-ratio:__ASPECT__}
+#plotcard{grid-column:span 2}
+canvas{width:100%;display:block}
+table{border-collapse:collapse;width:100%}
+td{padding:1px 6px 1px 0;white-space:nowrap}td.n{text-align:right;font-variant-numeric:tabular-nums}
+.lost{color:#fff;background:#b71c1c;border-radius:6px;padding:0 6px}
+.ok{color:#fff;background:#2e7d32;border-radius:6px;padding:0 6px}
+.warn{color:#ffb74d}
+</style></head><body>
+<header><h1>handyman __ROLE__: live view</h1>
+<span class="note">state __POLL__ times a second__FRAMENOTE__</span>
+<span id="conn">connecting</span></header>
+<main>
+<div class="card"><h2>Master state</h2><div class="big" id="master">–</div>
+<div class="sub" id="master-how"></div></div>
+<div class="card"><h2 id="gesture-title">Gesture</h2><div class="big" id="gesture">–</div>
+<div class="sub" id="gesture-how"></div></div>
+<div class="card"><h2>Slave state</h2><div class="big" id="slave">–</div>
+<div class="sub" id="slave-how"></div></div>
+<div class="card"><h2>Glove time</h2><div class="big" id="glove">–</div>
+<div class="sub" id="glove-how"></div></div>
+<div class="card" id="hand"><h2>Hand</h2>__HAND__</div>
+<div class="card" id="plotcard"><h2>Task position, last 10 s</h2>
+<canvas id="plot" height="380"></canvas>
+<div class="sub">solid: commanded__HANDLINE__</div></div>
+<div class="card wide2"><h2>Link</h2><table id="link"></table></div>
+<div class="card wide2"><h2>Task position now</h2><table id="task"></table></div>
+</main>
+<script>
+"use strict";
+const POLL = __POLL_MS__, FRAME = __FRAME_MS__, WINDOW = 10;
+const ROT = ["XR", "YR", "ZR"], TRA = ["XT", "YT", "ZT", "PG"];
+const COLOR = {XR: "#ef5350", YR: "#66bb6a", ZR: "#42a5f5",
+  XT: "#ef5350", YT: "#66bb6a", ZT: "#42a5f5", PG: "#ffa726"};
+let hist = {t: [], task: {}, hand: {}}, next = null, now = 0;
+const $ = id => document.getElementById(id);
+function text(id, v) { const e = $(id); if (e.textContent !== v) e.textContent = v; }
+function fmt(v, d) { return v === null || v === undefined ? "–" : v.toFixed(d); }
+function age(s) { return s === null ? "never" : s < 1 ? (s * 1000).toFixed(0) + " ms ago"
+  : s.toFixed(1) + " s ago"; }
+function row(k, v, cls) { return "<tr><td>" + k + "</td><td class='n" + (cls ? " " + cls : "")
+  + "'>" + v + "</td></tr>"; }
+function show(s) {
+  text("master", s.master ? s.master.label : "nothing heard yet");
+  text("master-how", s.master ? s.master.how : "");
+  text("gesture", s.gesture.name || "none yet");
+  text("gesture-title", s.gesture.exact ? "Recognised gesture" : "Gesture (implied)");
+  text("gesture-how", s.gesture.how);
+  if (s.slave) {
+    text("slave", s.slave.label);
+    text("slave-how", (s.slave.holding ? "holding still (not in step with the master)"
+      : "in step with the master") + (s.slave.hand ? "; hand: " + s.slave.hand : ""));
+  } else {
+    text("slave", "(master side)"); text("slave-how", "the slave's state is not known here");
+  }
+  const g = s.glove_time;
+  text("glove", g.seconds === null ? "–" : g.seconds.toFixed(1) + " s");
+  text("glove-how", (g.exact ? "" : "≈ ") + g.how);
+  const l = s.link;
+  let h = s.role === "slave"
+    ? row("datagrams received", l.datagrams)
+      + row("invalid (dropped)", l.invalid, l.invalid ? "warn" : "")
+      + row("from unknown senders (dropped)", l.unknown_peer, l.unknown_peer ? "warn" : "")
+      + (l.rejected === null ? ""
+        : row("rejected (authentication)", l.rejected, l.rejected ? "warn" : ""))
+      + row("last valid datagram", age(l.last_seen_s))
+      + row("link", l.lost ? "<span class='lost'>LOST: holding</span>"
+        : "<span class='ok'>up</span>")
+      + row("times lost", l.losses)
+    : row("datagrams sent", l.datagrams)
+      + row("sends failed", l.invalid, l.invalid ? "warn" : "")
+      + row("guard", s.armed ? "<span class='ok'>armed</span>"
+        : "<span class='lost'>disarmed</span>");
+  if ($("link").innerHTML !== h) $("link").innerHTML = h;
+  let t = "";
+  for (const k of ROT.concat(TRA)) {
+    const v = s.task[k], w = s.hand_task ? s.hand_task[k] : null;
+    t += "<tr><td style='color:" + COLOR[k] + "'>" + k + "</td><td class='n'>"
+      + (v >= 0 ? "+" : "") + v.toFixed(1) + " " + s.units[k] + "</td>"
+      + (w === null ? "" : "<td class='n sub'>hand " + (w >= 0 ? "+" : "") + w.toFixed(1) + "</td>")
+      + "</tr>";
+  }
+  $("task").innerHTML = t;
+}
+function merge(h) {
+  now = h.now;
+  hist.t = hist.t.concat(h.t);
+  for (const k of ROT.concat(TRA)) {
+    hist.task[k] = (hist.task[k] || []).concat(h.task[k]);
+    if (h.hand_task) hist.hand[k] = (hist.hand[k] || []).concat(h.hand_task[k]);
+  }
+  let cut = 0;
+  while (cut < hist.t.length && hist.t[cut] < now - WINDOW) cut++;
+  if (cut) {
+    hist.t = hist.t.slice(cut);
+    for (const k in hist.task) hist.task[k] = hist.task[k].slice(cut);
+    for (const k in hist.hand) hist.hand[k] = hist.hand[k].slice(cut);
+  }
+  next = h.next;
+}
+function span(keys) {
+  let m = 5;
+  for (const k of keys) for (const v of hist.task[k] || []) m = Math.max(m, Math.abs(v));
+  for (const k of keys) for (const v of hist.hand[k] || []) m = Math.max(m, Math.abs(v));
+  const step = m <= 5 ? 5 : m <= 10 ? 10 : m <= 20 ? 20 : 40;
+  return Math.ceil(m / step) * step;
+}
+function axis(ctx, x0, y0, w, h, keys, unit, title) {
+  const lim = span(keys), y = v => y0 + h / 2 - v / lim * h / 2;
+  const x = t => x0 + w + (t - now) / WINDOW * w;
+  ctx.strokeStyle = "#3a3e45"; ctx.fillStyle = "#9aa0a6"; ctx.lineWidth = 1;
+  ctx.font = "11px system-ui,sans-serif"; ctx.textAlign = "right"; ctx.textBaseline = "middle";
+  for (const v of [-lim, -lim / 2, 0, lim / 2, lim]) {
+    ctx.beginPath(); ctx.moveTo(x0, y(v)); ctx.lineTo(x0 + w, y(v)); ctx.stroke();
+    ctx.fillText((v > 0 ? "+" : "") + v, x0 - 4, y(v));
+  }
+  ctx.textAlign = "center"; ctx.textBaseline = "top";
+  for (let s = 0; s <= WINDOW; s += 2) {
+    const xs = x0 + w - s / WINDOW * w;
+    ctx.beginPath(); ctx.moveTo(xs, y0); ctx.lineTo(xs, y0 + h); ctx.stroke();
+    ctx.fillText(s ? "−" + s + " s" : "now", xs, y0 + h + 3);
+  }
+  ctx.save(); ctx.translate(x0 - 34, y0 + h / 2); ctx.rotate(-Math.PI / 2);
+  ctx.textBaseline = "middle"; ctx.fillText(title + " (" + unit + ")", 0, 0); ctx.restore();
+  ctx.save(); ctx.beginPath(); ctx.rect(x0, y0, w, h); ctx.clip();
+  for (const [src, dash, width] of [[hist.hand, [4, 3], 1.2], [hist.task, [], 2]]) {
+    for (const k of keys) {
+      const v = src[k]; if (!v || !v.length) continue;
+      ctx.strokeStyle = COLOR[k]; ctx.lineWidth = width; ctx.setLineDash(dash); ctx.beginPath();
+      for (let i = 0; i < v.length; i++) {
+        const px = x(hist.t[i]), py = y(v[i]);
+        if (i) ctx.lineTo(px, py); else ctx.moveTo(px, py);
+      }
+      ctx.stroke();
+    }
+  }
+  ctx.restore(); ctx.setLineDash([]);
+  ctx.textAlign = "left"; ctx.textBaseline = "middle"; ctx.font = "12px system-ui,sans-serif";
+  let lx = x0 + 8;
+  for (const k of keys) {
+    ctx.fillStyle = COLOR[k]; ctx.fillRect(lx, y0 + 8, 14, 3);
+    ctx.fillStyle = "#e4e4e4"; ctx.fillText(k, lx + 18, y0 + 10); lx += 52;
+  }
+}
+function draw() {
+  const c = $("plot"), r = window.devicePixelRatio || 1, w = c.clientWidth, h = 380;
+  if (c.width !== Math.round(w * r)) {
+    c.width = Math.round(w * r); c.height = Math.round(h * r); c.style.height = h + "px";
+  }
+  const ctx = c.getContext("2d"); ctx.setTransform(r, 0, 0, r, 0, 0); ctx.clearRect(0, 0, w, h);
+  const left = 52, pw = w - left - 12, ph = (h - 56) / 2;
+  axis(ctx, left, 6, pw, ph, ROT, "deg", "rotation");
+  axis(ctx, left, 6 + ph + 26, pw, ph, TRA, "mm", "translation, trigger");
+}
+function poll() {
+  fetch("state.json" + (next === null ? "" : "?since=" + next), {cache: "no-store"})
+    .then(r => r.json())
+    .then(s => {
+      $("conn").className = ""; text("conn", "live"); merge(s.history); show(s); draw();
+    })
+    .catch(() => { $("conn").className = "bad"; text("conn", "no answer"); })
+    .finally(() => setTimeout(poll, POLL));
+}
+function frame() {
+  const img = $("frame"); if (!img) return;
+  const next = new Image();
+  next.onload = () => { img.src = next.src; setTimeout(frame, FRAME); };
+  next.onerror = () => setTimeout(frame, 1000);
+  next.src = "frame.png?t=" + Date.now();
+}
+poll(); frame();
+</script></body></html>
+"""
+
+
+def page_html(
+    role: str, *, poll: float, frame: float | None, size: tuple[int, int] = (480, 360)
+) -> str:
+    """The page of ``role`` (``slave`` or ``master``): state polled ``poll`` times a second,
+    the hand's frame ``frame`` times a second (None: no hand on this side) at ``size``."""
+    w, h = size
+    if frame is None:
+        hand = "<div class=\"sub\">No hand on the master's side: open the slave's page.</div>"
+        frame_note, frame_ms, hand_line = "", 0, ""
+    else:
+        hand = f'<img id="frame" src="frame.png" width="{w}" height="{h}" alt="the hand">'
+        frame_note = f", the hand's picture {frame:g} times a second"
+        frame_ms, hand_line = round(1000 / frame), "; dashed: what the hand gave the object"
+    values = {
+        "__ROLE__": role,
+        "__POLL__": f"{poll:g}",
+        "__POLL_MS__": str(round(1000 / poll)),
+        "__FRAME_MS__": str(frame_ms),
+        "__FRAMENOTE__": frame_note,
+        "__HAND__": hand,
+        "__HANDLINE__": hand_line,
+        "__ASPECT__": f"{w}/{h}",
+    }
+    out = _PAGE
+    for key, value in values.items():
+        out = out.replace(key, value)
+    return out
