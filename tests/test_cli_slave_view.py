@@ -1,6 +1,7 @@
 """``handyman slave --view browser``: a person can watch the simulated hand of a live slave."""
 
 import importlib.util
+import json
 import re
 import subprocess
 import sys
@@ -10,11 +11,11 @@ import urllib.request
 
 import pytest
 
-from _helpers import fetch_when_ready
+from _helpers import WAIT, fetch_when_ready, wait_until
 from handyman.cli import main
 from handyman.core.link.codec import StateWord, encode
 from handyman.core.master.machine import MasterStatus
-from handyman.edges.net.udp import UdpSender, parse_address
+from handyman.edges.net.udp import UdpSender, format_address, parse_address
 
 # Not importorskip: importing mujoco here, before handyman.edges.mujoco.sim picks the headless GL
 # backend, would bind it to a display this machine does not have.
@@ -81,3 +82,96 @@ def _standby_master(address, stop):
     with UdpSender(address) as udp:
         while not stop.wait(0.1):
             udp.send(bytes((encode(StateWord(MasterStatus())),)))
+
+
+def _start_slave(*extra):
+    """A slave with the browser view: (process, page URL, UDP address)."""
+    cmd = [
+        sys.executable, "-m", "handyman", "slave", "--listen", "udp://127.0.0.1:0",
+        "--robot", "sim", "--view", "browser", "--view-port", "0", "--status-every", "0",
+        *extra,
+    ]  # fmt: skip
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+    url = address = None
+    lines = []
+    while address is None:
+        line = proc.stderr.readline()
+        if not line:
+            break
+        lines.append(line)
+        m = re.search(r"live view at (http://127\.0\.0\.1:\d+/?)", line)
+        url = m.group(1) if m else url
+        m = re.search(r"listening on (udp://\S+)", line)
+        address = parse_address(m.group(1)) if m else None
+    assert url is not None and address is not None, "".join(lines)
+    return proc, url.rstrip("/") + "/", address
+
+
+def test_the_live_page_follows_a_real_master(tmp_path):
+    # A real master on a simulated operator (XT in three-finger mode) drives a real slave;
+    # the page's state.json shows the master's state word, the slave's state, the task,
+    # the link's counters and the glove time, and they move.
+    proc, url, address = _start_slave("--idle-exit", "120")
+    master = None
+    errors = (tmp_path / "master.err").open("w")
+    try:
+        page = urllib.request.urlopen(url, timeout=10).read().decode()
+        for element in ('id="master"', 'id="gesture"', 'id="slave"', 'id="glove"',
+                        'id="frame"', '<canvas id="plot"', 'id="link"'):  # fmt: skip
+            assert element in page, element
+        first = _get_state(url)
+        assert first["master"] is None and first["link"]["datagrams"] == 0
+        assert first["glove_time"]["seconds"] is None and first["link"]["lost"] is True
+        master = subprocess.Popen(
+            [sys.executable, "-m", "handyman", "master", "--glove", "sim://XT?mode=3",
+             "--slave", format_address(address), "--status-every", "0"],
+            stderr=errors, stdout=subprocess.DEVNULL,
+        )  # fmt: skip
+        seen = []
+
+        def manipulating() -> bool:
+            assert proc.poll() is None and master.poll() is None, [
+                (x["master"] and x["master"]["short"], x["task"]["XT"], x["link"]["datagrams"])
+                for x in seen[-3:]
+            ] + [(tmp_path / "master.err").read_text()]
+            s = _get_state(url)
+            seen.append(s)
+            return (
+                s["master"] is not None
+                and s["master"]["state"] == "manipulation3"
+                and (s["task"]["XT"] != 0.0)
+            )
+
+        assert wait_until(manipulating, WAIT * 12, interval=0.1), seen[-1:]
+        s = seen[-1]
+        assert s["master"]["manipulation"] == "XT" and s["gesture"]["name"] == "XT"
+        assert s["gesture"]["exact"] is False  # implied by the state word: the page says so
+        assert s["slave"]["state"] == "manipulation" and s["slave"]["manipulation"] == "XT"
+        assert s["slave"]["mode"] == "3"
+        assert all(v == 0.0 for k, v in s["task"].items() if k != "XT")
+        assert s["link"]["invalid"] == 0 and s["link"]["unknown_peer"] == 0
+        assert s["link"]["last_seen_s"] is not None
+        # Glove time is the datagram count at 90 frames/s, and both move on.
+        assert s["glove_time"]["seconds"] == round(s["link"]["datagrams"] / 90, 2)
+        n = s["link"]["datagrams"]
+        assert wait_until(lambda: _get_state(url)["link"]["datagrams"] > n + 9, WAIT)
+        later = _get_state(url)
+        assert later["glove_time"]["seconds"] > s["glove_time"]["seconds"]
+        # The history has the task's samples on the view's clock.
+        h = later["history"]
+        assert h["t"] and all(h["now"] - 10.0 - 1e-3 <= t <= h["now"] for t in h["t"])
+        assert any(v != 0.0 for v in h["task"]["XT"])
+        newer = _get_state(url, since=h["next"])["history"]  # only what came since
+        assert all(t > h["t"][-1] for t in newer["t"]) and newer["next"] >= h["next"]
+    finally:
+        for p in (master, proc):
+            if p is not None and p.poll() is None:
+                p.kill()
+                p.wait(TIMEOUT)
+        proc.stderr.close()
+        errors.close()
+
+
+def _get_state(url, since=None):
+    query = "" if since is None else f"?since={since}"
+    return json.loads(fetch_when_ready(f"{url}state.json{query}", WAIT))

@@ -72,6 +72,9 @@ def test_the_slave_snapshot_as_json():
             "state": "manipulation3",
             "manipulation": "XR",
             "label": "manipulation · 3 fingers · XR",
+            "short": "manipulation XR",
+            "mode": "3",
+            "mode_name": "3 fingers",
             "how": "the last state word heard on the link",
         },
         "gesture": {
@@ -85,6 +88,8 @@ def test_the_slave_snapshot_as_json():
             "mode": "3",
             "manipulation": "XR",
             "label": "manipulation · 3 fingers · XR",
+            "short": "manipulation XR",
+            "mode_name": "3 fingers",
             "holding": False,
             "hand": "hold",
         },

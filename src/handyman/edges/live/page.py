@@ -48,7 +48,7 @@ td{padding:1px 6px 1px 0;white-space:nowrap}td.n{text-align:right;font-variant-n
 <div class="sub" id="glove-how"></div></div>
 <div class="card" id="hand"><h2>Hand</h2>__HAND__</div>
 <div class="card" id="plotcard"><h2>Task position, last 10 s</h2>
-<canvas id="plot" height="380"></canvas>
+<canvas id="plot" height="430"></canvas>
 <div class="sub">solid: commanded__HANDLINE__</div></div>
 <div class="card wide2"><h2>Link</h2><table id="link"></table></div>
 <div class="card wide2"><h2>Task position now</h2><table id="task"></table></div>
@@ -68,15 +68,18 @@ function age(s) { return s === null ? "never" : s < 1 ? (s * 1000).toFixed(0) + 
 function row(k, v, cls) { return "<tr><td>" + k + "</td><td class='n" + (cls ? " " + cls : "")
   + "'>" + v + "</td></tr>"; }
 function show(s) {
-  text("master", s.master ? s.master.label : "nothing heard yet");
-  text("master-how", s.master ? s.master.how : "");
+  const m = s.master;
+  text("master", m ? m.short : "nothing heard yet");
+  text("master-how", m ? (m.mode_name ? m.mode_name + "; " : "") + m.how : "");
   text("gesture", s.gesture.name || "none yet");
   text("gesture-title", s.gesture.exact ? "Recognised gesture" : "Gesture (implied)");
   text("gesture-how", s.gesture.how);
   if (s.slave) {
-    text("slave", s.slave.label);
-    text("slave-how", (s.slave.holding ? "holding still (not in step with the master)"
-      : "in step with the master") + (s.slave.hand ? "; hand: " + s.slave.hand : ""));
+    const v = s.slave;
+    text("slave", v.short);
+    text("slave-how", (v.mode_name ? v.mode_name + "; " : "") + (v.holding
+      ? "holding still (not in step with the master)" : "in step with the master")
+      + (v.hand ? "; hand: " + v.hand : ""));
   } else {
     text("slave", "(master side)"); text("slave-how", "the slave's state is not known here");
   }
@@ -170,14 +173,14 @@ function axis(ctx, x0, y0, w, h, keys, unit, title) {
   }
 }
 function draw() {
-  const c = $("plot"), r = window.devicePixelRatio || 1, w = c.clientWidth, h = 380;
+  const c = $("plot"), r = window.devicePixelRatio || 1, w = c.clientWidth, h = 430;
   if (c.width !== Math.round(w * r)) {
     c.width = Math.round(w * r); c.height = Math.round(h * r); c.style.height = h + "px";
   }
   const ctx = c.getContext("2d"); ctx.setTransform(r, 0, 0, r, 0, 0); ctx.clearRect(0, 0, w, h);
-  const left = 52, pw = w - left - 12, ph = (h - 56) / 2;
-  axis(ctx, left, 6, pw, ph, ROT, "deg", "rotation");
-  axis(ctx, left, 6 + ph + 26, pw, ph, TRA, "mm", "translation, trigger");
+  const left = 52, pw = w - left - 12, ph = (h - 70) / 2;
+  axis(ctx, left, 8, pw, ph, ROT, "deg", "rotation");
+  axis(ctx, left, 8 + ph + 36, pw, ph, TRA, "mm", "translation, trigger");
 }
 function poll() {
   fetch("state.json" + (next === null ? "" : "?since=" + next), {cache: "no-store"})

@@ -138,6 +138,10 @@ def master_label(status: MasterStatus) -> str:
     return " · ".join(parts)
 
 
+def _short(kind: str, manipulation: Dof | None) -> str:
+    return kind if manipulation is None else f"{kind} {manipulation.value}"
+
+
 def _slave_label(s: LiveState) -> str | None:
     if s.slave_state is None:
         return None
@@ -175,6 +179,9 @@ def state_json(s: LiveState) -> dict[str, Any]:
             "state": m.state.value,
             "manipulation": None if m.manipulation is None else m.manipulation.value,
             "label": master_label(m),
+            "short": _short(m.state.kind, m.manipulation),
+            "mode": None if m.state.mode is None else m.state.mode.value,
+            "mode_name": None if m.state.mode is None else _MODE_NAMES[m.state.mode.value],
             "how": "the master's own state" if exact else "the last state word heard on the link",
         },
         "gesture": {
@@ -192,6 +199,8 @@ def state_json(s: LiveState) -> dict[str, Any]:
             "mode": s.slave_mode,
             "manipulation": None if s.slave_manipulation is None else s.slave_manipulation.value,
             "label": _slave_label(s),
+            "short": _short(s.slave_state, s.slave_manipulation),
+            "mode_name": None if s.slave_mode is None else _MODE_NAMES[s.slave_mode],
             "holding": s.holding,
             "hand": s.hand_phase,
         },
