@@ -3,7 +3,8 @@
 ``handyman master --glove URL --slave udp://HOST:PORT [--engine fuzzy|command]
 [--library FILE] [--debounce K] [--log FILE.jsonl] [--bind HOST:PORT] [--speed X]
 [--tail FRAMES] [--auth KEYFILE|env:NAME [--insecure-key-ok]] [--force] [--dwell S] [--arm S]
-[--stuck-timeout S] [--mismatch S] [--clutch none|button] [--status-every SECONDS]``
+[--stuck-timeout S] [--mismatch S] [--clutch none|button] [--status-every SECONDS]
+[--view none|browser [--view-port PORT]]``
 
 Reads the glove, recognizes a gesture on every frame, runs the master state machine and
 the displacement processor, and sends exactly one byte per frame to the slave over UDP
@@ -31,14 +32,19 @@ reported once (``--mismatch``), and ``--clutch button`` makes the wrist button a
 switch. Every ``--status-every`` seconds (default 2; 0: never) the master shows its state,
 the last gesture recognised, the task position, the frames and datagrams sent and the
 glove time on standard error: a live display on a terminal, one line otherwise
-(:mod:`handyman.edges.loops.status`).
+(:mod:`handyman.edges.loops.status`). ``--view browser`` serves the master's live page
+(:mod:`handyman.edges.live`: its state, the recognised gesture, the task position as sent
+and the glove time, exactly) on 127.0.0.1 and prints ``handyman: master: live view at
+URL``.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import threading
+from collections.abc import Callable
 from typing import Any
 
 from ..core.master.session import LinkConfig
@@ -61,6 +67,8 @@ __all__ = ["DEFAULT_SLAVE", "register"]
 #: Where the master sends and the slave listens unless told otherwise.
 DEFAULT_SLAVE = "udp://127.0.0.1:50090"
 MAX_TAIL = 9000  # --tail frames: 100 s at 90 Hz, far beyond any resync bound
+#: The master's live page port when --view-port is not given (the slave's is 8765).
+DEFAULT_VIEW_PORT = 8766
 
 
 def register(subparsers: Any) -> None:
@@ -120,7 +128,56 @@ def register(subparsers: Any) -> None:
     )
     add_guard_options(p)
     add_status_option(p)
+    p.add_argument(
+        "--view",
+        choices=("none", "browser"),
+        default="none",
+        help="browser: the live page of the master (state, recognised gesture, task, glove "
+        "time) on http://127.0.0.1, URL printed on stderr; default none",
+    )
+    p.add_argument(
+        "--view-port",
+        type=integer(0, 65535),
+        default=None,
+        metavar="PORT",
+        help=f"with --view browser: the page's port on 127.0.0.1 (default {DEFAULT_VIEW_PORT}, "
+        "or a free one, printed, when it is taken; 0: any free one)",
+    )
     p.set_defaults(func=_run, parser=p)
+
+
+def _open_view(
+    args: argparse.Namespace,
+    stack: contextlib.ExitStack,
+    loop: Any,
+    observe: Callable[[float, Any], None] | None,
+) -> Callable[[float, Any], None]:
+    """Serve the master's live page (closed by ``stack``); the frame observer that feeds
+    it, after ``observe``."""
+    import time
+
+    from ..edges.live import LiveServer
+    from ..edges.live.sides import MasterSide
+
+    side = MasterSide(loop, start=time.monotonic())
+    port = DEFAULT_VIEW_PORT if args.view_port is None else args.view_port
+    server = LiveServer("master", side, port=port, fallback=args.view_port is None)
+    stack.callback(server.close)
+    if server.port != port and port != 0:
+        print(
+            f"handyman: master: port {port} is taken; the live view uses {server.port}",
+            file=sys.stderr,
+        )
+    print(f"handyman: master: live view at {server.url}", file=sys.stderr, flush=True)
+    if observe is None:
+        return side.observe
+    first = observe
+
+    def both(t: float, out: Any) -> None:
+        first(t, out)
+        side.observe(t, out)
+
+    return both
 
 
 def check_auth(args: argparse.Namespace) -> None:
@@ -159,6 +216,8 @@ def _run(args: argparse.Namespace) -> int:
     from ..edges.net.udp import UdpSender, format_address
 
     destination, bind = args.slave, args.bind
+    if args.view_port is not None and args.view != "browser":
+        args.parser.error("--view-port goes with --view browser")
     check_auth(args)
     speed = glove_speed(args.parser, args.glove, args.speed)
     if args.log is not None:
@@ -191,7 +250,12 @@ def _run(args: argparse.Namespace) -> int:
             else master_recording(args, lib, rate=src.rate, sensors=src.sensors)
         )
         try:
-            with frames, UdpSender(destination, bind) as udp, handle_signals(stop):
+            with (
+                contextlib.ExitStack() as stack,
+                frames,
+                UdpSender(destination, bind) as udp,
+                handle_signals(stop),
+            ):
                 wire = udp if rec is None else rec.tap(udp)
                 sender = wire if key is None else SealedSender(wire, Sealer(key, sequence_now()))
                 loop = MasterLoop.around(pipeline, sender)
@@ -199,6 +263,11 @@ def _run(args: argparse.Namespace) -> int:
                     loop = rec.wrap(loop)
                 every = args.status_every
                 watch = MasterWatch(StatusBoard("master"), loop, every) if every > 0 else None
+                observe: Callable[[float, Any], None] | None = (
+                    None if watch is None else watch.observe
+                )
+                if args.view == "browser":
+                    observe = _open_view(args, stack, loop, observe)
                 summary = run_master(
                     frames,
                     loop,
@@ -209,7 +278,7 @@ def _run(args: argparse.Namespace) -> int:
                     rate=src.rate,
                     tail=args.tail,
                     notice=notice,
-                    observe=None if watch is None else watch.observe,
+                    observe=observe,
                 )
         finally:
             if watch is not None:

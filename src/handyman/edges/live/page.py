@@ -183,13 +183,14 @@ function draw() {
   axis(ctx, left, 8 + ph + 36, pw, ph, TRA, "mm", "translation, trigger");
 }
 function poll() {
+  const sent = performance.now();  // one request every POLL ms, however long answers take
   fetch("state.json" + (next === null ? "" : "?since=" + next), {cache: "no-store"})
     .then(r => r.json())
     .then(s => {
       $("conn").className = ""; text("conn", "live"); merge(s.history); show(s); draw();
     })
     .catch(() => { $("conn").className = "bad"; text("conn", "no answer"); })
-    .finally(() => setTimeout(poll, POLL));
+    .finally(() => setTimeout(poll, Math.max(0, POLL - (performance.now() - sent))));
 }
 function frame() {
   const img = $("frame"); if (!img) return;
@@ -210,7 +211,12 @@ def page_html(
     the hand's frame ``frame`` times a second (None: no hand on this side) at ``size``."""
     w, h = size
     if frame is None:
-        hand = "<div class=\"sub\">No hand on the master's side: open the slave's page.</div>"
+        note = (
+            "No hand on the master's side: open the slave's page."
+            if role == "master"
+            else "No pictures asked for."
+        )
+        hand = f'<div class="sub">{note}</div>'
         frame_note, frame_ms, hand_line = "", 0, ""
     else:
         hand = f'<img id="frame" src="frame.png" width="{w}" height="{h}" alt="the hand">'

@@ -9,7 +9,7 @@ counters.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from ...core.link.codec import StateWord
 from ...core.master.machine import MasterStatus
@@ -18,7 +18,7 @@ from .state import GLOVE_RATE, LinkHealth, LiveState, implied_gesture
 
 if TYPE_CHECKING:
     from ...core.master.session import MasterFrame
-    from ...core.slave import SlaveMachine
+    from ...core.slave import SlaveMachine, TaskTarget
     from ..loops.master import MasterLoop
     from ..mujoco.sim import SimRobot
     from ..net.auth import Opener
@@ -27,7 +27,8 @@ __all__ = ["MasterSide", "SlaveSide"]
 
 
 class SlaveSide:
-    """The slave's snapshot: its machine (once :meth:`attach` ed) and its simulated hand.
+    """The slave's snapshot: its machine (once :meth:`attach` ed) and its simulated hand
+    (before that, or without a machine, the hand's own target and no link).
 
     Args:
         robot: the simulated hand, or None.
@@ -59,10 +60,12 @@ class SlaveSide:
         cmd = None if robot is None else robot.command
         hand_task = None if cmd is None else cmd.task
         phase = None if cmd is None else cmd.phase.value
-        if machine is None:  # the view opens before the machine exists
+        if machine is None:  # not (yet) a slave's: the hand's own target, no link
+            target = None if robot is None else robot.target
             return LiveState(
                 "slave", now, 0.0, None, None, None, LinkHealth(0, 0, 0), hand_phase=phase,
                 hand_task=hand_task,
+                **({} if target is None else _target_fields(target)),
             )  # fmt: skip
         target, stats, last = machine.target, machine.stats, machine.last_valid
         master = self._heard(machine)
@@ -82,14 +85,20 @@ class SlaveSide:
                 lost=target.link_lost,
                 losses=stats.link_losses,
             ),
-            task=target.task,
             hand_task=hand_task,
-            slave_state=target.state.value,
-            slave_mode=None if target.mode is None else target.mode.value,
-            slave_manipulation=target.manipulation,
-            holding=target.holding,
             hand_phase=phase,
+            **_target_fields(target),
         )
+
+
+def _target_fields(target: TaskTarget) -> dict[str, Any]:
+    return {
+        "task": target.task,
+        "slave_state": target.state.value,
+        "slave_mode": None if target.mode is None else target.mode.value,
+        "slave_manipulation": target.manipulation,
+        "holding": target.holding,
+    }
 
 
 class MasterSide:

@@ -83,7 +83,8 @@ class BrowserView:
         robot: the simulation to show.
         host: the address to bind; only loopback addresses unless ``allow_remote``.
         port: the TCP port, 0 for any free one (see :attr:`url`).
-        fps: pictures rendered per simulated second (at the robot's snapshot size).
+        fps: pictures rendered per simulated second (at the robot's snapshot size); 0: no
+            pictures, the page shows the state only.
         camera: the scene camera to show.
         allow_remote: permit binding a non-loopback address.
         fallback: when ``port`` is taken, serve on a free one instead (see :attr:`port`).
@@ -113,7 +114,7 @@ class BrowserView:
         self.server = LiveServer(
             "slave",
             self.side,
-            self._frame,
+            self.frame if fps > 0 else None,
             host=host,
             port=port,
             rate=rate,
@@ -122,8 +123,9 @@ class BrowserView:
             allow_remote=allow_remote,
             fallback=fallback,
         )
-        self._render(robot)
-        robot.add_observer(self._render, 1.0 / fps)
+        if fps > 0:
+            self._render(robot)
+            robot.add_observer(self._render, 1.0 / fps)
 
     def watch(self, machine: SlaveMachine, *, start: float, opener: Opener | None = None) -> None:
         """Show ``machine`` (the slave started at ``start``, monotonic seconds) too."""
@@ -146,7 +148,8 @@ class BrowserView:
         with self._lock:
             self._png = png
 
-    def _frame(self) -> bytes:
+    def frame(self) -> bytes:
+        """The latest picture (PNG), empty before the first is drawn."""
         with self._lock:
             return self._png
 
