@@ -202,6 +202,9 @@ CASES = [
     case("master --glove " + GLOVE + " --log {exists}", 1, "{exists}: exists; pass --force"),
     case("master --glove " + GLOVE + " --log {ro}/m.jsonl", 1, "/sys: cannot create files"),
     case("master --glove " + GLOVE + " --library {binary}", 1, "{binary}:2: not UTF-8"),
+    case("master --glove sim://XT --view-port 8000", 2, "--view-port goes with --view browser"),
+    case("master --glove sim://XT --view-port 70000", 2, "--view-port"),
+    case("master --glove sim://XT --view window", 2, "--view"),
     # ---------------------------------------------------------------- slave
     case("slave --listen udp://0.0.0.0:{port}", 2, "--listen", "not a loopback address"),
     case("slave --listen udp://127.0.0.1:{port} --idle-exit 0.1", 1, "Address already in use"),

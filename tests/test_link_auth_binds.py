@@ -41,7 +41,8 @@ _SOCKET_CALLS = {
 #: Every module that opens a socket, and what it is. Adding one means auditing it here.
 REVIEWED = {
     "edges/net/udp.py": "slave UDP receiver (loopback unless allow_remote) and master sender",
-    "edges/mujoco/viewer.py": "browser view HTTP server (loopback unless allow_remote)",
+    "edges/live/server.py": "the live page's HTTP server, slave's and master's (loopback "
+    "unless allow_remote)",
     "edges/joints.py": "the joint-target stream's UDP sender: sends only, bound to "
     "127.0.0.1 for a loopback destination; another host only when the --joints-out URL "
     "names one",
@@ -49,11 +50,13 @@ REVIEWED = {
 
 
 #: The listening classes built on those, and every module that starts one.
-SERVERS = {"UdpReceiver", "BrowserView", "UdpRelay", "open_view"}
+SERVERS = {"UdpReceiver", "BrowserView", "LiveServer", "UdpRelay", "open_view"}
 SERVER_USERS = {
     "cli/slave.py": "the slave's receiver (--listen, --allow-remote) and live view",
     "apps/experiments/grid.py": "a receiver on 127.0.0.1:0",
-    "edges/mujoco/viewer.py": "open_view",
+    "edges/mujoco/viewer.py": "open_view, and BrowserView's LiveServer (allow_remote passed "
+    "through)",
+    "cli/master.py": "the master's live page (--view browser, --view-port only)",
     "cli/viewer.py": "the scripted viewer's open_view (--port only)",
     "edges/net/relay.py": "the fault-injecting relay (allow_remote passed through)",
     "cli/relay.py": "handyman link relay (--listen, --allow-remote)",
@@ -119,6 +122,15 @@ def test_browser_view_binds_loopback_unless_allowed():
     with pytest.raises(HandymanError, match="loopback only"):
         BrowserView(object(), host="0.0.0.0")  # refused before the robot is touched
     assert "host" not in inspect.signature(open_view).parameters  # only via **options
+
+
+def test_the_live_page_server_binds_loopback_unless_allowed():
+    from handyman.edges.live import LiveServer
+
+    assert inspect.signature(LiveServer).parameters["host"].default == "127.0.0.1"
+    assert inspect.signature(LiveServer).parameters["allow_remote"].default is False
+    with pytest.raises(HandymanError, match="loopback only"):
+        LiveServer("master", lambda now: None, host="0.0.0.0")  # type: ignore[arg-type]
 
 
 def _sockets_of(pid: int) -> list[tuple[str, str]]:

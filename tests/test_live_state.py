@@ -204,4 +204,4 @@ def test_the_page_has_its_parts_and_no_outside_resources():
     assert not re.search(r"(src|href)=\"(https?:)?//", page)  # works offline
     assert "__" not in page.replace("__proto__", "")  # every placeholder filled
     master = page_html("master", poll=10, frame=None)
-    assert 'id="frame"' not in master and "No hand on the master" in master
+    assert 'id="frame"' not in master and "#hand{display:none}" in master

@@ -81,7 +81,7 @@ function show(s) {
       ? "holding still (not in step with the master)" : "in step with the master")
       + (v.hand ? "; hand: " + v.hand : ""));
   } else {
-    text("slave", "(master side)"); text("slave-how", "the slave's state is not known here");
+    text("slave", "–"); text("slave-how", "not known on the master's side: see the slave's page");
   }
   const g = s.glove_time;
   text("glove", g.seconds === null ? "–" : g.seconds.toFixed(1) + " s");
@@ -148,6 +148,7 @@ function axis(ctx, x0, y0, w, h, keys, unit, title) {
   for (let s = 0; s <= WINDOW; s += 2) {
     const xs = x0 + w - s / WINDOW * w;
     ctx.beginPath(); ctx.moveTo(xs, y0); ctx.lineTo(xs, y0 + h); ctx.stroke();
+    ctx.textAlign = s === WINDOW ? "left" : s ? "center" : "right";  // clear of the y labels
     ctx.fillText(s ? "−" + s + " s" : "now", xs, y0 + h + 3);
   }
   ctx.save(); ctx.translate(x0 - 34, y0 + h / 2); ctx.rotate(-Math.PI / 2);
@@ -210,13 +211,8 @@ def page_html(
     """The page of ``role`` (``slave`` or ``master``): state polled ``poll`` times a second,
     the hand's frame ``frame`` times a second (None: no hand on this side) at ``size``."""
     w, h = size
-    if frame is None:
-        note = (
-            "No hand on the master's side: open the slave's page."
-            if role == "master"
-            else "No pictures asked for."
-        )
-        hand = f'<div class="sub">{note}</div>'
+    if frame is None:  # the plot takes the hand's place
+        hand = "<style>#hand{display:none}#plotcard{grid-column:span 4}</style>"
         frame_note, frame_ms, hand_line = "", 0, ""
     else:
         hand = f'<img id="frame" src="frame.png" width="{w}" height="{h}" alt="the hand">'

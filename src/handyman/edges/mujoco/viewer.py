@@ -23,7 +23,7 @@ import threading
 from typing import TYPE_CHECKING, Any, Protocol
 
 from ...errors import HandymanError
-from ..live import LiveServer
+from ..live import LOOPBACK, LiveServer
 from ..live.sides import SlaveSide
 from .sim import SimRobot
 
@@ -106,6 +106,8 @@ class BrowserView:
         fallback: bool = False,
         rate: float = 20.0,
     ) -> None:
+        if not allow_remote and host not in LOOPBACK:  # before the robot is touched
+            raise HandymanError(f"the live view binds loopback only, not {host!r}")
         self._lock = threading.Lock()
         self._png = b""
         self._camera = camera
