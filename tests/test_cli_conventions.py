@@ -224,6 +224,7 @@ class _FakeSim:
 
     snapshot_size = (64, 48)
     command = None
+    target = None
     time = 0.0
 
     def render_async(self, done, camera):

@@ -15,7 +15,7 @@ from _helpers import WAIT, fetch_when_ready, wait_until
 from handyman.cli import main
 from handyman.core.link.codec import StateWord, encode
 from handyman.core.master.machine import MasterStatus
-from handyman.edges.net.udp import UdpSender, format_address, parse_address
+from handyman.edges.net.udp import UdpReceiver, UdpSender, format_address, parse_address
 
 # Not importorskip: importing mujoco here, before handyman.edges.mujoco.sim picks the headless GL
 # backend, would bind it to a display this machine does not have.
@@ -170,6 +170,45 @@ def test_the_live_page_follows_a_real_master(tmp_path):
                 p.wait(TIMEOUT)
         proc.stderr.close()
         errors.close()
+
+
+def test_the_masters_live_page(tmp_path):
+    # The master's page: its own state, the gesture it recognised and the glove time, all
+    # exact, while it sends to a socket the test holds (and never reads).
+    with UdpReceiver(("127.0.0.1", 0)) as sink:
+        master = subprocess.Popen(
+            [sys.executable, "-m", "handyman", "master", "--glove", "sim://XT?mode=3",
+             "--slave", format_address(sink.address), "--status-every", "0",
+             "--view", "browser", "--view-port", "0"],
+            stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True,
+        )  # fmt: skip
+        try:
+            line = master.stderr.readline()
+            m = re.search(r"handyman: master: live view at (http://127\.0\.0\.1:\d+/)", line)
+            assert m, line
+            url = m.group(1)
+            page = urllib.request.urlopen(url, timeout=10).read().decode()
+            assert 'id="master"' in page and 'id="frame"' not in page  # no hand here
+            seen = []
+
+            def moving() -> bool:
+                assert master.poll() is None, seen[-1:]
+                seen.append(_get_state(url))
+                return seen[-1]["glove_time"]["seconds"] is not None and (
+                    seen[-1]["link"]["datagrams"] > 90
+                )
+
+            assert wait_until(moving, WAIT * 12, interval=0.1)
+            s = seen[-1]
+            assert s["role"] == "master" and s["slave"] is None and s["armed"] is not None
+            assert s["gesture"]["exact"] is True and s["glove_time"]["exact"] is True
+            assert s["master"]["how"] == "the master's own state"
+            t = s["glove_time"]["seconds"]
+            assert wait_until(lambda: _get_state(url)["glove_time"]["seconds"] > t, WAIT)
+        finally:
+            master.kill()
+            master.wait(TIMEOUT)
+            master.stderr.close()
 
 
 def _get_state(url, since=None):

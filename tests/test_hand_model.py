@@ -8,7 +8,7 @@ import zlib
 import numpy as np
 import pytest
 
-from _helpers import fetch_when_ready
+from _helpers import fetch_when_ready, wait_until
 from handyman.core.hand.kinematics import FingerKinematics, rpy_matrix
 from handyman.core.hand.model import (
     BASE_POS,
@@ -297,7 +297,14 @@ def test_browser_view_serves_frames_on_loopback():
             # 503 until the render thread has drawn the first frame
             png = fetch_when_ready(view.url + "frame.png", 10.0)
             assert png[:8] == b"\x89PNG\r\n\x1a\n"
-            state = json.loads(urllib.request.urlopen(view.url + "state.json", timeout=5).read())
-            assert state["phase"] == "standby" and state["t"] > 0.0
+
+            def state():
+                return json.loads(urllib.request.urlopen(view.url + "state.json", timeout=5).read())
+
+            # The page's sampler reads the hand 20 times a second: its time moves on.
+            assert wait_until(lambda: state()["uptime_s"] >= 0.2)
+            s = state()
+            assert s["slave"]["hand"] == "standby" and s["slave"]["state"] == "standby"
+            assert s["master"] is None and s["link"]["datagrams"] == 0  # no link here
         finally:
             view.close()

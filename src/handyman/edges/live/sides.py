@@ -62,11 +62,25 @@ class SlaveSide:
         phase = None if cmd is None else cmd.phase.value
         if machine is None:  # not (yet) a slave's: the hand's own target, no link
             target = None if robot is None else robot.target
+            uptime = 0.0 if robot is None else robot.time  # the hand's simulated seconds
+            # No target yet: the controller starts in standby, holding still.
+            fields = (
+                {"slave_state": "standby", "holding": True}
+                if target is None
+                else _target_fields(target)
+            )
             return LiveState(
-                "slave", now, 0.0, None, None, None, LinkHealth(0, 0, 0), hand_phase=phase,
+                role="slave",
+                t=now,
+                uptime=uptime,
+                glove_time=None,
+                master=None,
+                gesture=None,
+                link=LinkHealth(0, 0, 0),
                 hand_task=hand_task,
-                **({} if target is None else _target_fields(target)),
-            )  # fmt: skip
+                hand_phase=phase,
+                **fields,
+            )
         target, stats, last = machine.target, machine.stats, machine.last_valid
         master = self._heard(machine)
         return LiveState(
