@@ -151,7 +151,7 @@ function axis(ctx, x0, y0, w, h, keys, unit, title) {
     ctx.textAlign = s === WINDOW ? "left" : s ? "center" : "right";  // clear of the y labels
     ctx.fillText(s ? "−" + s + " s" : "now", xs, y0 + h + 3);
   }
-  ctx.save(); ctx.translate(x0 - 34, y0 + h / 2); ctx.rotate(-Math.PI / 2);
+  ctx.save(); ctx.translate(x0 - 46, y0 + h / 2); ctx.rotate(-Math.PI / 2);
   ctx.textBaseline = "middle"; ctx.fillText(title + " (" + unit + ")", 0, 0); ctx.restore();
   ctx.save(); ctx.beginPath(); ctx.rect(x0, y0, w, h); ctx.clip();
   for (const [src, dash, width] of [[hist.hand, [4, 3], 1.2], [hist.task, [], 2]]) {
@@ -179,7 +179,7 @@ function draw() {
     c.width = Math.round(w * r); c.height = Math.round(h * r); c.style.height = h + "px";
   }
   const ctx = c.getContext("2d"); ctx.setTransform(r, 0, 0, r, 0, 0); ctx.clearRect(0, 0, w, h);
-  const left = 52, pw = w - left - 12, ph = (h - 70) / 2;
+  const left = 64, pw = w - left - 12, ph = (h - 70) / 2;
   axis(ctx, left, 8, pw, ph, ROT, "deg", "rotation");
   axis(ctx, left, 8 + ph + 36, pw, ph, TRA, "mm", "translation, trigger");
 }
