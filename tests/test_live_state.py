@@ -1,8 +1,10 @@
 """The live page's pure parts: the snapshot's JSON, the implied gesture, the history ring,
-the slave's snapshot read from a real slave machine, and the page's elements."""
+the slave's snapshot read from a real slave machine, and the page's elements; and the
+browser view's rule that pictures are drawn only while a page asks for them."""
 
 import json
 import re
+import urllib.request
 
 from hypothesis import given
 from hypothesis import strategies as st
@@ -205,3 +207,42 @@ def test_the_page_has_its_parts_and_no_outside_resources():
     assert "__" not in page.replace("__proto__", "")  # every placeholder filled
     master = page_html("master", poll=10, frame=None)
     assert 'id="frame"' not in master and "#hand{display:none}" in master
+
+
+class _CountingSim:
+    """What BrowserView needs of a SimRobot, counting the pictures asked for."""
+
+    snapshot_size = (64, 48)
+    command = None
+    target = None
+    time = 0.0
+
+    def __init__(self):
+        self.renders = 0
+
+    def render_async(self, done, camera):
+        self.renders += 1
+        done(b"\x89PNG\r\n\x1a\n")
+
+    def add_observer(self, fn, period):
+        self.observer = fn
+
+
+def test_pictures_are_drawn_only_while_a_page_asks_for_them():
+    from handyman.edges.mujoco.viewer import BrowserView
+
+    sim = _CountingSim()
+    view = BrowserView(sim, port=0)  # type: ignore[arg-type]
+    try:
+        assert sim.renders == 1  # the first picture, so a page has one at once
+        sim.observer(sim)
+        assert sim.renders == 1  # nobody watching: the loop only reads a clock
+        png = urllib.request.urlopen(view.url + "frame.png", timeout=10).read()
+        assert png.startswith(b"\x89PNG")
+        sim.observer(sim)
+        sim.observer(sim)
+        assert sim.renders == 3
+        state = json.loads(urllib.request.urlopen(view.url + "state.json", timeout=10).read())
+        assert state["slave"]["state"] == "standby" and state["slave"]["holding"] is True
+    finally:
+        view.close()

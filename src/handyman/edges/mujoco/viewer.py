@@ -18,8 +18,10 @@ every DoF in turn, release) at real time; ``docs/hand.md`` shows how.
 
 from __future__ import annotations
 
+import math
 import os
 import threading
+import time
 from typing import TYPE_CHECKING, Any, Protocol
 
 from ...errors import HandymanError
@@ -31,7 +33,10 @@ if TYPE_CHECKING:
     from ...core.slave import SlaveMachine
     from ..net.auth import Opener
 
-__all__ = ["BrowserView", "LiveView", "NativeView", "has_display", "open_view"]
+__all__ = ["PICTURES_IDLE", "BrowserView", "LiveView", "NativeView", "has_display", "open_view"]
+
+#: Seconds after a page's last request for a picture that pictures are still drawn.
+PICTURES_IDLE = 2.0
 
 
 class LiveView(Protocol):
@@ -77,7 +82,8 @@ class BrowserView:
 
     The snapshot is read ``rate`` times a second on the page's own sampler thread; the
     simulation's stepping thread only queues a picture ``fps`` times a simulated second
-    (drawn and encoded on the render thread).
+    (drawn and encoded on the render thread), and only while a page asks for them (within
+    :data:`PICTURES_IDLE` seconds of its last request).
 
     Args:
         robot: the simulation to show.
@@ -110,13 +116,14 @@ class BrowserView:
             raise HandymanError(f"the live view binds loopback only, not {host!r}")
         self._lock = threading.Lock()
         self._png = b""
+        self._asked = -math.inf  # when a page last asked for a picture (monotonic s)
         self._camera = camera
         self._robot = robot
         self.side = SlaveSide(robot)
         self.server = LiveServer(
             "slave",
             self.side,
-            self.frame if fps > 0 else None,
+            self._serve_frame if fps > 0 else None,
             host=host,
             port=port,
             rate=rate,
@@ -126,7 +133,7 @@ class BrowserView:
             fallback=fallback,
         )
         if fps > 0:
-            self._render(robot)
+            robot.render_async(self._store, camera)  # the first picture, asked or not
             robot.add_observer(self._render, 1.0 / fps)
 
     def watch(self, machine: SlaveMachine, *, start: float, opener: Opener | None = None) -> None:
@@ -144,7 +151,9 @@ class BrowserView:
         return self.server.url
 
     def _render(self, robot: SimRobot) -> None:  # on the stepping thread: queue only
-        robot.render_async(self._store, self._camera)
+        # Drawn only while a page shows them: nobody watching costs the loop nothing.
+        if time.monotonic() - self._asked <= PICTURES_IDLE:
+            robot.render_async(self._store, self._camera)
 
     def _store(self, png: bytes) -> None:  # on the render thread
         with self._lock:
@@ -154,6 +163,10 @@ class BrowserView:
         """The latest picture (PNG), empty before the first is drawn."""
         with self._lock:
             return self._png
+
+    def _serve_frame(self) -> bytes:  # on an HTTP thread: a page wants pictures
+        self._asked = time.monotonic()
+        return self.frame()
 
     def close(self) -> None:
         """Stop serving."""
