@@ -69,8 +69,9 @@ function row(k, v, cls) { return "<tr><td>" + k + "</td><td class='n" + (cls ? "
   + "'>" + v + "</td></tr>"; }
 function show(s) {
   const m = s.master;
-  text("master", m ? m.short : "nothing heard yet");
-  text("master-how", m ? (m.mode_name ? m.mode_name + "; " : "") + m.how : "");
+  text("master", m ? m.short : "–");
+  text("master-how", m ? (m.mode_name ? m.mode_name + "; " : "") + m.how
+    : "no state word heard yet");
   text("gesture", s.gesture.name || "none yet");
   text("gesture-title", s.gesture.exact ? "Recognised gesture" : "Gesture (implied)");
   text("gesture-how", s.gesture.how);
@@ -94,8 +95,8 @@ function show(s) {
       + (l.rejected === null ? ""
         : row("rejected (authentication)", l.rejected, l.rejected ? "warn" : ""))
       + row("last valid datagram", age(l.last_seen_s))
-      + row("link", l.lost ? "<span class='lost'>LOST: holding</span>"
-        : "<span class='ok'>up</span>")
+      + row("link", l.last_seen_s === null ? "no datagram yet"
+        : l.lost ? "<span class='lost'>LOST: holding</span>" : "<span class='ok'>up</span>")
       + row("times lost", l.losses)
     : row("datagrams sent", l.datagrams)
       + row("sends failed", l.invalid, l.invalid ? "warn" : "")
