@@ -100,7 +100,9 @@ def test_docs_table_and_diagram_match_code():
 def test_start_up_holds_until_a_confirmed_state_word():
     f = Feed()
     assert f.slave.target == target(holding=True, link_lost=True)
+    assert f.slave.heard_state is None
     assert f(sw(M.GRASP3)) == target(holding=True)  # heard once: pending
+    assert f.slave.heard_state == StateWord(MasterStatus(M.GRASP3))  # heard, not acted on
     assert f(sw(M.GRASP3)) == target(T.GRASP, Mode.THREE)
     assert f.slave.stats == SlaveStats(received=2)
 
@@ -313,6 +315,7 @@ def test_watchdog_holds_and_resumes_on_a_confirmed_word():
         T.MANIPULATION, Mode.THREE, Dof.YT, TaskPosition(YT=6.0), holding=True, link_lost=True
     )
     assert f.slave.tick(f.t + 0.101) == lost
+    assert f.slave.heard_state is None  # forgotten with the link
     f.t += 0.2
     # Bytes return: the link is back, but values wait for a confirmed state word.
     assert f(vw(Dof.YT, 9)) == target(

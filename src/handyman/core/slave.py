@@ -232,6 +232,12 @@ class SlaveMachine:
         return self._status
 
     @property
+    def heard_state(self) -> StateWord | None:
+        """The last state word received, acted on or still waiting for its repeat; None
+        before the first and after the link is lost (a display of what the master says)."""
+        return self._last_state
+
+    @property
     def target(self) -> TaskTarget:
         """The current target for the hand controller."""
         s = self._status

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from ...core.link.codec import StateWord
 from ...core.master.machine import MasterStatus
 from ...core.vocabulary import TaskPosition
 from .state import GLOVE_RATE, LinkHealth, LiveState, implied_gesture
@@ -47,10 +46,9 @@ class SlaveSide:
 
     def _heard(self, machine: SlaveMachine) -> MasterStatus | None:
         # The last state word heard (the machine forgets it when the link is lost; the page
-        # keeps showing it beside the "link lost" flag). SlaveMachine has no public name
-        # for it yet, so it is read here, off the loop.
-        word = getattr(machine, "_last_state", None)
-        if isinstance(word, StateWord):
+        # keeps showing it beside the "link lost" flag), read here, off the loop.
+        word = machine.heard_state
+        if word is not None:
             self._master = word.status
         return self._master
 
