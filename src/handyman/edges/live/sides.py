@@ -74,7 +74,7 @@ class SlaveSide:
                 glove_time=None,
                 master=None,
                 gesture=None,
-                link=LinkHealth(0, 0, 0),
+                link=LinkHealth(0, 0, 0, lost=True),  # no link (yet): nothing commands
                 hand_task=hand_task,
                 hand_phase=phase,
                 **fields,
