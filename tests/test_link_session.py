@@ -1,6 +1,7 @@
 """Master session → codec → slave in process: the schedule, loss, and the resync bound."""
 
 import copy
+import itertools
 
 import pytest
 from hypothesis import given, settings
@@ -130,6 +131,58 @@ def test_schedule_in_manipulation_is_state_active_and_refresh_pairs():
     got = [sched.next_word(xt, levels) for _ in range(K + 2)]
     s2, a2 = StateWord(xt), ValueWord(Dof.XT, -2)
     assert got == [s2, s2, a, a, a2, a2, a2, a2, ValueWord(Dof.YT, 0), ValueWord(Dof.YT, 0), s2]
+
+
+def test_a_moving_active_value_goes_out_three_times_before_a_newer_one():
+    """A level that changes on every frame: each value the master sends goes out on three
+    adjacent frames, the newest level at the time, and none starts where its run would be
+    cut by the refresh pair (slots 5 and 6 keep the value that went out on 2-4)."""
+    sched = LinkScheduler()
+    xr = MasterStatus(M.MANIPULATION3, Dof.XR)
+    base = dict.fromkeys(Dof, 0)
+    got = [sched.next_word(xr, base | {Dof.XR: f}) for f in range(2 + 2 * K)]
+    held = [d for d in MODE_DOFS[Mode.THREE] if d is not Dof.XR]
+    s, r = StateWord(xr), [ValueWord(d, 0) for d in held]
+
+    def a(level):
+        return ValueWord(Dof.XR, level)
+
+    # Frames 0-1: the change; 2-7 the value slots (levels 2..7), 8-9 the refresh pair, 10
+    # the state word, 11-16 the next value slots.
+    assert got == [s, s, *[a(2)] * 3, *[a(5)] * 3, r[0], r[0], s, *[a(11)] * 3, *[a(14)] * 3,
+                   r[1], r[1], s]  # fmt: skip
+    # A level that changes on the fifth value slot waits for the next stretch.
+    sched = LinkScheduler()
+    levels = [0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 2, 2]  # per frame
+    got = [sched.next_word(xr, base | {Dof.XR: v}) for v in levels]
+    assert got == [s, s, *[a(1)] * 4, a(1), a(1), r[0], r[0], s, a(2)]
+    # value_repeats=1 is the schedule before: the current level on every value slot.
+    sched = LinkScheduler(LinkConfig(value_repeats=1))
+    got = [sched.next_word(xr, base | {Dof.XR: f}) for f in range(2 + K)]
+    assert got == [s, s, *[a(f) for f in range(2, 8)], r[0], r[0], s]
+
+
+def test_the_slave_follows_a_fast_stroke_and_never_passes_the_master():
+    """XR at 1 count a frame (a new 2-deg level every second frame, faster than the slave's
+    run of three): the slave moves during the stroke, only ever to values the master has
+    reached (never beyond the master's level on that frame), and ends where it rests."""
+    script = Script().hold("formation3", 3).hold("grasp3", 3).ramp(Dof.XR, 28, 28)
+    link = Link().run(script.frames)
+    start = len(script.frames) - 28  # the stroke's first frame; 26 deg (short of 30) at its end
+    slave = [t.task.XR for t in link.targets]
+    master = [o.task.XR for o in link.outs]
+    assert all(v <= m for v, m in zip(slave, master, strict=True))
+    assert all(b >= a for a, b in itertools.pairwise(slave))  # no step back
+    moved = [i - start for i, v in enumerate(slave) if v > 0]
+    assert moved and moved[0] <= 12, moved[:1]  # within the stroke's first 12 frames
+    assert len(set(slave[start:])) >= 4  # it followed in steps, not in one jump at the end
+    link.hold(2 * K)
+    assert link.slave_now()[3] == link.outs[-1].task and link.unintended == []
+    # The schedule before: nothing acts until the stroke ends.
+    old = Link()
+    old.session = MasterSession(INDEX, link=LinkConfig(value_repeats=1))
+    old.run(script.frames)
+    assert {t.task.XR for t in old.targets[start:]} == {0.0}
 
 
 def test_schedule_outside_manipulation_is_the_state_every_frame():

@@ -20,6 +20,8 @@ from handyman.apps.evaluation.object_motion import (
     unintended_motion,
 )
 from handyman.cli import main
+from handyman.core.link.codec import StateWord, ValueWord, encode
+from handyman.core.master.machine import MasterState, MasterStatus
 from handyman.core.slave import SlaveState, TaskTarget
 from handyman.core.vocabulary import DOFS, Dof, Mode, TaskPosition
 from handyman.errors import HandymanError
@@ -245,8 +247,8 @@ def _series(wall, command, pose, *, lag=0.001, manipulation="XR", start=1000.0):
 
 def _constructed_stroke():
     """A stroke whose every stage is known: onset on frame 23, recognised on 26, the clutch
-    on 27, a changed value sent on 29, at the slave 5 ms later, the object past 0.1 deg 2
-    ms after that."""
+    on 27, a changed level on 29, in the byte sent on 30 (a state word on 29), at the slave
+    5 ms later, the object past 0.1 deg 2 ms after that."""
     n = 100
     frame_t = np.arange(n) / 90
     send_wall = 1000.0 + frame_t / 2  # speed 2, on the slave's monotonic clock
@@ -259,8 +261,11 @@ def _constructed_stroke():
     engaged = [None] * 27 + ["XR"] * (n - 27)
     sent = np.zeros((n, 7))
     sent[29:, 0] = 2.0
+    sent_bytes = np.full(n, encode(StateWord(MasterStatus(MasterState.MANIPULATION3, Dof.XR))))
+    sent_bytes[30:] = encode(ValueWord(Dof.XR, 1))  # 2 deg
+    sent_bytes[:22] = encode(ValueWord(Dof.XR, 0))  # before the stroke: the old value
     wall = np.arange(0.0, 0.25, 0.001)  # slave clock, s since its start
-    arrive = send_wall[29] + 0.005 - 1000.0
+    arrive = send_wall[30] + 0.005 - 1000.0
     k = int(np.ceil(arrive / 0.001 - 1e-9))
     command = np.zeros((len(wall), 7))
     command[k:, 0] = 2.0
@@ -269,7 +274,8 @@ def _constructed_stroke():
     series = _series(wall, command, pose)
     args = dict(
         frame_t=frame_t, labels=labels, gestures=gestures, engaged=engaged, sent=sent,
-        counts={d: counts for d in DOFS}, stroke=stroke, send_wall=send_wall, series=series,
+        sent_bytes=sent_bytes, counts={d: counts for d in DOFS}, stroke=stroke,
+        send_wall=send_wall, series=series,
     )  # fmt: skip
     return args, frame_t, send_wall, wall, k
 
@@ -281,12 +287,13 @@ def test_stroke_latency_stages_on_a_constructed_stroke():
     assert s.stages["recogniser"] == pytest.approx(3 / 90)
     assert s.stages["guard"] == pytest.approx(1 / 90)
     assert s.stages["displacement"] == pytest.approx(2 / 90)
-    link = 1000.0 + wall[k] - send_wall[29]
+    assert s.stages["schedule"] == pytest.approx(1 / 90)
+    link = 1000.0 + wall[k] - send_wall[30]
     assert s.stages["link"] == pytest.approx(link)
     assert 0.005 <= link < 0.006
     assert s.stages["controller"] == pytest.approx(0.002)  # 0.12 deg after 2 ticks
     assert s.stages["sim_lag"] == pytest.approx(0.0, abs=1e-9)
-    assert s.total == pytest.approx(6 / 90 + link + 0.002)
+    assert s.total == pytest.approx(7 / 90 + link + 0.002)
     assert s.total == pytest.approx(sum(s.stages.values()))
     summary = latency_summary([s])
     assert summary["XR"]["strokes"] == summary["XR"]["moved"] == 1
@@ -295,16 +302,16 @@ def test_stroke_latency_stages_on_a_constructed_stroke():
 
 
 def test_the_logs_four_decimals_still_match_the_values_sent():
-    """The pose log writes the command to 4 decimals; a sent value that is not exact at 4
-    decimals (a link step of 0.46875 deg, say) is still found in it."""
+    """The pose log writes the command to 4 decimals: a logged command within half its last
+    digit of a value sent is that value (a link step of 0.46875 deg would be logged 0.4688),
+    one further off is not."""
     args, *_ = _constructed_stroke()
-    exact = 2.0 * 0.2343753  # not representable in 4 decimals
-    args["sent"] = np.where(args["sent"] != 0, exact, 0.0)
     series = args["series"]
-    logged = np.round(np.where(series.command != 0, exact, 0.0), 4)  # what the file holds
-    args["series"] = _series(series.wall, logged, series.pose)
-    (s,) = stroke_latencies(**args)
-    assert s.total is not None and "link" in s.stages and "controller" in s.stages
+    for off, found in ((0.49e-4, True), (0.6e-4, False)):
+        logged = np.where(series.command != 0, series.command + off, 0.0)
+        args["series"] = _series(series.wall, logged, series.pose)
+        (s,) = stroke_latencies(**args)
+        assert ("link" in s.stages and s.total is not None) is found, off
 
 
 def test_a_stroke_that_never_moves_the_object_has_no_total():

@@ -75,6 +75,7 @@ def object_motion(run: DemoRun) -> dict[str, Any] | None:
         gestures=tr.gestures,
         engaged=tr.engaged,
         sent=tr.sent,
+        sent_bytes=tr.bytes[:n],
         counts={d: tr.joint_counts(d) for d in DOFS},
         stroke=run.truth.stroke[:n],
         send_wall=run.send_wall[:n],

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ...core.link.codec import ValueWord, decode
 from ...core.vocabulary import DOFS
 from ...errors import HandymanError
 
@@ -54,10 +55,13 @@ MOTION_THRESHOLD = 0.1
 STAGES: tuple[str, ...] = (
     "recogniser",  # onset → the manipulation recognised (rate filter, fuzzy dwell)
     "guard",  # recognised → the guard's clutch engaged
-    "displacement",  # engaged → a changed value in the byte sent (dead band, quantum, schedule)
+    "displacement",  # engaged → the sent level changes (dead band, quantum, hysteresis)
+    # → the first byte carrying a value past the old one (the link schedule: a state word
+    # or refresh pair in the way, the previous value's run of three still going out)
+    "schedule",
     # that byte sent → the slave's first record with a command past the old value: the
-    # socket, the receive loop and the slave's rule that an active DoF's value acts only
-    # after three identical bytes in a row (it waits while the master's value moves)
+    # socket, the receive loop, the slave's rule that an active DoF's value acts only
+    # after three identical bytes in a row, and the record grid
     "link",
     "controller",  # → first object motion, simulated time (ramp, speed limit, weld)
     "sim_lag",  # how much further the simulation fell behind the wall clock meanwhile
@@ -207,6 +211,21 @@ class StrokeLatency:
     total: float | None
 
 
+def _byte_tables() -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """Per byte 0..255 (256,): the :data:`DOFS` column of the value word it is (-1: not a
+    value word), and the value (deg or mm)."""
+    col = np.full(256, -1, dtype=np.int64)
+    value = np.zeros(256, dtype=np.float64)
+    for b in range(256):
+        word = decode(b)
+        if isinstance(word, ValueWord):
+            col[b], value[b] = DOFS.index(word.dof.value), word.value
+    return col, value
+
+
+_BYTE_DOF, _BYTE_VALUE = _byte_tables()
+
+
 def _first(mask: NDArray[np.bool_], start: int, stop: int) -> int | None:
     hit = np.flatnonzero(mask[start:stop])
     return start + int(hit[0]) if hit.size else None
@@ -219,6 +238,7 @@ def stroke_latencies(
     gestures: Sequence[str | None],
     engaged: Sequence[str | None],
     sent: NDArray[np.float64],
+    sent_bytes: NDArray[np.uint8],
     counts: Mapping[str, NDArray[np.float64]],
     stroke: NDArray[np.int64],
     send_wall: NDArray[np.float64],
@@ -243,6 +263,7 @@ def stroke_latencies(
         gestures: (n,) the recognised gesture per frame (None: none).
         engaged: (n,) the manipulation the guard's clutch engaged on each frame.
         sent: (n, 7) the task position as sent (columns :data:`DOFS`).
+        sent_bytes: (n,) the byte sent on each frame.
         counts: per manipulation type, (n,) the raw count of the joint it is measured on.
         stroke: (n,) the operator's stroke number per frame (-1 outside strokes).
         send_wall: (n,) when each frame's byte was sent, monotonic s.
@@ -258,6 +279,8 @@ def stroke_latencies(
     windows = stroke_windows(stroke)
     recognised = {d: np.array([g == d for g in gestures]) for d in DOFS}
     clutched = {d: np.array([e == d for e in engaged]) for d in DOFS}
+    byte_dof = _BYTE_DOF[sent_bytes]  # (n,)
+    byte_value = _BYTE_VALUE[sent_bytes]  # (n,)
     out: list[StrokeLatency] = []
     for w, (a, b) in enumerate(windows):
         dof = str(labels[a])
@@ -281,12 +304,18 @@ def stroke_latencies(
             stages["recogniser"] = float(frame_t[i1] - frame_t[i0])
         if i1 is not None and i2 is not None:
             stages["guard"] = float(frame_t[i2] - frame_t[i1])
-        if i2 is not None and i3 is not None:
-            stages["displacement"] = float(frame_t[i3] - frame_t[i2])
-            sent_at = float(send_wall[i3])
-            end = float(send_wall[until]) if until < n else np.inf
+        i4 = None
+        if i3 is not None:
             old = sent[i3 - 1, col]
             sign = np.sign(sent[i3, col] - old)
+            carries = (byte_dof == col) & ((byte_value - old) * sign > 0)
+            i4 = _first(carries, i3, until)
+        if i2 is not None and i3 is not None:
+            stages["displacement"] = float(frame_t[i3] - frame_t[i2])
+        if i3 is not None and i4 is not None:
+            stages["schedule"] = float(frame_t[i4] - frame_t[i3])
+            sent_at = float(send_wall[i4])
+            end = float(send_wall[until]) if until < n else np.inf
             window = (rec_wall >= sent_at) & (rec_wall < end)
             # The slave's command changing, after the send, to a value this stroke sent,
             # past the old one in the stroke's direction; then the object past where it
@@ -295,7 +324,8 @@ def stroke_latencies(
             cmd = series.command[:, col]
             changed = np.r_[False, cmd[1:] != cmd[:-1]]
             # The log writes the command to 4 decimals: compare within half its last digit.
-            values = np.unique(sent[i3:until, col])  # (v,)
+            ours_bytes = byte_dof[i4:until] == col
+            values = np.unique(byte_value[i4:until][ours_bytes])  # (v,)
             ours = np.any(np.abs(cmd[:, None] - values[None, :]) <= _LOG_TOLERANCE, axis=1)
             past = (cmd - old) * sign > _LOG_TOLERANCE
             r = _first(window & changed & ours & past, 0, len(series))
@@ -308,7 +338,7 @@ def stroke_latencies(
                     stages["sim_lag"] = float(
                         (rec_wall[r + m] - rec_t[r + m]) - (rec_wall[r] - rec_t[r])
                     )
-                    total = float(frame_t[i3] - frame_t[i0]) + float(rec_wall[r + m] - sent_at)
+                    total = float(frame_t[i4] - frame_t[i0]) + float(rec_wall[r + m] - sent_at)
         out.append(StrokeLatency(dof, float(frame_t[i0]), stages, total))
     return out
 

@@ -74,6 +74,7 @@ def hand_motion(trace: Trace, truth: Truth) -> tuple[dict[str, Any], list[Stroke
         gestures=trace.gestures,
         engaged=trace.engaged,
         sent=trace.sent,
+        sent_bytes=trace.bytes,
         counts={d: trace.joint_counts(d) for d in DOFS},
         stroke=truth.stroke,
         send_wall=trace.t,

@@ -13,6 +13,11 @@ picks the one word to send on each frame:
   ``K - 3`` values of the active DoF, then a *refresh pair*: the same held DoF's value
   twice, round-robin over the mode's other DoFs. Right after a change of type, the first
   two value slots carry the previous type's final value (it just became held).
+* Each new value of the active DoF goes out on ``value_repeats`` (3) adjacent frames, the
+  run the slave acts on, before a newer level may replace it, and only where the newer one
+  fits 3 times before the refresh pair; so while the operator moves faster than a level
+  per 3 frames the slave still follows (skipping levels in between), and the value a
+  stroke rests on goes out on every value slot.
 
 With the defaults (K = 9) the slave is in step again at most ``4K + H·K`` frames after the
 last lost, duplicated or reordered datagram (H: held DoFs of the mode, at most 5), that is
@@ -68,17 +73,24 @@ class LinkConfig:
         hysteresis: quantizer hysteresis as a fraction of a step: the sent level changes
             only when the value is more than ``0.5 + hysteresis`` steps away from it, so
             a value resting on a level boundary does not flicker (default 0.25).
+        value_repeats: adjacent frames on which each new value of the active DoF goes
+            out before a newer one may replace it (default 3: the run the slave needs
+            to act on it). 1 sends the current level on every value slot, which the
+            slave cannot confirm while the level moves faster than one per 3 frames.
     """
 
     state_period: int = 9
     change_repeats: int = 2
     hysteresis: float = 0.25
+    value_repeats: int = 3
 
     def __post_init__(self) -> None:
         if self.state_period < 4:
             raise ValueError(f"state_period must be >= 4 frames, got {self.state_period}")
         if self.change_repeats < 1:
             raise ValueError(f"change_repeats must be >= 1, got {self.change_repeats}")
+        if self.value_repeats < 1:
+            raise ValueError(f"value_repeats must be >= 1, got {self.value_repeats}")
         if not (math.isfinite(self.hysteresis) and 0.0 <= self.hysteresis < 0.5):
             raise ValueError(f"hysteresis must be in [0, 0.5), got {self.hysteresis}")
 
@@ -144,6 +156,10 @@ class LinkScheduler:
         self._values = 0  # value words since the last state word
         self._priority: list[Dof] = []
         self._refresh = 0  # round-robin position among held DoFs
+        # The active DoF's value going out since the last state word, and how many
+        # adjacent frames it has gone out on (None: none yet in this stretch).
+        self._run: int | None = None
+        self._run_count = 0
 
     def next_word(self, status: MasterStatus, levels: Mapping[Dof, int]) -> Word:
         """The word for this frame, given the master's status and the DoF levels."""
@@ -164,23 +180,41 @@ class LinkScheduler:
         if self._repeats > 0:
             self._repeats -= 1
             self._values = 0
+            self._run = None
             return word
         k = self.config.state_period
         if status.manipulation is None or status.mode is None or self._values >= k - 1:
             self._values = 0
+            self._run = None
             return word
         self._values += 1
         if self._priority:
             dof = self._priority.pop()
             return ValueWord(dof, levels[dof])
-        if self._values >= k - 2:
-            held = [d for d in MODE_DOFS[status.mode] if d is not status.manipulation]
-            if held:
-                dof = held[self._refresh % len(held)]
-                if self._values == k - 1:
-                    self._refresh += 1
-                return ValueWord(dof, levels[dof])
-        return ValueWord(status.manipulation, levels[status.manipulation])
+        held = len(MODE_DOFS[status.mode]) > 1
+        if held and self._values >= k - 2:
+            others = [d for d in MODE_DOFS[status.mode] if d is not status.manipulation]
+            dof = others[self._refresh % len(others)]
+            if self._values == k - 1:
+                self._refresh += 1
+            return ValueWord(dof, levels[dof])
+        return ValueWord(
+            status.manipulation, self._active_value(levels[status.manipulation], k, held)
+        )
+
+    def _active_value(self, level: int, k: int, held: bool) -> int:
+        """The active DoF's value for this slot: a new level replaces the one going out
+        only once that one has gone out ``value_repeats`` times and the new one can too
+        before the stretch of value slots ends (a refresh pair or state word would break
+        its run); until then the one going out is repeated."""
+        repeats = self.config.value_repeats
+        left = (k - 3 if held else k - 1) - self._values + 1  # value slots left, this one too
+        run = self._run
+        if run is None or (level != run and self._run_count >= repeats and left >= repeats):
+            self._run, self._run_count = level, 1
+            return level
+        self._run_count += 1
+        return run
 
 
 _NO_EVENTS: tuple[GuardEvent, ...] = ()
