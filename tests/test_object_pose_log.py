@@ -327,8 +327,22 @@ def test_a_stroke_that_never_moves_the_object_has_no_total():
 def test_a_stroke_not_recognised_stops_at_the_onset():
     args, *_ = _constructed_stroke()
     args["gestures"] = [None] * 100
+    args["engaged"] = [None] * 100
     (s,) = stroke_latencies(**args)
     assert s.stages == {} and s.total is None
+
+
+def test_a_stroke_in_the_manipulation_under_way_is_followed_from_its_onset():
+    """The clutch is engaged from before the onset (a repeated stroke of the same type) and
+    the level changes on the onset's frame, before the recogniser reports the gesture: the
+    recogniser and the guard cost it nothing, and the stroke is measured, not lost."""
+    args, *_ = _constructed_stroke()
+    args["engaged"] = ["XR"] * 100
+    args["sent"][23:29, 0] = 2.0  # the level changed on the onset (23), the byte on 30
+    (s,) = stroke_latencies(**args)
+    assert s.stages["recogniser"] == s.stages["guard"] == s.stages["displacement"] == 0.0
+    assert s.stages["schedule"] == pytest.approx(7 / 90)
+    assert s.total == pytest.approx(sum(s.stages.values()))
 
 
 def test_unintended_motion_and_tracking():

@@ -253,9 +253,14 @@ def stroke_latencies(
     which the master's ``send_wall`` shares (the same monotonic clock, ``series.start``):
     the time from a frame's send to the slave counts at its real length (see
     :func:`glove_time`). Each stage is searched from the previous one's frame until the
-    stroke's next stroke begins (or the recording ends); a stroke whose chain breaks (not
-    recognised, the clutch not engaged, nothing sent, the object not moving) keeps the
-    stages it reached and has no total.
+    stroke's next stroke begins (or the recording ends), except the first two: the
+    master follows the stroke from the first frame at or after the onset with its clutch
+    engaged in the stroke's DoF, and the recogniser's stage ends at the first frame it
+    reports the gesture, or at the clutch's if it does not before (a stroke repeating
+    the manipulation under way finds the clutch engaged at its onset, whenever the
+    recogniser reports it). A stroke whose chain breaks (not followed, nothing sent, the
+    object not moving) keeps the stages it reached and has no total. Values count from
+    the one sent on the frame before the onset.
 
     Args:
         frame_t: (n,) frame times (s).
@@ -294,19 +299,22 @@ def stroke_latencies(
         i0 = a + k
         stages: dict[str, float] = {}
         total = None
-        i1 = _first(recognised[dof], i0, until)
-        i2 = None if i1 is None else _first(clutched[dof], i1, until)
-        i3 = None
-        if i2 is not None:
-            before = sent[i0 - 1, col]
-            i3 = _first(sent[:, col] != before, i2, until)
+        # The master follows the stroke from the first frame its clutch is engaged on. A
+        # stroke that repeats the manipulation under way finds it engaged already (the
+        # recogniser may report the gesture only later, or never during the stroke):
+        # then recognising and the guard cost it nothing.
+        i2 = _first(clutched[dof], i0, until)
+        i1 = _first(recognised[dof], i0, until if i2 is None else i2 + 1)
+        if i1 is None:
+            i1 = i2
+        old = sent[i0 - 1, col]  # the value sent before the stroke
+        i3 = None if i2 is None else _first(sent[:, col] != old, i2, until)
         if i1 is not None:
             stages["recogniser"] = float(frame_t[i1] - frame_t[i0])
         if i1 is not None and i2 is not None:
             stages["guard"] = float(frame_t[i2] - frame_t[i1])
         i4 = None
         if i3 is not None:
-            old = sent[i3 - 1, col]
             sign = np.sign(sent[i3, col] - old)
             carries = (byte_dof == col) & ((byte_value - old) * sign > 0)
             i4 = _first(carries, i3, until)
