@@ -54,10 +54,13 @@ def replay_on_hand(trace: Trace, *, rate: float = REPLAY_RATE) -> PoseSeries:
 
     machine = SlaveMachine(SlaveConfig(), start=0.0)
     lines: list[str] = []
-    # No step budget: every update simulates all the way to the frame's time.
+    # No step budget: every update simulates all the way to the frame's time. The hand
+    # runs to each datagram's arrival on the target before it, so a new target acts from
+    # its arrival on (update alone would apply it from the previous frame's instant).
     with SimRobot(step_budget=None) as robot:
         robot.add_observer(lambda r: lines.append(pose_line(r, r.caller_time)), 1.0 / rate)
         for t, byte in zip(trace.t.tolist(), trace.bytes.tolist(), strict=True):
+            robot.run_until(t)
             robot.update(machine.receive(bytes((byte,)), _SOURCE, t), t)
     header = {"event": "pose_log", "start": 0.0, "rate": rate}
     return pose_series([header, *(json.loads(line) for line in lines)], "replay")
