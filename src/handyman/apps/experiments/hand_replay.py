@@ -32,6 +32,7 @@ from ..evaluation.object_motion import (
 if TYPE_CHECKING:
     from ...core.gestures import GestureLibrary
     from ...core.master.guard import GuardConfig
+    from ...core.master.session import LinkConfig
     from ...sim.operator import Truth
     from .trace import Trace
 
@@ -102,14 +103,21 @@ def eval_hand_motion(
     fit: float = 1.0,
     mode: int = 3,
     engine: str = "fuzzy",
+    speed: float = 1.0,
+    link: LinkConfig | None = None,
 ) -> dict[str, Any]:
     """``handyman eval``'s ``object_motion``: the mixed session of each subject (``mode``,
     ``seed``) through the master with ``engine`` and replayed on the simulated hand; per
     session :func:`hand_motion`, and over them the unintended motion
     (:func:`merge_unintended`) and the latency of every stroke.
+
+    ``speed`` scales every subject's own mean stroke speed (1: as built in); ``link`` is
+    the master's link schedule (default :class:`~handyman.core.master.session.LinkConfig`;
+    ``LinkConfig(value_repeats=1)`` is the schedule before each new value was held for
+    three frames).
     """
     from ...core.recognizers import make_recognizer
-    from ...sim.operator import simulate_with_truth
+    from ...sim.operator import get_subject, simulate_with_truth
     from ...sim.scenarios import resolve_scenario
     from .trace import trace_master
 
@@ -118,12 +126,16 @@ def eval_hand_motion(
     sessions: list[dict[str, Any]] = []
     strokes: list[StrokeLatency] = []
     for subject in subjects:
+        own = get_subject(subject, fit=fit).stroke_speed
         rec, truth = simulate_with_truth(
-            scenario, subject=subject, seed=seed, mode=mode, fit=fit, library=operator
-        )
-        trace = trace_master(rec, recognizer, library, guard=guard)
+            scenario, subject=subject, seed=seed, mode=mode, fit=fit, library=operator,
+            stroke_speed=None if speed == 1.0 else speed * own,
+        )  # fmt: skip
+        trace = trace_master(rec, recognizer, library, guard=guard, link=link)
         motion, got = hand_motion(trace, truth)
-        sessions.append({"subject": subject, "mode": str(mode), "seed": seed, **motion})
+        sessions.append(
+            {"subject": subject, "mode": str(mode), "seed": seed, "speed": speed, **motion}
+        )
         strokes += got
     return {
         "engine": engine,

@@ -23,7 +23,7 @@ if TYPE_CHECKING:
     from ...core.gestures import GestureLibrary
     from ...core.link.transport import Sender
     from ...core.master.guard import GuardConfig
-    from ...core.master.session import MasterFrame, MasterSession
+    from ...core.master.session import LinkConfig, MasterFrame, MasterSession
     from ...core.recognizers.fuzzy import Recognizer
     from ...edges.glove.recording import Recording
 
@@ -154,6 +154,7 @@ def trace_master(
     sender: Sender | None = None,
     timed: bool = False,
     guard: GuardConfig | None = None,
+    link: LinkConfig | None = None,
 ) -> Trace:
     """Run the master's per-frame path over ``recording`` and record every frame.
 
@@ -164,10 +165,11 @@ def trace_master(
         sender: where the bytes go (default: nowhere, only counted).
         timed: measure each frame's time in the path (recognise, step, send).
         guard: the master's guard (default :class:`~handyman.core.master.guard.GuardConfig`: on).
+        link: the link's schedule (default :class:`~handyman.core.master.session.LinkConfig`).
     """
     recognizer.reset()
     pipeline = MasterPipeline.for_library(
-        library, recognizer, rate=recording.rate, sensors=recording.sensors, guard=guard
+        library, recognizer, rate=recording.rate, sensors=recording.sensors, guard=guard, link=link
     )
     loop = MasterLoop.around(pipeline, sender or _NullSender())
     recorder = TraceRecorder()

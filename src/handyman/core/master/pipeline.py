@@ -22,7 +22,7 @@ if TYPE_CHECKING:
     from ..vocabulary import MasterState
     from .guard import GuardConfig
     from .machine import MasterStatus
-    from .session import MasterFrame
+    from .session import LinkConfig, MasterFrame
 
 __all__ = ["FrameRecognizer", "MasterPipeline", "Recognize", "recognize_with"]
 
@@ -87,9 +87,11 @@ class MasterPipeline:
         rate: float,
         sensors: int,
         guard: GuardConfig | None = None,
+        link: LinkConfig | None = None,
     ) -> MasterPipeline:
         """The pipeline every front end runs: features at the glove's ``rate`` over its
-        ``sensors``, ``recognizer``, and :meth:`MasterSession.for_library` with ``guard``.
+        ``sensors``, ``recognizer``, and :meth:`MasterSession.for_library` with ``guard``
+        and ``link`` (default :class:`LinkConfig`).
 
         Raises:
             LibraryError: the library does not fit the master.
@@ -98,7 +100,7 @@ class MasterPipeline:
 
         return cls(
             recognize_with(recognizer, FeatureExtractor(rate, sensors=sensors)),
-            MasterSession.for_library(library, sensors=sensors, rate=rate, guard=guard),
+            MasterSession.for_library(library, sensors=sensors, rate=rate, guard=guard, link=link),
         )
 
     @property
