@@ -21,7 +21,8 @@ Holding still when in doubt:
 * The slave commands a DoF only to a value it has received *confirmed*, never to one in
   between or beyond (``docs/protocol.md``, "The no-overshoot invariant"). A run is a
   stretch of adjacent, identical datagrams. A value of the active DoF acts once its run
-  is three long (the master sends it six times in a row): one corrupted datagram, even
+  is three long (the master sends each new value at least three times in a row, and the
+  value it rests on on all six value slots of its cycle): one corrupted datagram, even
   duplicated by the network, is at most two. A value of a held DoF acts when its run of
   at least two (the master's refresh pair) sits where the master's schedule puts a
   refresh: after a value of the active DoF and before the current state word, or, right
