@@ -33,6 +33,7 @@ if TYPE_CHECKING:
     from ...core.gestures import GestureLibrary
     from ...core.hand.spec import HandSpec
     from ...core.master.guard import GuardConfig
+    from ...core.master.session import LinkConfig
     from ...sim.operator import Truth
     from .trace import Trace
 
@@ -57,10 +58,13 @@ def replay_on_hand(
 
     machine = SlaveMachine(SlaveConfig(), start=0.0)
     lines: list[str] = []
-    # No step budget: every update simulates all the way to the frame's time.
+    # No step budget: every update simulates all the way to the frame's time. The hand
+    # runs to each datagram's arrival on the target before it, so a new target acts from
+    # its arrival on (update alone would apply it from the previous frame's instant).
     with SimRobot(hand=hand, step_budget=None) as robot:
         robot.add_observer(lambda r: lines.append(pose_line(r, r.caller_time)), 1.0 / rate)
         for t, byte in zip(trace.t.tolist(), trace.bytes.tolist(), strict=True):
+            robot.run_until(t)
             robot.update(machine.receive(bytes((byte,)), _SOURCE, t), t)
     header = {"event": "pose_log", "start": 0.0, "rate": rate}
     return pose_series([header, *(json.loads(line) for line in lines)], "replay")
@@ -80,6 +84,7 @@ def hand_motion(
         gestures=trace.gestures,
         engaged=trace.engaged,
         sent=trace.sent,
+        sent_bytes=trace.bytes,
         counts={d: trace.joint_counts(d) for d in DOFS},
         stroke=truth.stroke,
         send_wall=trace.t,
@@ -105,16 +110,23 @@ def eval_hand_motion(
     mode: int = 3,
     engine: str = "fuzzy",
     hand: HandSpec | None = None,
+    speed: float = 1.0,
+    link: LinkConfig | None = None,
 ) -> dict[str, Any]:
     """``handyman eval``'s ``object_motion``: the mixed session of each subject (``mode``,
     ``seed``) through the master with ``engine`` and replayed on the simulated ``hand``
     (default: the default hand); per
     session :func:`hand_motion`, and over them the unintended motion
     (:func:`merge_unintended`) and the latency of every stroke.
+
+    ``speed`` scales every subject's own mean stroke speed (1: as built in); ``link`` is
+    the master's link schedule (default :class:`~handyman.core.master.session.LinkConfig`;
+    ``LinkConfig(value_repeats=1)`` is the schedule before each new value was held for
+    three frames).
     """
     from ...core.recognizers import make_recognizer
     from ...edges.hands import load_hand
-    from ...sim.operator import simulate_with_truth
+    from ...sim.operator import get_subject, simulate_with_truth
     from ...sim.scenarios import resolve_scenario
     from .trace import trace_master
 
@@ -123,12 +135,16 @@ def eval_hand_motion(
     sessions: list[dict[str, Any]] = []
     strokes: list[StrokeLatency] = []
     for subject in subjects:
+        own = get_subject(subject, fit=fit).stroke_speed
         rec, truth = simulate_with_truth(
-            scenario, subject=subject, seed=seed, mode=mode, fit=fit, library=operator
-        )
-        trace = trace_master(rec, recognizer, library, guard=guard)
+            scenario, subject=subject, seed=seed, mode=mode, fit=fit, library=operator,
+            stroke_speed=None if speed == 1.0 else speed * own,
+        )  # fmt: skip
+        trace = trace_master(rec, recognizer, library, guard=guard, link=link)
         motion, got = hand_motion(trace, truth, hand=hand)
-        sessions.append({"subject": subject, "mode": str(mode), "seed": seed, **motion})
+        sessions.append(
+            {"subject": subject, "mode": str(mode), "seed": seed, "speed": speed, **motion}
+        )
         strokes += got
     return {
         "engine": engine,
