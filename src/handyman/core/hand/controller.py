@@ -188,6 +188,7 @@ class HandController:
         self._open_tips = self.kin.fingertips(self._standby)  # (n, 3)
         self._eye = np.eye(n, dtype=bool)
         self._masks = {m: _mask(g, n) for m, g in self._grasps.items()}
+        self._tips = {m: g.tips for m, g in self._grasps.items()}  # (k, 3) object frame
         self._allowed = {
             mode: np.array([d in MODE_DOFS[mode] for d in DOFS]) for mode in self._masks
         }
@@ -203,6 +204,10 @@ class HandController:
         self._close: tuple[Array, Array] | None = None  # fingertip start and goal (world)
         self._grasp_pose: Pose | None = None  # the object at grasp (world)
         self._frame: Pose | None = None  # the grasp frame in the object frame
+        # The held object's target is _grasp_pose @ _frame @ task_pose @ _frame⁻¹; the
+        # constant factors are made once per grasp (the same products, in the same order).
+        self._hold_left: Pose | None = None  # _grasp_pose @ _frame
+        self._hold_right: Pose | None = None  # _frame⁻¹
         self._task = np.zeros(_N)  # the achieved displacement
         self._object_pose: Pose | None = None  # the held object's target for _task
         self._blocked: dict[int, tuple[float, bytes, str]] = {}  # DoF → (direction, _task, why)
@@ -361,7 +366,7 @@ class HandController:
             object=None if idle else self.object_name,
             attached=held,
             object_target=self._object_pose if held else None,
-            task=TaskPosition(**{d.value: float(v) for d, v in zip(DOFS, self._task, strict=True)}),
+            task=TaskPosition(*self._task.tolist()),
             holding=holding,
         )
         self._last = cmd
@@ -372,6 +377,7 @@ class HandController:
         self._phase_t = t
         self._close = None
         self._grasp_pose = self._frame = self._object_pose = None
+        self._hold_left = self._hold_right = None
         self._task = np.zeros(_N)
         self._blocked.clear()
         self._clear_ref = None
@@ -414,12 +420,14 @@ class HandController:
         target[mask] = start + (goal - start) * f
         sol = self.kin.solve(target, self._q_des, iterations=self.config.ik_iterations, mask=mask)
         self._q_des = np.where(mask[:, None], sol.q, self._standby)
-        reached = bool(np.all(sol.error[mask] < self.config.reach_tol))
+        reached = bool((sol.error[mask] < self.config.reach_tol).all())
         if f >= 1.0 and reached and np.array_equal(self._q, self._q_des):
             self._phase = Phase.HOLD
             self._phase_t = t
             self._grasp_pose = objects[grasp.object]
             self._frame = Pose(grasp.centre, np.eye(3))
+            self._hold_left = self._grasp_pose @ self._frame
+            self._hold_right = self._frame.inverse()
             self._task = np.zeros(_N)
             self._object_pose = self._object_target(self._task)
             self._ramp = (np.zeros(_N), self._ramp[1], t)
@@ -429,10 +437,11 @@ class HandController:
     # -- hold --------------------------------------------------------------------------
 
     def _object_target(self, task: Array) -> Pose:
-        assert self._grasp_pose is not None and self._frame is not None
+        assert self._grasp_pose is not None
         if self._mode is Mode.PISTOL:
             return self._grasp_pose
-        return self._grasp_pose @ self._frame @ task_pose(task) @ self._frame.inverse()
+        assert self._hold_left is not None and self._hold_right is not None
+        return self._hold_left @ task_pose(task) @ self._hold_right
 
     def _do_hold(self, t: float) -> None:
         assert self._mode is not None and self._target is not None
@@ -459,7 +468,7 @@ class HandController:
             trial = self._task.copy()
             trial[i] += step[i]
             pose = self._object_target(trial)
-            tips = grasp.tips
+            tips = self._tips[mode]
             if grasp.trigger is not None:
                 tips = tips.copy()
                 tips[grasp.trigger] -= grasp.normals[grasp.trigger] * (trial[_PG] * 1e-3)
@@ -469,7 +478,7 @@ class HandController:
                 target, self._q_des, iterations=self.config.ik_iterations, mask=mask
             )
             q = np.where(mask[:, None], sol.q, self._standby)
-            if not np.all(sol.error[mask] < self.config.reach_tol):
+            if not (sol.error[mask] < self.config.reach_tol).all():
                 self._blocked[i] = (direction, key, "reach")
             elif not self._clear(q, mode, None if grasp.trigger is not None else pose):
                 self._blocked[i] = (direction, key, "collision")

@@ -25,7 +25,11 @@ positions are ``(..., n, 3)`` in metres in the palm frame; Jacobians are
 Inverse kinematics is damped least squares per finger with joint limits and a backtracking
 step: every iteration either lowers a finger's fingertip error or leaves the finger where
 it is, so the error never increases (tested). It is not a general solver: it assumes the
-chain above, which is what makes it cheap enough to run many times per 1 ms tick.
+chain above, which is what makes it cheap enough to run many times per 1 ms tick. A tick
+solves one pose of a few fingers, where numpy's per-call overhead would be most of the
+cost, so the solver runs on plain floats per finger (the same formulas as
+:meth:`FingerKinematics.jacobian`, ``tests/test_hand_controller.py`` checks they agree);
+the forward kinematics of many poses at once stay in numpy.
 """
 
 from __future__ import annotations
@@ -100,6 +104,63 @@ def rpy_matrix(rpy: Array) -> Array:
     return out
 
 
+def _chain(
+    q: list[float], links: tuple[float, float, float], roll: bool, jacobian: bool
+) -> tuple[list[float], list[float] | None]:
+    """One finger's fingertip in its base frame, and its Jacobian (row-major ``(3, 3)``)
+    if asked: the formulas of :meth:`FingerKinematics._local` on floats. The solver runs
+    on these: a tick's few small solves cost far less in plain floats than in numpy
+    calls on ``(n, 3)`` arrays, whose per-call overhead is most of the cost at this size."""
+    a, b, c = q
+    l1, l2, l3 = links
+    b1, b2 = b + c, b + 2.0 * c
+    cb, c1, c2 = math.cos(b), math.cos(b1), math.cos(b2)
+    sb, s1, s2 = math.sin(b), math.sin(b1), math.sin(b2)
+    ca, sa = math.cos(a), math.sin(a)
+    u = l1 * cb + l2 * c1 + l3 * c2
+    w = l1 * sb + l2 * s1 + l3 * s2
+    p = [u, -w * sa, w * ca] if roll else [u * ca, u * sa, w]
+    if not jacobian:
+        return p, None
+    uc = -(l2 * s1 + 2.0 * l3 * s2)
+    wc = l2 * c1 + 2.0 * l3 * c2
+    if roll:
+        jac = [0.0, -w, uc, -w * ca, -u * sa, -wc * sa, -w * sa, u * ca, wc * ca]
+    else:
+        jac = [-u * sa, -w * ca, uc * ca, u * ca, -w * sa, uc * sa, 0.0, u, wc]
+    return p, jac
+
+
+def _dls_step(jac: list[float], err: list[float], drop: list[bool], lam2: float) -> list[float]:
+    """The damped least-squares step ``(JᵀJ + λ² I)⁻¹ Jᵀ e`` with the ``drop`` joints'
+    columns left out (their step is 0), by Cramer's rule on the symmetric 3×3 system."""
+    j00, j01, j02, j10, j11, j12, j20, j21, j22 = jac
+    if drop[0]:
+        j00 = j10 = j20 = 0.0
+    if drop[1]:
+        j01 = j11 = j21 = 0.0
+    if drop[2]:
+        j02 = j12 = j22 = 0.0
+    e0, e1, e2 = err
+    g = (j00 * e0 + j10 * e1 + j20 * e2, j01 * e0 + j11 * e1 + j21 * e2,
+         j02 * e0 + j12 * e1 + j22 * e2)  # fmt: skip
+    a = j00 * j00 + j10 * j10 + j20 * j20 + lam2
+    b = j00 * j01 + j10 * j11 + j20 * j21
+    c = j00 * j02 + j10 * j12 + j20 * j22
+    d = j01 * j01 + j11 * j11 + j21 * j21 + lam2
+    e = j01 * j02 + j11 * j12 + j21 * j22
+    f = j02 * j02 + j12 * j12 + j22 * j22 + lam2
+    # The adjugate of the symmetric [[a b c] [b d e] [c e f]].
+    i00, i01, i02 = d * f - e * e, c * e - b * f, b * e - c * d
+    i11, i12, i22 = a * f - c * c, b * c - a * e, a * d - b * b
+    det = a * i00 + b * i01 + c * i02  # >= λ⁶ > 0: the matrix is positive definite
+    return [
+        (i00 * g[0] + i01 * g[1] + i02 * g[2]) / det,
+        (i01 * g[0] + i11 * g[1] + i12 * g[2]) / det,
+        (i02 * g[0] + i12 * g[1] + i22 * g[2]) / det,
+    ]
+
+
 @dataclass(frozen=True)
 class IKResult:
     """The outcome of :meth:`FingerKinematics.solve`.
@@ -150,6 +211,11 @@ class FingerKinematics:
         self._rot_t = np.swapaxes(self.base_rot, -1, -2)  # (n, 3, 3) palm → finger base
         roll = np.array([f.abduction is Abduction.ROLL for f in self.hand.fingers])
         self._roll = roll if roll.any() else None  # (n,) the fingers with a roll abduction
+        # The same, as floats per finger, for the solver.
+        self._links = [tuple(row) for row in self.links.tolist()]
+        self._rolls = roll.tolist()
+        self._lower = self.lower.tolist()
+        self._upper = self.upper.tolist()
 
     def clip(self, q: Array) -> Array:
         """``q`` clipped to the joint limits."""
@@ -239,6 +305,62 @@ class FingerKinematics:
         tips = self.base_pos + (self.base_rot @ p[..., None])[..., 0]
         return tips, self.base_rot @ j
 
+    def _solve_pose(
+        self,
+        q: list[list[float]],
+        goal: list[list[float]],
+        active: list[bool],
+        iterations: int,
+        tol: float,
+        lam2: float,
+        max_step: float,
+    ) -> tuple[list[float], int]:
+        """:meth:`solve` for one pose: moves ``q`` (n lists of 3) in place; the
+        per-finger errors and the iterations run."""
+        fingers = [f for f in range(self.n) if active[f]]
+        err, norm, jac = [], [], []
+        for f in range(self.n):
+            p, j = _chain(q[f], self._links[f], self._rolls[f], jacobian=f in fingers)
+            e = [goal[f][0] - p[0], goal[f][1] - p[1], goal[f][2] - p[2]]
+            err.append(e)
+            norm.append(math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]))
+            jac.append(j)
+        done = 0
+        while done < iterations and any(norm[f] >= tol for f in fingers):
+            done += 1
+            moved = False
+            for f in fingers:
+                qf, lo, hi = q[f], self._lower[f], self._upper[f]
+                j = jac[f]
+                if j is None:  # the Jacobian at the last accepted step, made when needed
+                    j = jac[f] = _chain(qf, self._links[f], self._rolls[f], jacobian=True)[1]
+                    assert j is not None
+                dq = _dls_step(j, err[f], [False] * 3, lam2)
+                # A joint on a limit that the step pushes further out is dropped from the
+                # solve, so the others make the progress (clipping alone would stall).
+                push = [
+                    (qf[k] <= lo[k] and dq[k] < 0.0) or (qf[k] >= hi[k] and dq[k] > 0.0)
+                    for k in range(3)
+                ]
+                if any(push):
+                    dq = _dls_step(j, err[f], push, lam2)
+                scale = min(1.0, max_step / max(abs(dq[0]), abs(dq[1]), abs(dq[2]), 1e-12))
+                dq = [x * scale for x in dq]
+                step = 1.0
+                for _ in range(4):  # halve the step until the error falls, three times
+                    trial = [min(max(qf[k] + dq[k] * step, lo[k]), hi[k]) for k in range(3)]
+                    p, _ = _chain(trial, self._links[f], self._rolls[f], jacobian=False)
+                    e = [goal[f][0] - p[0], goal[f][1] - p[1], goal[f][2] - p[2]]
+                    n_trial = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+                    if n_trial < norm[f]:
+                        q[f], err[f], norm[f], jac[f] = trial, e, n_trial, None
+                        moved = True
+                        break
+                    step *= 0.5
+            if not moved:
+                break
+        return norm, done
+
     def solve(
         self,
         target: Array,
@@ -275,49 +397,18 @@ class FingerKinematics:
         q = self.clip(np.array(q0, dtype=float))
         shape = q.shape[:-1]
         active = np.ones(shape, dtype=bool) if mask is None else np.broadcast_to(mask, shape)
-        damp = _EYE3 * damping**2
-        p, jac = self._local(q, jacobian=True)
-        assert jac is not None
-        err = goal - p
-        norm = np.linalg.norm(err, axis=-1)  # (..., n)
-        done = 0
-        while done < iterations and np.any(active & (norm >= tol)):
-            done += 1
-            jt = np.swapaxes(jac, -1, -2)
-            dq = np.linalg.solve(jt @ jac + damp, (jt @ err[..., None]))[..., 0]
-            # A joint on a limit that the step pushes further out is dropped from the
-            # solve, so the others make the progress (clipping alone would stall).
-            push = ((q <= self.lower) & (dq < 0.0)) | ((q >= self.upper) & (dq > 0.0))
-            if np.any(push):
-                jm = jac * ~push[..., None, :]
-                jt = np.swapaxes(jm, -1, -2)
-                dq = np.linalg.solve(jt @ jm + damp, (jt @ err[..., None]))[..., 0]
-            biggest = np.max(np.abs(dq), axis=-1)
-            dq *= (np.minimum(1.0, max_step / np.maximum(biggest, 1e-12)) * active)[..., None]
-            step = np.ones(shape)
-            improved = ~active  # inactive fingers never move
-            for _ in range(4):
-                trial = self.clip(q + dq * step[..., None])
-                t_p, t_jac = self._local(trial, jacobian=True)
-                assert t_jac is not None
-                t_err = goal - t_p
-                t_norm = np.linalg.norm(t_err, axis=-1)
-                better = ~improved & (t_norm < norm)
-                if np.all(better | improved):  # the common case: one full step for all
-                    q, jac, err, norm = (
-                        np.where(better[..., None], trial, q),
-                        np.where(better[..., None, None], t_jac, jac),
-                        np.where(better[..., None], t_err, err),
-                        np.where(better, t_norm, norm),
-                    )
-                    improved = improved | better
-                    break
-                q = np.where(better[..., None], trial, q)
-                jac = np.where(better[..., None, None], t_jac, jac)
-                err = np.where(better[..., None], t_err, err)
-                norm = np.where(better, t_norm, norm)
-                improved = improved | better
-                step = np.where(improved, step, step * 0.5)
-            if not np.any(improved & active):
-                break
+        # Every finger of every pose is its own problem; they share only the stopping rule
+        # (iterate while a solved finger of the pose is off by tol or more).
+        q_rows = q.reshape(-1, self.n, 3).tolist()
+        goal_rows = goal.reshape(-1, self.n, 3).tolist()
+        active_rows = active.reshape(-1, self.n).tolist()
+        error_rows, done = [], 0
+        for pose_q, pose_goal, pose_active in zip(q_rows, goal_rows, active_rows, strict=True):
+            norms, used = self._solve_pose(
+                pose_q, pose_goal, pose_active, iterations, tol, damping**2, max_step
+            )
+            error_rows.append(norms)
+            done = max(done, used)
+        q = np.array(q_rows).reshape(q.shape)
+        norm = np.array(error_rows).reshape(shape)
         return IKResult(q=q, error=norm, iterations=done)
