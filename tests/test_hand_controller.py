@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 
 from handyman.core.hand.controller import ControllerConfig, HandController, Phase
-from handyman.core.hand.kinematics import FingerKinematics
+from handyman.core.hand.kinematics import FingerKinematics, _chain, _dls_step
 from handyman.core.hand.model import GRASPS, JOINT_LOWER, JOINT_UPPER, OBJECT_HOME, STANDBY_Q
 from handyman.core.hand.pose import DOFS, Pose, matrix_rotvec, rotvec_matrix, task_pose, task_vector
 from handyman.core.slave import SlaveState, TaskTarget
 from handyman.core.vocabulary import MODE_DOFS, Dof, Mode, TaskPosition
+from handyman.edges.hands import load_hand, shipped_hands
 from handyman.errors import HandymanError
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -49,6 +50,29 @@ def test_jacobian_matches_finite_differences():
         numeric[..., j] = (kin.fingertips(q + dq) - kin.fingertips(q - dq)) / (2 * FD_STEP)
     np.testing.assert_allclose(jac, numeric, atol=ATOL_JAC)
 
+
+
+@pytest.mark.parametrize("name", shipped_hands())
+def test_the_solvers_float_chain_is_the_numpy_kinematics(name):
+    """The IK's per-finger float formulas (fingertip, Jacobian, damped step) agree with the
+    numpy kinematics and numpy's solve, on hands with side and roll abduction."""
+    kin = FingerKinematics(load_hand(name))
+    rng = np.random.default_rng(2)
+    for q in rng.uniform(kin.lower, kin.upper, size=(30, kin.n, 3)):
+        tips, jac = kin.jacobian(q)
+        err = rng.normal(scale=1e-3, size=3)
+        for f in range(kin.n):
+            p, j = _chain(q[f].tolist(), kin._links[f], kin._rolls[f], jacobian=True)
+            rot = kin.base_rot[f]
+            np.testing.assert_allclose(rot @ p + kin.base_pos[f], tips[f], atol=1e-15)
+            jl = np.array(j).reshape(3, 3)
+            np.testing.assert_allclose(rot @ jl, jac[f], atol=1e-15)
+            drop = rng.random(3) < 0.3
+            jm = jl * ~drop
+            want = np.linalg.solve(jm.T @ jm + 4e-6 * np.eye(3), jm.T @ err)
+            got = _dls_step(j, err.tolist(), drop.tolist(), 4e-6)
+            np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-15)
+            np.testing.assert_array_equal(np.array(got)[drop], 0.0)
 
 def test_ik_error_decreases_monotonically_and_converges():
     kin = FingerKinematics()

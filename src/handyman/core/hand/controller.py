@@ -504,7 +504,8 @@ class HandController:
             if rod is not None and rod_ref is not None:
                 extent = self.hand.objects[self._grasps[mode].object].extent
                 turn = float(np.linalg.norm(matrix_rotvec(rod_ref.rot.T @ rod.rot)))
-                moved += float(np.linalg.norm(rod.pos - rod_ref.pos)) + turn * extent
+                shift = rod.pos - rod_ref.pos
+                moved += math.sqrt(float(shift @ shift)) + turn * extent
             if margin - moved > 0.0:
                 return True
         margin = self.clearance(q, mode, rod)

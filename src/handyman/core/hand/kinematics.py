@@ -394,14 +394,16 @@ class FingerKinematics:
             The angles, the per-finger error and the number of iterations run.
         """
         goal = self.to_base(target)  # (..., n, 3)
-        q = self.clip(np.array(q0, dtype=float))
+        q = np.minimum(np.maximum(np.asarray(q0, dtype=float), self.lower), self.upper)
         shape = q.shape[:-1]
-        active = np.ones(shape, dtype=bool) if mask is None else np.broadcast_to(mask, shape)
         # Every finger of every pose is its own problem; they share only the stopping rule
         # (iterate while a solved finger of the pose is off by tol or more).
         q_rows = q.reshape(-1, self.n, 3).tolist()
         goal_rows = goal.reshape(-1, self.n, 3).tolist()
-        active_rows = active.reshape(-1, self.n).tolist()
+        if mask is None:
+            active_rows = [[True] * self.n] * len(q_rows)
+        else:
+            active_rows = np.broadcast_to(mask, shape).reshape(-1, self.n).tolist()
         error_rows, done = [], 0
         for pose_q, pose_goal, pose_active in zip(q_rows, goal_rows, active_rows, strict=True):
             norms, used = self._solve_pose(
