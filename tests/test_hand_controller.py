@@ -51,7 +51,6 @@ def test_jacobian_matches_finite_differences():
     np.testing.assert_allclose(jac, numeric, atol=ATOL_JAC)
 
 
-
 @pytest.mark.parametrize("name", shipped_hands())
 def test_the_solvers_float_chain_is_the_numpy_kinematics(name):
     """The IK's per-finger float formulas (fingertip, Jacobian, damped step) agree with the
@@ -73,6 +72,7 @@ def test_the_solvers_float_chain_is_the_numpy_kinematics(name):
             got = _dls_step(j, err.tolist(), drop.tolist(), 4e-6)
             np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-15)
             np.testing.assert_array_equal(np.array(got)[drop], 0.0)
+
 
 def test_ik_error_decreases_monotonically_and_converges():
     kin = FingerKinematics()

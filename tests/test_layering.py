@@ -45,11 +45,6 @@ KNOWN = {
     # load_fis/save_fis read and write .fis files (loads_fis/dumps_fis are text in, text
     # out); they are the documented top-level API, handyman.load_fis.
     ("handyman.core.fuzzy.fisfile", "calls open()"),
-    # The hand model names the shipped MJCF files and reads the default hand's hand file,
-    # so FingerKinematics() and HandController() mean the shipped hand without a loader
-    # call (other hands are read by handyman.edges.hands).
-    ("handyman.core.hand.model", "imports importlib.resources"),
-    ("handyman.core.hand.model", "calls .read_text()"),
     # The PNG worker asks the simulation for MuJoCo; the simulation owns a render worker.
     ("cycle", "handyman.edges.mujoco.render -> handyman.edges.mujoco.sim"),
 }

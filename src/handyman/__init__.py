@@ -11,6 +11,7 @@ from __future__ import annotations
 __version__ = "0.1.0"
 
 from .core.fuzzy import FIS, MembershipFunction, Rule, Variable, load_fis, save_fis
+from .edges import hands as _hands  # noqa: F401  (provides core's default hand)
 from .edges.library import load_library
 from .errors import HandymanError
 

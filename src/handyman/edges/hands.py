@@ -12,7 +12,7 @@ from importlib import resources
 from os import PathLike, fspath
 from pathlib import Path
 
-from ..core.hand.model import DEFAULT_HAND
+from ..core.hand.default import DEFAULT_HAND_NAME, default_hand, provide_default_hand
 from ..core.hand.spec import HandSpec, loads_hand
 from ..errors import HandFileError
 
@@ -52,9 +52,9 @@ def _hand_file(name_or_path: str | PathLike[str]) -> Path:
 
 def load_hand(name_or_path: str | PathLike[str] | None = None) -> HandSpec:
     """Load a hand: a shipped hand's name, a hand folder or its hand file (default:
-    :data:`~handyman.core.hand.model.DEFAULT_HAND`). The spec's ``source`` is the hand
-    file's path, so its MJCF files are found next to it (:func:`mjcf_path`,
-    :func:`scene_path`).
+    :func:`~handyman.core.hand.default.default_hand`, the shipped ``hand15``, read once).
+    The spec's ``source`` is the hand file's path, so its MJCF files are found next to it
+    (:func:`mjcf_path`, :func:`scene_path`).
 
     Raises:
         HandFileError: no such hand, or the hand file is malformed; the message names the
@@ -62,9 +62,13 @@ def load_hand(name_or_path: str | PathLike[str] | None = None) -> HandSpec:
         OSError: the file cannot be read.
     """
     if name_or_path is None:
-        return DEFAULT_HAND
+        return default_hand()
     path = _hand_file(name_or_path)
     return loads_hand(HandFileError.read_text(path), source=str(path))
+
+
+# Core reads no files: the default hand it falls back to is the shipped one, read here.
+provide_default_hand(lambda: load_hand(DEFAULT_HAND_NAME))
 
 
 def hand_folder(hand: HandSpec) -> Path:

@@ -2,8 +2,9 @@
 
 * :mod:`~handyman.core.hand.spec`: :class:`HandSpec`, a hand file parsed (fingers, limits,
   grasps, objects, task-space limits).
-* :mod:`~handyman.core.hand.model`: the default hand (the shipped 15-DoF ``hand15``, after
-  the DLR/HIT Hand II) and its values as constants.
+* :mod:`~handyman.core.hand.default`: which hand is meant when none is given (the shipped
+  15-DoF ``hand15``, after the DLR/HIT Hand II), provided by :mod:`handyman.edges.hands`.
+* :mod:`~handyman.core.hand.model`: that hand's values as constants, for older callers.
 * :mod:`~handyman.core.hand.kinematics`: closed-form finger kinematics and inverse kinematics.
 * :mod:`~handyman.core.hand.pose`: rigid transforms and the task displacement.
 * :mod:`~handyman.core.hand.controller`: task targets at 90 Hz → joint targets at 1 kHz.

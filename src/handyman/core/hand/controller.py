@@ -44,8 +44,8 @@ from numpy.typing import NDArray
 
 from ..slave import SlaveState, TaskTarget
 from ..vocabulary import MODE_DOFS, Dof, Mode, TaskPosition
+from .default import default_hand
 from .kinematics import FingerKinematics
-from .model import DEFAULT_HAND
 from .pose import DOFS, Pose, matrix_rotvec, task_pose
 from .spec import Grasp, HandSpec
 
@@ -159,7 +159,7 @@ class HandController:
         home: the object pose the preprogrammed approach postures are made for (default:
             the presenter's home, axes aligned with the palm).
         hand: the hand (default: the kinematics' hand, else
-            :data:`~handyman.core.hand.model.DEFAULT_HAND`).
+            :func:`~handyman.core.hand.default.default_hand`).
     """
 
     def __init__(
@@ -169,7 +169,7 @@ class HandController:
         home: Pose | None = None,
         hand: HandSpec | None = None,
     ) -> None:
-        hand = hand or (kinematics.hand if kinematics is not None else DEFAULT_HAND)
+        hand = hand or (kinematics.hand if kinematics is not None else default_hand())
         self.hand = hand
         self.config = config or ControllerConfig.for_hand(hand)
         self.kin = kinematics or FingerKinematics(hand)

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .model import DEFAULT_HAND
+from .default import default_hand
 from .spec import Abduction, HandSpec
 
 __all__ = ["LINK_SPACING", "FingerKinematics", "IKResult", "link_weights", "rpy_matrix"]
@@ -180,13 +180,13 @@ class FingerKinematics:
     """Closed-form fingertip kinematics of a hand's fingers.
 
     Args:
-        hand: the hand (default: :data:`~handyman.core.hand.model.DEFAULT_HAND`). Its
+        hand: the hand (default: :func:`~handyman.core.hand.default.default_hand`). Its
             fingers' base frames, links ``(L1, L2, L3)`` (MCP→PIP, PIP→DIP, DIP→fingertip
             site) and [abd, mcp, pip] limits are read once.
     """
 
     def __init__(self, hand: HandSpec | None = None) -> None:
-        self.hand = hand or DEFAULT_HAND
+        self.hand = hand or default_hand()
         self.n = len(self.hand.fingers)
         self.base_pos = self.hand.base_pos  # (n, 3)
         self.base_rot = rpy_matrix(self.hand.base_rpy)  # (n, 3, 3)

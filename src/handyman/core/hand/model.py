@@ -1,13 +1,16 @@
-"""The default hand (the shipped ``hand15``, after the DLR/HIT Hand II), read from its hand
-file, and the module constants older callers use.
+"""The default hand (the shipped ``hand15``, after the DLR/HIT Hand II) and its values as
+the module constants older callers use.
 
 Everything about a hand is in its folder under ``data/hands/`` (the MJCF and
 ``hand.toml``, :mod:`~handyman.core.hand.spec`); another hand is loaded by
 :func:`handyman.edges.hands.load_hand`. The kinematics and the controller take a
-:class:`~handyman.core.hand.spec.HandSpec`; without one they use :data:`DEFAULT_HAND`, so
-``FingerKinematics()`` and ``HandController()`` keep meaning the shipped hand. The
-constants below are that hand's values, kept for the callers written before hands were
-data (scripts, tests); new code reads the spec.
+:class:`~handyman.core.hand.spec.HandSpec`; without one they use
+:func:`~handyman.core.hand.default.default_hand`, so ``FingerKinematics()`` and
+``HandController()`` keep meaning the shipped hand. The constants below are that hand's
+values, kept for the callers written before hands were data (scripts, tests); new code
+reads the spec. Importing this module asks for the default hand (which
+:mod:`handyman.edges.hands` reads from the package's data); the kinematics and the
+controller do not import it.
 
 Conventions: the palm frame has x along the palm normal (the side the fingers flex to), y
 across the palm (index side positive) and z along the extended fingers. A finger's joint
@@ -16,14 +19,14 @@ vector is [abd, mcp, pip]; joints coupled 1:1 to the PIP (the DIP) are not comma
 
 from __future__ import annotations
 
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..vocabulary import Mode
-from .spec import Grasp, HandSpec, loads_hand
+from .default import DEFAULT_HAND_NAME, default_hand
+from .spec import Grasp, HandSpec
 
 __all__ = [
     "ACTUATOR_NAMES",
@@ -54,30 +57,22 @@ __all__ = [
     "scene_path",
 ]
 
-#: The hand used when none is given.
-DEFAULT_HAND_NAME = "hand15"
 #: The folder of the default hand, under the package's ``data``.
 MJCF_DIR = f"hands/{DEFAULT_HAND_NAME}"
 
-
-def _data_file(name: str) -> Path:
-    return Path(str(resources.files("handyman").joinpath("data", MJCF_DIR, name)))
-
-
-#: The default hand, parsed from its shipped hand file.
-DEFAULT_HAND: HandSpec = loads_hand(
-    _data_file("hand.toml").read_text(encoding="utf-8"), source=str(_data_file("hand.toml"))
-)
+#: The default hand (:func:`~handyman.core.hand.default.default_hand`, which
+#: :mod:`handyman.edges.hands` provides: the shipped hand file, read on first use).
+DEFAULT_HAND: HandSpec = default_hand()
 
 
 def hand_path() -> Path:
     """Path of the default hand's MJCF (the hand alone, fixed at the world origin)."""
-    return _data_file(DEFAULT_HAND.mjcf)
+    return Path(DEFAULT_HAND.source).parent / DEFAULT_HAND.mjcf
 
 
 def scene_path() -> Path:
     """Path of the default hand's scene (the hand, a table, its objects, cameras)."""
-    return _data_file(DEFAULT_HAND.scene)
+    return Path(DEFAULT_HAND.source).parent / DEFAULT_HAND.scene
 
 
 # -- the default hand's values as constants (every finger of hand15 agrees on them) ------
