@@ -6,7 +6,8 @@ controller") quotes them.
 
 * the controller's ``step`` alone (numpy, no MuJoCo) while holding still, while a DoF
   moves, while a DoF is held at the edge of the reach, and while closing;
-* one tick of the whole simulated hand (controller, command, ``mj_step``) over a session;
+* one tick of the whole simulated hand (controller, command, ``mj_step``) over a session,
+  on every shipped hand, wall clock and the thread's CPU time (``--sim`` runs only this);
 * ``mj_step`` alone with the rod grasped;
 * a snapshot: the first one (the GL context starts) and the next ones, 480×360, and what
   the stepping thread pays for one (the state copy handed to the render thread);
@@ -18,6 +19,7 @@ controller") quotes them.
 from __future__ import annotations
 
 import os
+import sys
 import time
 from collections.abc import Callable
 
@@ -85,13 +87,15 @@ def bench_controller(mode: Mode) -> None:
     print(f"controller, mode {mode.value}, approach + close: {stats(close)}")
 
 
-def bench_sim() -> None:
+def bench_sim(name: str) -> None:
+    from handyman.edges.hands import load_hand
     from handyman.edges.mujoco.sim import SimRobot
 
-    with SimRobot() as robot:
+    with SimRobot(hand=load_hand(name)) as robot:
         import mujoco
 
         times: list[float] = []
+        cpu: list[float] = []
         t = 0.0
 
         def session(tgt: TaskTarget, seconds: float) -> None:
@@ -100,16 +104,20 @@ def bench_sim() -> None:
             for i in range(round(seconds * 1000)):
                 if i % 11 == 0:
                     robot.controller.set_target(tgt, robot.time)
-                start = time.perf_counter()
+                start, start_cpu = time.perf_counter(), time.thread_time()
                 robot.step()
                 times.append(time.perf_counter() - start)
+                cpu.append(time.thread_time() - start_cpu)
             t += seconds
 
         session(target(SlaveState.GRASP, Mode.THREE), 1.2)
         for dof in (Dof.XR, Dof.XT, Dof.YR, Dof.YT, Dof.ZR, Dof.ZT):
             session(target(SlaveState.MANIPULATION, Mode.THREE, dof, 8.0), 0.4)
             session(target(SlaveState.MANIPULATION, Mode.THREE, dof, 0.0), 0.4)
-        print(f"simulated hand tick (controller + mj_step), mode 3 session: {stats(times)}")
+        print(
+            f"simulated {name} tick (controller + mj_step), mode 3 session: wall {stats(times)}; "
+            f"cpu {stats(cpu)}"
+        )
         bare = []
         for _ in range(TICKS):
             start = time.perf_counter()
@@ -232,13 +240,18 @@ def bench_render() -> None:
     )
 
 
-def main() -> None:
-    for mode in (Mode.THREE, Mode.FIVE):
-        bench_controller(mode)
-    bench_ik()
-    bench_sim()
-    bench_render()
+def main(argv: list[str]) -> None:
+    from handyman.edges.hands import shipped_hands
+
+    if argv != ["--sim"]:
+        for mode in (Mode.THREE, Mode.FIVE):
+            bench_controller(mode)
+        bench_ik()
+    for name in shipped_hands():
+        bench_sim(name)
+    if argv != ["--sim"]:
+        bench_render()
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])
