@@ -22,7 +22,7 @@ from __future__ import annotations
 import os
 import re
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import ModuleType
@@ -118,6 +118,28 @@ class _Object:
         self.state = "presented" if model.eq_active0[self.weld] else "parked"
         self.carrier_at_grasp: Pose | None = None
         self.grasp_pose: Pose | None = None
+        # carrier_at_grasp @ grasp_pose⁻¹, made once per grasp: the carrier's target is
+        # this @ the object's target (the same products in the same order as before).
+        self.carrier_per_object: Pose | None = None
+
+
+class _Poses(Mapping[str, Pose]):
+    """The objects' poses as the controller asks for them: each read from the simulation
+    only when looked up (the controller reads one, and only while closing on it)."""
+
+    def __init__(self, robot: SimRobot) -> None:
+        self._robot = robot
+
+    def __getitem__(self, name: str) -> Pose:
+        if name not in self._robot._objects:
+            raise KeyError(name)
+        return self._robot.object_pose(name)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._robot._objects)
+
+    def __len__(self) -> int:
+        return len(self._robot._objects)
 
 
 def _quat_matrix(mujoco: ModuleType, quat: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -287,8 +309,7 @@ class SimRobot(Closing):
 
     def step(self) -> HandCommand:
         """One tick: observe, run the controller, apply its command, ``mj_step``."""
-        objects = {name: self.object_pose(name) for name in self._objects}
-        cmd = self.controller.step(self.time, objects)
+        cmd = self.controller.step(self.time, _Poses(self))
         self._apply(cmd)
         self._mj.mj_step(self.model, self.data)
         self.stats.steps += 1
@@ -333,8 +354,8 @@ class SimRobot(Closing):
                 obj.state = "free"
                 self.stats.released += 1
             if held and cmd.object_target is not None:
-                assert obj.carrier_at_grasp is not None and obj.grasp_pose is not None
-                carrier = obj.carrier_at_grasp @ obj.grasp_pose.inverse() @ cmd.object_target
+                assert obj.carrier_per_object is not None
+                carrier = obj.carrier_per_object @ cmd.object_target
                 self.data.mocap_pos[obj.mocap] = carrier.pos
                 self.data.mocap_quat[obj.mocap] = _matrix_quat(self._mj, carrier.rot)
 
@@ -353,6 +374,7 @@ class SimRobot(Closing):
             self.data.mocap_pos[obj.mocap].copy(), _quat_matrix(self._mj, quat)
         )
         obj.grasp_pose = grasp
+        obj.carrier_per_object = obj.carrier_at_grasp @ grasp.inverse()
         obj.state = "held"
         self.stats.attached += 1
 
