@@ -10,7 +10,9 @@ the slave's state machine at its frame's time, the simulated hand run up to that
 link, no clock, so the figure is the same on every run), sampled at 250 Hz.
 One column per hand, one row per task DoF the session moves: the commanded task position
 (what the slave passes on) and the held object's measured displacement from its grasp
-pose, against time. Prints, per hand and DoF, the largest gap between the two while held.
+pose, against time. The object lags the command by the task speed limits and stops where
+the hand's reach ends (``docs/range-of-motion.md``); prints, per hand and DoF, how closely
+the object follows the controller's own target (after those limits) while held.
 """
 
 from __future__ import annotations
@@ -42,22 +44,25 @@ SOURCE = ("127.0.0.1", 50091)  # the one master the replayed slave pairs with
 
 
 class Series:
-    """A replay's samples: time (s), commanded task position and object displacement
-    ``(m, 7)`` (NaN while nothing is held), held ``(m,)``."""
+    """A replay's samples: time (s), the commanded task position, the controller's target
+    and the object's displacement ``(m, 7)`` (NaN while nothing is held)."""
 
     def __init__(self) -> None:
-        self.rows: list[tuple[float, list[float], tuple[float, ...] | None]] = []
+        self.rows: list[tuple[float, list[float], list[float], tuple[float, ...] | None]] = []
 
     def sample(self, robot: SimRobot) -> None:
-        task = robot.target.task if robot.target is not None else None
-        command = [0.0] * len(DOFS) if task is None else [task[d] for d in Dof]
-        self.rows.append((robot.caller_time, command, displacement(robot)))
+        zero = [0.0] * len(DOFS)
+        target, cmd = robot.target, robot.command
+        command = zero if target is None else [target.task[d] for d in Dof]
+        given = zero if cmd is None else [cmd.task[d] for d in Dof]
+        self.rows.append((robot.caller_time, command, given, displacement(robot)))
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         t = np.array([r[0] for r in self.rows])
         command = np.array([r[1] for r in self.rows])
-        pose = np.array([r[2] if r[2] is not None else [np.nan] * len(DOFS) for r in self.rows])
-        return t, command, pose, np.array([r[2] is not None for r in self.rows])
+        given = np.array([r[2] for r in self.rows])
+        pose = np.array([r[3] if r[3] is not None else [np.nan] * len(DOFS) for r in self.rows])
+        return t, command, given, pose
 
 
 def replay(trace_t: list[float], trace_bytes: list[int], hand: str) -> Series:
@@ -88,7 +93,7 @@ def main() -> None:
         len(moved), len(HANDS), figsize=(8, 1.25 * len(moved) + 0.6), sharex=True, squeeze=False
     )
     for col, name in enumerate(HANDS):
-        t, command, pose, held_any = series[name]
+        t, command, given, pose = series[name]
         axes[0, col].set_title(name, fontsize=9)
         for row, i in enumerate(moved):
             ax = axes[row, col]
@@ -97,9 +102,12 @@ def main() -> None:
             unit = "deg" if DOFS[i].endswith("R") else "mm"
             ax.set_ylabel(f"{DOFS[i]} ({unit})", fontsize=8)
             ax.tick_params(labelsize=7)
-            held = held_any & np.isfinite(pose[:, i])
-            gap = float(np.max(np.abs(pose[held, i] - command[held, i]), initial=0.0))
-            print(f"{name:<10} {DOFS[i]}: largest |object - commanded| while held {gap:.2f} {unit}")
+            held = np.isfinite(pose[:, i])
+            gap = np.abs(pose[held, i] - given[held, i])
+            print(
+                f"{name:<10} {DOFS[i]}: |object - controller's target| while held: "
+                f"p99 {np.percentile(gap, 99):.2f}, max {gap.max():.2f} {unit}"
+            )
         axes[-1, col].set_xlabel("glove time (s)", fontsize=8)
     axes[0, 0].legend(fontsize=7, loc="upper left", frameon=False)
     fig.suptitle(

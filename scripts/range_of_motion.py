@@ -56,7 +56,8 @@ def measure(mode: Mode, hand: HandSpec) -> list[tuple[Dof, float, float, float, 
     """(DoF, reached minimum, reached maximum, largest other-DoF motion, what stopped each
     side) per DoF."""
     rows = []
-    with SimRobot(hand=hand) as robot:
+    # No step budget: every update simulates all the way to its time, whatever the load.
+    with SimRobot(hand=hand, step_budget=None) as robot:
         run = Run(robot, mode)
         run.go(SlaveState.GRASP, GRASP_S)
         name = robot.controller.object_name
