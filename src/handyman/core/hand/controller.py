@@ -353,7 +353,9 @@ class HandController:
             self._do_hold(t)
         limit = self.config.joint_speed * self.config.dt
         gap = self._q_des - self._q
-        self._q = np.where(np.abs(gap) <= limit, self._q_des, self._q + np.clip(gap, -limit, limit))
+        # (np.minimum/np.maximum: np.clip's result at a fraction of its call overhead)
+        step = np.minimum(np.maximum(gap, -limit), limit)
+        self._q = np.where(np.abs(gap) <= limit, self._q_des, self._q + step)
         return self._command(holding=False)
 
     def _command(self, *, holding: bool) -> HandCommand:
@@ -456,7 +458,7 @@ class HandController:
             travel = self.hand.objects[grasp.object].trigger_travel
             ref[_PG] = min(max(ref[_PG], 0.0), travel * 1e3)
         vmax = self._vmax * self.config.dt
-        step = np.clip(ref - self._task, -vmax, vmax)
+        step = np.minimum(np.maximum(ref - self._task, -vmax), vmax)
         for i in [i for i in self._blocked if step[i] == 0.0]:
             del self._blocked[i]  # no longer pressing against the edge
         for i in np.flatnonzero(step):

@@ -402,6 +402,8 @@ class FingerKinematics:
         goal_rows = goal.reshape(-1, self.n, 3).tolist()
         if mask is None:
             active_rows = [[True] * self.n] * len(q_rows)
+        elif len(q_rows) == 1 and np.ndim(mask) == 1:
+            active_rows = [np.asarray(mask, dtype=bool).tolist()]
         else:
             active_rows = np.broadcast_to(mask, shape).reshape(-1, self.n).tolist()
         error_rows, done = [], 0
