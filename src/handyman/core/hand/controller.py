@@ -44,8 +44,8 @@ from numpy.typing import NDArray
 
 from ..slave import SlaveState, TaskTarget
 from ..vocabulary import MODE_DOFS, Dof, Mode, TaskPosition
+from .default import default_hand
 from .kinematics import FingerKinematics
-from .model import DEFAULT_HAND
 from .pose import DOFS, Pose, matrix_rotvec, task_pose
 from .spec import Grasp, HandSpec
 
@@ -159,7 +159,7 @@ class HandController:
         home: the object pose the preprogrammed approach postures are made for (default:
             the presenter's home, axes aligned with the palm).
         hand: the hand (default: the kinematics' hand, else
-            :data:`~handyman.core.hand.model.DEFAULT_HAND`).
+            :func:`~handyman.core.hand.default.default_hand`).
     """
 
     def __init__(
@@ -169,7 +169,7 @@ class HandController:
         home: Pose | None = None,
         hand: HandSpec | None = None,
     ) -> None:
-        hand = hand or (kinematics.hand if kinematics is not None else DEFAULT_HAND)
+        hand = hand or (kinematics.hand if kinematics is not None else default_hand())
         self.hand = hand
         self.config = config or ControllerConfig.for_hand(hand)
         self.kin = kinematics or FingerKinematics(hand)
@@ -188,6 +188,7 @@ class HandController:
         self._open_tips = self.kin.fingertips(self._standby)  # (n, 3)
         self._eye = np.eye(n, dtype=bool)
         self._masks = {m: _mask(g, n) for m, g in self._grasps.items()}
+        self._tips = {m: g.tips for m, g in self._grasps.items()}  # (k, 3) object frame
         self._allowed = {
             mode: np.array([d in MODE_DOFS[mode] for d in DOFS]) for mode in self._masks
         }
@@ -203,6 +204,10 @@ class HandController:
         self._close: tuple[Array, Array] | None = None  # fingertip start and goal (world)
         self._grasp_pose: Pose | None = None  # the object at grasp (world)
         self._frame: Pose | None = None  # the grasp frame in the object frame
+        # The held object's target is _grasp_pose @ _frame @ task_pose @ _frame⁻¹; the
+        # constant factors are made once per grasp (the same products, in the same order).
+        self._hold_left: Pose | None = None  # _grasp_pose @ _frame
+        self._hold_right: Pose | None = None  # _frame⁻¹
         self._task = np.zeros(_N)  # the achieved displacement
         self._object_pose: Pose | None = None  # the held object's target for _task
         self._blocked: dict[int, tuple[float, bytes, str]] = {}  # DoF → (direction, _task, why)
@@ -348,7 +353,9 @@ class HandController:
             self._do_hold(t)
         limit = self.config.joint_speed * self.config.dt
         gap = self._q_des - self._q
-        self._q = np.where(np.abs(gap) <= limit, self._q_des, self._q + np.clip(gap, -limit, limit))
+        # (np.minimum/np.maximum: np.clip's result at a fraction of its call overhead)
+        step = np.minimum(np.maximum(gap, -limit), limit)
+        self._q = np.where(np.abs(gap) <= limit, self._q_des, self._q + step)
         return self._command(holding=False)
 
     def _command(self, *, holding: bool) -> HandCommand:
@@ -361,7 +368,7 @@ class HandController:
             object=None if idle else self.object_name,
             attached=held,
             object_target=self._object_pose if held else None,
-            task=TaskPosition(**{d.value: float(v) for d, v in zip(DOFS, self._task, strict=True)}),
+            task=TaskPosition(*self._task.tolist()),
             holding=holding,
         )
         self._last = cmd
@@ -372,6 +379,7 @@ class HandController:
         self._phase_t = t
         self._close = None
         self._grasp_pose = self._frame = self._object_pose = None
+        self._hold_left = self._hold_right = None
         self._task = np.zeros(_N)
         self._blocked.clear()
         self._clear_ref = None
@@ -414,12 +422,14 @@ class HandController:
         target[mask] = start + (goal - start) * f
         sol = self.kin.solve(target, self._q_des, iterations=self.config.ik_iterations, mask=mask)
         self._q_des = np.where(mask[:, None], sol.q, self._standby)
-        reached = bool(np.all(sol.error[mask] < self.config.reach_tol))
+        reached = bool((sol.error[mask] < self.config.reach_tol).all())
         if f >= 1.0 and reached and np.array_equal(self._q, self._q_des):
             self._phase = Phase.HOLD
             self._phase_t = t
             self._grasp_pose = objects[grasp.object]
             self._frame = Pose(grasp.centre, np.eye(3))
+            self._hold_left = self._grasp_pose @ self._frame
+            self._hold_right = self._frame.inverse()
             self._task = np.zeros(_N)
             self._object_pose = self._object_target(self._task)
             self._ramp = (np.zeros(_N), self._ramp[1], t)
@@ -429,10 +439,11 @@ class HandController:
     # -- hold --------------------------------------------------------------------------
 
     def _object_target(self, task: Array) -> Pose:
-        assert self._grasp_pose is not None and self._frame is not None
+        assert self._grasp_pose is not None
         if self._mode is Mode.PISTOL:
             return self._grasp_pose
-        return self._grasp_pose @ self._frame @ task_pose(task) @ self._frame.inverse()
+        assert self._hold_left is not None and self._hold_right is not None
+        return self._hold_left @ task_pose(task) @ self._hold_right
 
     def _do_hold(self, t: float) -> None:
         assert self._mode is not None and self._target is not None
@@ -447,7 +458,7 @@ class HandController:
             travel = self.hand.objects[grasp.object].trigger_travel
             ref[_PG] = min(max(ref[_PG], 0.0), travel * 1e3)
         vmax = self._vmax * self.config.dt
-        step = np.clip(ref - self._task, -vmax, vmax)
+        step = np.minimum(np.maximum(ref - self._task, -vmax), vmax)
         for i in [i for i in self._blocked if step[i] == 0.0]:
             del self._blocked[i]  # no longer pressing against the edge
         for i in np.flatnonzero(step):
@@ -459,7 +470,7 @@ class HandController:
             trial = self._task.copy()
             trial[i] += step[i]
             pose = self._object_target(trial)
-            tips = grasp.tips
+            tips = self._tips[mode]
             if grasp.trigger is not None:
                 tips = tips.copy()
                 tips[grasp.trigger] -= grasp.normals[grasp.trigger] * (trial[_PG] * 1e-3)
@@ -469,7 +480,7 @@ class HandController:
                 target, self._q_des, iterations=self.config.ik_iterations, mask=mask
             )
             q = np.where(mask[:, None], sol.q, self._standby)
-            if not np.all(sol.error[mask] < self.config.reach_tol):
+            if not (sol.error[mask] < self.config.reach_tol).all():
                 self._blocked[i] = (direction, key, "reach")
             elif not self._clear(q, mode, None if grasp.trigger is not None else pose):
                 self._blocked[i] = (direction, key, "collision")
@@ -495,7 +506,8 @@ class HandController:
             if rod is not None and rod_ref is not None:
                 extent = self.hand.objects[self._grasps[mode].object].extent
                 turn = float(np.linalg.norm(matrix_rotvec(rod_ref.rot.T @ rod.rot)))
-                moved += float(np.linalg.norm(rod.pos - rod_ref.pos)) + turn * extent
+                shift = rod.pos - rod_ref.pos
+                moved += math.sqrt(float(shift @ shift)) + turn * extent
             if margin - moved > 0.0:
                 return True
         margin = self.clearance(q, mode, rod)
