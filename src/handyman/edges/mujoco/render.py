@@ -10,6 +10,8 @@ standard library (zlib), so no imaging package is needed.
 
 from __future__ import annotations
 
+import contextlib
+import os
 import queue
 import struct
 import threading
@@ -163,6 +165,11 @@ class RenderWorker:
         return done
 
     def _run(self) -> None:
+        # Pictures are for a person, the stepping thread is for the robot: on Linux a
+        # thread has its own nice value, and the offscreen renderer's own worker threads,
+        # started from here, inherit it, so the 1 kHz loop wins a contended core.
+        with contextlib.suppress(OSError, AttributeError):
+            os.setpriority(os.PRIO_PROCESS, 0, min(19, os.getpriority(os.PRIO_PROCESS, 0) + 10))
         try:
             snap = Snapshotter(self._model, *self._size)
         except HandymanError as exc:
