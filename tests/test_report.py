@@ -73,6 +73,7 @@ def test_format_value_and_lookup():
     assert format_value(None) == "–"
     assert format_value(True) == "yes" and format_value(False) == "no"
     assert format_value(3) == "3" and format_value(2.345, 1) == "2.3"
+    assert format_value(-0.3, 0) == "0" and format_value(-0.6, 0) == "-1"  # never "-0"
     assert format_value("x") == "x"
     data = {"a": [{"b": 1.5}], "c": {"d": "e"}}
     assert lookup(data, "a.0.b") == 1.5 and lookup(data, "c.d") == "e"

@@ -589,7 +589,7 @@ def _object_motion_section(page: Page, out: Path, run: DemoRun, results: Mapping
                 series.pose,
                 manipulation=tr.manipulation,
             ),
-            f"The slave's object-pose log of the hand {_hand_words(results)} (pose.jsonl, "
+            f"The slave's object-pose log of {_hand_words(results)} (pose.jsonl, "
             f"{format_value(motion['rate'], 0)} records/s) on glove time: the held object's "
             "displacement from its pose at grasp, measured in the simulation, against the "
             "task position the master sent. Rotations in deg, translations and the trigger "

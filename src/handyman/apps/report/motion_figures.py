@@ -27,7 +27,7 @@ STAGE_LABELS: Mapping[str, str] = {
     "schedule": "link schedule (slot for three copies)",
     "link": "link and slave (run of three)",
     "controller": "controller and physics",
-    "sim_lag": "simulation behind real time",
+    "sim_lag": "simulation falling behind (< 0: catching up)",
 }
 _MIN_HALF_SPAN = 1.0  # deg or mm: the least half height of a DoF's axis
 
