@@ -15,6 +15,7 @@ from typing import Any
 __all__ = [
     "SEED",
     "add_guard_options",
+    "add_hand_option",
     "add_recognizer_options",
     "add_speed_option",
     "add_status_option",
@@ -290,4 +291,15 @@ def guard_config(args: argparse.Namespace) -> Any:
         stuck_timeout=args.stuck_timeout,
         mismatch=args.mismatch,
         clutch=Clutch(args.clutch),
+    )
+
+
+def add_hand_option(p: argparse.ArgumentParser, when: str = "") -> None:
+    """``--hand NAME|PATH``: the simulated hand (``when``: the condition it goes with, as
+    ``"with --robot sim: "``)."""
+    p.add_argument(
+        "--hand",
+        metavar="NAME|PATH",
+        help=f"{when}the simulated hand: a shipped one's name (hand15, the default; "
+        "handyman hand list) or a folder with a hand.toml (docs/hand-file.md)",
     )

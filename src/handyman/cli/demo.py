@@ -27,6 +27,7 @@ from ._output import add_force, check_folder, check_output
 from ._types import (
     SEED,
     add_guard_options,
+    add_hand_option,
     add_virtual_operator_options,
     guard_config,
     integer,
@@ -103,12 +104,7 @@ def register(subparsers: Any) -> None:
         default=None,
         help="what the slave drives (default sim when MuJoCo is installed, else none)",
     )
-    p.add_argument(
-        "--hand",
-        metavar="NAME|PATH",
-        help="the simulated hand: a shipped one's name (hand15, the default, or allegro16) "
-        "or a folder with a hand.toml",
-    )
+    add_hand_option(p)
     add_virtual_operator_options(p)
     p.add_argument(
         "--auth",

@@ -42,6 +42,7 @@ from ._output import add_force, check_folder
 from ._types import (
     SEED,
     add_guard_options,
+    add_hand_option,
     add_virtual_operator_options,
     guard_config,
     integer,
@@ -154,12 +155,7 @@ def register(subparsers: Any) -> None:
         "on the simulated hand: the object's unintended motion and the stroke-to-object "
         "latency (about 50 000 simulation ticks each; default 0: skip; needs the sim extra)",
     )
-    p.add_argument(
-        "--hand",
-        metavar="NAME|PATH",
-        help="with --hand-sessions: the simulated hand, a shipped one's name (hand15, the "
-        "default, or allegro16) or a folder with a hand.toml",
-    )
+    add_hand_option(p, "with --hand-sessions: ")
     add_guard_options(p)
     p.set_defaults(func=_run, parser=p)
 

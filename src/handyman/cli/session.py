@@ -19,7 +19,7 @@ import sys
 from typing import Any
 
 from ._output import check_folder
-from ._types import number
+from ._types import add_hand_option, number
 
 __all__ = ["register"]
 
@@ -48,12 +48,7 @@ def register(subparsers: Any) -> None:
         action="store_true",
         help="replay the recorded commands as sent, without re-recognising",
     )
-    replay.add_argument(
-        "--hand",
-        metavar="NAME",
-        help="also drive the simulated hand NAME|PATH: a shipped hand (handyman hand list) or "
-        "a hand folder",
-    )
+    add_hand_option(replay, "also drive ")
     replay.add_argument(
         "--library", metavar="FILE", help="recognise with this library (default: the file's)"
     )

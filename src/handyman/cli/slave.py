@@ -51,7 +51,14 @@ from typing import Any
 from ._joints import add_joints_options, check_joints_options, open_joints_stream
 from ._output import add_force, check_folder, check_output
 from ._record import add_record, check_record, slave_recording
-from ._types import add_status_option, integer, number, require_loopback, udp_address
+from ._types import (
+    add_hand_option,
+    add_status_option,
+    integer,
+    number,
+    require_loopback,
+    udp_address,
+)
 from .master import DEFAULT_SLAVE, add_insecure_key_ok, check_auth
 
 #: The browser view's port when --view-port is not given (a free one if it is taken).
@@ -100,12 +107,7 @@ def register(subparsers: Any) -> None:
         help="what to drive: none (log only, default) or sim (the MuJoCo hand; needs the "
         "sim extra)",
     )
-    p.add_argument(
-        "--hand",
-        metavar="NAME|PATH",
-        help="with --robot sim: the hand, a shipped one's name (hand15, the default, or "
-        "allegro16) or a folder with a hand.toml (docs/hand-file.md)",
-    )
+    add_hand_option(p, "with --robot sim: ")
     p.add_argument(
         "--snapshots",
         metavar="DIR",

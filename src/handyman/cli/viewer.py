@@ -11,6 +11,8 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 
+from ._types import add_hand_option
+
 __all__ = ["main"]
 
 
@@ -31,7 +33,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     p.add_argument("--mode", choices=[m.value for m in Mode], default="3")
     p.add_argument("--loops", type=int, default=1, help="times to play the session")
-    p.add_argument("--hand", metavar="NAME|PATH", help="the hand (default hand15)")
+    add_hand_option(p)
     args = p.parse_args(argv)
     from ..edges.hands import load_hand
 
