@@ -34,28 +34,41 @@ def test_view_needs_the_simulated_robot(capsys):
     assert "--view needs --robot sim" in capsys.readouterr().err
 
 
-def test_browser_view_of_a_running_slave():
+def _start_slave(*extra):
+    """A slave with the browser view: (process, page URL, UDP address), once it has printed
+    both (or the test's bound passes)."""
     cmd = [
         sys.executable, "-m", "handyman", "slave", "--listen", "udp://127.0.0.1:0",
-        "--robot", "sim", "--view", "browser", "--view-port", "0", "--idle-exit", "4",
+        "--robot", "sim", "--view", "browser", "--view-port", "0", "--status-every", "0",
+        *extra,
     ]  # fmt: skip
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + TIMEOUT
+    url = address = None
+    lines = []
+    while address is None and time.monotonic() < deadline:
+        line = proc.stderr.readline()
+        if not line:
+            break
+        lines.append(line)
+        m = re.search(r"live view at (http://127\.0\.0\.1:\d+/?)", line)
+        url = m.group(1) if m else url
+        m = re.search(r"listening on (udp://\S+)", line)
+        address = parse_address(m.group(1)) if m else None
+    if url is None or address is None:
+        proc.kill()
+        proc.wait()
+        proc.stderr.close()
+        raise AssertionError("".join(lines))
+    return proc, url.rstrip("/") + "/", address
+
+
+def test_browser_view_of_a_running_slave():
+    proc, url, address = _start_slave("--idle-exit", "4")
     seen = threading.Event()  # the test has the page and a frame: the master may stop
     heartbeat = None
+    deadline = time.monotonic() + TIMEOUT
     try:
-        deadline = time.monotonic() + TIMEOUT
-        url = address = None
-        lines = []
-        while address is None and time.monotonic() < deadline:
-            line = proc.stderr.readline()
-            if not line:
-                break
-            lines.append(line)
-            m = re.search(r"live view at (http://127\.0\.0\.1:\d+/?)", line)
-            url = m.group(1) if m else url
-            m = re.search(r"listening on (udp://\S+)", line)
-            address = parse_address(m.group(1)) if m else None
-        assert url is not None and address is not None, "".join(lines)
         # A master in standby keeps the slave from idling out while a loaded machine draws
         # the first frame (that alone can take longer than --idle-exit); then it goes quiet.
         heartbeat = threading.Thread(target=_standby_master, args=(address, seen), daemon=True)
@@ -82,29 +95,6 @@ def _standby_master(address, stop):
     with UdpSender(address) as udp:
         while not stop.wait(0.1):
             udp.send(bytes((encode(StateWord(MasterStatus())),)))
-
-
-def _start_slave(*extra):
-    """A slave with the browser view: (process, page URL, UDP address)."""
-    cmd = [
-        sys.executable, "-m", "handyman", "slave", "--listen", "udp://127.0.0.1:0",
-        "--robot", "sim", "--view", "browser", "--view-port", "0", "--status-every", "0",
-        *extra,
-    ]  # fmt: skip
-    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
-    url = address = None
-    lines = []
-    while address is None:
-        line = proc.stderr.readline()
-        if not line:
-            break
-        lines.append(line)
-        m = re.search(r"live view at (http://127\.0\.0\.1:\d+/?)", line)
-        url = m.group(1) if m else url
-        m = re.search(r"listening on (udp://\S+)", line)
-        address = parse_address(m.group(1)) if m else None
-    assert url is not None and address is not None, "".join(lines)
-    return proc, url.rstrip("/") + "/", address
 
 
 def test_the_live_page_follows_a_real_master(tmp_path):

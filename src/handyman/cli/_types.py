@@ -19,6 +19,7 @@ __all__ = [
     "add_recognizer_options",
     "add_speed_option",
     "add_status_option",
+    "add_view_port_option",
     "add_virtual_operator_options",
     "glove_speed",
     "guard_config",
@@ -302,4 +303,17 @@ def add_hand_option(p: argparse.ArgumentParser, when: str = "") -> None:
         metavar="NAME|PATH",
         help=f"{when}the simulated hand: a shipped one's name (hand15, the default; "
         "handyman hand list) or a folder with a hand.toml (docs/hand-file.md)",
+    )
+
+
+def add_view_port_option(p: argparse.ArgumentParser, default: int) -> None:
+    """``--view-port PORT``: the live page's port (``default`` when not given, or a free
+    one, printed, when that is taken)."""
+    p.add_argument(
+        "--view-port",
+        type=integer(0, 65535),
+        default=None,
+        metavar="PORT",
+        help=f"with --view browser: the page's port on 127.0.0.1 (default {default}, "
+        "or a free one, printed, when it is taken; 0: any free one)",
     )

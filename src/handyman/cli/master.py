@@ -56,6 +56,7 @@ from ._types import (
     add_recognizer_options,
     add_speed_option,
     add_status_option,
+    add_view_port_option,
     glove_speed,
     guard_config,
     integer,
@@ -135,14 +136,7 @@ def register(subparsers: Any) -> None:
         help="browser: the live page of the master (state, recognised gesture, task, glove "
         "time) on http://127.0.0.1, URL printed on stderr; default none",
     )
-    p.add_argument(
-        "--view-port",
-        type=integer(0, 65535),
-        default=None,
-        metavar="PORT",
-        help=f"with --view browser: the page's port on 127.0.0.1 (default {DEFAULT_VIEW_PORT}, "
-        "or a free one, printed, when it is taken; 0: any free one)",
-    )
+    add_view_port_option(p, DEFAULT_VIEW_PORT)
     p.set_defaults(func=_run, parser=p)
 
 

@@ -54,7 +54,7 @@ from ._record import add_record, check_record, slave_recording
 from ._types import (
     add_hand_option,
     add_status_option,
-    integer,
+    add_view_port_option,
     number,
     require_loopback,
     udp_address,
@@ -135,14 +135,7 @@ def register(subparsers: Any) -> None:
         "display), browser (a page on http://127.0.0.1, URL printed on stderr), auto (native "
         "where a display exists, else browser); default none",
     )
-    p.add_argument(
-        "--view-port",
-        type=integer(0, 65535),
-        default=None,
-        metavar="PORT",
-        help=f"with --view browser: the page's port on 127.0.0.1 (default {DEFAULT_VIEW_PORT}, "
-        "or a free one, printed, when it is taken; 0: any free one)",
-    )
+    add_view_port_option(p, DEFAULT_VIEW_PORT)
     p.add_argument(
         "--log",
         metavar="FILE.jsonl",
