@@ -211,3 +211,36 @@ def test_demo_on_the_four_finger_hand(tmp_path):
     assert (
         "hand allegro16 (4 fingers: thumb, index, middle, ring)" in (out / "index.html").read_text()
     )
+
+
+@pytest.mark.skipif(
+    not (importlib.util.find_spec("mujoco") and importlib.util.find_spec("mcap")),
+    reason="needs MuJoCo and mcap (extras 'sim' and 'session')",
+)
+def test_demo_record_makes_one_session_file_that_checks(tmp_path):
+    """``demo --record``: both sides merged into one file that ``session check`` passes, and
+    the report shows its per-stage latency (``session info``'s)."""
+    scenario = tmp_path / "short.toml"
+    scenario.write_text(SCENARIO)
+    out, record = tmp_path / "report", tmp_path / "demo.mcap"
+    proc = subprocess.run(
+        [sys.executable, "-m", "handyman", "demo", "--out", str(out), "--scenario", str(scenario),
+         "--speed", SPEED, "--robot", "sim", "--seed", "3", "--record", str(record)],
+        capture_output=True, text=True, timeout=HANG_GUARD,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert record.is_file() and not list(tmp_path.glob("demo.mcap.*"))  # side files merged
+    check = subprocess.run(
+        [sys.executable, "-m", "handyman", "session", "check", str(record)],
+        capture_output=True, text=True, timeout=HANG_GUARD,
+    )  # fmt: skip
+    assert check.returncode == 0, check.stdout + check.stderr
+    results = check_report(out)
+    session = results["session"]
+    assert session["file"] == str(record)
+    latency = session["latency"]
+    for stage in ("glove_read_to_recognised", "sent_to_received", "received_to_commanded",
+                  "commanded_to_moved"):  # fmt: skip
+        assert latency[stage]["n"] > 0 and latency[stage]["p50_ms"] >= 0, stage
+    assert latency["sent_to_received"]["p50_ms"] < 1000  # ms on one machine, not seconds
+    assert 'id="session"' in (out / "index.html").read_text()

@@ -214,6 +214,9 @@ def demo_results(run: DemoRun) -> dict[str, Any]:
         "snapshots": _snapshots(run),
         "missed": missed_frames(run.offline["fuzzy"], library),
         "object_motion": object_motion(run),
+        "session": None
+        if run.session is None
+        else {k: run.session[k] for k in ("file", "size_bytes", "duration_s", "latency")},
     }
 
 

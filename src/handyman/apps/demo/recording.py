@@ -15,7 +15,13 @@ if TYPE_CHECKING:
     from ...edges.session import MasterRecording
     from .run import DemoConfig
 
-__all__ = ["master_recording", "merge_recording", "side_files", "slave_record_args"]
+__all__ = [
+    "master_recording",
+    "merge_recording",
+    "session_summary",
+    "side_files",
+    "slave_record_args",
+]
 
 
 def side_files(record: Path) -> tuple[Path, Path]:
@@ -63,3 +69,14 @@ def merge_recording(config: DemoConfig) -> dict[str, Any] | None:
     master.unlink()
     slave.unlink()
     return info
+
+
+def session_summary(config: DemoConfig) -> dict[str, Any] | None:
+    """``handyman session info``'s summary of the merged file (None without one): the
+    report shows its per-stage latency."""
+    if config.record is None:
+        return None
+    from ...edges.session import read_session
+    from ..session.summary import summarise
+
+    return summarise(read_session(config.record))

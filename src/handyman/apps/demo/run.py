@@ -34,7 +34,7 @@ from .animation import (
     animation_plan,
     pose_glove_times,
 )
-from .recording import master_recording, merge_recording, slave_record_args
+from .recording import master_recording, merge_recording, session_summary, slave_record_args
 
 if TYPE_CHECKING:
     from ...core.frame import GloveFrame
@@ -158,6 +158,8 @@ class DemoRun:
             frames cannot be simulated again (a scenario that is not the source's).
         animation: the process rendering the animation (robot ``sim``), None without.
         animation_error: why there is no animation, when it could not be started.
+        session: ``handyman session info``'s summary of the recorded session file
+            (``--record``), None without one.
     """
 
     config: DemoConfig
@@ -176,6 +178,7 @@ class DemoRun:
     truth: Truth | None = None
     animation: AnimationProcess | None = None
     animation_error: str | None = None
+    session: dict[str, Any] | None = None
 
     def finish_animation(self, timeout: float = _ANIMATION_TIMEOUT) -> dict[str, Any] | None:
         """Wait for the animation; ``animation.json``'s content, ``{"error": why}`` when it
@@ -515,11 +518,13 @@ def run_demo(config: DemoConfig, progress: Progress, *, backend: str = "auto") -
         raise
     timings["live_s"] = time.monotonic() - t_start
     merged = merge_recording(config)
+    session = None
     if merged is not None:
         progress(
             f"session recorded: {config.record} "
             f"(slave clock: {merged['clocks']['slave']['method']})"
         )
+        session = session_summary(config)
 
     recording = Recording.from_frames(kept, rate=src.rate)
     truth = _truth(config, recording)
@@ -563,6 +568,7 @@ def run_demo(config: DemoConfig, progress: Progress, *, backend: str = "auto") -
         truth=truth,
         animation=animation,
         animation_error=animation_error,
+        session=session,
     )
 
 

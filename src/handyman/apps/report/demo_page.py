@@ -472,6 +472,44 @@ def _link(page: Page) -> None:
         "Start-up times are wall-clock seconds since the demo started the slave (the "
         "progress lines count from the command's own start, a moment earlier)."
     )
+    if results.get("session"):
+        _session_latency(page)
+
+
+#: ``session info``'s stages, in the order a frame passes them, with what they are.
+_SESSION_STAGES = (
+    ("glove_read_to_recognised", "glove read → recognised (master: features, recogniser)"),
+    ("recognised_to_sent", "recognised → sent (guard, state machine, schedule, socket)"),
+    ("sent_to_received", "sent → received (UDP on 127.0.0.1, the slave's receive loop)"),
+    ("received_to_commanded", "received → commanded (slave state machine → hand target)"),
+    ("commanded_to_moved", "commanded → moved (controller and physics, per run of commands)"),
+    ("glove_read_to_received", "glove read → received (end to end to the slave)"),
+    ("glove_read_to_moved", "glove read → moved (end to end to the object)"),
+)
+
+
+def _session_latency(page: Page) -> None:
+    """The recorded session's per-stage latency (``demo --record``; ``session info``)."""
+    session = page.results["session"]
+    rows = []
+    for key, label in _SESSION_STAGES:
+        if session["latency"].get(key) is None:
+            continue
+        k = f"session.latency.{key}"
+        rows.append(
+            [label, page.cell(f"{k}.n"), page.cell(f"{k}.p50_ms", 2),
+             page.cell(f"{k}.p95_ms", 2), page.cell(f"{k}.p99_ms", 2)]
+        )  # fmt: skip
+    page.heading("Per-stage latency of the recorded session", anchor="session")
+    page.table(["stage", "n", "p50 (ms)", "p95 (ms)", "p99 (ms)"], rows)
+    page.para(
+        f"From the session file {html.escape(session['file'])} "
+        f"({format_size(int(session['size_bytes']))}, {session['duration_s']:.1f} s), "
+        "every stream of both sides on one time base (handyman session info prints the "
+        "same; docs/sessions.md). The stages are stamped per record on each host's clock "
+        "(here one machine, one monotonic clock); the end-to-end rows are measured on their "
+        "own, not summed."
+    )
 
 
 def _files(page: Page) -> None:
