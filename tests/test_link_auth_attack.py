@@ -259,15 +259,27 @@ def test_attacker_process_gets_nothing_accepted(tmp_path):
         f"{k['captured']} legitimate datagrams seen; slave: {a.accepted} accepted (master "
         f"sent {hit['loop'].sent}), opener counts {a.as_dict()}, kernel drops {hit['drops']}"
     )
-    # The session is unaffected: same end, and (when nothing was dropped) the very same
-    # sequence of targets as without the attacker.
+    # The session is unaffected: same end, and (when nothing was dropped and neither
+    # slave's loop stalled past its watchdog, after which it rightly waits for a confirmed
+    # state word and so skips values; a loaded machine can stall it) the very same
+    # sequence of states and of values given to the robot as without the attacker.
     assert hit["slave"].target == clean["slave"].target
-    if a.accepted == hit["loop"].sent:
-        assert _from_first_byte(hit["targets"]) == _from_first_byte(clean["targets"])
+    stalled = hit["slave"].stats.link_losses + clean["slave"].stats.link_losses
+    if a.accepted == hit["loop"].sent and not stalled:
+        assert _steps(hit["targets"]) == _steps(clean["targets"])
 
 
-def _from_first_byte(targets):
-    """The targets from the first datagram on (before it, how often the slave ticked
-    depends on when the master started)."""
+def _steps(targets):
+    """From the first datagram on (before it, how often the slave ticked depends on when
+    the master started): each status the robot was given, with the task it ended on. The
+    slave hands the robot every status, but datagrams waiting together reach it as one
+    target (``edges.loops.slave``), so a value in between may be passed over in one run
+    and not in another."""
     i = next(i for i, t in enumerate(targets) if not t.link_lost)
-    return targets[i:]
+    out: list[tuple] = []
+    for t in targets[i:]:
+        if out and out[-1][0] == t.status:
+            out[-1] = (t.status, t.task)
+        else:
+            out.append((t.status, t.task))
+    return out
