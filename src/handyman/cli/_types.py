@@ -12,6 +12,8 @@ import math
 from collections.abc import Callable
 from typing import Any
 
+from ..core.hand.default import DEFAULT_HAND_NAME
+
 __all__ = [
     "SEED",
     "add_guard_options",
@@ -301,7 +303,7 @@ def add_hand_option(p: argparse.ArgumentParser, when: str = "") -> None:
     p.add_argument(
         "--hand",
         metavar="NAME|PATH",
-        help=f"{when}the simulated hand: a shipped one's name (hand15, the default; "
+        help=f"{when}the simulated hand: a shipped one's name ({DEFAULT_HAND_NAME}, the default; "
         "handyman hand list) or a folder with a hand.toml (docs/hand-file.md)",
     )
 

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ...core.hand.model import DEFAULT_HAND_NAME
+from ...core.hand.default import DEFAULT_HAND_NAME
 from ...core.vocabulary import DOFS
 from ..evaluation.object_motion import (
     MOTION_THRESHOLD,

@@ -24,6 +24,7 @@ from ...core.master.guard import GuardConfig
 from ...core.master.pipeline import MasterPipeline
 from ...core.recognizers import ENGINES, make_recognizer
 from ...edges.loops.runner import MasterLoop
+from ...edges.mujoco.pose_log import LATENCY_RATE
 from ...errors import HandymanError
 from ..experiments import Trace, TraceRecorder, trace_master
 from .analysis import expected_slave, slave_state_name
@@ -53,9 +54,6 @@ _SLAVE_STOP_TIMEOUT = 20.0  # s for the final snapshot and log line after SIGTER
 _SETTLE = 0.5  # s of wall time the hand gets to finish its last motion before SIGTERM
 _CATCH_UP_TIMEOUT = 15.0  # s the slave gets to reach the master's final state (a busy machine)
 _CATCH_UP_POLL = 0.05  # s between reads of the slave's log while waiting for that
-#: The slave's object-pose log rate in the demo (records/s): a 4 ms grid for the latency
-#: from a stroke to the object's first motion, a few MB for the session.
-DEMO_POSE_RATE = 250.0
 _ANIMATION_TIMEOUT = 120.0  # s the animation may still need once the report is drawn
 
 #: ``progress(message)``: one line of progress.
@@ -431,7 +429,7 @@ def run_demo(config: DemoConfig, progress: Progress, *, backend: str = "auto") -
         rate = ANIMATION_FPS * config.speed
         slave_args += ["--snapshots", str(snapdir), "--poses", str(poses_file)]
         slave_args += ["--poses-rate", f"{rate:g}"]
-        slave_args += ["--pose-log", str(pose_log), "--pose-rate", f"{DEMO_POSE_RATE:g}"]
+        slave_args += ["--pose-log", str(pose_log), "--pose-rate", f"{LATENCY_RATE:g}"]
         if config.hand is not None:
             slave_args += ["--hand", config.hand]
     elif pose_log.exists():

@@ -17,8 +17,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ...core.hand.default import DEFAULT_HAND_NAME
 from ...core.slave import SlaveConfig, SlaveMachine
 from ...core.vocabulary import DOFS
+from ...edges.mujoco.pose_log import LATENCY_RATE
 from ..evaluation.object_motion import (
     PoseSeries,
     StrokeLatency,
@@ -37,15 +39,13 @@ if TYPE_CHECKING:
     from ...sim.operator import Truth
     from .trace import Trace
 
-__all__ = ["REPLAY_RATE", "eval_hand_motion", "hand_motion", "merge_unintended", "replay_on_hand"]
+__all__ = ["eval_hand_motion", "hand_motion", "merge_unintended", "replay_on_hand"]
 
-#: Pose records per second of simulated time in a replay (the demo's rate).
-REPLAY_RATE = 250.0
 _SOURCE = ("127.0.0.1", 50091)  # the one master the replayed slave pairs with
 
 
 def replay_on_hand(
-    trace: Trace, *, rate: float = REPLAY_RATE, hand: HandSpec | None = None
+    trace: Trace, *, rate: float = LATENCY_RATE, hand: HandSpec | None = None
 ) -> PoseSeries:
     """Replay ``trace``'s bytes on the simulated ``hand`` (default: the default hand); its
     pose records on glove time (``t`` and ``wall`` are both the glove time, ``start`` 0).
@@ -125,7 +125,6 @@ def eval_hand_motion(
     three frames).
     """
     from ...core.recognizers import make_recognizer
-    from ...edges.hands import load_hand
     from ...sim.operator import get_subject, simulate_with_truth
     from ...sim.scenarios import resolve_scenario
     from .trace import trace_master
@@ -148,7 +147,7 @@ def eval_hand_motion(
         strokes += got
     return {
         "engine": engine,
-        "hand": (hand if hand is not None else load_hand()).name,
+        "hand": DEFAULT_HAND_NAME if hand is None else hand.name,
         "subjects": list(subjects),
         "unintended": merge_unintended(sessions),
         "latency": latency_summary(strokes),

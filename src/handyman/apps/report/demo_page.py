@@ -18,6 +18,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ...core.hand.default import DEFAULT_HAND_NAME
 from .demo_guide import glossary, glossary_section, how_to_read_section
 from .diagrams import draw_gesture_postures, draw_state_diagram
 from .figures import _demo_engines, _demo_timeline
@@ -130,7 +131,7 @@ def _hand_words(results: Mapping[str, Any]) -> str:
     """``hand15 (thumb, index, middle, ring, little)``: the hand's name and its fingers as
     the slave's pose log names them."""
     motion = results.get("object_motion") or {}
-    name = motion.get("hand") or results["config"].get("hand") or "hand15"
+    name = motion.get("hand") or results["config"].get("hand") or DEFAULT_HAND_NAME
     fingers = motion.get("fingers") or []
     return f"{name} ({len(fingers)} fingers: {', '.join(fingers)})" if fingers else name
 

@@ -10,6 +10,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ...core.hand.default import DEFAULT_HAND_NAME
 from ...core.vocabulary import DOFS
 from .figures import _bars, _confusion_figure, _subject_figure, _sweep_figure, _thesis_figure
 from .page import _MISSING, Page, _provenance_table, _subject_phrase, write_json
@@ -575,10 +576,11 @@ def _object_motion_section(page: Page, motion: Mapping[str, Any]) -> None:
         rows,
     )
     subjects = ", ".join(str(s) for s in motion["subjects"])
+    hand = motion.get("hand", DEFAULT_HAND_NAME)
     page.para(
         f"The mixed session of subject(s) {subjects} (3-finger mode, {motion['engine']} "
-        f"recogniser) replayed byte by byte on the simulated hand {motion.get('hand', 'hand15')} "
-        "in-process, on glove time "
+        f"recogniser) replayed byte by byte on the simulated hand {hand} in-process, on "
+        "glove time "
         "(no link, no second process). Unintended motion: the largest distance of each DoF "
         "not commanded from where it was when the manipulation began, the physical "
         "counterpart of the command's drift. Stroke → object: from the stroke's onset in "

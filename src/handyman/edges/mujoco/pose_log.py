@@ -34,10 +34,13 @@ if TYPE_CHECKING:
     from ...core.hand.pose import Pose
     from .sim import SimRobot
 
-__all__ = ["DEFAULT_RATE", "SCHEMA", "PoseLog", "displacement", "pose_line"]
+__all__ = ["DEFAULT_RATE", "LATENCY_RATE", "SCHEMA", "PoseLog", "displacement", "pose_line"]
 
 #: Records per second of simulated time unless asked otherwise.
 DEFAULT_RATE = 30.0
+#: Records per second where the stroke-to-object latency is measured from them (the
+#: demo's pose log, the in-process replay, a session's ``/slave/motion``): a 4 ms grid.
+LATENCY_RATE = 250.0
 #: The schema version in the header line.
 SCHEMA = 1
 _FLUSH_S = 1.0  # seconds of simulated time between flushes

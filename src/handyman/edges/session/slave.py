@@ -30,6 +30,7 @@ from ...core.link.transport import Address, Receiver
 from ...core.vocabulary import DOFS
 from ...errors import HandymanError
 from .._closing import Closing
+from ..mujoco.pose_log import LATENCY_RATE
 from .records import (
     TargetValues,
     link_received_record,
@@ -45,10 +46,8 @@ if TYPE_CHECKING:
     from ...core.slave import TaskTarget
     from ..loops.slave import Robot
 
-__all__ = ["MOTION_RATE", "RecordingReceiver", "RecordingRobot", "SlaveRecording", "quaternion"]
+__all__ = ["RecordingReceiver", "RecordingRobot", "SlaveRecording", "quaternion"]
 
-#: Samples a second of simulated time on ``/slave/motion`` (as the demo's pose log).
-MOTION_RATE = 250.0
 _TASK_VALUES = attrgetter(*DOFS)  # TaskPosition → (7,) in DOFS order
 #: A motion sample as it crosses: (ns, sim_t, manipulation, command (7,), displacement (7,)).
 MotionSample = tuple[int, float, "str | None", tuple[float, ...], tuple[float, ...]]
@@ -206,7 +205,7 @@ class SlaveRecording(Closing):
         info: dict[str, Any],
         notice: Callable[[str], None] | None = None,
         observe_rate: float = 30.0,
-        motion_rate: float = MOTION_RATE,
+        motion_rate: float = LATENCY_RATE,
     ) -> None:
         self.clock = host_clock()
         self.recorder = Recorder(
