@@ -15,10 +15,37 @@ The MuJoCo simulation, snapshots and live view are at the edge, in
 
 from __future__ import annotations
 
-from .controller import ControllerConfig, HandCommand, HandController, Phase
-from .kinematics import FingerKinematics, IKResult
-from .pose import Pose
-from .spec import FingerSpec, Grasp, HandSpec, ObjectSpec, Role, TaskLimits, loads_hand
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .controller import ControllerConfig, HandCommand, HandController, Phase
+    from .kinematics import FingerKinematics, IKResult
+    from .pose import Pose
+    from .spec import FingerSpec, Grasp, HandSpec, ObjectSpec, Role, TaskLimits, loads_hand
+
+# Imported on first use: ``import handyman`` reads the default hand's spec (through
+# :mod:`handyman.edges.hands`), and a command that drives no hand should not pay for the
+# controller and the kinematics as well.
+_WHERE = {
+    **dict.fromkeys(("ControllerConfig", "HandCommand", "HandController", "Phase"), "controller"),
+    **dict.fromkeys(("FingerKinematics", "IKResult"), "kinematics"),
+    "Pose": "pose",
+    **dict.fromkeys(
+        ("FingerSpec", "Grasp", "HandSpec", "ObjectSpec", "Role", "TaskLimits", "loads_hand"),
+        "spec",
+    ),
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
+    globals()[name] = value
+    return value
+
 
 __all__ = [
     "ControllerConfig",
