@@ -46,7 +46,7 @@ from ..slave import SlaveState, TaskTarget
 from ..vocabulary import MODE_DOFS, Dof, Mode, TaskPosition
 from .default import default_hand
 from .kinematics import FingerKinematics
-from .pose import DOFS, Pose, matrix_rotvec, task_pose
+from .pose import DOFS, Pose, task_pose
 from .spec import Grasp, HandSpec
 
 __all__ = ["ControllerConfig", "HandCommand", "HandController", "Phase"]
@@ -144,6 +144,17 @@ class ControllerConfig:
         return cls(**values)  # type: ignore[arg-type]
 
 
+@dataclass(frozen=True)
+class _Clearance:
+    """A full collision check (:meth:`HandController._margins`) and where it was made."""
+
+    q: list[list[float]]  # (n, 3) the joints
+    rod: Pose | None  # the object's pose (None: no object rule)
+    rod_pos: list[float] | None  # (3,) its position
+    pair: list[float]  # (P,) the margin per pair of fingers (m)
+    rods: list[float]  # (n,) per finger from the object; empty without one
+
+
 def _mask(grasp: Grasp, n: int) -> NDArray[np.bool_]:
     mask = np.zeros(n, dtype=bool)
     mask[list(grasp.fingers)] = True
@@ -179,14 +190,24 @@ class HandController:
         home = home or Pose(hand.object_home.copy(), np.eye(3))
         self._standby = hand.standby  # (n, 3)
         self._grasps = hand.grasps
-        self._vmax = np.array(
+        self._vmax = self.config.dt * np.array(  # (7,) the largest task step of a tick
             [self.config.angular_speed if d.rotational else self.config.linear_speed for d in DOFS]
         )
-        # How far (m) a finger's link points can move per radian of [abd, mcp, pip]: the
-        # longest finger's length, twice for the PIP (the coupled DIP turns with it).
-        self._joint_reach = np.array([1.0, 1.0, 2.0]) * float(hand.links.sum(axis=1).max())
+        # How far (m) each finger's link points can move per radian of [abd, mcp, pip]
+        # (n, 3): the abduction and MCP axes pass through the finger's base, so its length
+        # (L1 + L2 + L3); the PIP turns the last two links and the coupled DIP the last
+        # again, so L2 + 2·L3.
+        links = hand.links
+        length = links.sum(axis=1)
+        self._reach_rows = np.stack(
+            [length, length, links[:, 1] + 2.0 * links[:, 2]], axis=1
+        ).tolist()
         self._open_tips = self.kin.fingertips(self._standby)  # (n, 3)
-        self._eye = np.eye(n, dtype=bool)
+        self._pairs = np.triu_indices(n, 1)  # (P,), (P,): every pair of fingers once
+        self._pair_rows: tuple[list[int], list[int]] = (
+            self._pairs[0].tolist(),
+            self._pairs[1].tolist(),
+        )
         self._masks = {m: _mask(g, n) for m, g in self._grasps.items()}
         self._tips = {m: g.tips for m, g in self._grasps.items()}  # (k, 3) object frame
         self._allowed = {
@@ -211,7 +232,7 @@ class HandController:
         self._task = np.zeros(_N)  # the achieved displacement
         self._object_pose: Pose | None = None  # the held object's target for _task
         self._blocked: dict[int, tuple[float, bytes, str]] = {}  # DoF → (direction, _task, why)
-        self._clear_ref: tuple[Array, Pose | None, float] | None = None  # last full check
+        self._clear_ref: _Clearance | None = None  # the last full check
         self._ramp = (np.zeros(_N), np.zeros(_N), -math.inf)  # from, to, start time
         self._last: HandCommand | None = None
 
@@ -248,29 +269,34 @@ class HandController:
         of the mode's object (``rod``), every link keeps the distance :meth:`_link_need`
         sets from its cylinder.
         """
+        pair, rods = self._margins(q, mode, rod)
+        return min(float(pair.min(initial=math.inf)), float(rods.min(initial=math.inf)))
+
+    def _margins(self, q: Array, mode: Mode, rod: Pose | None) -> tuple[Array, Array]:
+        """The margins of :meth:`clearance` rule by rule: ``(P,)`` per pair of fingers (in
+        the order of ``self._pairs``) and ``(n,)`` per finger from the object (empty
+        without ``rod``)."""
         tip = self.hand.tip_radius
         pts = self.kin.link_points(q)  # (n, K, 3)
-        n, k = pts.shape[:2]
-        flat = pts.reshape(-1, 3)
-        sq = np.einsum("ij,ij->i", flat, flat)
-        d2 = sq[:, None] + sq[None, :] - 2.0 * (flat @ flat.T)  # (nK, nK) squared distances
-        pair = d2.reshape(n, k, n * k).min(axis=1).reshape(n, n, k).min(axis=2)  # (n, n)
-        pair[self._eye] = np.inf
-        worst = (
-            math.sqrt(max(float(pair.min()), 0.0)) - 2.0 * tip - self.config.link_gap
-            if n > 1
-            else math.inf
+        i, j = self._pairs
+        a, b = pts[i], pts[j]  # (P, K, 3) each
+        d2 = (  # (P, K, K) squared distances between the two fingers' points
+            np.einsum("pkx,pkx->pk", a, a)[:, :, None]
+            + np.einsum("pkx,pkx->pk", b, b)[:, None, :]
+            - 2.0 * (a @ b.transpose(0, 2, 1))
         )
+        near = np.maximum(d2.reshape(len(i), -1).min(axis=1, initial=math.inf), 0.0)  # (P,)
+        pair: Array = np.sqrt(near) - (2.0 * tip + self.config.link_gap)
         if rod is None:
-            return worst
+            return pair, np.empty(0)
         obj = self.hand.objects[self._grasps[mode].object]
         loc = (pts - rod.pos) @ rod.rot  # object frame; its axis is y
-        radial = np.sqrt(loc[..., 0] ** 2 + loc[..., 2] ** 2) - obj.radius
+        radial = np.hypot(loc[..., 0], loc[..., 2]) - obj.radius
         axial = np.abs(loc[..., 1] - obj.centre) - obj.half_length
-        out_r, out_a = np.maximum(radial, 0.0), np.maximum(axial, 0.0)
         inside = np.minimum(np.maximum(radial, axial), 0.0)
-        dist = np.sqrt(out_r**2 + out_a**2) + inside - tip  # (n, K)
-        return min(worst, float((dist - self._need[mode]).min()))
+        outside = np.hypot(np.maximum(radial, 0.0), np.maximum(axial, 0.0))
+        rods: Array = (outside + inside - tip - self._need[mode]).min(axis=1)  # (n,)
+        return pair, rods
 
     # -- state -------------------------------------------------------------------------
 
@@ -457,18 +483,20 @@ class HandController:
         if grasp.trigger is not None:
             travel = self.hand.objects[grasp.object].trigger_travel
             ref[_PG] = min(max(ref[_PG], 0.0), travel * 1e3)
-        vmax = self._vmax * self.config.dt
-        step = np.minimum(np.maximum(ref - self._task, -vmax), vmax)
-        for i in [i for i in self._blocked if step[i] == 0.0]:
+        vmax = self._vmax
+        steps = np.minimum(np.maximum(ref - self._task, -vmax), vmax).tolist()
+        for i in [i for i in self._blocked if steps[i] == 0.0]:
             del self._blocked[i]  # no longer pressing against the edge
-        for i in np.flatnonzero(step):
-            direction = math.copysign(1.0, step[i])
+        for i, step in enumerate(steps):
+            if step == 0.0:
+                continue
+            direction = math.copysign(1.0, step)
             key = self._task.tobytes()
             seen = self._blocked.get(i)
             if seen is not None and seen[:2] == (direction, key):
                 continue  # the same step from the same place failed before
             trial = self._task.copy()
-            trial[i] += step[i]
+            trial[i] += step
             pose = self._object_target(trial)
             tips = self._tips[mode]
             if grasp.trigger is not None:
@@ -490,26 +518,47 @@ class HandController:
 
     def _clear(self, q: Array, mode: Mode, rod: Pose | None) -> bool:
         """Whether ``q`` and the rod at ``rod`` meet the collision rules, computed in full
-        only when the margin left from the last full check might be used up.
+        only when a rule's margin left from the last full check might be used up.
 
-        Every rule is a distance between link points (or a point and the rod) minus a
-        constant, so it changes by at most how far the points moved relative to each
-        other since then: a finger's points move at most ``L·(|Δa| + |Δb| + 2|Δc|)`` (L
-        its length, the PIP counted twice for the coupled DIP), the rod's by its
-        translation plus its rotation angle times its farthest point's distance.
+        Every rule is a distance between link points of two fingers (or between a finger's
+        points and the rod) minus a constant, so it changes by at most how far those
+        points moved since then: a finger's points move at most
+        ``L·(|Δa| + |Δb|) + (L₂ + 2·L₃)·|Δc|`` (L its length; the PIP turns the last two
+        links, the coupled DIP the last again), the rod's by its
+        translation plus its rotation angle times its farthest point's distance. A rule
+        far from its limit (a finger the mode does not use) then never asks for the full
+        check, however close another is.
         """
+        # On floats: this runs on every tick that moves a DoF, where numpy's per-call
+        # overhead on (n, 3) arrays would be most of the cost.
         ref = self._clear_ref
-        if ref is not None:
-            q_ref, rod_ref, margin = ref
-            dq = np.abs(q - q_ref) @ self._joint_reach  # (n,)
-            moved = 2.0 * float(dq.max())
-            if rod is not None and rod_ref is not None:
+        rows = q.tolist()
+        if ref is not None and (rod is None) == (ref.rod is None):
+            moved = [  # per finger, how far its points may have moved (m)
+                abs(a0 - b0) * r0 + abs(a1 - b1) * r1 + abs(a2 - b2) * r2
+                for (a0, a1, a2), (b0, b1, b2), (r0, r1, r2) in zip(
+                    rows, ref.q, self._reach_rows, strict=True
+                )
+            ]
+            ok = all(
+                m > moved[i] + moved[j] for m, i, j in zip(ref.pair, *self._pair_rows, strict=True)
+            )
+            if ok and rod is not None and ref.rod is not None:
                 extent = self.hand.objects[self._grasps[mode].object].extent
-                turn = float(np.linalg.norm(matrix_rotvec(rod_ref.rot.T @ rod.rot)))
-                shift = rod.pos - rod_ref.pos
-                moved += math.sqrt(float(shift @ shift)) + turn * extent
-            if margin - moved > 0.0:
+                # The rotation angle from the trace: trace(AᵀB) = Σ A∘B.
+                cos = (float(np.vdot(ref.rod.rot, rod.rot)) - 1.0) / 2.0
+                turn = math.acos(min(1.0, max(-1.0, cos)))
+                carried = math.dist(rod.pos.tolist(), ref.rod_pos) + turn * extent
+                ok = all(m - d > carried for m, d in zip(ref.rods, moved, strict=True))
+            if ok:
                 return True
-        margin = self.clearance(q, mode, rod)
-        self._clear_ref = (q, rod, margin) if margin >= 0.0 else None
-        return margin >= 0.0
+        pair, rods = self._margins(q, mode, rod)
+        clear = bool((pair >= 0.0).all() and (rods >= 0.0).all())
+        self._clear_ref = (
+            _Clearance(
+                rows, rod, None if rod is None else rod.pos.tolist(), pair.tolist(), rods.tolist()
+            )
+            if clear
+            else None
+        )
+        return clear

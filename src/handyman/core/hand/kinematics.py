@@ -72,6 +72,18 @@ def link_weights(links: Array) -> Array:
 # the flexion plane (the DIP adds its coupled c to the last).
 _EYE3 = np.eye(3)
 _ANGLES = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 1.0, 1.0], [0.0, 0.0, 1.0, 2.0]])
+# One sine call gives everything the link vectors need: sin of [π/2, a + π/2, a, the three
+# link directions + π/2, the three link directions] = [1, cos a, sin a, cos θ₁₂₃, sin θ₁₂₃].
+_TRIG = np.array(
+    [
+        [0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0],
+        [0.0, 0.0, 0.0, 0.0, 1.0, 2.0, 0.0, 1.0, 2.0],
+    ]
+)
+_TRIG_OFFSET = np.array([1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0]) * (math.pi / 2)
+# Point weights over the three link vectors: [MCP, PIP, DIP, tip] = cumulative sums.
+_SKELETON = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [1.0, 1.0, 1.0]])
 
 
 def _per_finger(x: Array, weights: Array) -> Array:
@@ -211,6 +223,17 @@ class FingerKinematics:
         self._rot_t = np.swapaxes(self.base_rot, -1, -2)  # (n, 3, 3) palm → finger base
         roll = np.array([f.abduction is Abduction.ROLL for f in self.hand.fingers])
         self._roll = roll if roll.any() else None  # (n,) the fingers with a roll abduction
+        # The link vectors' palm-frame directions per finger, ``(n, 6, 3)``: the rows that
+        # [cos θ, cos θ cos a, cos θ sin a, sin θ, sin θ cos a, sin θ sin a] multiply
+        # (θ a link's direction in the flexion plane, a the abduction).
+        flex = np.zeros((6, 3))
+        flex[[1, 2, 3], [0, 1, 2]] = 1.0  # (u cos a, u sin a, w)
+        rolled = np.zeros((6, 3))
+        rolled[[0, 4, 5], [0, 2, 1]] = [1.0, 1.0, -1.0]  # (u, -w sin a, w cos a)
+        local = np.where(roll[:, None, None], rolled, flex)  # (n, 6, 3)
+        self._basis = local @ self._rot_t  # (n, 6, 3)
+        self._lengths = np.tile(self.links, 2)  # (n, 6): L1..L3 twice
+        self._link_sums = self.link_weights @ _SKELETON  # (K, 3) over the link vectors
         # The same, as floats per finger, for the solver.
         self._links = [tuple(row) for row in self.links.tolist()]
         self._rolls = roll.tolist()
@@ -264,29 +287,26 @@ class FingerKinematics:
             j = np.where(self._roll[:, None, None], jr, j)
         return p, j
 
+    def _points(self, q: Array, sums: Array) -> Array:
+        """Points ``(..., n, M, 3)`` (palm frame) at ``sums (M, 3)`` of each finger's three
+        link vectors from its base origin, for ``q (..., n, 3)``: one sine call and three
+        products, whatever the points (the skeleton, the link points, the fingertips)."""
+        s = np.sin(np.asarray(q, dtype=float) @ _TRIG + _TRIG_OFFSET)  # (..., n, 9)
+        lengths = s[..., 3:] * self._lengths  # (..., n, 6): L cos θ, L sin θ
+        per_link = np.swapaxes(lengths.reshape(*s.shape[:-1], 2, 3), -1, -2)  # (..., n, 3, 2)
+        terms = per_link[..., None] * s[..., None, None, :3]  # (..., n, 3, 2, 3)
+        vectors = terms.reshape(*s.shape[:-1], 3, 6) @ self._basis  # (..., n, 3, 3)
+        out: Array = self.base_pos[:, None, :] + sums @ vectors
+        return out
+
     def skeleton(self, q: Array) -> Array:
         """Joint centres and fingertip site ``(..., n, 4, 3)``: [MCP, PIP, DIP, tip], palm frame."""
-        ang = np.asarray(q, dtype=float) @ _ANGLES  # (..., n, 4)
-        cs, sn = np.cos(ang), np.sin(ang)
-        u = np.cumsum(cs[..., 1:] * self._l, axis=-1)  # (..., n, 3): PIP, DIP, tip
-        w = np.cumsum(sn[..., 1:] * self._l, axis=-1)
-        local = np.zeros((*u.shape[:-1], 4, 3))  # MCP at the base origin
-        ca, sa = cs[..., :1], sn[..., :1]
-        local[..., 1:, 0] = u * ca
-        local[..., 1:, 1] = u * sa
-        local[..., 1:, 2] = w
-        if self._roll is not None:
-            roll = self._roll[:, None]
-            local[..., 1:, 0] = np.where(roll, u, local[..., 1:, 0])
-            local[..., 1:, 1] = np.where(roll, -w * sa, local[..., 1:, 1])
-            local[..., 1:, 2] = np.where(roll, w * ca, local[..., 1:, 2])
-        out: Array = self.base_pos[:, None, :] + local @ self._rot_t
-        return out
+        return self._points(q, _SKELETON)
 
     def link_points(self, q: Array) -> Array:
         """Points along each finger's links ``(..., n, K, 3)`` (palm frame), in the order
         of :attr:`link_weights`; a link is a capsule of the hand's ``tip_radius`` around them."""
-        return self.link_weights @ self.skeleton(q)
+        return self._points(q, self._link_sums)
 
     def fingertips(self, q: Array) -> Array:
         """Fingertip site positions ``(..., n, 3)`` in the palm frame for ``q (..., n, 3)``."""

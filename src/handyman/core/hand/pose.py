@@ -27,13 +27,26 @@ _TRANS = [DOFS.index(d) for d in (Dof.XT, Dof.YT, Dof.ZT)]
 
 def rotvec_matrix(v: Array) -> Array:
     """Rotation matrix ``(3, 3)`` of a rotation vector ``v (3,)`` (axis × angle, rad)."""
-    angle = float(np.linalg.norm(v))
+    x, y, z = (float(c) for c in v)
+    return _rotvec_matrix(x, y, z)
+
+
+def _rotvec_matrix(x: float, y: float, z: float) -> Array:
+    # Rodrigues, R = cos θ I + sin θ [a]× + (1 - cos θ) a aᵀ, on floats: the controller
+    # makes one a tick, where numpy's per-call overhead would be most of the cost.
+    angle = math.sqrt(x * x + y * y + z * z)
     if angle < 1e-12:
         return np.eye(3)
-    x, y, z = np.asarray(v) / angle
-    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-    out: Array = np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
-    return out
+    x, y, z = x / angle, y / angle, z / angle
+    c, s = math.cos(angle), math.sin(angle)
+    k = 1.0 - c
+    return np.array(
+        [
+            [c + x * x * k, x * y * k - z * s, x * z * k + y * s],
+            [y * x * k + z * s, c + y * y * k, y * z * k - x * s],
+            [z * x * k - y * s, z * y * k + x * s, c + z * z * k],
+        ]
+    )
 
 
 def matrix_rotvec(r: Array) -> Array:
@@ -78,7 +91,9 @@ def task_pose(task: Array) -> Pose:
     one DoF that is the plain rotation about its axis; unlike Euler angles it needs no axis
     order when several DoFs move at once.
     """
-    return Pose(task[_TRANS] * 1e-3, rotvec_matrix(np.radians(task[_ROT])))
+    values = task.tolist()
+    pos = np.array([values[i] * 1e-3 for i in _TRANS])
+    return Pose(pos, _rotvec_matrix(*(math.radians(values[i]) for i in _ROT)))
 
 
 def task_vector(pose: Pose) -> Array:
