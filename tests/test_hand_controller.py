@@ -6,6 +6,8 @@ import os
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from handyman.core.hand.controller import ControllerConfig, HandController, Phase
 from handyman.core.hand.kinematics import FingerKinematics, _chain, _dls_step
@@ -168,6 +170,56 @@ def test_grasp_postures_are_clear_and_unused_fingers_stay_open():
         assert ctl.clearance(cmds[-1].q, mode, rod) >= 0.0
         _run(ctl, tgt(SlaveState.STANDBY), 0.5, 1.0)
         assert ctl.phase is Phase.STANDBY
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    mode=st.sampled_from([Mode.TWO, Mode.THREE, Mode.FIVE]),
+    hand=st.sampled_from(shipped_hands()),
+    seed=st.integers(0, 2**32 - 1),
+    scale=st.sampled_from([1e-4, 1e-3, 1e-2]),
+)
+def test_the_incremental_collision_check_agrees_with_the_full_one(mode, hand, seed, scale):
+    """``_clear`` answers from motion bounds on the last full check whenever it can; its
+    answer is that of the full computation, along random walks of the joints and the rod
+    from the grasp, small steps (the bounds hold) to large ones (the rules break)."""
+    spec = load_hand(hand)
+    ctl, oracle = HandController(hand=spec), HandController(hand=spec)
+    rng = np.random.default_rng(seed)
+    q, rod = ctl.pregrasp[mode], Pose(spec.object_home.copy(), np.eye(3))
+    full = 0
+    margins = ctl._margins
+
+    def counted(*args):
+        nonlocal full
+        full += 1
+        return margins(*args)
+
+    ctl._margins = counted
+    for _ in range(60):
+        q = ctl.kin.clip(q + rng.normal(0.0, scale, q.shape))
+        rod = Pose(
+            rod.pos + rng.normal(0.0, scale * 0.02, 3),
+            rod.rot @ rotvec_matrix(rng.normal(0.0, scale, 3)),
+        )
+        assert ctl._clear(q, mode, rod) == (oracle.clearance(q, mode, rod) >= 0.0)
+    if scale == 1e-4:
+        assert full < 60  # the bounds did answer
+    assert full > 0
+
+
+def test_link_points_are_the_skeleton_interpolated():
+    """The link points from the link vectors are the weighted skeleton (and the skeleton's
+    last point the fingertip), for batches of poses on every shipped hand."""
+    rng = np.random.default_rng(4)
+    for name in shipped_hands():
+        kin = FingerKinematics(load_hand(name))
+        q = rng.uniform(kin.lower, kin.upper, size=(7, kin.n, 3))
+        skeleton = kin.skeleton(q)  # (7, n, 4, 3)
+        np.testing.assert_allclose(kin.link_points(q), kin.link_weights @ skeleton, atol=1e-15)
+        np.testing.assert_allclose(skeleton[..., 3, :], kin.fingertips(q), atol=1e-15)
+        links = np.linalg.norm(np.diff(skeleton, axis=-2), axis=-1)  # (7, n, 3)
+        np.testing.assert_allclose(links, np.broadcast_to(kin.links, links.shape), atol=1e-15)
 
 
 def test_task_motion_is_smooth_and_speed_limited():

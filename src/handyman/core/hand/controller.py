@@ -149,8 +149,7 @@ class _Clearance:
     """A full collision check (:meth:`HandController._margins`) and where it was made."""
 
     q: list[list[float]]  # (n, 3) the joints
-    rod: Pose | None  # the object's pose (None: no object rule)
-    rod_pos: list[float] | None  # (3,) its position
+    rod: tuple[Pose, list[float]] | None  # the object's pose and position (None: no rule)
     pair: list[float]  # (P,) the margin per pair of fingers (m)
     rods: list[float]  # (n,) per finger from the object; empty without one
 
@@ -545,20 +544,16 @@ class HandController:
             )
             if ok and rod is not None and ref.rod is not None:
                 extent = self.hand.objects[self._grasps[mode].object].extent
+                rod_ref, pos_ref = ref.rod
                 # The rotation angle from the trace: trace(AᵀB) = Σ A∘B.
-                cos = (float(np.vdot(ref.rod.rot, rod.rot)) - 1.0) / 2.0
+                cos = (float(np.vdot(rod_ref.rot, rod.rot)) - 1.0) / 2.0
                 turn = math.acos(min(1.0, max(-1.0, cos)))
-                carried = math.dist(rod.pos.tolist(), ref.rod_pos) + turn * extent
+                carried = math.dist(rod.pos.tolist(), pos_ref) + turn * extent
                 ok = all(m - d > carried for m, d in zip(ref.rods, moved, strict=True))
             if ok:
                 return True
         pair, rods = self._margins(q, mode, rod)
         clear = bool((pair >= 0.0).all() and (rods >= 0.0).all())
-        self._clear_ref = (
-            _Clearance(
-                rows, rod, None if rod is None else rod.pos.tolist(), pair.tolist(), rods.tolist()
-            )
-            if clear
-            else None
-        )
+        where = None if rod is None else (rod, rod.pos.tolist())
+        self._clear_ref = _Clearance(rows, where, pair.tolist(), rods.tolist()) if clear else None
         return clear
