@@ -189,9 +189,11 @@ class HandController:
         home = home or Pose(hand.object_home.copy(), np.eye(3))
         self._standby = hand.standby  # (n, 3)
         self._grasps = hand.grasps
-        self._vmax = self.config.dt * np.array(  # (7,) the largest task step of a tick
-            [self.config.angular_speed if d.rotational else self.config.linear_speed for d in DOFS]
-        )
+        self._vmax = [  # (7,) the largest task step of a tick
+            self.config.dt
+            * (self.config.angular_speed if d.rotational else self.config.linear_speed)
+            for d in DOFS
+        ]
         # How far (m) each finger's link points can move per radian of [abd, mcp, pip]
         # (n, 3): the abduction and MCP axes pass through the finger's base, so its length
         # (L1 + L2 + L3); the PIP turns the last two links and the coupled DIP the last
@@ -209,9 +211,7 @@ class HandController:
         )
         self._masks = {m: _mask(g, n) for m, g in self._grasps.items()}
         self._tips = {m: g.tips for m, g in self._grasps.items()}  # (k, 3) object frame
-        self._allowed = {
-            mode: np.array([d in MODE_DOFS[mode] for d in DOFS]) for mode in self._masks
-        }
+        self._allowed = {mode: [d in MODE_DOFS[mode] for d in DOFS] for mode in self._masks}
         self._need = {m: self._link_need(g) for m, g in self._grasps.items()}
         #: Per mode, the preprogrammed approach posture ``(n, 3)``.
         self.pregrasp = {m: self._pregrasp(g, home) for m, g in self._grasps.items()}
@@ -229,10 +229,12 @@ class HandController:
         self._hold_left: Pose | None = None  # _grasp_pose @ _frame
         self._hold_right: Pose | None = None  # _frame⁻¹
         self._task = np.zeros(_N)  # the achieved displacement
+        self._made_task: tuple[Array, TaskPosition] | None = None  # _task, as a TaskPosition
         self._object_pose: Pose | None = None  # the held object's target for _task
         self._blocked: dict[int, tuple[float, bytes, str]] = {}  # DoF → (direction, _task, why)
         self._clear_ref: _Clearance | None = None  # the last full check
-        self._ramp = (np.zeros(_N), np.zeros(_N), -math.inf)  # from, to, start time
+        # The interpolation ramp: from, to (7 floats each, DOFS order), start time.
+        self._ramp: tuple[list[float], list[float], float] = ([0.0] * _N, [0.0] * _N, -math.inf)
         self._last: HandCommand | None = None
 
     # -- preprogrammed postures and collision rules -----------------------------------
@@ -341,14 +343,15 @@ class HandController:
         if target.holding or target.link_lost:
             return
         if prev is None or prev.task != target.task or prev.holding or prev.link_lost:
-            goal = np.array([target.task[d] for d in DOFS])
+            goal = [target.task[d] for d in DOFS]
             self._ramp = (self._reference(t), goal, t)
 
-    def _reference(self, t: float) -> Array:
+    def _reference(self, t: float) -> list[float]:
+        # On floats, like the rest of a tick's 7-vector arithmetic: numpy's per-call
+        # overhead would cost more than the arithmetic.
         start, goal, t0 = self._ramp
         f = min(1.0, max(0.0, (t - t0) / self.config.command_period))
-        out: Array = start + (goal - start) * f
-        return out
+        return [a + (b - a) * f for a, b in zip(start, goal, strict=True)]
 
     # -- the tick ----------------------------------------------------------------------
 
@@ -393,11 +396,19 @@ class HandController:
             object=None if idle else self.object_name,
             attached=held,
             object_target=self._object_pose if held else None,
-            task=TaskPosition(*self._task.tolist()),
+            task=self._task_position(),
             holding=holding,
         )
         self._last = cmd
         return cmd
+
+    def _task_position(self) -> TaskPosition:
+        # _task is replaced, never changed in place, when the task moves: one
+        # TaskPosition per change, not one per tick.
+        made = self._made_task
+        if made is None or made[0] is not self._task:
+            made = self._made_task = (self._task, TaskPosition(*self._task.tolist()))
+        return made[1]
 
     def _enter(self, phase: Phase, t: float) -> None:
         self._phase = phase
@@ -457,7 +468,7 @@ class HandController:
             self._hold_right = self._frame.inverse()
             self._task = np.zeros(_N)
             self._object_pose = self._object_target(self._task)
-            self._ramp = (np.zeros(_N), self._ramp[1], t)
+            self._ramp = ([0.0] * _N, self._ramp[1], t)
         elif f >= 1.0 and elapsed - span / self.config.close_speed > self.config.missed_after:
             self._phase = Phase.MISSED
 
@@ -476,14 +487,17 @@ class HandController:
         grasp = self._grasps[mode]
         mask = self._masks[mode]
         if self._target.state is SlaveState.MANIPULATION:
-            ref = np.where(self._allowed[mode], self._reference(t), 0.0)
+            allowed = self._allowed[mode]
+            ref = [r if a else 0.0 for r, a in zip(self._reference(t), allowed, strict=True)]
         else:
-            ref = np.zeros(_N)
+            ref = [0.0] * _N
         if grasp.trigger is not None:
             travel = self.hand.objects[grasp.object].trigger_travel
             ref[_PG] = min(max(ref[_PG], 0.0), travel * 1e3)
-        vmax = self._vmax
-        steps = np.minimum(np.maximum(ref - self._task, -vmax), vmax).tolist()
+        steps = [
+            min(max(r - x, -v), v)
+            for r, x, v in zip(ref, self._task.tolist(), self._vmax, strict=True)
+        ]
         for i in [i for i in self._blocked if steps[i] == 0.0]:
             del self._blocked[i]  # no longer pressing against the edge
         for i, step in enumerate(steps):
