@@ -143,6 +143,9 @@ def _chain(
     return p, jac
 
 
+_KEEP = [False, False, False]  # _dls_step's drop: every joint solved
+
+
 def _dls_step(jac: list[float], err: list[float], drop: list[bool], lam2: float) -> list[float]:
     """The damped least-squares step ``(JᵀJ + λ² I)⁻¹ Jᵀ e`` with the ``drop`` joints'
     columns left out (their step is 0), by Cramer's rule on the symmetric 3×3 system."""
@@ -355,22 +358,29 @@ class FingerKinematics:
                 if j is None:  # the Jacobian at the last accepted step, made when needed
                     j = jac[f] = _chain(qf, self._links[f], self._rolls[f], jacobian=True)[1]
                     assert j is not None
-                dq = _dls_step(j, err[f], [False] * 3, lam2)
+                d0, d1, d2 = _dls_step(j, err[f], _KEEP, lam2)
                 # A joint on a limit that the step pushes further out is dropped from the
                 # solve, so the others make the progress (clipping alone would stall).
+                q0, q1, q2 = qf
                 push = [
-                    (qf[k] <= lo[k] and dq[k] < 0.0) or (qf[k] >= hi[k] and dq[k] > 0.0)
-                    for k in range(3)
+                    (q0 <= lo[0] and d0 < 0.0) or (q0 >= hi[0] and d0 > 0.0),
+                    (q1 <= lo[1] and d1 < 0.0) or (q1 >= hi[1] and d1 > 0.0),
+                    (q2 <= lo[2] and d2 < 0.0) or (q2 >= hi[2] and d2 > 0.0),
                 ]
-                if any(push):
-                    dq = _dls_step(j, err[f], push, lam2)
-                scale = min(1.0, max_step / max(abs(dq[0]), abs(dq[1]), abs(dq[2]), 1e-12))
-                dq = [x * scale for x in dq]
+                if push[0] or push[1] or push[2]:
+                    d0, d1, d2 = _dls_step(j, err[f], push, lam2)
+                scale = min(1.0, max_step / max(abs(d0), abs(d1), abs(d2), 1e-12))
+                d0, d1, d2 = d0 * scale, d1 * scale, d2 * scale
                 step = 1.0
+                g0, g1, g2 = goal[f]
                 for _ in range(4):  # halve the step until the error falls, three times
-                    trial = [min(max(qf[k] + dq[k] * step, lo[k]), hi[k]) for k in range(3)]
+                    trial = [
+                        min(max(q0 + d0 * step, lo[0]), hi[0]),
+                        min(max(q1 + d1 * step, lo[1]), hi[1]),
+                        min(max(q2 + d2 * step, lo[2]), hi[2]),
+                    ]
                     p, _ = _chain(trial, self._links[f], self._rolls[f], jacobian=False)
-                    e = [goal[f][0] - p[0], goal[f][1] - p[1], goal[f][2] - p[2]]
+                    e = [g0 - p[0], g1 - p[1], g2 - p[2]]
                     n_trial = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
                     if n_trial < norm[f]:
                         q[f], err[f], norm[f], jac[f] = trial, e, n_trial, None
