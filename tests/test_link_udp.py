@@ -3,6 +3,7 @@
 Every socket binds 127.0.0.1 with port 0; every wait is bounded; threads are joined.
 """
 
+import itertools
 import os
 import signal
 import subprocess
@@ -367,6 +368,40 @@ def test_slave_process_drives_the_simulated_hand(tmp_path):
     assert states == ["standby", "grasp", "release", "standby"]
     pngs = sorted(shots.glob("*.png"))  # one per finished task state, and the last one
     assert len(pngs) >= 3 and len(pngs) == len(list(shots.iterdir()))
+
+
+def test_the_simulated_hands_tick_times_are_reported(tmp_path):
+    # A real slave with the simulated hand: its stats events, its final line and its
+    # status lines carry the hand's tick times; a pose record every tick counts the ticks.
+    pytest.importorskip("mujoco", reason="--robot sim needs the sim extra (mujoco)")
+    poses = tmp_path / "pose.jsonl"
+    with SlaveProcess(
+        tmp_path / "slave.jsonl", "--robot", "sim", "--pose-log", str(poses), "--pose-rate",
+        "tick", "--status-every", "0.3",
+    ) as slave:  # fmt: skip
+        with UdpSender(slave.address) as tx:
+            for byte in [b"\xe4"] * 30 + [b"\xe0"] * 10:  # grasp3, then standby, at 90 Hz
+                tx.send(byte)
+                time.sleep(1 / 90)
+        assert wait_until(
+            lambda: any(e["event"] == "stats" and "tick" in e for e in slave.events()), WAIT
+        )
+        slave.proc.send_signal(signal.SIGTERM)
+        assert slave.wait() == 0
+        events = slave.events()
+    final = events[-1]["stats"]
+    assert set(final) == {"received", "invalid", "unknown_peer", "tick"}
+    tick = final["tick"]
+    records = read_jsonl(poses)[1:]  # after the header: one record per tick
+    assert tick["count"] == len(records) > 0
+    assert 0 < tick["p50_us"] <= tick["p99_us"] <= tick["max_us"]
+    assert tick["max_us"] < 10e6  # a tick, not the run
+    periodic = [e["tick"] for e in events if e["event"] == "stats"]
+    assert all(a["count"] <= b["count"] for a, b in itertools.pairwise(periodic))
+    assert periodic[-1]["count"] <= tick["count"]
+    lines = [x for x in slave.stderr.splitlines() if x.startswith("handyman: slave: state ")]
+    assert lines and all("; tick " in x for x in lines), slave.stderr
+    assert any("; tick p99 " in x and " ms, max " in x for x in lines), slave.stderr
 
 
 def test_snapshots_need_the_simulated_hand():

@@ -5,10 +5,12 @@ browser view's rule that pictures are drawn only while a page asks for them."""
 import json
 import re
 import urllib.request
+from types import SimpleNamespace
 
 from hypothesis import given
 from hypothesis import strategies as st
 
+from handyman.core.histogram import DurationHistogram, DurationSummary
 from handyman.core.link.codec import STATE_WORDS, StateWord, ValueWord, encode
 from handyman.core.master.machine import TRANSITIONS, MasterState, MasterStatus
 from handyman.core.slave import SlaveMachine
@@ -59,6 +61,7 @@ def test_the_slave_snapshot_as_json():
         slave_mode="3",
         slave_manipulation=Dof.XR,
         hand_phase="hold",
+        tick=DurationSummary(5000, 412e-6, 0.00083, 0.0024567),
     )
     zero = {d.value: 0.0 for d in Dof}
     assert state_json(s) == {
@@ -108,6 +111,7 @@ def test_the_slave_snapshot_as_json():
             "losses": 1,
         },
         "armed": None,
+        "tick": {"count": 5000, "p50_us": 412.0, "p99_us": 830.0, "max_us": 2456.7},
     }
     json.dumps(state_json(s))  # plain JSON: names and numbers only
 
@@ -120,7 +124,7 @@ def test_the_master_snapshot_says_its_gesture_and_time_are_exact():
         "name": "grasp3", "exact": True, "how": "the last gesture the recogniser reported",
     }  # fmt: skip
     assert out["glove_time"]["exact"] is True and out["glove_time"]["seconds"] == 1.5
-    assert out["slave"] is None and out["hand_task"] is None
+    assert out["slave"] is None and out["hand_task"] is None and out["tick"] is None
     assert out["master"]["label"] == "grasp · 3 fingers"
 
 
@@ -183,6 +187,24 @@ def test_the_slave_side_reads_a_real_slave_machine():
     assert lost.master == MasterStatus(MasterState.MANIPULATION3, Dof.ZT)
 
 
+def test_the_slave_side_reads_the_hands_tick_times():
+    # The hand's histogram as SimRobot.stats holds it; the side reads its summary, which
+    # the page shows in the link panel.
+    ticks = DurationHistogram()
+    robot = SimpleNamespace(
+        command=None, target=None, time=0.25, stats=SimpleNamespace(ticks=ticks)
+    )
+    side = SlaveSide(robot)  # type: ignore[arg-type]
+    assert side(1.0).tick == DurationSummary(0, None, None, None)
+    for k in range(250):
+        ticks.add(400e-6 + k * 1e-6)
+    alone = side(1.0)
+    assert alone.tick == ticks.summary() and alone.tick.count == 250
+    side.attach(SlaveMachine(start=0.0), start=0.0, opener=None)
+    assert side(1.0).tick == ticks.summary()
+    assert state_json(side(1.0))["tick"]["count"] == 250
+
+
 def test_the_master_side_keeps_the_last_recognised_gesture():
     session = type("S", (), {"status": MasterStatus(MasterState.GRASP3), "armed": True})()
     loop = type("L", (), {"session": session, "sent": 5, "send_errors": 1})()
@@ -219,6 +241,7 @@ class _CountingSim:
 
     def __init__(self):
         self.renders = 0
+        self.stats = SimpleNamespace(ticks=DurationHistogram())
 
     def render_async(self, done, camera):
         self.renders += 1

@@ -10,11 +10,13 @@ import signal
 import subprocess
 import sys
 import threading
+from dataclasses import replace
 from types import SimpleNamespace
 
 import pytest
 
 from _helpers import WAIT, wait_until
+from handyman.core.histogram import DurationSummary
 from handyman.core.vocabulary import Dof, TaskPosition
 from handyman.edges.loops.status import (
     MasterSnapshot,
@@ -71,6 +73,16 @@ def test_the_slave_line_from_a_snapshot():
     assert slave_line(s) == (
         "handyman: slave: state standby; task 0; link 0 datagrams, 0 invalid, 0 unknown peer, "
         "2 rejected; last seen never (link lost: holding); slave t 4.0 s"
+    )
+    # With a simulated hand: its tick time, before the first tick and after.
+    hand = replace(s, rejected=None, tick=DurationSummary(0, None, None, None))
+    assert "; last seen never (link lost: holding); tick none yet; slave t 4.0 s" in slave_line(
+        hand
+    )
+    hand = replace(hand, tick=DurationSummary(4000, 402e-6, 0.000834, 0.0031))
+    assert slave_line(hand) == (
+        "handyman: slave: state standby; task 0; link 0 datagrams, 0 invalid, 0 unknown peer; "
+        "last seen never (link lost: holding); tick p99 0.83 ms, max 3.10 ms; slave t 4.0 s"
     )
 
 

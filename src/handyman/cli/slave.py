@@ -20,9 +20,11 @@ listens on 127.0.0.1 unless ``--allow-remote`` permits another address. Its firs
 standard error, written once the robot is ready, is ``handyman: slave: listening on
 udp://HOST:PORT`` (with the real port when 0 was asked for). It runs until SIGINT or
 SIGTERM, or until ``--idle-exit`` seconds pass without a valid byte from the master, and
-writes the log's ``final`` line either way. Every ``--status-every`` seconds (default 2;
-0: never) it shows its state, the commanded task position and the link's health
-(datagrams, invalid and rejected ones, the last valid one's age) on standard error
+writes the log's ``final`` line either way (with ``--robot sim`` its ``stats`` and the
+periodic ``stats`` events carry the hand's ``tick`` times). Every ``--status-every``
+seconds (default 2; 0: never) it shows its state, the commanded task position, the link's health
+(datagrams, invalid and rejected ones, the last valid one's age) and, with ``--robot sim``,
+the simulated hand's tick time (p99 and max since start) on standard error
 (:mod:`handyman.edges.loops.status`, read from a thread of its own off the loop).
 
 Pairing: with ``--peer`` only that host (and port, if given) is accepted; without it the
@@ -46,7 +48,8 @@ import contextlib
 import sys
 import threading
 import time
-from typing import Any
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 from ._joints import add_joints_options, check_joints_options, open_joints_stream
 from ._output import add_force, check_folder, check_output
@@ -60,6 +63,9 @@ from ._types import (
     udp_address,
 )
 from .master import DEFAULT_SLAVE, add_insecure_key_ok, check_auth
+
+if TYPE_CHECKING:
+    from ..edges.mujoco.sim import SimRobot
 
 #: The browser view's port when --view-port is not given (a free one if it is taken).
 DEFAULT_VIEW_PORT = 8765
@@ -198,6 +204,12 @@ def register(subparsers: Any) -> None:
     p.set_defaults(func=_run, parser=p)
 
 
+def _tick_figures(sim: SimRobot) -> Callable[[], dict[str, Any]]:
+    """The simulated hand's figures for the log: ``tick`` (count, p50, p99, max in µs)."""
+    ticks = sim.stats.ticks
+    return lambda: {"tick": ticks.summary().as_json()}
+
+
 def _run(args: argparse.Namespace) -> int:
     from ..core.link.transport import Receiver
     from ..core.slave import SlaveConfig, SlaveMachine
@@ -311,7 +323,14 @@ def _run(args: argparse.Namespace) -> int:
             from ..edges.loops.status import SlaveWatch, StatusBoard
 
             board = StatusBoard("slave")
-            watch = SlaveWatch(board, machine, args.status_every, start=start, opener=opener)
+            watch = SlaveWatch(
+                board,
+                machine,
+                args.status_every,
+                start=start,
+                opener=opener,
+                ticks=None if sim is None else sim.stats.ticks,
+            )
             stack.enter_context(watch)
         rec = None if args.record is None else stack.enter_context(slave_recording(args))
         rx: Receiver = receiver
@@ -329,6 +348,7 @@ def _run(args: argparse.Namespace) -> int:
                     robot=robot,
                     opener=opener,
                     notice=lambda text: print(f"handyman: slave: {text}", file=sys.stderr),
+                    figures=None if sim is None else _tick_figures(sim),
                 )
         finally:
             log.close()

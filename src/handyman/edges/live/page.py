@@ -65,6 +65,7 @@ function text(id, v) { const e = $(id); if (e.textContent !== v) e.textContent =
 function fmt(v, d) { return v === null || v === undefined ? "–" : v.toFixed(d); }
 function age(s) { return s === null ? "never" : s < 1 ? (s * 1000).toFixed(0) + " ms ago"
   : s.toFixed(1) + " s ago"; }
+function ms(us) { return (us / 1000).toFixed(2); }
 function row(k, v, cls) { return "<tr><td>" + k + "</td><td class='n" + (cls ? " " + cls : "")
   + "'>" + v + "</td></tr>"; }
 function show(s) {
@@ -98,6 +99,9 @@ function show(s) {
       + row("link", l.last_seen_s === null ? "no datagram yet"
         : l.lost ? "<span class='lost'>LOST: holding</span>" : "<span class='ok'>up</span>")
       + row("times lost", l.losses)
+      + (s.tick === null || s.tick.count === 0 ? ""
+        : row("hand's 1 ms tick, p50 / p99", ms(s.tick.p50_us) + " / " + ms(s.tick.p99_us)
+          + " ms", s.tick.p99_us > 1000 ? "warn" : ""))
     : row("datagrams sent", l.datagrams)
       + row("sends failed", l.invalid, l.invalid ? "warn" : "")
       + row("guard", s.armed ? "<span class='ok'>armed</span>"

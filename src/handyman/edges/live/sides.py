@@ -1,8 +1,9 @@
 """What each side's live snapshot is read from, on the view's sampler thread.
 
 Neither reader calls into a loop: :class:`SlaveSide` reads the slave machine's counters
-and the simulated hand's last target and command (attribute reads; the figures may be a
-tick apart, which a display does not mind), :class:`MasterSide` keeps references to the
+and the simulated hand's last target, command and tick times (attribute reads and one
+copy of the tick histogram; the figures may be a tick apart, which a display does not
+mind), :class:`MasterSide` keeps references to the
 master's last frame (:meth:`MasterSide.observe`, O(1) per frame) and reads the loop's
 counters.
 """
@@ -56,6 +57,7 @@ class SlaveSide:
         """The slave at ``now``."""
         robot, machine = self.robot, self.machine
         cmd = None if robot is None else robot.command
+        tick = None if robot is None else robot.stats.ticks.summary()
         hand_task = None if cmd is None else cmd.task
         phase = None if cmd is None else cmd.phase.value
         if machine is None:  # not (yet) a slave's: the hand's own target, no link
@@ -77,6 +79,7 @@ class SlaveSide:
                 link=LinkHealth(0, 0, 0, lost=True),  # no link (yet): nothing commands
                 hand_task=hand_task,
                 hand_phase=phase,
+                tick=tick,
                 **fields,
             )
         target, stats, last = machine.target, machine.stats, machine.last_valid
@@ -99,6 +102,7 @@ class SlaveSide:
             ),
             hand_task=hand_task,
             hand_phase=phase,
+            tick=tick,
             **_target_fields(target),
         )
 

@@ -19,6 +19,7 @@ from collections import deque
 from dataclasses import dataclass, field
 from typing import Any
 
+from ...core.histogram import DurationSummary
 from ...core.master.machine import MasterState, MasterStatus
 from ...core.vocabulary import Dof, TaskPosition
 
@@ -96,6 +97,8 @@ class LiveState:
             limits), or None when there is no hand.
         link: the link's health.
         armed: master: the guard lets gestures through (None on the slave).
+        tick: the simulated hand's tick times since start (wall time of each 1 ms tick),
+            or None when there is no hand.
     """
 
     role: str
@@ -113,6 +116,7 @@ class LiveState:
     holding: bool = False
     hand_phase: str | None = None
     armed: bool | None = None
+    tick: DurationSummary | None = None
 
 
 def implied_gesture(status: MasterStatus) -> str:
@@ -217,6 +221,7 @@ def state_json(s: LiveState) -> dict[str, Any]:
             "losses": link.losses,
         },
         "armed": s.armed,
+        "tick": None if s.tick is None else s.tick.as_json(),
     }
 
 

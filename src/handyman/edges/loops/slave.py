@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -89,6 +89,7 @@ def run_slave(
     stats_period: float = 1.0,
     opener: Opener | None = None,
     notice: Callable[[str], None] | None = None,
+    figures: Callable[[], Mapping[str, Any]] | None = None,
 ) -> SlaveSummary:
     """Run the slave until ``stop`` is set or ``idle_exit`` seconds pass without traffic.
 
@@ -178,6 +179,7 @@ def run_slave(
             "ignored": s.ignored,
             "link_losses": s.link_losses,
             **({} if opener is None else {"auth": opener.stats.as_dict()}),
+            **({} if figures is None else figures()),
         }
 
     try:
@@ -231,6 +233,7 @@ def run_slave(
                     "invalid": s.invalid,
                     "unknown_peer": s.unknown_peer,
                     **({} if opener is None else {"auth": opener.stats.as_dict()}),
+                    **({} if figures is None else figures()),
                 },
             }
         )

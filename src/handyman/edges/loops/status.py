@@ -2,7 +2,8 @@
 
 A snapshot (:class:`MasterSnapshot`, :class:`SlaveSnapshot`) holds what is worth seeing
 during a run: the task state, the last recognised gesture (master), the task position
-(its non-zero DoFs with their units), the traffic and the link's health, and the time.
+(its non-zero DoFs with their units), the traffic and the link's health, the simulated
+hand's tick time (slave, ``--robot sim``), and the time.
 :func:`master_line` and :func:`slave_line` format one as a single plain line.
 
 :class:`StatusBoard` shows snapshots on standard error: on a terminal as a compact live
@@ -28,6 +29,7 @@ from typing import TYPE_CHECKING, Any, TextIO
 from ...core.vocabulary import Dof, TaskPosition
 
 if TYPE_CHECKING:
+    from ...core.histogram import DurationHistogram, DurationSummary
     from ...core.master.session import MasterFrame
     from ...core.slave import SlaveMachine
     from ..net.auth import Opener
@@ -42,6 +44,7 @@ __all__ = [
     "master_line",
     "slave_line",
     "task_text",
+    "tick_text",
 ]
 
 
@@ -88,6 +91,8 @@ class SlaveSnapshot:
             malformed); None in plain mode.
         last_seen: seconds since the last valid byte, or None before the first.
         link_lost: the watchdog expired.
+        tick: the simulated hand's tick times since start (``SimStats.ticks``), or None
+            without a simulated hand.
     """
 
     t: float
@@ -100,6 +105,7 @@ class SlaveSnapshot:
     rejected: int | None
     last_seen: float | None
     link_lost: bool
+    tick: DurationSummary | None = None
 
 
 def task_text(task: TaskPosition) -> str:
@@ -119,6 +125,14 @@ def _age(seconds: float | None) -> str:
     return f"{seconds * 1000:.0f} ms ago" if seconds < 1 else f"{seconds:.1f} s ago"
 
 
+def tick_text(tick: DurationSummary) -> str:
+    """A tick summary for a person: ``p99 0.83 ms, max 2.41 ms`` (``none yet`` before the
+    first tick)."""
+    if tick.p99 is None or tick.max is None:
+        return "none yet"
+    return f"p99 {tick.p99 * 1e3:.2f} ms, max {tick.max * 1e3:.2f} ms"
+
+
 def _master_fields(s: MasterSnapshot) -> list[tuple[str, str]]:
     return [
         ("state", _state(s.state, s.manipulation) + ("" if s.armed else " (disarmed)")),
@@ -134,13 +148,15 @@ def _slave_fields(s: SlaveSnapshot) -> list[tuple[str, str]]:
     link = f"{s.received} datagrams, {s.invalid} invalid, {s.unknown_peer} unknown peer"
     if s.rejected is not None:
         link += f", {s.rejected} rejected"
-    return [
+    fields = [
         ("state", _state(s.state, s.manipulation)),
         ("task", task_text(s.task)),
         ("link", link),
         ("last seen", _age(s.last_seen) + (" (link lost: holding)" if s.link_lost else "")),
-        ("slave t", f"{s.t:.1f} s"),
     ]
+    if s.tick is not None:
+        fields.append(("tick", tick_text(s.tick)))
+    return [*fields, ("slave t", f"{s.t:.1f} s")]
 
 
 def master_line(s: MasterSnapshot) -> str:
@@ -287,6 +303,7 @@ class SlaveWatch:
         every: seconds between snapshots (> 0).
         start: the slave's start on ``clock``.
         opener: authenticated mode's opener (its rejections are shown), or None.
+        ticks: the simulated hand's tick times (``SimRobot.stats.ticks``), or None.
         clock: monotonic seconds.
     """
 
@@ -298,6 +315,7 @@ class SlaveWatch:
         *,
         start: float,
         opener: Opener | None = None,
+        ticks: DurationHistogram | None = None,
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
         self.board = board
@@ -305,6 +323,7 @@ class SlaveWatch:
         self.every = every
         self.start = start
         self.opener = opener
+        self.ticks = ticks
         self.clock = clock
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="slave-status", daemon=True)
@@ -325,6 +344,7 @@ class SlaveWatch:
             rejected=None if self.opener is None else self.opener.stats.rejected,
             last_seen=None if last is None else max(0.0, now - last),
             link_lost=target.link_lost,
+            tick=None if self.ticks is None else self.ticks.summary(),
         )
 
     def _run(self) -> None:

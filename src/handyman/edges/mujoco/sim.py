@@ -35,6 +35,7 @@ from ...core.hand.controller import ControllerConfig, HandCommand, HandControlle
 from ...core.hand.model import DEFAULT_HAND
 from ...core.hand.pose import Pose
 from ...core.hand.spec import HandSpec
+from ...core.histogram import DurationHistogram
 from ...core.slave import SlaveStatus, TaskTarget
 from ...core.vocabulary import Mode
 from ...errors import HandymanError
@@ -92,6 +93,10 @@ class SimStats:
         presented: objects placed by the presenter.
         attached, released: grasps attached and let go.
         warnings: MuJoCo warning counts by name (``mjWARN_…``), since start.
+        ticks: the wall time of every tick since start (:meth:`SimRobot.step`: the
+            controller, its command, ``mj_step`` and the observers), in fixed bins
+            (10 µs up to 2 ms, :mod:`handyman.core.histogram`); ``ticks.summary()`` gives
+            the count (= ``steps``), p50, p99 and max.
     """
 
     steps: int = 0
@@ -100,6 +105,7 @@ class SimStats:
     attached: int = 0
     released: int = 0
     warnings: dict[str, int] = field(default_factory=dict)
+    ticks: DurationHistogram = field(default_factory=DurationHistogram)
 
 
 class _Object:
@@ -308,7 +314,9 @@ class SimRobot(Closing):
                 break
 
     def step(self) -> HandCommand:
-        """One tick: observe, run the controller, apply its command, ``mj_step``."""
+        """One tick: observe, run the controller, apply its command, ``mj_step``, call the
+        observers; its wall time goes to ``stats.ticks``."""
+        began = time.perf_counter()
         cmd = self.controller.step(self.time, _Poses(self))
         self._apply(cmd)
         self._mj.mj_step(self.model, self.data)
@@ -318,6 +326,7 @@ class SimRobot(Closing):
             if now >= due[0] - self._slack:  # the time sums its ticks inexactly
                 due[0] = now + period if spaced else max(due[0] + period, now)
                 callback(self)
+        self.stats.ticks.add(time.perf_counter() - began)
         return cmd
 
     def add_observer(
