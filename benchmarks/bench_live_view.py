@@ -10,7 +10,7 @@ session (so a change of the shared machine's load falls on all alike):
 * ``page open``: :class:`~handyman.edges.mujoco.viewer.BrowserView` (sampler at 20 Hz,
   pictures at 4 Hz) with a separate process polling ``state.json`` as the page does
   (a request every 50 ms, or when the last answer is in if that is later) and
-  ``frame.png`` at 4 Hz;
+  ``frame.png`` at 4 Hz (``benchmarks/poller.py``);
 * ``no pictures``: the same page without the hand's picture (``fps=0``), which tells
   the snapshot and JSON's share from the offscreen rendering's.
 
@@ -25,12 +25,11 @@ from __future__ import annotations
 
 import argparse
 import os
-import subprocess
-import sys
 import time
 
 import numpy as np
 
+import poller as page_poller
 from handyman.core.link.codec import StateWord, ValueWord, encode
 from handyman.core.master.machine import MasterState, MasterStatus
 from handyman.core.slave import SlaveMachine
@@ -40,26 +39,6 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 PEER = ("127.0.0.1", 40000)
 FRAME = 1 / 90  # s: one glove frame, one datagram
-POLLER = r"""
-import json, sys, time, urllib.request
-url, seconds = sys.argv[1], float(sys.argv[2])
-end = time.monotonic() + seconds
-n, since, last_frame, frames = 0, None, 0.0, 0
-while time.monotonic() < end:
-    sent = time.monotonic()
-    q = "" if since is None else f"?since={since}"
-    s = json.loads(urllib.request.urlopen(url + "state.json" + q, timeout=5).read())
-    since, n = s["history"]["next"], n + 1
-    if time.monotonic() - last_frame >= 0.25:
-        try:
-            urllib.request.urlopen(url + "frame.png", timeout=5).read()
-            frames += 1
-        except OSError:
-            pass
-        last_frame = time.monotonic()
-    time.sleep(max(0.0, 0.05 - (time.monotonic() - sent)))  # as the page: every 50 ms
-print(n / seconds, frames / seconds)
-"""
 
 
 def words() -> list[int]:
@@ -95,11 +74,7 @@ def session(view: bool | float) -> tuple[list[float], list[float], float, float,
             page.watch(machine, start=start)
             while fps and not page.frame():  # the renderer's start-up is not a tick's cost
                 time.sleep(0.01)
-            poller = subprocess.Popen(
-                [sys.executable, "-c", POLLER, page.url, f"{seconds:.2f}"],
-                stdout=subprocess.PIPE,
-                text=True,
-            )
+            poller = page_poller.start(page.url, seconds)
         start = time.monotonic()
         sent, ready = 0, start  # ready: when the loop could take its next tick
         for tick in range(round(seconds * 1000)):
@@ -120,8 +95,7 @@ def session(view: bool | float) -> tuple[list[float], list[float], float, float,
             ready = time.monotonic()
         polls = pictures = samples = 0.0
         if page is not None and poller is not None:
-            out, _ = poller.communicate(timeout=60)
-            polls, pictures = (float(x) for x in out.split())
+            polls, pictures = page_poller.rates(poller)
             samples = page.server.history.next / (time.monotonic() - opened)
             page.close()
     return steps, late, polls, pictures, samples

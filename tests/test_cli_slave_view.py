@@ -141,6 +141,9 @@ def test_the_live_page_follows_a_real_master(tmp_path):
         assert all(v == 0.0 for k, v in s["task"].items() if k != "XT")
         assert s["link"]["invalid"] == 0 and s["link"]["unknown_peer"] == 0
         assert s["link"]["last_seen_s"] is not None
+        # The hand's tick times since start (read once a second), as the link panel shows.
+        tick = s["tick"]
+        assert tick["count"] > 0 and 0 < tick["p50_us"] <= tick["p99_us"] <= tick["max_us"]
         # Glove time is the datagram count at 90 frames/s, and both move on.
         assert s["glove_time"]["seconds"] == round(s["link"]["datagrams"] / 90, 2)
         n = s["link"]["datagrams"]

@@ -198,11 +198,14 @@ def test_the_slave_side_reads_the_hands_tick_times():
     assert side(1.0).tick == DurationSummary(0, None, None, None)
     for k in range(250):
         ticks.add(400e-6 + k * 1e-6)
-    alone = side(1.0)
+    assert side(1.5).tick.count == 0  # read once a second (they are since start)
+    alone = side(2.0)
     assert alone.tick == ticks.summary() and alone.tick.count == 250
     side.attach(SlaveMachine(start=0.0), start=0.0, opener=None)
-    assert side(1.0).tick == ticks.summary()
-    assert state_json(side(1.0))["tick"]["count"] == 250
+    ticks.add(3e-3)
+    assert side(2.5).tick == alone.tick
+    assert side(3.0).tick == ticks.summary() and side(3.0).tick.max == 3e-3
+    assert state_json(side(3.0))["tick"]["count"] == 251
 
 
 def test_the_master_side_keeps_the_last_recognised_gesture():
@@ -225,6 +228,7 @@ def test_the_page_has_its_parts_and_no_outside_resources():
         assert element in page, element
     assert "state 20 times a second, the hand's picture 4 times a second" in page
     assert "const POLL = 50, FRAME = 250" in page
+    assert "hand's 1 ms tick, p50 / p99" in page and "s.tick.p99_us" in page  # link panel
     assert not re.search(r"(src|href)=\"(https?:)?//", page)  # works offline
     assert "__" not in page.replace("__proto__", "")  # every placeholder filled
     master = page_html("master", poll=10, frame=None)

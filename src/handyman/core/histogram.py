@@ -143,19 +143,22 @@ class DurationHistogram:
         if n == 0:
             return None
         lo, hi = max(0.0, self._min), self._max
+        h = [(n - 1) * q / 100.0 for q in qs]
+        ks = [min(math.floor(x), n - 1) for x in h]
+        # The bins of the order statistics k and k + 1 of every q, in one search.
+        ranks = [j for k in ks for j in (k, min(k + 1, n - 1))]
+        bins = np.searchsorted(cum, np.array(ranks) + 1).tolist()
 
-        def statistic(j: int) -> float:  # the j-th smallest duration, 0-based
+        def statistic(j: int, i: int) -> float:  # the j-th smallest (0-based), in bin i
             if j == 0:
                 return lo
-            i = int(np.searchsorted(cum, j + 1))
             if j == n - 1 or i == _OVER:  # the largest, or above 1 s: the maximum
                 return hi
             return min(max(float(_MIDDLES[i]), lo), hi)
 
         out = []
-        for q in qs:
-            h = (n - 1) * q / 100.0
-            k = min(math.floor(h), n - 1)
-            a = statistic(k)
-            out.append(a if k == n - 1 else a + (h - k) * (statistic(k + 1) - a))
+        for m, (x, k) in enumerate(zip(h, ks, strict=True)):
+            a = statistic(k, bins[2 * m])
+            b = statistic(ranks[2 * m + 1], bins[2 * m + 1])
+            out.append(a + (x - k) * (b - a))
         return tuple(out)

@@ -1,9 +1,9 @@
 """What each side's live snapshot is read from, on the view's sampler thread.
 
 Neither reader calls into a loop: :class:`SlaveSide` reads the slave machine's counters
-and the simulated hand's last target, command and tick times (attribute reads and one
-copy of the tick histogram; the figures may be a tick apart, which a display does not
-mind), :class:`MasterSide` keeps references to the
+and the simulated hand's last target, command and tick times (attribute reads, and the
+tick histogram's summary once every :data:`TICK_REFRESH` seconds; the figures may be a
+tick apart, which a display does not mind), :class:`MasterSide` keeps references to the
 master's last frame (:meth:`MasterSide.observe`, O(1) per frame) and reads the loop's
 counters.
 """
@@ -17,13 +17,17 @@ from ...core.vocabulary import TaskPosition
 from .state import GLOVE_RATE, LinkHealth, LiveState, implied_gesture
 
 if TYPE_CHECKING:
+    from ...core.histogram import DurationSummary
     from ...core.master.session import MasterFrame
     from ...core.slave import SlaveMachine, TaskTarget
     from ..loops.master import MasterLoop
     from ..mujoco.sim import SimRobot
     from ..net.auth import Opener
 
-__all__ = ["MasterSide", "SlaveSide"]
+__all__ = ["TICK_REFRESH", "MasterSide", "SlaveSide"]
+
+#: Seconds between reads of the simulated hand's tick figures (they are since start).
+TICK_REFRESH = 1.0
 
 
 class SlaveSide:
@@ -40,6 +44,15 @@ class SlaveSide:
         self.start = 0.0
         self.opener: Opener | None = None
         self._master: MasterStatus | None = None
+        self._tick_summary: DurationSummary | None = None
+        self._tick_at = 0.0
+
+    def _tick(self, robot: SimRobot, now: float) -> DurationSummary:
+        # Since start, so once a second is plenty: a summary costs tens of µs of the
+        # interpreter, which the stepping thread would wait for 20 times a second.
+        if self._tick_summary is None or now - self._tick_at >= TICK_REFRESH:
+            self._tick_summary, self._tick_at = robot.stats.ticks.summary(), now
+        return self._tick_summary
 
     def attach(self, machine: SlaveMachine, *, start: float, opener: Opener | None) -> None:
         """Read ``machine`` (started at ``start`` on the sampler's clock) from now on."""
@@ -57,7 +70,7 @@ class SlaveSide:
         """The slave at ``now``."""
         robot, machine = self.robot, self.machine
         cmd = None if robot is None else robot.command
-        tick = None if robot is None else robot.stats.ticks.summary()
+        tick = None if robot is None else self._tick(robot, now)
         hand_task = None if cmd is None else cmd.task
         phase = None if cmd is None else cmd.phase.value
         if machine is None:  # not (yet) a slave's: the hand's own target, no link

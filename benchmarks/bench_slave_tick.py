@@ -1,0 +1,187 @@
+"""The real slave's 1 ms tick with and without its live page, on the real processes.
+
+Run: ``python benchmarks/bench_slave_tick.py [--rounds N]`` (default 2; about 3 minutes).
+Per run it starts a real ``handyman slave --robot sim`` on a free loopback port and, at
+the same moment, a real ``handyman master`` fed by the virtual operator
+(``sim://benchmarks/slave_tick.toml?mode=3`` at the glove's real rate: grasp, every DoF
+of mode 3 once, release; in a grasp or manipulation for about 17 of its 22 s). When the
+master has sent its last datagram the slave is stopped (SIGTERM) and the tick figures
+are read from its log's ``final`` line (``stats.tick``: the simulated hand's own timing
+of every ``SimRobot.step``, controller, command, ``mj_step`` and observers, since the
+slave's first tick). Both keep their default status line (every 2 s on standard error).
+Three ways take turns run by run, so that a change of the shared machine's load falls
+on all alike:
+
+* ``no view``: the slave alone;
+* ``page open``: ``--view browser``, with a poller (``benchmarks/poller.py``, a process of
+  its own) asking for ``state.json`` every 50 ms and ``frame.png`` 4 times a second, as
+  the page in a browser does;
+* ``no pictures``: ``--view browser`` polled for ``state.json`` only. The CLI has no
+  option to turn the page's pictures off, but the slave draws them only while a page asks
+  for them (``PICTURES_IDLE``), so this is the page without pictures (after the one drawn
+  when the view opens).
+
+Prints each run, then per way the medians over the rounds of the runs' tick p50 and p99
+and the largest max (µs), the ratios of the page's p50 and p99 to no view's, the page's
+achieved poll and picture rates, and what the tick histogram itself costs per tick (the
+``add`` each tick makes, timed here in a loop). ``docs/performance.md`` ("The slave's
+tick, on the real processes") quotes a run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import signal
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import timeit
+from pathlib import Path
+
+import poller as page_poller
+
+HERE = Path(__file__).resolve().parent
+GLOVE = f"sim://{HERE / 'slave_tick.toml'}?mode=3"
+TIMEOUT = 120.0  # s: the longest one process may take
+WAYS = ("no view", "page open", "no pictures")
+
+
+def free_port() -> int:
+    """A UDP port free on 127.0.0.1 now (the slave and the master are given it)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def handyman(*args: str, stderr: int | None = subprocess.PIPE) -> subprocess.Popen[str]:
+    return subprocess.Popen(
+        [sys.executable, "-m", "handyman", *args],
+        stdout=subprocess.DEVNULL,
+        stderr=stderr,
+        text=True,
+        env=os.environ | {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")},
+    )
+
+
+def run(way: str, work: Path) -> dict[str, float]:
+    """One run of ``way``: the slave's tick figures (µs), its tick count and, with the
+    page, the poller's rates."""
+    port = free_port()
+    log = work / "slave.jsonl"
+    log.unlink(missing_ok=True)
+    view = [] if way == "no view" else ["--view", "browser", "--view-port", "0"]
+    slave = handyman(
+        "slave", "--robot", "sim", "--listen", f"udp://127.0.0.1:{port}",
+        "--log", str(log), "--force", *view,
+    )  # fmt: skip
+    errors = (work / "master.err").open("w")
+    master = handyman(
+        "master", "--glove", GLOVE, "--slave", f"udp://127.0.0.1:{port}", stderr=errors
+    )
+    poller = None
+    try:
+        assert slave.stderr is not None
+        for line in slave.stderr:  # the view's URL comes before "listening on"
+            m = re.search(r"live view at (http://\S+/)", line)
+            if m:
+                poller = page_poller.start(m.group(1), pictures=way == "page open")
+            if "listening on" in line:
+                break
+        else:
+            raise SystemExit(f"the slave stopped before it listened ({way})")
+        if master.wait(TIMEOUT) != 0:
+            raise SystemExit(f"the master failed: {(work / 'master.err').read_text()}")
+        polls, pictures = page_poller.rates(poller) if poller is not None else (0.0, 0.0)
+        slave.send_signal(signal.SIGTERM)
+        slave.communicate(timeout=TIMEOUT)  # its status lines, to the end
+        if slave.returncode != 0:
+            raise SystemExit(f"the slave exited {slave.returncode} ({way})")
+    finally:
+        for p in (master, slave, poller):
+            if p is not None and p.poll() is None:
+                p.kill()
+                p.wait()
+        errors.close()
+    events = [json.loads(x) for x in log.read_text().splitlines()]
+    tick = events[-1]["stats"]["tick"]
+    manipulated = {e["manipulation"] for e in events if e["event"] == "state"} - {None}
+    if manipulated != {"XR", "XT", "YR", "YT", "ZR", "ZT"}:
+        raise SystemExit(f"the run did not manipulate every DoF: {sorted(manipulated)}")
+    return {
+        "count": tick["count"],
+        "p50": tick["p50_us"],
+        "p99": tick["p99_us"],
+        "max": tick["max_us"],
+        "polls": polls,
+        "pictures": pictures,
+    }
+
+
+def histogram_cost() -> tuple[float, float]:
+    """ns per ``add`` (a tick's cost) and µs per ``summary`` (a reader's), best of 5."""
+    from handyman.core.histogram import DurationHistogram
+
+    h = DurationHistogram()
+    n = 200_000
+    add = min(timeit.repeat(lambda: h.add(0.00043), number=n, repeat=5)) / n
+    summary = min(timeit.repeat(h.summary, number=200, repeat=5)) / 200
+    return add * 1e9, summary * 1e6
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rounds", type=int, default=2, help="runs per way (default 2)")
+    rounds = parser.parse_args().rounds
+    print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    got: dict[str, list[dict[str, float]]] = {w: [] for w in WAYS}
+    began = time.monotonic()
+    with tempfile.TemporaryDirectory() as tmp:
+        for r in range(rounds):
+            for way in WAYS:
+                x = run(way, Path(tmp))
+                got[way].append(x)
+                rate = f"  state.json {x['polls']:.1f}/s, frame.png {x['pictures']:.1f}/s"
+                print(
+                    f"round {r + 1} {way:11s} ticks {x['count']:6.0f}  p50 {x['p50']:6.0f}  "
+                    f"p99 {x['p99']:6.0f}  max {x['max']:7.0f} µs" + (rate if x["polls"] else ""),
+                    flush=True,
+                )
+    med = {
+        w: {k: statistics.median(x[k] for x in got[w]) for k in ("p50", "p99", "polls", "pictures")}
+        for w in WAYS
+    }
+    head = f"{'':12s} {'p50':>7s} {'p99':>7s} {'max':>8s}"
+    print(f"\n{head}   (µs; medians of {rounds} runs, the largest max)")
+    for w in WAYS:
+        top = max(x["max"] for x in got[w])
+        print(f"{w:12s} {med[w]['p50']:7.0f} {med[w]['p99']:7.0f} {top:8.0f}")
+    for w in WAYS[1:]:
+        print(
+            f"ratio {w:6s} {med[w]['p50'] / med['no view']['p50']:7.2f} "
+            f"{med[w]['p99'] / med['no view']['p99']:7.2f}"
+        )
+    for w in WAYS[1:]:
+        print(
+            f"{w}: state.json answered {med[w]['polls']:.1f} times a second, frame.png "
+            f"{med[w]['pictures']:.1f} (medians)"
+        )
+    add, summary = histogram_cost()
+    p50 = med["no view"]["p50"]
+    print(
+        f"tick histogram: add {add:.0f} ns a tick ({add / 10 / p50:.2f} % of the p50 tick), "
+        f"summary {summary:.0f} µs a read"
+    )
+    print(
+        f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}; "
+        f"{time.monotonic() - began:.0f} s"
+    )
+
+
+if __name__ == "__main__":
+    main()
