@@ -223,6 +223,29 @@ def test_idle_exit_and_in_process_loopback(tmp_path):
     assert lines[-1]["event"] == "final" and lines[-1]["state"] == "grasp"
 
 
+def test_a_robots_figures_reach_the_stats_and_final_lines(tmp_path):
+    # The loop knows no robot's figures: whatever ``figures`` gives is added, read anew
+    # for every stats event and for the final line.
+    link = Loopback()
+    calls = []
+
+    def figures():
+        calls.append(None)
+        return {"tick": {"count": len(calls)}}
+
+    log = tmp_path / "s.jsonl"
+    j = JsonLog(str(log))
+    run_slave(link, SlaveMachine(start=time.monotonic()), log=j, idle_exit=0.35,
+              stats_period=0.1, figures=figures)  # fmt: skip
+    j.close()
+    lines = read_jsonl(log)
+    stats = [e for e in lines if e["event"] == "stats"]
+    assert stats and [e["tick"]["count"] for e in stats] == list(range(1, len(stats) + 1))
+    assert lines[-1]["stats"] == {
+        "received": 0, "invalid": 0, "unknown_peer": 0, "tick": {"count": len(stats) + 1},
+    }  # fmt: skip
+
+
 # -- the CLI verbs as processes ----------------------------------------------------------
 
 
