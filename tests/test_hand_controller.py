@@ -188,14 +188,14 @@ def test_the_incremental_collision_check_agrees_with_the_full_one(mode, hand, se
     rng = np.random.default_rng(seed)
     q, rod = ctl.pregrasp[mode], Pose(spec.object_home.copy(), np.eye(3))
     full = 0
-    margins = ctl._margins
+    link_points = ctl.kin.link_points
 
-    def counted(*args):
+    def counted(q):
         nonlocal full
         full += 1
-        return margins(*args)
+        return link_points(q)
 
-    ctl._margins = counted
+    ctl.kin.link_points = counted
     for _ in range(60):
         q = ctl.kin.clip(q + rng.normal(0.0, scale, q.shape))
         rod = Pose(

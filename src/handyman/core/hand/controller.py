@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
@@ -146,12 +146,13 @@ class ControllerConfig:
 
 @dataclass(frozen=True)
 class _Clearance:
-    """A full collision check (:meth:`HandController._margins`) and where it was made."""
+    """One part of a full collision check and where it was made: the finger pairs'
+    margins, or the fingers' from the object (with the object's pose)."""
 
     q: list[list[float]]  # (n, 3) the joints
-    rod: tuple[Pose, list[float]] | None  # the object's pose and position (None: no rule)
-    pair: list[float]  # (P,) the margin per pair of fingers (m)
-    rods: list[float]  # (n,) per finger from the object; empty without one
+    margins: list[float]  # (P,) per pair of fingers, or (n,) per finger from the object (m)
+    rod: Pose = field(default_factory=Pose.identity)  # the object's pose (its part only)
+    rod_pos: list[float] = field(default_factory=list)  # (3,) its position, as floats
 
 
 def _mask(grasp: Grasp, n: int) -> NDArray[np.bool_]:
@@ -213,6 +214,8 @@ class HandController:
         self._tips = {m: g.tips for m, g in self._grasps.items()}  # (k, 3) object frame
         self._allowed = {mode: [d in MODE_DOFS[mode] for d in DOFS] for mode in self._masks}
         self._need = {m: self._link_need(g) for m, g in self._grasps.items()}
+        # The same from the link points, the capsule's radius added.
+        self._rod_need = {m: need + hand.tip_radius for m, need in self._need.items()}
         #: Per mode, the preprogrammed approach posture ``(n, 3)``.
         self.pregrasp = {m: self._pregrasp(g, home) for m, g in self._grasps.items()}
         self._target: TaskTarget | None = None
@@ -232,7 +235,9 @@ class HandController:
         self._made_task: tuple[Array, TaskPosition] | None = None  # _task, as a TaskPosition
         self._object_pose: Pose | None = None  # the held object's target for _task
         self._blocked: dict[int, tuple[float, bytes, str]] = {}  # DoF → (direction, _task, why)
-        self._clear_ref: _Clearance | None = None  # the last full check
+        # The last full check of the finger pairs, and of the fingers from the object.
+        self._pair_ref: _Clearance | None = None
+        self._rod_ref: _Clearance | None = None
         # The interpolation ramp: from, to (7 floats each, DOFS order), start time.
         self._ramp: tuple[list[float], list[float], float] = ([0.0] * _N, [0.0] * _N, -math.inf)
         self._last: HandCommand | None = None
@@ -270,15 +275,16 @@ class HandController:
         of the mode's object (``rod``), every link keeps the distance :meth:`_link_need`
         sets from its cylinder.
         """
-        pair, rods = self._margins(q, mode, rod)
-        return min(float(pair.min(initial=math.inf)), float(rods.min(initial=math.inf)))
-
-    def _margins(self, q: Array, mode: Mode, rod: Pose | None) -> tuple[Array, Array]:
-        """The margins of :meth:`clearance` rule by rule: ``(P,)`` per pair of fingers (in
-        the order of ``self._pairs``) and ``(n,)`` per finger from the object (empty
-        without ``rod``)."""
-        tip = self.hand.tip_radius
         pts = self.kin.link_points(q)  # (n, K, 3)
+        rods = self._rod_margins(pts, mode, rod) if rod is not None else np.empty(0)
+        return min(
+            float(self._pair_margins(pts).min(initial=math.inf)),
+            float(rods.min(initial=math.inf)),
+        )
+
+    def _pair_margins(self, pts: Array) -> Array:
+        """``(P,)``: the margin of each pair of fingers (in the order of ``self._pairs``)
+        whose link points are ``pts (n, K, 3)``."""
         i, j = self._pairs
         a, b = pts[i], pts[j]  # (P, K, 3) each
         d2 = (  # (P, K, K) squared distances between the two fingers' points
@@ -287,17 +293,20 @@ class HandController:
             - 2.0 * (a @ b.transpose(0, 2, 1))
         )
         near = np.maximum(d2.reshape(len(i), -1).min(axis=1, initial=math.inf), 0.0)  # (P,)
-        pair: Array = np.sqrt(near) - (2.0 * tip + self.config.link_gap)
-        if rod is None:
-            return pair, np.empty(0)
+        out: Array = np.sqrt(near) - (2.0 * self.hand.tip_radius + self.config.link_gap)
+        return out
+
+    def _rod_margins(self, pts: Array, mode: Mode, rod: Pose) -> Array:
+        """``(n,)``: the margin of each finger, link points ``pts (n, K, 3)``, from the
+        mode's object at ``rod``."""
         obj = self.hand.objects[self._grasps[mode].object]
         loc = (pts - rod.pos) @ rod.rot  # object frame; its axis is y
         radial = np.hypot(loc[..., 0], loc[..., 2]) - obj.radius
         axial = np.abs(loc[..., 1] - obj.centre) - obj.half_length
         inside = np.minimum(np.maximum(radial, axial), 0.0)
         outside = np.hypot(np.maximum(radial, 0.0), np.maximum(axial, 0.0))
-        rods: Array = (outside + inside - tip - self._need[mode]).min(axis=1)  # (n,)
-        return pair, rods
+        out: Array = (outside + inside - self._rod_need[mode]).min(axis=1)  # (n,)
+        return out
 
     # -- state -------------------------------------------------------------------------
 
@@ -418,7 +427,7 @@ class HandController:
         self._hold_left = self._hold_right = None
         self._task = np.zeros(_N)
         self._blocked.clear()
-        self._clear_ref = None
+        self._pair_ref = self._rod_ref = None
 
     def _transition(self, target: TaskTarget | None, t: float) -> None:
         if target is None or target.state is SlaveState.STANDBY:
@@ -537,37 +546,58 @@ class HandController:
         points and the rod) minus a constant, so it changes by at most how far those
         points moved since then: a finger's points move at most
         ``L·(|Δa| + |Δb|) + (L₂ + 2·L₃)·|Δc|`` (L its length; the PIP turns the last two
-        links, the coupled DIP the last again), the rod's by its
-        translation plus its rotation angle times its farthest point's distance. A rule
-        far from its limit (a finger the mode does not use) then never asks for the full
-        check, however close another is.
+        links, the coupled DIP the last again), the rod's by its translation plus its
+        rotation angle times its farthest point's distance. Each rule is bounded on its
+        own, so one far from its limit (a finger the mode does not use) never asks for the
+        full check, however close another is; the finger pairs and the object are
+        recomputed apart, each when one of its rules may have run out.
         """
         # On floats: this runs on every tick that moves a DoF, where numpy's per-call
-        # overhead on (n, 3) arrays would be most of the cost.
-        ref = self._clear_ref
+        # overhead on (n, 3) arrays would be most of the cost. The finger pairs and the
+        # object each keep the reference of their own last full check, so the one whose
+        # margin runs out is recomputed alone.
         rows = q.tolist()
-        if ref is not None and (rod is None) == (ref.rod is None):
-            moved = [  # per finger, how far its points may have moved (m)
-                abs(a0 - b0) * r0 + abs(a1 - b1) * r1 + abs(a2 - b2) * r2
-                for (a0, a1, a2), (b0, b1, b2), (r0, r1, r2) in zip(
-                    rows, ref.q, self._reach_rows, strict=True
-                )
-            ]
-            ok = all(
-                m > moved[i] + moved[j] for m, i, j in zip(ref.pair, *self._pair_rows, strict=True)
+        pairs = self._pair_ref
+        pairs_ok = False
+        if pairs is not None:
+            moved = self._moved(rows, pairs.q)
+            pairs_ok = all(
+                m > moved[i] + moved[j]
+                for m, i, j in zip(pairs.margins, *self._pair_rows, strict=True)
             )
-            if ok and rod is not None and ref.rod is not None:
-                extent = self.hand.objects[self._grasps[mode].object].extent
-                rod_ref, pos_ref = ref.rod
-                # The rotation angle from the trace: trace(AᵀB) = Σ A∘B.
-                cos = (float(np.vdot(rod_ref.rot, rod.rot)) - 1.0) / 2.0
-                turn = math.acos(min(1.0, max(-1.0, cos)))
-                carried = math.dist(rod.pos.tolist(), pos_ref) + turn * extent
-                ok = all(m - d > carried for m, d in zip(ref.rods, moved, strict=True))
-            if ok:
-                return True
-        pair, rods = self._margins(q, mode, rod)
-        clear = bool((pair >= 0.0).all() and (rods >= 0.0).all())
-        where = None if rod is None else (rod, rod.pos.tolist())
-        self._clear_ref = _Clearance(rows, where, pair.tolist(), rods.tolist()) if clear else None
+        rods = self._rod_ref if rod is not None else None
+        rods_ok = rod is None
+        if rods is not None and rod is not None:
+            extent = self.hand.objects[self._grasps[mode].object].extent
+            # The rotation angle from the trace: trace(AᵀB) = Σ A∘B.
+            cos = (float(np.vdot(rods.rod.rot, rod.rot)) - 1.0) / 2.0
+            turn = math.acos(min(1.0, max(-1.0, cos)))
+            carried = math.dist(rod.pos.tolist(), rods.rod_pos) + turn * extent
+            moved = self._moved(rows, rods.q)
+            rods_ok = all(m - d > carried for m, d in zip(rods.margins, moved, strict=True))
+        if pairs_ok and rods_ok:
+            return True
+        pts = self.kin.link_points(q)  # (n, K, 3)
+        clear = True
+        if not pairs_ok:
+            pair = self._pair_margins(pts)
+            clear = bool((pair >= 0.0).all())
+            self._pair_ref = _Clearance(rows, pair.tolist()) if clear else None
+        if clear and not rods_ok and rod is not None:
+            margins = self._rod_margins(pts, mode, rod)
+            rods_clear = bool((margins >= 0.0).all())
+            self._rod_ref = (
+                _Clearance(rows, margins.tolist(), rod, rod.pos.tolist()) if rods_clear else None
+            )
+            clear = clear and rods_clear
         return clear
+
+    def _moved(self, rows: list[list[float]], ref: list[list[float]]) -> list[float]:
+        """How far (m) each finger's link points may have moved from joints ``ref`` to
+        ``rows`` (n lists of 3)."""
+        return [
+            abs(a0 - b0) * r0 + abs(a1 - b1) * r1 + abs(a2 - b2) * r2
+            for (a0, a1, a2), (b0, b1, b2), (r0, r1, r2) in zip(
+                rows, ref, self._reach_rows, strict=True
+            )
+        ]
