@@ -9,8 +9,17 @@ master has sent its last datagram the slave is stopped (SIGTERM) and the tick fi
 are read from its log's ``final`` line (``stats.tick``: the simulated hand's own timing
 of every ``SimRobot.step``, controller, command, ``mj_step`` and observers, since the
 slave's first tick). Both keep their default status line (every 2 s on standard error).
-Three ways take turns run by run, so that a change of the shared machine's load falls
-on all alike:
+The master runs in one of two places (``--master``, default both):
+
+* ``here``: on this machine, as ``handyman demo`` runs it, so the slave shares the two
+  cores with the master's recogniser;
+* ``elsewhere``: as deployed, the operator's station on another computer: the master's
+  datagrams are captured once (the same scenario, in real time) and a small process
+  sends them to the slave one a glove frame (1/90 s), so this machine carries the slave
+  alone (and the sender, a few µs a datagram).
+
+Three ways take turns run by run (and the places with them), so that a change of the
+shared machine's load falls on all alike:
 
 * ``no view``: the slave alone;
 * ``page open``: ``--view browser``, with a poller (``benchmarks/poller.py``, a process of
@@ -43,6 +52,7 @@ import tempfile
 import time
 import timeit
 from pathlib import Path
+from typing import TextIO
 
 import poller as page_poller
 
@@ -50,6 +60,17 @@ HERE = Path(__file__).resolve().parent
 GLOVE = f"sim://{HERE / 'slave_tick.toml'}?mode=3"
 TIMEOUT = 120.0  # s: the longest one process may take
 WAYS = ("no view", "page open", "no pictures")
+PLACES = ("here", "elsewhere")
+FRAME = 1 / 90  # s: one glove frame, one datagram
+SENDER = r"""
+import socket, sys, time
+port, data = int(sys.argv[1]), bytes.fromhex(sys.stdin.read())
+with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+    start = time.monotonic()
+    for i, byte in enumerate(data):
+        time.sleep(max(0.0, start + i * (1 / 90) - time.monotonic()))
+        s.sendto(bytes((byte,)), ("127.0.0.1", port))
+"""
 
 
 def free_port() -> int:
@@ -59,7 +80,7 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def handyman(*args: str, stderr: int | None = subprocess.PIPE) -> subprocess.Popen[str]:
+def handyman(*args: str, stderr: int | TextIO | None = subprocess.PIPE) -> subprocess.Popen[str]:
     return subprocess.Popen(
         [sys.executable, "-m", "handyman", *args],
         stdout=subprocess.DEVNULL,
@@ -69,9 +90,52 @@ def handyman(*args: str, stderr: int | None = subprocess.PIPE) -> subprocess.Pop
     )
 
 
-def run(way: str, work: Path) -> dict[str, float]:
-    """One run of ``way``: the slave's tick figures (µs), its tick count and, with the
-    page, the poller's rates."""
+def capture() -> bytes:
+    """The master's datagrams for the scenario, in order (one byte each, plain mode)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        sock.bind(("127.0.0.1", 0))
+        sock.settimeout(30.0)  # the master's start-up
+        port = sock.getsockname()[1]
+        master = handyman(
+            "master", "--glove", GLOVE, "--slave", f"udp://127.0.0.1:{port}", "--speed", "1",
+            "--status-every", "0",
+        )  # fmt: skip
+        got = bytearray()
+        try:
+            while True:
+                try:
+                    got += sock.recv(64)
+                    sock.settimeout(0.5)  # one a frame from now on
+                except TimeoutError:
+                    if master.poll() is not None or not got:
+                        break  # the master is done (or never started)
+        finally:
+            if master.poll() is None:
+                master.kill()
+            master.wait()
+    if master.returncode != 0 or not got:
+        raise SystemExit("could not capture the master's datagrams")
+    return bytes(got)
+
+
+def feed(place: str, port: int, datagrams: bytes, errors: TextIO) -> subprocess.Popen[str]:
+    """The slave's master: the real one (``here``) or the captured datagrams' sender."""
+    if place == "here":
+        return handyman(
+            "master", "--glove", GLOVE, "--slave", f"udp://127.0.0.1:{port}", stderr=errors
+        )
+    sender = subprocess.Popen(
+        [sys.executable, "-c", SENDER, str(port)], stdin=subprocess.PIPE, stderr=errors, text=True
+    )
+    assert sender.stdin is not None
+    sender.stdin.write(datagrams.hex())
+    sender.stdin.close()
+    return sender
+
+
+def run(way: str, place: str, datagrams: bytes, work: Path) -> dict[str, float]:
+    """One run of ``way`` with the master ``place``: the slave's tick figures (µs), its
+    tick count and, with the page, the poller's rates."""
     port = free_port()
     log = work / "slave.jsonl"
     log.unlink(missing_ok=True)
@@ -81,9 +145,7 @@ def run(way: str, work: Path) -> dict[str, float]:
         "--log", str(log), "--force", *view,
     )  # fmt: skip
     errors = (work / "master.err").open("w")
-    master = handyman(
-        "master", "--glove", GLOVE, "--slave", f"udp://127.0.0.1:{port}", stderr=errors
-    )
+    master = feed(place, port, datagrams, errors)
     poller = None
     try:
         assert slave.stderr is not None
@@ -137,42 +199,50 @@ def histogram_cost() -> tuple[float, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=2, help="runs per way (default 2)")
-    rounds = parser.parse_args().rounds
+    parser.add_argument(
+        "--master", choices=(*PLACES, "both"), default="both", help="where the master runs"
+    )
+    args = parser.parse_args()
+    places = PLACES if args.master == "both" else (args.master,)
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
-    got: dict[str, list[dict[str, float]]] = {w: [] for w in WAYS}
+    datagrams = capture() if "elsewhere" in places else b""
+    if datagrams:
+        print(f"captured {len(datagrams)} datagrams ({len(datagrams) * FRAME:.1f} s of glove time)")
+    keys = [(p, w) for p in places for w in WAYS]
+    got: dict[tuple[str, str], list[dict[str, float]]] = {k: [] for k in keys}
     began = time.monotonic()
     with tempfile.TemporaryDirectory() as tmp:
-        for r in range(rounds):
-            for way in WAYS:
-                x = run(way, Path(tmp))
-                got[way].append(x)
+        for r in range(args.rounds):
+            for place, way in keys:
+                x = run(way, place, datagrams, Path(tmp))
+                got[place, way].append(x)
                 rate = f"  state.json {x['polls']:.1f}/s, frame.png {x['pictures']:.1f}/s"
                 print(
-                    f"round {r + 1} {way:11s} ticks {x['count']:6.0f}  p50 {x['p50']:6.0f}  "
-                    f"p99 {x['p99']:6.0f}  max {x['max']:7.0f} µs" + (rate if x["polls"] else ""),
+                    f"round {r + 1} master {place:9s} {way:11s} ticks {x['count']:6.0f}  "
+                    f"p50 {x['p50']:6.0f}  p99 {x['p99']:6.0f}  max {x['max']:7.0f} µs"
+                    + (rate if x["polls"] else ""),
                     flush=True,
                 )
     med = {
-        w: {k: statistics.median(x[k] for x in got[w]) for k in ("p50", "p99", "polls", "pictures")}
-        for w in WAYS
+        k: {f: statistics.median(x[f] for x in got[k]) for f in ("p50", "p99", "polls", "pictures")}
+        for k in keys
     }
-    head = f"{'':12s} {'p50':>7s} {'p99':>7s} {'max':>8s}"
-    print(f"\n{head}   (µs; medians of {rounds} runs, the largest max)")
-    for w in WAYS:
-        top = max(x["max"] for x in got[w])
-        print(f"{w:12s} {med[w]['p50']:7.0f} {med[w]['p99']:7.0f} {top:8.0f}")
-    for w in WAYS[1:]:
-        print(
-            f"ratio {w:6s} {med[w]['p50'] / med['no view']['p50']:7.2f} "
-            f"{med[w]['p99'] / med['no view']['p99']:7.2f}"
-        )
-    for w in WAYS[1:]:
-        print(
-            f"{w}: state.json answered {med[w]['polls']:.1f} times a second, frame.png "
-            f"{med[w]['pictures']:.1f} (medians)"
-        )
+    head = f"{'':27s} {'p50':>7s} {'p99':>7s} {'max':>8s}"
+    print(f"\n{head}   (µs; medians of {args.rounds} runs, the largest max)")
+    for k in keys:
+        top = max(x["max"] for x in got[k])
+        print(f"master {k[0]:9s} {k[1]:11s} {med[k]['p50']:7.0f} {med[k]['p99']:7.0f} {top:8.0f}")
+    for place in places:
+        base = med[place, "no view"]
+        for w in WAYS[1:]:
+            m = med[place, w]
+            print(
+                f"master {place:9s} ratio {w:11s} {m['p50'] / base['p50']:5.2f} "
+                f"{m['p99'] / base['p99']:5.2f}   state.json {m['polls']:.1f}/s, "
+                f"frame.png {m['pictures']:.1f}/s (medians)"
+            )
     add, summary = histogram_cost()
-    p50 = med["no view"]["p50"]
+    p50 = med[places[0], "no view"]["p50"]
     print(
         f"tick histogram: add {add:.0f} ns a tick ({add / 10 / p50:.2f} % of the p50 tick), "
         f"summary {summary:.0f} µs a read"

@@ -106,6 +106,24 @@ class Snapshotter(Closing):
         self._renderer.close()
 
 
+def _yield_to_the_robot() -> None:
+    """Run the calling thread (and the threads it starts) only on a core nobody else wants.
+
+    Pictures are for a person, the stepping thread is for the robot. On Linux a thread has
+    its own scheduling policy, and the offscreen renderer's worker threads (Mesa's, started
+    with the GL context from this thread) inherit it. ``SCHED_IDLE`` lets a waking stepping
+    thread take the core at once and leaves the renderer the cores' idle time; a nice value
+    (+10, where ``SCHED_IDLE`` is not offered) only lowers its share, so a render still held
+    a core for whole time slices and the tick's p99 doubled with the pictures on
+    (``docs/hand.md``, "The live page").
+    """
+    try:
+        os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
+    except (AttributeError, OSError):
+        with contextlib.suppress(OSError, AttributeError):
+            os.setpriority(os.PRIO_PROCESS, 0, min(19, os.getpriority(os.PRIO_PROCESS, 0) + 10))
+
+
 class RenderWorker:
     """Renders PNGs on a thread of its own (which owns the GL context).
 
@@ -165,11 +183,7 @@ class RenderWorker:
         return done
 
     def _run(self) -> None:
-        # Pictures are for a person, the stepping thread is for the robot: on Linux a
-        # thread has its own nice value, and the offscreen renderer's own worker threads,
-        # started from here, inherit it, so the 1 kHz loop wins a contended core.
-        with contextlib.suppress(OSError, AttributeError):
-            os.setpriority(os.PRIO_PROCESS, 0, min(19, os.getpriority(os.PRIO_PROCESS, 0) + 10))
+        _yield_to_the_robot()
         try:
             snap = Snapshotter(self._model, *self._size)
         except HandymanError as exc:
