@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import gc
 import sys
 import threading
 import time
@@ -336,6 +337,10 @@ def _run(args: argparse.Namespace) -> int:
         rx: Receiver = receiver
         if rec is not None:
             rx, robot = rec.wrap(receiver, robot)
+        # What is loaded by now (MuJoCo, numpy, the model) lives as long as the process:
+        # kept out of the garbage collector's full passes, which otherwise walk it all
+        # now and then in the middle of a tick.
+        gc.freeze()
         try:
             with handle_signals(stop):
                 summary = run_slave(
