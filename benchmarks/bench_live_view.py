@@ -18,7 +18,8 @@ Prints per way the time of ``SimRobot.step`` (controller, command, ``mj_step``, 
 view's observer) and the tick's lateness (how long after its millisecond it started:
 the time the loop waited for another thread), p50 / p99 / max in µs, the ratio of the
 page's medians and p99s to those without, and the achieved rates of the page's polls
-and of the sampler. ``docs/hand.md`` ("The live page") quotes a run.
+and of the sampler; then what one ``state.json`` answer costs the serving process's CPU.
+``docs/hand.md`` ("The live page") quotes a run.
 """
 
 from __future__ import annotations
@@ -101,6 +102,36 @@ def session(view: bool | float) -> tuple[list[float], list[float], float, float,
     return steps, late, polls, pictures, samples
 
 
+def request_cost(n: int = 200) -> float:
+    """µs of this process's CPU per ``state.json`` answer: ``n`` requests over a raw
+    socket (HTTP/1.0, a connection each, as the poller makes them), the client's small
+    share included; the slave's interpreter pays the rest."""
+    import socket
+
+    from handyman.edges.mujoco.sim import SimRobot
+    from handyman.edges.mujoco.viewer import BrowserView
+
+    with SimRobot() as robot:
+        page = BrowserView(robot, port=0, fps=0.0)
+        page.watch(SlaveMachine(start=time.monotonic()), start=time.monotonic())
+
+        def get() -> None:
+            since = page.server.history.next - 1
+            with socket.create_connection(("127.0.0.1", page.server.port)) as sock:
+                sock.sendall(f"GET /state.json?since={since} HTTP/1.0\r\n\r\n".encode())
+                while sock.recv(65536):
+                    pass
+
+        for _ in range(10):
+            get()
+        began = time.process_time()
+        for _ in range(n):
+            get()
+        cost = (time.process_time() - began) / n
+        page.close()
+    return cost * 1e6
+
+
 def pct(times: list[float]) -> tuple[float, float, float]:
     us = np.array(times) * 1e6
     p50, p99 = np.percentile(us, [50, 99])
@@ -140,6 +171,7 @@ def main() -> None:
         f"page: state.json answered {polls:.1f} times a second, frame.png {pictures:.1f}, "
         f"sampler {samples:.1f} snapshots a second (medians of {len(rates)} sessions)"
     )
+    print(f"state.json: {request_cost():.0f} µs of the serving process's CPU an answer")
 
 
 if __name__ == "__main__":
