@@ -11,12 +11,14 @@ import socket
 import stat
 import warnings
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
 from _helpers import assert_one_line_error, closed_udp_port, run_cli
 from handyman.cli import main
 from handyman.cli.eval import calibrated_subject, warn_subject
+from handyman.core.histogram import DurationHistogram
 from handyman.errors import HandymanError, HandymanWarning
 
 TIPPER = Path(__file__).parents[1] / "examples" / "tipper.fis"
@@ -226,6 +228,7 @@ class _FakeSim:
     command = None
     target = None
     time = 0.0
+    stats = SimpleNamespace(ticks=DurationHistogram())  # no tick yet
 
     def render_async(self, done, camera):
         done(b"\x89PNG\r\n\x1a\n")

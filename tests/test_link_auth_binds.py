@@ -30,6 +30,7 @@ _SOCKET_CALLS = {
     "create_connection",
     "HTTPServer",
     "ThreadingHTTPServer",
+    "_PooledHTTPServer",  # edges/live/server.py's HTTPServer on a pool of threads
     "TCPServer",
     "UDPServer",
     "ThreadingTCPServer",

@@ -16,7 +16,7 @@ trigger.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass, replace
 from enum import Enum
 from types import MappingProxyType
 from typing import ClassVar
@@ -110,7 +110,9 @@ class TaskPosition:
 
     def as_dict(self) -> dict[str, float]:
         """``{"XR": …, …, "PG": …}`` in DoF order."""
-        return asdict(self)
+        # Not dataclasses.asdict: it deep-copies every value, several times the cost, on
+        # paths that run many times a second (logs, the live page).
+        return {d.value: getattr(self, d.value) for d in Dof}
 
     def moved(self) -> tuple[Dof, ...]:
         """The DoFs whose value is not zero."""

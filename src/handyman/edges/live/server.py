@@ -1,4 +1,5 @@
-"""The live page's server: a sampler thread and the standard library's HTTP server.
+"""The live page's server: a sampler thread and the standard library's HTTP server, its
+requests answered on a few long-lived threads.
 
 :class:`LiveServer` calls ``sample()`` ``rate`` times a second on a thread of its own (the
 side's loop is never called into: ``sample`` reads a few attributes, as
@@ -7,16 +8,24 @@ side's loop is never called into: ``sample`` reads a few attributes, as
 ``/state.json[?since=N]`` (the snapshot and the history samples numbered N or later) and,
 given a frame source, ``/frame.png``. It binds loopback addresses only unless told
 otherwise.
+
+It runs in the side's own interpreter, so its Python work is time the side's loop may
+wait for the interpreter lock: the standard ``ThreadingHTTPServer`` starts a thread per
+request, which was about a third of an answer's cost there (``benchmarks/
+bench_live_view.py``'s last line: 0.75–0.98 ms of the process's CPU an answer with it,
+0.53–0.56 ms on a pool of threads).
 """
 
 from __future__ import annotations
 
 import errno
 import json
+import queue
+import socket
 import threading
 import time
 from collections.abc import Callable
-from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from http.server import BaseHTTPRequestHandler, HTTPServer
 from typing import Any
 from urllib.parse import parse_qs, urlsplit
 
@@ -28,6 +37,46 @@ __all__ = ["LOOPBACK", "LiveServer"]
 
 #: The addresses the page may bind without ``allow_remote``.
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
+
+#: Threads answering requests: a page asks for two things at a time (its state and its
+#: picture), a second browser tab or a preconnected idle socket takes one more.
+WORKERS = 4
+
+#: Seconds a connection may keep a worker without completing its request.
+REQUEST_TIMEOUT = 5.0
+
+
+class _PooledHTTPServer(HTTPServer):
+    """An HTTP server answering requests on :data:`WORKERS` long-lived daemon threads."""
+
+    def __init__(self, address: tuple[str, int], handler: type[BaseHTTPRequestHandler]) -> None:
+        self._requests: queue.SimpleQueue[tuple[socket.socket, Any] | None] = queue.SimpleQueue()
+        self._workers: list[threading.Thread] = []  # none yet if the bind fails
+        super().__init__(address, handler)
+        self._workers = [
+            threading.Thread(target=self._work, name=f"live-http-{i}", daemon=True)
+            for i in range(WORKERS)
+        ]
+        for worker in self._workers:
+            worker.start()
+
+    def process_request(self, request: Any, client_address: Any) -> None:
+        self._requests.put((request, client_address))
+
+    def _work(self) -> None:
+        while (job := self._requests.get()) is not None:
+            request, address = job
+            try:
+                self.finish_request(request, address)
+            except Exception:
+                self.handle_error(request, address)
+            finally:
+                self.shutdown_request(request)
+
+    def server_close(self) -> None:
+        super().server_close()
+        for _ in self._workers:
+            self._requests.put(None)
 
 
 class LiveServer:
@@ -85,6 +134,8 @@ class LiveServer:
         server = self
 
         class Handler(BaseHTTPRequestHandler):
+            timeout = REQUEST_TIMEOUT
+
             def do_GET(self) -> None:
                 url = urlsplit(self.path)
                 if url.path == "/":
@@ -122,15 +173,14 @@ class LiveServer:
                 return  # keep the terminal for the side's own messages
 
         try:
-            self._server = ThreadingHTTPServer((host, port), Handler)
+            self._server = _PooledHTTPServer((host, port), Handler)
         except OSError as exc:
             if not (fallback and port != 0 and exc.errno == errno.EADDRINUSE):
                 raise HandymanError(
                     f"cannot serve the live view on {host}:{port}: {exc.strerror or exc}"
                     + (" (give another --view-port, or 0 for any free one)" if port else "")
                 ) from None
-            self._server = ThreadingHTTPServer((host, 0), Handler)  # taken: any free one
-        self._server.daemon_threads = True
+            self._server = _PooledHTTPServer((host, 0), Handler)  # taken: any free one
         self._stop = threading.Event()
         self._take()  # the first snapshot before the first request can come
         self._sampler = threading.Thread(target=self._run, name="live-sampler", daemon=True)
