@@ -97,7 +97,7 @@ def session(view: bool | float) -> tuple[list[float], list[float], float, float,
         polls = pictures = samples = 0.0
         if page is not None and poller is not None:
             polls, pictures = page_poller.rates(poller)
-            samples = page.server.history.next / (time.monotonic() - opened)
+            samples = page.server.sampled / (time.monotonic() - opened)
             page.close()
     return steps, late, polls, pictures, samples
 
@@ -116,7 +116,7 @@ def request_cost(n: int = 200) -> float:
         page.watch(SlaveMachine(start=time.monotonic()), start=time.monotonic())
 
         def get() -> None:
-            since = page.server.history.next - 1
+            since = page.server.sampled - 1
             with socket.create_connection(("127.0.0.1", page.server.port)) as sock:
                 sock.sendall(f"GET /state.json?since={since} HTTP/1.0\r\n\r\n".encode())
                 while sock.recv(65536):

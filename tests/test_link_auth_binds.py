@@ -51,12 +51,13 @@ REVIEWED = {
 
 
 #: The listening classes built on those, and every module that starts one.
-SERVERS = {"UdpReceiver", "BrowserView", "LiveServer", "UdpRelay", "open_view"}
+SERVERS = {"UdpReceiver", "BrowserView", "LiveServer", "PageProcess", "UdpRelay", "open_view"}
 SERVER_USERS = {
     "cli/slave.py": "the slave's receiver (--listen, --allow-remote) and live view",
     "apps/experiments/grid.py": "a receiver on 127.0.0.1:0",
-    "edges/mujoco/viewer.py": "open_view, and BrowserView's LiveServer (allow_remote passed "
-    "through)",
+    "edges/mujoco/viewer.py": "open_view, and BrowserView's page (allow_remote passed through)",
+    "edges/live/process.py": "the slave's live page served from a child process: its "
+    "LiveServer (host, port and allow_remote passed through)",
     "cli/master.py": "the master's live page (--view browser, --view-port only)",
     "cli/viewer.py": "the scripted viewer's open_view (--port only)",
     "edges/net/relay.py": "the fault-injecting relay (allow_remote passed through)",
@@ -134,16 +135,30 @@ def test_the_live_page_server_binds_loopback_unless_allowed():
         LiveServer("master", lambda now: None, host="0.0.0.0")  # type: ignore[arg-type]
 
 
+def _tree(pid: int) -> list[int]:
+    """``pid`` and its descendants (the slave serves its live page from a child)."""
+    out, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        out.append(p)
+        for task in Path(f"/proc/{p}/task").iterdir():
+            children = (task / "children").read_text().split()
+            todo.extend(int(c) for c in children)
+    return out
+
+
 def _sockets_of(pid: int) -> list[tuple[str, str]]:
-    """(protocol, local address hex) of every inet socket process ``pid`` holds."""
+    """(protocol, local address hex) of every inet socket process ``pid`` and its
+    descendants hold."""
     inodes = set()
-    for fd in Path(f"/proc/{pid}/fd").iterdir():
-        try:
-            target = fd.readlink().as_posix()
-        except OSError:
-            continue
-        if target.startswith("socket:["):
-            inodes.add(target[8:-1])
+    for p in _tree(pid):
+        for fd in Path(f"/proc/{p}/fd").iterdir():
+            try:
+                target = fd.readlink().as_posix()
+            except OSError:
+                continue
+            if target.startswith("socket:["):
+                inodes.add(target[8:-1])
     out = []
     for proto in ("udp", "tcp", "udp6", "tcp6"):
         table = Path(f"/proc/net/{proto}")

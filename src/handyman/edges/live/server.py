@@ -24,7 +24,7 @@ import queue
 import socket
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from http.server import BaseHTTPRequestHandler, HTTPServer
 from typing import Any
 from urllib.parse import parse_qs, urlsplit
@@ -33,7 +33,7 @@ from ...errors import HandymanError
 from .page import page_html
 from .state import History, LiveState, state_json
 
-__all__ = ["LOOPBACK", "LiveServer"]
+__all__ = ["LOOPBACK", "LiveServer", "sampling"]
 
 #: The addresses the page may bind without ``allow_remote``.
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
@@ -44,6 +44,20 @@ WORKERS = 4
 
 #: Seconds a connection may keep a worker without completing its request.
 REQUEST_TIMEOUT = 5.0
+
+
+def sampling(
+    period: float, stop: threading.Event, clock: Callable[[], float] = time.monotonic
+) -> Iterator[float]:
+    """Clock readings every ``period`` seconds until ``stop`` is set; after a stall the
+    next comes a period later, not in a burst."""
+    due = clock()
+    while True:
+        due += period
+        if stop.wait(max(0.0, due - clock())):
+            return
+        yield clock()
+        due = max(due, clock() - period)
 
 
 class _PooledHTTPServer(HTTPServer):
@@ -85,7 +99,9 @@ class LiveServer:
     Args:
         role: ``"slave"`` or ``"master"`` (the page's title).
         sample: the side now, read off its hot path; called on the sampler thread with
-            the sampler's clock reading (s).
+            the sampler's clock reading (s). None: no sampler thread; the snapshots come
+            from :meth:`put` (a page served from another process,
+            :mod:`handyman.edges.live.process`).
         frame: the latest PNG of the hand (empty before the first), or None (no hand).
         host: the address to bind; loopback only unless ``allow_remote``.
         port: the TCP port; 0 for any free one.
@@ -105,7 +121,7 @@ class LiveServer:
     def __init__(
         self,
         role: str,
-        sample: Callable[[float], LiveState],
+        sample: Callable[[float], LiveState] | None,
         frame: Callable[[], bytes] | None = None,
         *,
         host: str = "127.0.0.1",
@@ -120,7 +136,6 @@ class LiveServer:
     ) -> None:
         if not allow_remote and host not in LOOPBACK:
             raise HandymanError(f"the live view binds loopback only, not {host!r}")
-        self._sample = sample
         self._clock = clock
         self._period = 1.0 / rate
         # Twice the samples the window needs: a slow sampler still fills the plot.
@@ -182,12 +197,16 @@ class LiveServer:
                 ) from None
             self._server = _PooledHTTPServer((host, 0), Handler)  # taken: any free one
         self._stop = threading.Event()
-        self._take()  # the first snapshot before the first request can come
-        self._sampler = threading.Thread(target=self._run, name="live-sampler", daemon=True)
+        self._sampler: threading.Thread | None = None
+        if sample is not None:
+            self.put(sample(clock()))  # the first snapshot before the first request can come
+            self._sampler = threading.Thread(
+                target=self._run, args=(sample,), name="live-sampler", daemon=True
+            )
+            self._sampler.start()
         self._http = threading.Thread(
             target=self._server.serve_forever, name="live-http", daemon=True
         )
-        self._sampler.start()
         self._http.start()
 
     @property
@@ -215,25 +234,21 @@ class LiveServer:
         out["history"] = history
         return json.dumps(out, ensure_ascii=False).encode()
 
-    def _take(self) -> None:
-        state = self._sample(self._clock())
+    def put(self, state: LiveState) -> None:
+        """Take ``state`` as the side now (the sampler's, or one sent from elsewhere)."""
         with self._lock:
             self._state = state
             self.history.add(state)
 
-    def _run(self) -> None:
-        due = self._clock()
-        while True:
-            due += self._period
-            if self._stop.wait(max(0.0, due - self._clock())):
-                return
-            self._take()
-            due = max(due, self._clock() - self._period)  # after a stall: no burst
+    def _run(self, sample: Callable[[float], LiveState]) -> None:
+        for now in sampling(self._period, self._stop, self._clock):
+            self.put(sample(now))
 
     def close(self) -> None:
         """Stop sampling and serving."""
         self._stop.set()
-        self._sampler.join(timeout=5)
+        if self._sampler is not None:
+            self._sampler.join(timeout=5)
         self._server.shutdown()
         self._server.server_close()
         self._http.join(timeout=5)

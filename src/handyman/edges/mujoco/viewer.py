@@ -18,14 +18,14 @@ every DoF in turn, release) at real time; ``docs/hand.md`` shows how.
 
 from __future__ import annotations
 
-import math
 import os
 import threading
 import time
 from typing import TYPE_CHECKING, Any, Protocol
 
 from ...errors import HandymanError
-from ..live import LOOPBACK, LiveServer
+from ..live import LOOPBACK
+from ..live.process import PageProcess
 from ..live.sides import SlaveSide
 from .sim import SimRobot
 
@@ -116,14 +116,15 @@ class BrowserView:
             raise HandymanError(f"the live view binds loopback only, not {host!r}")
         self._lock = threading.Lock()
         self._png = b""
-        self._asked = -math.inf  # when a page last asked for a picture (monotonic s)
         self._camera = camera
         self._robot = robot
         self.side = SlaveSide(robot)
-        self.server = LiveServer(
+        # Served from a process of its own: the page's HTTP and JSON work would otherwise
+        # hold the interpreter lock the stepping thread needs (docs/hand.md, "The live page").
+        self.server = PageProcess(
             "slave",
             self.side,
-            self._serve_frame if fps > 0 else None,
+            pictures=fps > 0,
             host=host,
             port=port,
             rate=rate,
@@ -152,21 +153,18 @@ class BrowserView:
 
     def _render(self, robot: SimRobot) -> None:  # on the stepping thread: queue only
         # Drawn only while a page shows them: nobody watching costs the loop nothing.
-        if time.monotonic() - self._asked <= PICTURES_IDLE:
+        if time.monotonic() - self.server.asked <= PICTURES_IDLE:
             robot.render_async(self._store, self._camera)
 
     def _store(self, png: bytes) -> None:  # on the render thread
         with self._lock:
             self._png = png
+        self.server.frame(png)
 
     def frame(self) -> bytes:
         """The latest picture (PNG), empty before the first is drawn."""
         with self._lock:
             return self._png
-
-    def _serve_frame(self) -> bytes:  # on an HTTP thread: a page wants pictures
-        self._asked = time.monotonic()
-        return self.frame()
 
     def close(self) -> None:
         """Stop serving."""
