@@ -73,7 +73,7 @@ def session(view: bool | float) -> tuple[list[float], list[float], float, float,
             page = BrowserView(robot, port=0, fps=fps)
             opened = time.monotonic()
             page.watch(machine, start=start)
-            while fps and not page.frame():  # the renderer's start-up is not a tick's cost
+            while fps and not page.drawn:  # the renderer's start-up is not a tick's cost
                 time.sleep(0.01)
             poller = page_poller.start(page.url, seconds)
         start = time.monotonic()

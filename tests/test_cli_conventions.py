@@ -244,13 +244,13 @@ def test_the_browser_view_falls_back_to_a_free_port_only_for_the_default():
         taken.bind(("127.0.0.1", 0))
         taken.listen()
         port = taken.getsockname()[1]
-        view = BrowserView(_FakeSim(), port=port, fallback=True)
+        view = BrowserView(_FakeSim(), port=port, fallback=True, fps=0)
         try:
             assert view.port not in (0, port) and view.url == f"http://127.0.0.1:{view.port}/"
         finally:
             view.close()
         with pytest.raises(HandymanError, match=f"cannot serve the live view on 127.0.0.1:{port}"):
-            BrowserView(_FakeSim(), port=port)
+            BrowserView(_FakeSim(), port=port, fps=0)
 
 
 def test_the_native_view_without_a_display_says_what_to_do(monkeypatch):

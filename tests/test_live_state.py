@@ -3,10 +3,13 @@ the slave's snapshot read from a real slave machine, and the page's elements; an
 browser view's rule that pictures are drawn only while a page asks for them."""
 
 import json
+import os
 import re
+import time
 import urllib.request
 from types import SimpleNamespace
 
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -15,6 +18,7 @@ from handyman.core.link.codec import STATE_WORDS, StateWord, ValueWord, encode
 from handyman.core.master.machine import TRANSITIONS, MasterState, MasterStatus
 from handyman.core.slave import SlaveMachine
 from handyman.core.vocabulary import Dof, TaskPosition
+from handyman.edges.hands import load_hand, scene_path
 from handyman.edges.live import (
     GLOVE_RATE,
     History,
@@ -25,6 +29,8 @@ from handyman.edges.live import (
     state_json,
 )
 from handyman.edges.live.sides import MasterSide, SlaveSide
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # the page's process draws offscreen
 
 PEER = ("127.0.0.1", 40000)
 
@@ -236,7 +242,8 @@ def test_the_page_has_its_parts_and_no_outside_resources():
 
 
 class _CountingSim:
-    """What BrowserView needs of a SimRobot, counting the pictures asked for."""
+    """What BrowserView needs of a SimRobot (the hand15 scene, at rest), counting the poses
+    it reads to send for a picture."""
 
     snapshot_size = (64, 48)
     command = None
@@ -244,15 +251,27 @@ class _CountingSim:
     time = 0.0
 
     def __init__(self):
-        self.renders = 0
+        mujoco = pytest.importorskip("mujoco")
+        self.scene_file = scene_path(load_hand("hand15"))
+        model = mujoco.MjModel.from_xml_path(str(self.scene_file))
+        self._data = mujoco.MjData(model)
+        self.poses = 0
         self.stats = SimpleNamespace(ticks=DurationHistogram())
 
-    def render_async(self, done, camera):
-        self.renders += 1
-        done(b"\x89PNG\r\n\x1a\n")
+    @property
+    def data(self):
+        self.poses += 1
+        return self._data
 
     def add_observer(self, fn, period):
         self.observer = fn
+
+
+def _until(what, seconds=30.0):
+    deadline = time.monotonic() + seconds
+    while not what():
+        assert time.monotonic() < deadline, "timed out"
+        time.sleep(0.01)
 
 
 def test_pictures_are_drawn_only_while_a_page_asks_for_them():
@@ -261,14 +280,16 @@ def test_pictures_are_drawn_only_while_a_page_asks_for_them():
     sim = _CountingSim()
     view = BrowserView(sim, port=0)  # type: ignore[arg-type]
     try:
-        assert sim.renders == 1  # the first picture, so a page has one at once
+        assert sim.poses == 1  # the first picture, so a page has one at once
         sim.observer(sim)
-        assert sim.renders == 1  # nobody watching: the loop only reads a clock
+        assert sim.poses == 1  # nobody watching: the loop only reads a clock
+        _until(lambda: view.drawn)  # drawn by the page's own process
         png = urllib.request.urlopen(view.url + "frame.png", timeout=10).read()
-        assert png.startswith(b"\x89PNG")
+        assert png.startswith(b"\x89PNG") and b"IHDR\x00\x00\x00\x40\x00\x00\x00\x30" in png
+        _until(lambda: view.server.asked > float("-inf"))  # the child said a page asked
         sim.observer(sim)
         sim.observer(sim)
-        assert sim.renders == 3
+        assert sim.poses == 3
         state = json.loads(urllib.request.urlopen(view.url + "state.json", timeout=10).read())
         assert state["slave"]["state"] == "standby" and state["slave"]["holding"] is True
     finally:

@@ -8,13 +8,18 @@ bench_live_view.py``). In the slave's process that work holds the interpreter lo
 ``rate`` times a second on a thread of its own, as :class:`~handyman.edges.live.server.
 LiveServer` does, and sends the snapshot (and each new picture) down a pipe to a child
 process that serves the page with an ordinary :class:`LiveServer` fed by
-:meth:`LiveServer.put`. The child tells the side when a page asks for pictures, so they
-are still drawn only while someone watches.
+:meth:`LiveServer.put`. The pictures are drawn there too: the side sends the simulation's
+pose (joint positions and the carriers' poses, a few hundred numbers) and the child
+renders its own copy of the scene on a thread at the lowest priority, so neither the
+drawing nor the PNG encoding nor a copy of the simulation state is the side's. The child
+tells the side when a page asks for pictures, so poses are sent only while someone
+watches.
 
-The pipe carries length-prefixed pickles of ``("state", LiveState)`` and ``("frame",
-bytes)``; the child answers on its standard output with one ``ready PORT`` or ``error
-MESSAGE`` line, then an ``asked`` line at most twice a second while pictures are asked
-for. The child exits when the pipe closes (the side closed the page, or ended).
+The pipe carries length-prefixed pickles of ``("state", LiveState)`` and ``("pose",
+(qpos, mocap_pos, mocap_quat))``; the child answers on its standard output with one
+``ready PORT`` or ``error MESSAGE`` line, then ``drawn`` once the first picture is ready
+and an ``asked`` line at most twice a second while pictures are asked for. The child
+exits when the pipe closes (the side closed the page, or ended).
 """
 
 from __future__ import annotations
@@ -50,7 +55,9 @@ class PageProcess:
         role, host, port, rate, frame_rate, size, window, allow_remote, fallback: as
             :class:`~handyman.edges.live.server.LiveServer`'s.
         sample: the side now (called on the sampler thread with its clock reading).
-        pictures: the page shows pictures (sent with :meth:`frame`).
+        scene: the MJCF scene to draw the pictures of (poses sent with :meth:`pose`);
+            None: no pictures.
+        camera: the scene's camera the pictures are drawn from.
         clock: monotonic seconds.
 
     Raises:
@@ -63,7 +70,8 @@ class PageProcess:
         role: str,
         sample: Callable[[float], LiveState],
         *,
-        pictures: bool,
+        scene: str | None = None,
+        camera: str = "front",
         host: str = "127.0.0.1",
         port: int = 0,
         rate: float = 20.0,
@@ -78,7 +86,8 @@ class PageProcess:
             raise HandymanError(f"the live view binds loopback only, not {host!r}")
         options = {
             "role": role,
-            "pictures": pictures,
+            "scene": scene,
+            "camera": camera,
             "host": host,
             "port": port,
             "rate": rate,
@@ -91,6 +100,7 @@ class PageProcess:
         self._clock = clock
         self._send_lock = threading.Lock()
         self._asked = -math.inf
+        self._drawn = threading.Event()
         self.sampled = 0  # snapshots sent (the achieved sample rate, for benchmarks)
         self._proc = subprocess.Popen(
             [sys.executable, "-m", "handyman.edges.live.process", json.dumps(options)],
@@ -137,9 +147,15 @@ class PageProcess:
         """When (on the clock) a page last asked for a picture, as far as known here."""
         return self._asked
 
-    def frame(self, png: bytes) -> None:
-        """Show ``png`` as the hand's latest picture."""
-        self._send(("frame", png))
+    @property
+    def drawn(self) -> bool:
+        """The first picture is ready to be served."""
+        return self._drawn.is_set()
+
+    def pose(self, qpos: Any, mocap_pos: Any, mocap_quat: Any) -> None:
+        """Draw the scene at this pose (MuJoCo's ``qpos``, ``mocap_pos``, ``mocap_quat``)
+        as the next picture; a pose not drawn yet when the next comes is skipped."""
+        self._send(("pose", (qpos, mocap_pos, mocap_quat)))
 
     def _send(self, message: tuple[str, Any]) -> None:
         body = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
@@ -157,8 +173,11 @@ class PageProcess:
 
     def _listen(self) -> None:
         for line in self._replies:
-            if line.strip() == b"asked":
+            word = line.strip()
+            if word == b"asked":
                 self._asked = self._clock()
+            elif word == b"drawn":
+                self._drawn.set()
 
     def close(self) -> None:
         """Stop sampling and serving (the child ends when its pipe closes)."""
@@ -198,6 +217,54 @@ def _read(stream: IO[bytes]) -> tuple[str, Any] | None:
     return message
 
 
+class _Latest:
+    """The newest pose to draw: a slot the reader fills and the drawing thread empties."""
+
+    def __init__(self) -> None:
+        self._cond = threading.Condition()
+        self._pose: Any = None
+        self._closed = False
+
+    def put(self, pose: Any) -> None:
+        with self._cond:
+            self._pose = pose
+            self._cond.notify()
+
+    def close(self) -> None:
+        with self._cond:
+            self._closed = True
+            self._cond.notify()
+
+    def take(self) -> Any:
+        """The newest pose not drawn yet (waits for one); None once closed."""
+        with self._cond:
+            while self._pose is None and not self._closed:
+                self._cond.wait()
+            pose, self._pose = self._pose, None
+            return None if self._closed else pose
+
+
+def _draw(
+    scene: str, camera: str, size: tuple[int, int], poses: _Latest, show: Callable[[bytes], None]
+) -> None:
+    """Draw each pose ``poses`` hands over and ``show`` it (the child's drawing thread)."""
+    from ..mujoco.render import Snapshotter, yield_to_the_robot
+    from ..mujoco.sim import import_mujoco
+
+    yield_to_the_robot()  # the side's loop shares these cores
+    try:
+        mj = import_mujoco()
+        model = mj.MjModel.from_xml_path(scene)
+        data = mj.MjData(model)
+        with Snapshotter(model, *size) as snap:
+            while (pose := poses.take()) is not None:
+                data.qpos[:], data.mocap_pos[:], data.mocap_quat[:] = pose
+                mj.mj_forward(model, data)
+                show(snap.png(data, camera))
+    except (HandymanError, ValueError) as exc:  # no GL here, or the scene will not load
+        print(f"handyman: live view: no pictures: {exc}", file=sys.stderr, flush=True)
+
+
 def main(argv: list[str]) -> int:
     """The child: serve the page, fed from standard input, until it closes."""
     # A Ctrl-C at the terminal reaches the whole process group: the side stops, and its
@@ -205,23 +272,34 @@ def main(argv: list[str]) -> int:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     options = json.loads(argv[0])
     out = sys.stdout
+    tell = threading.Lock()  # the HTTP and drawing threads both write to the side
     latest = b""
     told = -math.inf
+
+    def say(word: str) -> None:
+        with tell:
+            out.write(word + "\n")
+            out.flush()
+
+    def show(png: bytes) -> None:  # on the drawing thread
+        nonlocal latest
+        if not latest:
+            say("drawn")
+        latest = png
 
     def frame() -> bytes:  # on an HTTP thread: a page wants pictures
         nonlocal told
         now = time.monotonic()
         if now - told >= _ASKED_EVERY:
             told = now
-            out.write("asked\n")
-            out.flush()
+            say("asked")
         return latest
 
     try:
         server = LiveServer(
             options["role"],
             None,
-            frame if options["pictures"] else None,
+            frame if options["scene"] else None,
             host=options["host"],
             port=options["port"],
             rate=options["rate"],
@@ -235,17 +313,30 @@ def main(argv: list[str]) -> int:
         out.write(f"error {exc}\n")
         out.flush()
         return 2
-    out.write(f"ready {server.port}\n")
-    out.flush()
+    say(f"ready {server.port}")
+    poses = _Latest()
+    drawing = None
+    if options["scene"]:
+        size = (int(options["size"][0]), int(options["size"][1]))
+        drawing = threading.Thread(
+            target=_draw,
+            args=(options["scene"], options["camera"], size, poses, show),
+            name="live-draw",
+            daemon=True,
+        )
+        drawing.start()
     try:
         while (message := _read(sys.stdin.buffer)) is not None:
             kind, value = message
             if kind == "state":
                 server.put(value)
-            elif kind == "frame":
-                latest = value
+            elif kind == "pose":
+                poses.put(value)
     finally:
+        poses.close()
         server.close()
+        if drawing is not None:
+            drawing.join(timeout=5)
     return 0
 
 

@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from ...errors import HandymanError
 from .._closing import Closing
 
-__all__ = ["Camera", "RenderWorker", "Snapshotter", "encode_png"]
+__all__ = ["Camera", "RenderWorker", "Snapshotter", "encode_png", "yield_to_the_robot"]
 
 #: The cameras ``scene.xml`` defines.
 Camera = str
@@ -106,7 +106,7 @@ class Snapshotter(Closing):
         self._renderer.close()
 
 
-def _yield_to_the_robot() -> None:
+def yield_to_the_robot() -> None:
     """Run the calling thread (and the threads it starts) only on a core nobody else wants.
 
     Pictures are for a person, the stepping thread is for the robot. On Linux a thread has
@@ -183,7 +183,7 @@ class RenderWorker:
         return done
 
     def _run(self) -> None:
-        _yield_to_the_robot()
+        yield_to_the_robot()
         try:
             snap = Snapshotter(self._model, *self._size)
         except HandymanError as exc:

@@ -212,6 +212,8 @@ class SimRobot(Closing):
         except ValueError as exc:
             raise HandymanError(f"{path}: cannot load the MJCF scene: {exc}") from None
         self.data = mj.MjData(self.model)
+        #: The MJCF scene file the model was loaded from.
+        self.scene_file = path
         try:
             self._act = np.array([self.model.actuator(n).id for n in hand.joint_names])
             self._joint_names = tuple(

@@ -19,7 +19,6 @@ every DoF in turn, release) at real time; ``docs/hand.md`` shows how.
 from __future__ import annotations
 
 import os
-import threading
 import time
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -80,9 +79,10 @@ class BrowserView:
     """The live page of ``robot`` (and, once :meth:`watch` is called, of the slave
     machine driving it) served over HTTP on ``host:port`` (port 0: a free one).
 
-    The snapshot is read ``rate`` times a second on the page's own sampler thread; the
-    simulation's stepping thread only queues a picture ``fps`` times a simulated second
-    (drawn and encoded on the render thread), and only while a page asks for them (within
+    The snapshot is read ``rate`` times a second on the page's own sampler thread and
+    served from a process of its own (:class:`~handyman.edges.live.process.PageProcess`);
+    the simulation's stepping thread only sends it the pose ``fps`` times a simulated
+    second, for the child to draw, and only while a page asks for pictures (within
     :data:`PICTURES_IDLE` seconds of its last request).
 
     Args:
@@ -114,17 +114,17 @@ class BrowserView:
     ) -> None:
         if not allow_remote and host not in LOOPBACK:  # before the robot is touched
             raise HandymanError(f"the live view binds loopback only, not {host!r}")
-        self._lock = threading.Lock()
-        self._png = b""
         self._camera = camera
         self._robot = robot
         self.side = SlaveSide(robot)
-        # Served from a process of its own: the page's HTTP and JSON work would otherwise
-        # hold the interpreter lock the stepping thread needs (docs/hand.md, "The live page").
+        # Served and drawn in a process of its own: the page's HTTP, JSON and pictures
+        # would otherwise hold the interpreter lock and the cores the stepping thread
+        # needs (docs/hand.md, "The live page").
         self.server = PageProcess(
             "slave",
             self.side,
-            pictures=fps > 0,
+            scene=str(robot.scene_file) if fps > 0 else None,
+            camera=camera,
             host=host,
             port=port,
             rate=rate,
@@ -134,7 +134,7 @@ class BrowserView:
             fallback=fallback,
         )
         if fps > 0:
-            robot.render_async(self._store, camera)  # the first picture, asked or not
+            self._send_pose(robot)  # the first picture, asked or not
             robot.add_observer(self._render, 1.0 / fps)
 
     def watch(self, machine: SlaveMachine, *, start: float, opener: Opener | None = None) -> None:
@@ -151,20 +151,19 @@ class BrowserView:
         """Where to point a browser."""
         return self.server.url
 
-    def _render(self, robot: SimRobot) -> None:  # on the stepping thread: queue only
+    def _render(self, robot: SimRobot) -> None:  # on the stepping thread
         # Drawn only while a page shows them: nobody watching costs the loop nothing.
         if time.monotonic() - self.server.asked <= PICTURES_IDLE:
-            robot.render_async(self._store, self._camera)
+            self._send_pose(robot)
 
-    def _store(self, png: bytes) -> None:  # on the render thread
-        with self._lock:
-            self._png = png
-        self.server.frame(png)
+    def _send_pose(self, robot: SimRobot) -> None:
+        data = robot.data
+        self.server.pose(data.qpos, data.mocap_pos, data.mocap_quat)
 
-    def frame(self) -> bytes:
-        """The latest picture (PNG), empty before the first is drawn."""
-        with self._lock:
-            return self._png
+    @property
+    def drawn(self) -> bool:
+        """The first picture is ready to be served."""
+        return self.server.drawn
 
     def close(self) -> None:
         """Stop serving."""
