@@ -38,7 +38,7 @@ from collections.abc import Callable
 from typing import IO, Any
 
 from ...errors import HandymanError
-from .server import LOOPBACK, LiveServer, sampling
+from .server import LiveServer, check_host, sampling
 from .state import LiveState
 
 __all__ = ["PageProcess"]
@@ -82,8 +82,7 @@ class PageProcess:
         fallback: bool = False,
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
-        if not allow_remote and host not in LOOPBACK:
-            raise HandymanError(f"the live view binds loopback only, not {host!r}")
+        check_host(host, allow_remote)
         options = {
             "role": role,
             "scene": scene,

@@ -33,10 +33,17 @@ from ...errors import HandymanError
 from .page import page_html
 from .state import History, LiveState, state_json
 
-__all__ = ["LOOPBACK", "LiveServer", "sampling"]
+__all__ = ["LOOPBACK", "LiveServer", "check_host", "sampling"]
 
 #: The addresses the page may bind without ``allow_remote``.
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
+
+
+def check_host(host: str, allow_remote: bool) -> None:
+    """Raise :class:`HandymanError` for a non-loopback ``host`` unless ``allow_remote``."""
+    if not allow_remote and host not in LOOPBACK:
+        raise HandymanError(f"the live view binds loopback only, not {host!r}")
+
 
 #: Threads answering requests: a page asks for two things at a time (its state and its
 #: picture), a second browser tab or a preconnected idle socket takes one more.
@@ -134,8 +141,7 @@ class LiveServer:
         fallback: bool = False,
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
-        if not allow_remote and host not in LOOPBACK:
-            raise HandymanError(f"the live view binds loopback only, not {host!r}")
+        check_host(host, allow_remote)
         self._clock = clock
         self._period = 1.0 / rate
         # Twice the samples the window needs: a slow sampler still fills the plot.

@@ -23,8 +23,8 @@ import time
 from typing import TYPE_CHECKING, Any, Protocol
 
 from ...errors import HandymanError
-from ..live import LOOPBACK
 from ..live.process import PageProcess
+from ..live.server import check_host
 from ..live.sides import SlaveSide
 from .sim import SimRobot
 
@@ -112,8 +112,7 @@ class BrowserView:
         fallback: bool = False,
         rate: float = 20.0,
     ) -> None:
-        if not allow_remote and host not in LOOPBACK:  # before the robot is touched
-            raise HandymanError(f"the live view binds loopback only, not {host!r}")
+        check_host(host, allow_remote)  # before the robot is touched
         self._camera = camera
         self._robot = robot
         self.side = SlaveSide(robot)
