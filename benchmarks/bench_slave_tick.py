@@ -30,6 +30,9 @@ shared machine's load falls on all alike:
   for them (``PICTURES_IDLE``), so this is the page without pictures (after the one drawn
   when the view opens).
 
+``--view-fps HZ`` passes the slave's option of that name to the page's ways (pictures a
+second; the page asks for them at that rate too).
+
 Prints each run, then per way the medians over the rounds of the runs' tick p50 and p99
 and the largest max (µs), the ratios of the page's p50 and p99 to no view's, the page's
 achieved poll and picture rates, and what the tick histogram itself costs per tick (the
@@ -61,6 +64,7 @@ GLOVE = f"sim://{HERE / 'slave_tick.toml'}?mode=3"
 TIMEOUT = 120.0  # s: the longest one process may take
 WAYS = ("no view", "page open", "no pictures")
 PLACES = ("here", "elsewhere")
+VIEW_FPS: list[str] = []  # --view-fps for the page's ways (main sets it)
 FRAME = 1 / 90  # s: one glove frame, one datagram
 SENDER = r"""
 import socket, sys, time
@@ -139,7 +143,7 @@ def run(way: str, place: str, datagrams: bytes, work: Path) -> dict[str, float]:
     port = free_port()
     log = work / "slave.jsonl"
     log.unlink(missing_ok=True)
-    view = [] if way == "no view" else ["--view", "browser", "--view-port", "0"]
+    view = [] if way == "no view" else ["--view", "browser", "--view-port", "0", *VIEW_FPS]
     slave = handyman(
         "slave", "--robot", "sim", "--listen", f"udp://127.0.0.1:{port}",
         "--log", str(log), "--force", *view,
@@ -202,7 +206,12 @@ def main() -> None:
     parser.add_argument(
         "--master", choices=(*PLACES, "both"), default="both", help="where the master runs"
     )
+    parser.add_argument(
+        "--view-fps", type=float, default=None, help="the slave's --view-fps (default its own, 4)"
+    )
     args = parser.parse_args()
+    if args.view_fps is not None:
+        VIEW_FPS[:] = ["--view-fps", f"{args.view_fps:g}"]
     places = PLACES if args.master == "both" else (args.master,)
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     datagrams = capture() if "elsewhere" in places else b""

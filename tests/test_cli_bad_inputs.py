@@ -211,6 +211,8 @@ CASES = [
     case("slave --listen foo://x", 2, "--listen", "expected udp://HOST:PORT"),
     case("slave --peer foo://x", 2, "--peer"),
     case("slave --view browser", 2, "--view needs --robot sim"),
+    case("slave --robot sim --view-fps 2", 2, "--view-fps goes with --view browser"),
+    case("slave --robot sim --view browser --view-fps 90", 2, "--view-fps", "<= 30"),
     case("slave --snapshots {folder}", 2, "--snapshots needs --robot sim"),
     case("slave --poses p.npz", 2, "--poses needs --robot sim"),
     case("slave --robot sim --poses p.npz --poses-rate 0", 2, "--poses-rate"),

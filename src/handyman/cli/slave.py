@@ -3,7 +3,8 @@
 ``handyman slave [--listen udp://HOST:PORT] [--peer HOST[:PORT]] [--robot none|sim]
 [--hand NAME|PATH] [--snapshots DIR] [--poses FILE.npz [--poses-rate HZ]]
 [--view none|auto|native|browser] [--log FILE.jsonl] [--pose-log FILE.jsonl
-[--pose-rate HZ|tick]] [--idle-exit SECONDS] [--watchdog SECONDS] [--view-port PORT] [--force]
+[--pose-rate HZ|tick]] [--idle-exit SECONDS] [--watchdog SECONDS] [--view-port PORT]
+[--view-fps HZ] [--force]
 [--allow-remote] [--auth KEYFILE|env:NAME [--auth-state FILE] [--insecure-key-ok]]
 [--joints-out URL [--joints-rate HZ]] [--status-every SECONDS]``
 
@@ -144,6 +145,14 @@ def register(subparsers: Any) -> None:
     )
     add_view_port_option(p, DEFAULT_VIEW_PORT)
     p.add_argument(
+        "--view-fps",
+        type=number(0.0, 30.0),
+        default=None,
+        metavar="HZ",
+        help="with --view browser: pictures of the hand a second (default 4; 0: the state "
+        "only). Drawing them takes CPU the 1 kHz loop shares on a small machine",
+    )
+    p.add_argument(
         "--log",
         metavar="FILE.jsonl",
         help="JSON-lines log: state changes, stats once a second, final; - for stdout",
@@ -230,6 +239,8 @@ def _run(args: argparse.Namespace) -> int:
         args.parser.error("--hand needs --robot sim")
     if args.view_port is not None and args.view not in ("browser", "auto"):
         args.parser.error("--view-port goes with --view browser (or auto)")
+    if args.view_fps is not None and args.view not in ("browser", "auto"):
+        args.parser.error("--view-fps goes with --view browser (or auto)")
     if args.auth_state and not args.auth:
         args.parser.error("--auth-state needs --auth")
     check_auth(args)
@@ -276,7 +287,10 @@ def _run(args: argparse.Namespace) -> int:
                 from ..edges.mujoco.viewer import BrowserView, open_view
 
                 port = DEFAULT_VIEW_PORT if args.view_port is None else args.view_port
-                view = open_view(sim, args.view, port=port, fallback=args.view_port is None)
+                pictures = {} if args.view_fps is None else {"fps": args.view_fps}
+                view = open_view(
+                    sim, args.view, port=port, fallback=args.view_port is None, **pictures
+                )
                 stack.callback(view.close)
                 if isinstance(view, BrowserView):
                     live = view
