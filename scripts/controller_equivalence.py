@@ -83,6 +83,9 @@ def main(argv: list[str]) -> int:
     if len(argv) != 1:
         raise SystemExit("usage: python scripts/controller_equivalence.py OTHER_SRC")
     other = Path(argv[0]).resolve()
+    if not (other / "handyman" / "__init__.py").is_file():
+        # Without it the other process would import this tree and compare it with itself.
+        raise SystemExit(f"{argv[0]}: no handyman package there (give a release's src)")
     with tempfile.TemporaryDirectory() as tmp:
         theirs = run(other, Path(tmp) / "other.npz")
         ours = run(HERE, Path(tmp) / "this.npz")

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
@@ -151,8 +151,7 @@ class _Clearance:
 
     q: list[list[float]]  # (n, 3) the joints
     margins: list[float]  # (P,) per pair of fingers, or (n,) per finger from the object (m)
-    rod: Pose = field(default_factory=Pose.identity)  # the object's pose (its part only)
-    rod_pos: list[float] = field(default_factory=list)  # (3,) its position, as floats
+    rod: Pose | None = None  # the object's pose (the object's part only)
 
 
 def _mask(grasp: Grasp, n: int) -> NDArray[np.bool_]:
@@ -213,9 +212,9 @@ class HandController:
         self._masks = {m: _mask(g, n) for m, g in self._grasps.items()}
         self._tips = {m: g.tips for m, g in self._grasps.items()}  # (k, 3) object frame
         self._allowed = {mode: [d in MODE_DOFS[mode] for d in DOFS] for mode in self._masks}
-        self._need = {m: self._link_need(g) for m, g in self._grasps.items()}
-        # The same from the link points, the capsule's radius added.
-        self._rod_need = {m: need + hand.tip_radius for m, need in self._need.items()}
+        # The least distance of each link point from the object: the capsule's radius
+        # added to what its surface keeps (_link_need).
+        self._rod_need = {m: self._link_need(g) + hand.tip_radius for m, g in self._grasps.items()}
         #: Per mode, the preprogrammed approach posture ``(n, 3)``.
         self.pregrasp = {m: self._pregrasp(g, home) for m, g in self._grasps.items()}
         self._target: TaskTarget | None = None
@@ -567,12 +566,12 @@ class HandController:
             )
         rods = self._rod_ref if rod is not None else None
         rods_ok = rod is None
-        if rods is not None and rod is not None:
+        if rods is not None and rods.rod is not None and rod is not None:
             extent = self.hand.objects[self._grasps[mode].object].extent
             # The rotation angle from the trace: trace(AᵀB) = Σ A∘B.
             cos = (float(np.vdot(rods.rod.rot, rod.rot)) - 1.0) / 2.0
             turn = math.acos(min(1.0, max(-1.0, cos)))
-            carried = math.dist(rod.pos.tolist(), rods.rod_pos) + turn * extent
+            carried = math.dist(rod.pos.tolist(), rods.rod.pos.tolist()) + turn * extent
             moved = self._moved(rows, rods.q)
             rods_ok = all(m - d > carried for m, d in zip(rods.margins, moved, strict=True))
         if pairs_ok and rods_ok:
@@ -586,9 +585,7 @@ class HandController:
         if clear and not rods_ok and rod is not None:
             margins = self._rod_margins(pts, mode, rod)
             rods_clear = bool((margins >= 0.0).all())
-            self._rod_ref = (
-                _Clearance(rows, margins.tolist(), rod, rod.pos.tolist()) if rods_clear else None
-            )
+            self._rod_ref = _Clearance(rows, margins.tolist(), rod) if rods_clear else None
             clear = clear and rods_clear
         return clear
 

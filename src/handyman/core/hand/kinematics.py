@@ -293,7 +293,7 @@ class FingerKinematics:
     def _points(self, q: Array, sums: Array) -> Array:
         """Points ``(..., n, M, 3)`` (palm frame) at ``sums (M, 3)`` of each finger's three
         link vectors from its base origin, for ``q (..., n, 3)``: one sine call and three
-        products, whatever the points (the skeleton, the link points, the fingertips)."""
+        products, whatever the points (the skeleton, the link points)."""
         s = np.sin(np.asarray(q, dtype=float) @ _TRIG + _TRIG_OFFSET)  # (..., n, 9)
         lengths = s[..., 3:] * self._lengths  # (..., n, 6): L cos θ, L sin θ
         per_link = np.swapaxes(lengths.reshape(*s.shape[:-1], 2, 3), -1, -2)  # (..., n, 3, 2)

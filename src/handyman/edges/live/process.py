@@ -1,8 +1,8 @@
 """The live page served from a process of its own, for a side with a hard real-time loop.
 
 A page's HTTP service is Python work: parsing each request, building its JSON, answering
-(about half a millisecond of CPU an answer, 20 answers a second, ``benchmarks/
-bench_live_view.py``). In the slave's process that work holds the interpreter lock the
+(0.6–0.75 ms of CPU an answer on the server's pool of threads, 20 answers a second,
+``benchmarks/bench_live_view.py``). In the slave's process that work holds the interpreter lock the
 1 kHz stepping thread needs back after every MuJoCo step, so ticks wait for it.
 :class:`PageProcess` keeps only the sampler in the side's process: it reads the side
 ``rate`` times a second on a thread of its own, as :class:`~handyman.edges.live.server.
@@ -83,19 +83,17 @@ class PageProcess:
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
         check_host(host, allow_remote)
-        options = {
-            "role": role,
-            "scene": scene,
-            "camera": camera,
+        served = {  # the child's LiveServer's keyword arguments, as they are
             "host": host,
             "port": port,
             "rate": rate,
             "frame_rate": frame_rate,
-            "size": list(size),
+            "size": size,
             "window": window,
             "allow_remote": allow_remote,
             "fallback": fallback,
         }
+        options = {"role": role, "scene": scene, "camera": camera, "served": served}
         self._clock = clock
         self._send_lock = threading.Lock()
         self._asked = -math.inf
@@ -122,7 +120,7 @@ class PageProcess:
         self._port = int(rest)
         self._host = host
         self._stop = threading.Event()
-        self._send(("state", sample(clock())))  # the first snapshot before any request
+        self._sample(sample, clock())  # the first snapshot before any request
         self._listener = threading.Thread(target=self._listen, name="live-replies", daemon=True)
         self._sampler = threading.Thread(
             target=self._run, args=(sample, 1.0 / rate), name="live-sampler", daemon=True
@@ -165,10 +163,13 @@ class PageProcess:
             except (BrokenPipeError, ValueError):  # the child is gone (or closed): no page
                 self._stop.set()
 
+    def _sample(self, sample: Callable[[float], LiveState], now: float) -> None:
+        self._send(("state", sample(now)))
+        self.sampled += 1
+
     def _run(self, sample: Callable[[float], LiveState], period: float) -> None:
         for now in sampling(period, self._stop, self._clock):
-            self._send(("state", sample(now)))
-            self.sampled += 1
+            self._sample(sample, now)
 
     def _listen(self) -> None:
         for line in self._replies:
@@ -294,19 +295,14 @@ def main(argv: list[str]) -> int:
             say("asked")
         return latest
 
+    served = options["served"]
+    size = (int(served["size"][0]), int(served["size"][1]))  # a JSON list
     try:
         server = LiveServer(
             options["role"],
             None,
             frame if options["scene"] else None,
-            host=options["host"],
-            port=options["port"],
-            rate=options["rate"],
-            frame_rate=options["frame_rate"],
-            size=tuple(options["size"]),
-            window=options["window"],
-            allow_remote=options["allow_remote"],
-            fallback=options["fallback"],
+            **(served | {"size": size}),
         )
     except HandymanError as exc:
         out.write(f"error {exc}\n")
@@ -316,7 +312,6 @@ def main(argv: list[str]) -> int:
     poses = _Latest()
     drawing = None
     if options["scene"]:
-        size = (int(options["size"][0]), int(options["size"][1]))
         drawing = threading.Thread(
             target=_draw,
             args=(options["scene"], options["camera"], size, poses, show),

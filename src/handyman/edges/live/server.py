@@ -9,11 +9,12 @@ side's loop is never called into: ``sample`` reads a few attributes, as
 given a frame source, ``/frame.png``. It binds loopback addresses only unless told
 otherwise.
 
-It runs in the side's own interpreter, so its Python work is time the side's loop may
-wait for the interpreter lock: the standard ``ThreadingHTTPServer`` starts a thread per
-request, which was about a third of an answer's cost there (``benchmarks/
-bench_live_view.py``'s last line: 0.75–0.98 ms of the process's CPU an answer with it,
-0.53–0.56 ms on a pool of threads).
+Its Python work is time a loop in the same interpreter may wait for the interpreter lock
+(the slave's page therefore runs in a process of its own,
+:mod:`handyman.edges.live.process`). The standard ``ThreadingHTTPServer`` starts a thread
+per request, about a third of an answer's cost (``benchmarks/bench_live_view.py``'s last
+line, the page in-process: 0.76–1.10 ms of the process's CPU an answer with it, 0.62–0.75
+ms on a pool of threads).
 """
 
 from __future__ import annotations

@@ -16,7 +16,6 @@ import queue
 import struct
 import threading
 import zlib
-from collections.abc import Callable
 from concurrent.futures import Future
 from pathlib import Path
 from typing import Any
@@ -128,7 +127,7 @@ class RenderWorker:
     """Renders PNGs on a thread of its own (which owns the GL context).
 
     :meth:`submit` copies the simulation state (``mj_copyData``) and returns at once; the
-    thread renders it, optionally writes the file and calls back. MuJoCo releases the GIL
+    thread renders it and optionally writes the file. MuJoCo releases the GIL
     while it renders, so the caller keeps stepping meanwhile.
 
     Args:
@@ -146,40 +145,31 @@ class RenderWorker:
         self._mj = import_mujoco()
         self._model = model
         self._size = (width, height)
-        self._jobs: queue.Queue[
-            tuple[Any, Camera, Path | None, Callable[[bytes], None] | None, Future[bytes]] | None
-        ] = queue.Queue()
-        self._pending = 0
+        self._jobs: queue.Queue[tuple[Any, Camera, Path | None, Future[bytes]] | None] = (
+            queue.Queue()
+        )
         self._free: list[Any] = []  # MjData buffers to copy into (allocating one costs ~1 ms)
         self._lock = threading.Lock()
         self._error: HandymanError | None = None
         self._thread = threading.Thread(target=self._run, name="handyman-render", daemon=True)
         self._thread.start()
 
-    @property
-    def busy(self) -> bool:
-        """A submitted picture is not finished yet."""
-        with self._lock:
-            return self._pending > 0
-
     def submit(
         self,
         data: Any,
         camera: Camera = "front",
         path: str | Path | None = None,
-        callback: Callable[[bytes], None] | None = None,
     ) -> Future[bytes]:
         """Queue a picture of ``data`` as it is now; the future holds the PNG bytes."""
         if self._error is not None:
             raise self._error
         with self._lock:
             copy = self._free.pop() if self._free else None
-            self._pending += 1
         if copy is None:
             copy = self._mj.MjData(self._model)
         self._mj.mj_copyData(copy, self._model, data)
         done: Future[bytes] = Future()
-        self._jobs.put((copy, camera, None if path is None else Path(path), callback, done))
+        self._jobs.put((copy, camera, None if path is None else Path(path), done))
         return done
 
     def _run(self) -> None:
@@ -193,7 +183,7 @@ class RenderWorker:
             job = self._jobs.get()
             if job is None:
                 break
-            data, camera, path, callback, done = job
+            data, camera, path, done = job
             try:
                 if snap is None:
                     assert self._error is not None
@@ -202,8 +192,6 @@ class RenderWorker:
                 if path is not None:
                     path.parent.mkdir(parents=True, exist_ok=True)
                     path.write_bytes(png)
-                if callback is not None:
-                    callback(png)
                 done.set_result(png)
             except HandymanError as exc:
                 self._error = exc
@@ -213,7 +201,6 @@ class RenderWorker:
                 done.set_exception(self._error)
             finally:
                 with self._lock:
-                    self._pending -= 1
                     self._free.append(data)
         if snap is not None:
             snap.close()

@@ -488,15 +488,6 @@ class SimRobot(Closing):
         self._renderer().submit(self.data, camera or self._camera, path).result()
         return Path(path)
 
-    def render_async(self, callback: Callable[[bytes], None], camera: Camera | None = None) -> bool:
-        """Render the scene now on the render thread and hand the PNG bytes to ``callback``
-        there; False (and nothing queued) if the previous picture is not done yet."""
-        worker = self._renderer()
-        if worker.busy:
-            return False
-        worker.submit(self.data, camera or self._camera, callback=callback)
-        return True
-
     def _key_snapshot(self, status: SlaveStatus, final: bool = False) -> None:
         assert self._snapshot_dir is not None
         parts = [status.state.value]

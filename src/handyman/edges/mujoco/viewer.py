@@ -113,8 +113,6 @@ class BrowserView:
         rate: float = 20.0,
     ) -> None:
         check_host(host, allow_remote)  # before the robot is touched
-        self._camera = camera
-        self._robot = robot
         self.side = SlaveSide(robot)
         # Served and drawn in a process of its own: the page's HTTP, JSON and pictures
         # would otherwise hold the interpreter lock and the cores the stepping thread
