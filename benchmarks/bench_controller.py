@@ -10,7 +10,9 @@ controller") quotes them.
   on every shipped hand, wall clock and the thread's CPU time (``--sim`` runs only this);
 * ``mj_step`` alone with the rod grasped;
 * a snapshot: the first one (the GL context starts) and the next ones, 480×360, and what
-  the stepping thread pays for one (the state copy handed to the render thread);
+  the stepping thread pays for one (the state copy handed to the render thread); the CPU
+  of one (Mesa's threads included) in the full look and in the quick look the live page
+  and the videos draw (``--render`` runs only this);
 * for the choice of IK: one warm-started solve of this package's per-finger IK against one
   mink differential-IK solve (fingertip frame tasks, posture, the DIP equality, joint
   limits, daqp) for the same three moving fingertips.
@@ -225,6 +227,15 @@ def bench_render() -> None:
         first = time.perf_counter() - start
         frames = time_calls(lambda i: snap.png(robot.data, "front"), 20)
         snap.close()
+        # CPU a picture, the renderer's own threads (Mesa's) included, in both looks.
+        cpu = {}
+        for quick in (False, True):
+            with Snapshotter(robot.model, 480, 360, quick=quick) as look:
+                look.png(robot.data, "front")
+                began = time.process_time()
+                for _ in range(20):
+                    look.png(robot.data, "front")
+                cpu[quick] = (time.process_time() - began) / 20
         worker = RenderWorker(robot.model, 480, 360)
         worker.submit(robot.data).result()  # started
         handoff = []
@@ -236,13 +247,18 @@ def bench_render() -> None:
         worker.close()
     print(
         f"snapshot 480x360 ({os.environ['MUJOCO_GL']}): first {first * 1e3:.0f} ms; "
-        f"then {stats(frames)} per PNG; stepping thread pays {stats(handoff)}"
+        f"then {stats(frames)} per PNG; stepping thread pays {stats(handoff)}; CPU a "
+        f"PNG {cpu[False] * 1e3:.0f} ms, quick look (the live page's) {cpu[True] * 1e3:.0f} ms "
+        f"(ratio {cpu[True] / cpu[False]:.2f})"
     )
 
 
 def main(argv: list[str]) -> None:
     from handyman.edges.hands import shipped_hands
 
+    if argv == ["--render"]:
+        bench_render()
+        return
     if argv != ["--sim"]:
         for mode in (Mode.THREE, Mode.FIVE):
             bench_controller(mode)

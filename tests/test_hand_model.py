@@ -274,6 +274,26 @@ def test_snapshot_writes_a_png(tmp_path):
     assert int.from_bytes(data[20:24], "big") == 360
 
 
+def test_a_quick_picture_shows_the_same_scene_and_leaves_the_model_as_it_was(scene):
+    from handyman.edges.mujoco.render import Snapshotter
+
+    mujoco, model = scene
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    quality = model.vis.quality
+    before = (quality.offsamples, quality.numslices, quality.numstacks)
+    try:
+        with Snapshotter(model, 160, 120) as full, Snapshotter(model, 160, 120, quick=True) as quick:
+            a, b = full.render(data).astype(int), quick.render(data).astype(int)
+    except HandymanError as exc:
+        pytest.skip(f"no offscreen OpenGL here: {exc}")
+    assert (quality.offsamples, quality.numslices, quality.numstacks) == before
+    assert a.shape == b.shape == (120, 160, 3)
+    # The same scene from the same camera: most pixels agree; only edges (no
+    # antialiasing) and shadows differ.
+    differ = np.abs(a - b).max(axis=2) > 24
+    assert 0.0 < differ.mean() < 0.25
+
 def test_browser_view_serves_frames_on_loopback():
     import json
     import urllib.request

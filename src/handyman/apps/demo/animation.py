@@ -108,26 +108,6 @@ def animation_plan(
     return frames, pose.astype(np.intp)
 
 
-def _renderer(model: Any, width: int, height: int) -> Any:
-    """MuJoCo's offscreen renderer without shadows and reflections (and, in
-    :func:`render_poses`, without multisampling): on a CPU (Mesa) a 320×240 picture then
-    costs about 15 ms of CPU against about 60 ms with the scene's full look (measured
-    here), which is what makes a whole session's video affordable; the slave's snapshots
-    keep the full look (:mod:`handyman.edges.mujoco.render`)."""
-    from ...edges.mujoco.sim import import_mujoco
-
-    mujoco = import_mujoco()
-    try:
-        renderer = mujoco.Renderer(model, height=height, width=width)
-    except Exception as exc:  # GL backends fail with assorted exception types
-        raise HandymanError(
-            f"cannot start offscreen rendering ({exc}); set MUJOCO_GL=egl or MUJOCO_GL=osmesa"
-        ) from None
-    for flag in ("mjRND_SHADOW", "mjRND_REFLECTION"):
-        renderer.scene.flags[getattr(mujoco.mjtRndFlag, flag)] = 0
-    return renderer
-
-
 def render_poses(
     qpos: Iterable[NDArray[np.float64]],
     size: tuple[int, int] = ANIMATION_SIZE,
@@ -139,23 +119,21 @@ def render_poses(
         HandymanError: MuJoCo missing, no offscreen rendering, or a pose of another size.
     """
     from ...core.hand.model import scene_path
+    from ...edges.mujoco.render import Snapshotter
     from ...edges.mujoco.sim import import_mujoco
 
     mujoco = import_mujoco()
     model = mujoco.MjModel.from_xml_path(str(scene_path()))
-    model.vis.quality.offsamples = 0  # no multisampling: see _renderer
     data = mujoco.MjData(model)
-    renderer = _renderer(model, *size)
-    try:
+    # The quick look: a whole session's pictures on a CPU; the slave's snapshots keep
+    # the full one.
+    with Snapshotter(model, *size, quick=True) as snap:
         for row in qpos:
             if row.shape != (model.nq,):
                 raise HandymanError(f"a pose of {row.shape} values; the scene has {model.nq}")
             data.qpos[:] = row
             mujoco.mj_forward(model, data)
-            renderer.update_scene(data, camera=camera)
-            yield renderer.render().copy()
-    finally:
-        renderer.close()
+            yield snap.render(data, camera).copy()
 
 
 @dataclass

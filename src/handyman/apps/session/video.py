@@ -90,8 +90,8 @@ def write_video(
             imageio-ffmpeg missing, or a pose that does not fit the hand's scene.
     """
     from ...edges.hands import scene_path
+    from ...edges.mujoco.render import Snapshotter
     from ...edges.mujoco.sim import import_mujoco
-    from ..demo.animation import _renderer
     from ..report.animation import VideoWriter
 
     hand = scene_hand(session)
@@ -102,9 +102,8 @@ def write_video(
     which = order[np.clip(which, 0, None)]  # the first pose before the first one
     mujoco = import_mujoco()
     model = mujoco.MjModel.from_xml_path(str(scene_path(hand)))
-    model.vis.quality.offsamples = 0
     data = mujoco.MjData(model)
-    renderer = _renderer(model, *size)
+    renderer = Snapshotter(model, *size, quick=True)
     path.parent.mkdir(parents=True, exist_ok=True)
     rendered = 0
     try:
@@ -120,8 +119,7 @@ def write_video(
                         )
                     data.qpos[:] = qpos
                     mujoco.mj_forward(model, data)
-                    renderer.update_scene(data, camera=camera)
-                    picture = renderer.render()
+                    picture = renderer.render(data, camera)
                     rendered += 1
                     last = i
                 assert picture is not None  # the first row renders

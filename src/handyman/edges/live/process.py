@@ -256,7 +256,7 @@ def _draw(
         mj = import_mujoco()
         model = mj.MjModel.from_xml_path(scene)
         data = mj.MjData(model)
-        with Snapshotter(model, *size) as snap:
+        with Snapshotter(model, *size, quick=True) as snap:
             while (pose := poses.take()) is not None:
                 data.qpos[:], data.mocap_pos[:], data.mocap_quat[:] = pose
                 mj.mj_forward(model, data)

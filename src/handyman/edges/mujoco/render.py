@@ -31,6 +31,11 @@ __all__ = ["Camera", "RenderWorker", "Snapshotter", "encode_png", "yield_to_the_
 #: The cameras ``scene.xml`` defines.
 Camera = str
 
+#: A quick picture's multisamples and segments around and along a round shape (MuJoCo's
+#: defaults are 4, 28 and 16): software rendering's cost is mostly antialiasing, shadows
+#: and triangles, while a capsule still reads as one at 12 segments.
+_QUICK_SHAPES = (0, 12, 8)
+
 
 def encode_png(image: NDArray[np.uint8]) -> bytes:
     """PNG bytes of an RGB image ``(height, width, 3)`` (8-bit, no interlace)."""
@@ -61,17 +66,26 @@ class Snapshotter(Closing):
         model: the ``mujoco.MjModel``.
         width, height: image size in pixels (at most the model's offscreen buffer,
             640×480 for ``scene.xml``).
+        quick: draw without antialiasing, shadows and reflections, with coarser round
+            shapes: about a sixth of the CPU of a full picture in software (``docs/hand.md``,
+            "The live page"), for the live page, which shares the robot's cores, and for
+            a whole session's video; the slave's key snapshots keep the full look.
 
     Raises:
         HandymanError: no OpenGL backend could be started (set ``MUJOCO_GL=egl`` or
             ``MUJOCO_GL=osmesa`` and install Mesa's EGL or OSMesa library).
     """
 
-    def __init__(self, model: Any, width: int = 480, height: int = 360) -> None:
+    def __init__(self, model: Any, width: int = 480, height: int = 360, quick: bool = False) -> None:
         from .sim import import_mujoco
 
         mujoco = import_mujoco()
         self.width, self.height = width, height
+        # The context reads the samples and the round shapes' segments when it is made.
+        quality = model.vis.quality
+        kept = quality.offsamples, quality.numslices, quality.numstacks
+        if quick:
+            quality.offsamples, quality.numslices, quality.numstacks = _QUICK_SHAPES
         try:
             self._renderer = mujoco.Renderer(model, height=height, width=width)
         except Exception as exc:  # GL backends fail with assorted exception types
@@ -79,6 +93,11 @@ class Snapshotter(Closing):
                 f"cannot start offscreen rendering ({exc}); set MUJOCO_GL=egl or "
                 "MUJOCO_GL=osmesa (Debian packages libegl1 / libosmesa6)"
             ) from None
+        finally:
+            quality.offsamples, quality.numslices, quality.numstacks = kept
+        if quick:
+            for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION):
+                self._renderer.scene.flags[flag] = False
 
     def render(self, data: Any, camera: Camera = "front") -> NDArray[np.uint8]:
         """The RGB image ``(height, width, 3)`` of ``data`` seen from ``camera``."""
