@@ -202,10 +202,34 @@ def test_the_incremental_collision_check_agrees_with_the_full_one(mode, hand, se
             rod.pos + rng.normal(0.0, scale * 0.02, 3),
             rod.rot @ rotvec_matrix(rng.normal(0.0, scale, 3)),
         )
-        assert ctl._clear(q, mode, rod) == (oracle.clearance(q, mode, rod) >= 0.0)
+        assert ctl._clear(q.tolist(), mode, rod) == (oracle.clearance(q, mode, rod) >= 0.0)
     if scale == 1e-4:
         assert full < 60  # the bounds did answer
     assert full > 0
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    hand=st.sampled_from(shipped_hands()),
+    seed=st.integers(0, 2**32 - 1),
+    reach=st.sampled_from([1e-3, 1e-2, 5e-2]),
+)
+def test_the_float_solve_is_the_array_solve(hand, seed, reach):
+    """``solve_rows`` (the moving tick's) gives the angles and errors ``solve`` gives,
+    bit for bit, for random subsets of fingers and targets near and far from reach."""
+    kin = FingerKinematics(load_hand(hand))
+    rng = np.random.default_rng(seed)
+    q0 = rng.uniform(kin.lower, kin.upper)  # (n, 3)
+    mask = rng.random(kin.n) < 0.6
+    target = kin.fingertips(rng.uniform(kin.lower, kin.upper)) * (1 - reach) + rng.normal(
+        0.0, reach, (kin.n, 3)
+    )
+    want = kin.solve(target, q0, iterations=3, mask=mask)
+    goal = [row if m else None for row, m in zip(target.tolist(), mask.tolist(), strict=True)]
+    rows, errors = kin.solve_rows(goal, q0.tolist(), iterations=3)
+    assert np.array_equal(np.array(rows), want.q)
+    assert [e is None for e in errors] == (~mask).tolist()
+    assert [e for e in errors if e is not None] == want.error[mask].tolist()
 
 
 def test_link_points_are_the_skeleton_interpolated():

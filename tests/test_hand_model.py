@@ -283,8 +283,10 @@ def test_a_quick_picture_shows_the_same_scene_and_leaves_the_model_as_it_was(sce
     quality = model.vis.quality
     before = (quality.offsamples, quality.numslices, quality.numstacks)
     try:
-        with Snapshotter(model, 160, 120) as full, Snapshotter(model, 160, 120, quick=True) as quick:
-            a, b = full.render(data).astype(int), quick.render(data).astype(int)
+        with Snapshotter(model, 160, 120) as full:
+            a = full.render(data).astype(int)
+        with Snapshotter(model, 160, 120, quick=True) as quick:
+            b = quick.render(data).astype(int)
     except HandymanError as exc:
         pytest.skip(f"no offscreen OpenGL here: {exc}")
     assert (quality.offsamples, quality.numslices, quality.numstacks) == before
@@ -293,6 +295,7 @@ def test_a_quick_picture_shows_the_same_scene_and_leaves_the_model_as_it_was(sce
     # antialiasing) and shadows differ.
     differ = np.abs(a - b).max(axis=2) > 24
     assert 0.0 < differ.mean() < 0.25
+
 
 def test_browser_view_serves_frames_on_loopback():
     import json

@@ -210,6 +210,8 @@ class HandController:
             self._pairs[1].tolist(),
         )
         self._masks = {m: _mask(g, n) for m, g in self._grasps.items()}
+        self._solved = {m: np.flatnonzero(k).tolist() for m, k in self._masks.items()}
+        self._standby_rows = self._standby.tolist()
         self._tips = {m: g.tips for m, g in self._grasps.items()}  # (k, 3) object frame
         self._allowed = {mode: [d in MODE_DOFS[mode] for d in DOFS] for mode in self._masks}
         # The least distance of each link point from the object: the capsule's radius
@@ -493,7 +495,6 @@ class HandController:
         assert self._mode is not None and self._target is not None
         mode = self._mode
         grasp = self._grasps[mode]
-        mask = self._masks[mode]
         if self._target.state is SlaveState.MANIPULATION:
             allowed = self._allowed[mode]
             ref = [r if a else 0.0 for r, a in zip(self._reference(t), allowed, strict=True)]
@@ -523,23 +524,29 @@ class HandController:
             if grasp.trigger is not None:
                 tips = tips.copy()
                 tips[grasp.trigger] -= grasp.normals[grasp.trigger] * (trial[_PG] * 1e-3)
-            target = self._open_tips.copy()
-            target[mask] = pose.apply(tips)
-            sol = self.kin.solve(
-                target, self._q_des, iterations=self.config.ik_iterations, mask=mask
+            # On floats (a moving DoF's every tick): the solved fingers' targets, the
+            # others kept at the open posture.
+            goal: list[list[float] | None] = [None] * len(self._standby_rows)
+            for f, tip in zip(self._solved[mode], pose.apply(tips).tolist(), strict=True):
+                goal[f] = tip
+            rows, errors = self.kin.solve_rows(
+                goal, self._q_des.tolist(), iterations=self.config.ik_iterations
             )
-            q = np.where(mask[:, None], sol.q, self._standby)
-            if not (sol.error[mask] < self.config.reach_tol).all():
+            for f, e in enumerate(errors):
+                if e is None:
+                    rows[f] = self._standby_rows[f]
+            if not all(e < self.config.reach_tol for e in errors if e is not None):
                 self._blocked[i] = (direction, key, "reach")
-            elif not self._clear(q, mode, None if grasp.trigger is not None else pose):
+            elif not self._clear(rows, mode, None if grasp.trigger is not None else pose):
                 self._blocked[i] = (direction, key, "collision")
             else:
-                self._task, self._q_des, self._object_pose = trial, q, pose
+                self._task, self._q_des, self._object_pose = trial, np.array(rows), pose
                 self._blocked.pop(i, None)
 
-    def _clear(self, q: Array, mode: Mode, rod: Pose | None) -> bool:
-        """Whether ``q`` and the rod at ``rod`` meet the collision rules, computed in full
-        only when a rule's margin left from the last full check might be used up.
+    def _clear(self, rows: list[list[float]], mode: Mode, rod: Pose | None) -> bool:
+        """Whether the joints ``rows`` (n lists of 3) and the rod at ``rod`` meet the
+        collision rules, computed in full only when a rule's margin left from the last
+        full check might be used up.
 
         Every rule is a distance between link points of two fingers (or between a finger's
         points and the rod) minus a constant, so it changes by at most how far those
@@ -555,7 +562,6 @@ class HandController:
         # overhead on (n, 3) arrays would be most of the cost. The finger pairs and the
         # object each keep the reference of their own last full check, so the one whose
         # margin runs out is recomputed alone.
-        rows = q.tolist()
         pairs = self._pair_ref
         pairs_ok = False
         if pairs is not None:
@@ -576,7 +582,7 @@ class HandController:
             rods_ok = all(m - d > carried for m, d in zip(rods.margins, moved, strict=True))
         if pairs_ok and rods_ok:
             return True
-        pts = self.kin.link_points(q)  # (n, K, 3)
+        pts = self.kin.link_points(np.array(rows))  # (n, K, 3)
         clear = True
         if not pairs_ok:
             pair = self._pair_margins(pts)

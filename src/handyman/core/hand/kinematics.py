@@ -242,6 +242,8 @@ class FingerKinematics:
         self._rolls = roll.tolist()
         self._lower = self.lower.tolist()
         self._upper = self.upper.tolist()
+        self._base = self.base_pos.tolist()
+        self._to_base = self._rot_t.tolist()
 
     def clip(self, q: Array) -> Array:
         """``q`` clipped to the joint limits."""
@@ -390,6 +392,46 @@ class FingerKinematics:
             if not moved:
                 break
         return norm, done
+
+    def solve_rows(
+        self,
+        goal: list[list[float] | None],
+        q0: list[list[float]],
+        *,
+        iterations: int = 20,
+        tol: float = 1e-5,
+        damping: float = 2e-3,
+        max_step: float = 0.3,
+    ) -> tuple[list[list[float]], list[float | None]]:
+        """:meth:`solve` for one pose on plain floats, for a caller that solves every
+        tick: fingertip targets ``goal`` (n, palm frame, m; None: a finger not solved,
+        which keeps its angles) from ``q0`` (n lists of 3 within the joint limits, such
+        as the last solution; not clipped here).
+
+        Returns:
+            The angles (n lists of 3) and each solved finger's error (m; None for the
+            others).
+        """
+        n = self.n
+        q = [list(row) for row in q0]  # the solver moves its rows in place
+        active = [g is not None for g in goal]
+        local: list[list[float]] = []
+        for f in range(n):
+            g = goal[f]
+            if g is None:
+                local.append([0.0, 0.0, 0.0])  # not solved: its error is not reported
+                continue
+            (r0, r1, r2), (b0, b1, b2) = self._to_base[f], self._base[f]
+            d0, d1, d2 = g[0] - b0, g[1] - b1, g[2] - b2
+            local.append(
+                [
+                    r0[0] * d0 + r0[1] * d1 + r0[2] * d2,
+                    r1[0] * d0 + r1[1] * d1 + r1[2] * d2,
+                    r2[0] * d0 + r2[1] * d1 + r2[2] * d2,
+                ]
+            )
+        norms, _ = self._solve_pose(q, local, active, iterations, tol, damping**2, max_step)
+        return q, [e if a else None for e, a in zip(norms, active, strict=True)]
 
     def solve(
         self,

@@ -76,7 +76,9 @@ class Snapshotter(Closing):
             ``MUJOCO_GL=osmesa`` and install Mesa's EGL or OSMesa library).
     """
 
-    def __init__(self, model: Any, width: int = 480, height: int = 360, quick: bool = False) -> None:
+    def __init__(
+        self, model: Any, width: int = 480, height: int = 360, quick: bool = False
+    ) -> None:
         from .sim import import_mujoco
 
         mujoco = import_mujoco()
