@@ -67,7 +67,7 @@ class Snapshotter(Closing):
         width, height: image size in pixels (at most the model's offscreen buffer,
             640×480 for ``scene.xml``).
         quick: draw without antialiasing, shadows and reflections, with coarser round
-            shapes: about a sixth of the CPU of a full picture in software (``docs/hand.md``,
+            shapes: about a fifth of the CPU of a full picture in software (``docs/hand.md``,
             "The live page"), for the live page, which shares the robot's cores, and for
             a whole session's video; the slave's key snapshots keep the full look.
 
