@@ -33,6 +33,12 @@ shared machine's load falls on all alike:
 ``--view-fps HZ`` passes the slave's option of that name to the page's ways (pictures a
 second; the page asks for them at that rate too).
 
+``--browser`` opens the page in a real headless Chromium on this machine instead of the
+poller (the page binds 127.0.0.1, so a browser that shows it runs beside the slave unless
+the slave listens remotely): the page's own script polls and draws, and the browser's
+CPU (its whole process group, per second of the run) is printed with the run. The ways
+are then no view and page open only (the page always asks for its pictures).
+
 Prints each run, then per way the medians over the rounds of the runs' tick p50 and p99
 and the largest max (µs), the ratios of the page's p50 and p99 to no view's, the page's
 achieved poll and picture rates, and what the tick histogram itself costs per tick (the
@@ -43,9 +49,11 @@ tick, on the real processes") quotes a run.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import re
+import shutil
 import signal
 import socket
 import statistics
@@ -66,6 +74,7 @@ WAYS = ("no view", "page open", "no pictures")
 PLACES = ("here", "elsewhere")
 VIEW_FPS: list[str] = []  # --view-fps for the page's ways (main sets it)
 FRAME = 1 / 90  # s: one glove frame, one datagram
+BROWSER: list[str] = []  # --browser: the headless browser to open the page in (main sets it)
 SENDER = r"""
 import socket, sys, time
 port, data = int(sys.argv[1]), bytes.fromhex(sys.stdin.read())
@@ -137,6 +146,31 @@ def feed(place: str, port: int, datagrams: bytes, errors: TextIO) -> subprocess.
     return sender
 
 
+def open_browser(url: str, profile: Path) -> subprocess.Popen[bytes]:
+    """The page at ``url`` in a headless Chromium of its own (a session of its own, so
+    that its helper processes are one group)."""
+    return subprocess.Popen(
+        [*BROWSER, "--headless", "--no-sandbox", "--disable-gpu", "--remote-debugging-port=0",
+         f"--user-data-dir={profile}", "--window-size=1366,900", url],
+        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )  # fmt: skip
+
+
+def group_cpu(group: int) -> float:
+    """CPU seconds (user + system) of the live processes of process group ``group``."""
+    total = 0
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            text = stat.read_text()
+        except OSError:
+            continue  # it ended meanwhile
+        fields = text[text.rindex(")") + 2 :].split()
+        if int(fields[2]) == group:  # pgrp; then utime and stime at 11 and 12
+            total += int(fields[11]) + int(fields[12])
+    return total / os.sysconf("SC_CLK_TCK")
+
+
 def run(way: str, place: str, datagrams: bytes, work: Path) -> dict[str, float]:
     """One run of ``way`` with the master ``place``: the slave's tick figures (µs), its
     tick count and, with the page, the poller's rates."""
@@ -150,12 +184,16 @@ def run(way: str, place: str, datagrams: bytes, work: Path) -> dict[str, float]:
     )  # fmt: skip
     errors = (work / "master.err").open("w")
     master = feed(place, port, datagrams, errors)
-    poller = None
+    poller: subprocess.Popen[str] | None = None
+    browser: subprocess.Popen[bytes] | None = None
+    browser_cpu = 0.0
     try:
         assert slave.stderr is not None
         for line in slave.stderr:  # the view's URL comes before "listening on"
             m = re.search(r"live view at (http://\S+/)", line)
-            if m:
+            if m and BROWSER:
+                browser, opened = open_browser(m.group(1), work / "profile"), time.monotonic()
+            elif m:
                 poller = page_poller.start(m.group(1), pictures=way == "page open")
             if "listening on" in line:
                 break
@@ -164,11 +202,17 @@ def run(way: str, place: str, datagrams: bytes, work: Path) -> dict[str, float]:
         if master.wait(TIMEOUT) != 0:
             raise SystemExit(f"the master failed: {(work / 'master.err').read_text()}")
         polls, pictures = page_poller.rates(poller) if poller is not None else (0.0, 0.0)
+        if browser is not None:
+            browser_cpu = group_cpu(browser.pid) / (time.monotonic() - opened)
         slave.send_signal(signal.SIGTERM)
         slave.communicate(timeout=TIMEOUT)  # its status lines, to the end
         if slave.returncode != 0:
             raise SystemExit(f"the slave exited {slave.returncode} ({way})")
     finally:
+        if browser is not None:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(browser.pid, signal.SIGKILL)
+            browser.wait()
         for p in (master, slave, poller):
             if p is not None and p.poll() is None:
                 p.kill()
@@ -186,6 +230,7 @@ def run(way: str, place: str, datagrams: bytes, work: Path) -> dict[str, float]:
         "max": tick["max_us"],
         "polls": polls,
         "pictures": pictures,
+        "browser": browser_cpu,
     }
 
 
@@ -209,15 +254,27 @@ def main() -> None:
     parser.add_argument(
         "--view-fps", type=float, default=None, help="the slave's --view-fps (default its own, 4)"
     )
+    parser.add_argument(
+        "--browser", action="store_true", help="open the page in headless Chromium, not the poller"
+    )
     args = parser.parse_args()
     if args.view_fps is not None:
         VIEW_FPS[:] = ["--view-fps", f"{args.view_fps:g}"]
+    ways = WAYS
+    if args.browser:
+        found = next(
+            (shutil.which(b) for b in ("chromium", "chromium-browser") if shutil.which(b)), None
+        )
+        if found is None:
+            raise SystemExit("--browser: no chromium here (Debian package chromium)")
+        BROWSER[:] = [found]
+        ways = WAYS[:2]
     places = PLACES if args.master == "both" else (args.master,)
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     datagrams = capture() if "elsewhere" in places else b""
     if datagrams:
         print(f"captured {len(datagrams)} datagrams ({len(datagrams) * FRAME:.1f} s of glove time)")
-    keys = [(p, w) for p in places for w in WAYS]
+    keys = [(p, w) for p in places for w in ways]
     got: dict[tuple[str, str], list[dict[str, float]]] = {k: [] for k in keys}
     began = time.monotonic()
     with tempfile.TemporaryDirectory() as tmp:
@@ -225,15 +282,22 @@ def main() -> None:
             for place, way in keys:
                 x = run(way, place, datagrams, Path(tmp))
                 got[place, way].append(x)
-                rate = f"  state.json {x['polls']:.1f}/s, frame.png {x['pictures']:.1f}/s"
+                rate = (
+                    f"  browser {x['browser'] * 100:.0f} % of a core"
+                    if x["browser"]
+                    else f"  state.json {x['polls']:.1f}/s, frame.png {x['pictures']:.1f}/s"
+                )
                 print(
                     f"round {r + 1} master {place:9s} {way:11s} ticks {x['count']:6.0f}  "
                     f"p50 {x['p50']:6.0f}  p99 {x['p99']:6.0f}  max {x['max']:7.0f} µs"
-                    + (rate if x["polls"] else ""),
+                    + (rate if x["polls"] or x["browser"] else ""),
                     flush=True,
                 )
     med = {
-        k: {f: statistics.median(x[f] for x in got[k]) for f in ("p50", "p99", "polls", "pictures")}
+        k: {
+            f: statistics.median(x[f] for x in got[k])
+            for f in ("p50", "p99", "polls", "pictures", "browser")
+        }
         for k in keys
     }
     head = f"{'':27s} {'p50':>7s} {'p99':>7s} {'max':>8s}"
@@ -243,12 +307,16 @@ def main() -> None:
         print(f"master {k[0]:9s} {k[1]:11s} {med[k]['p50']:7.0f} {med[k]['p99']:7.0f} {top:8.0f}")
     for place in places:
         base = med[place, "no view"]
-        for w in WAYS[1:]:
+        for w in ways[1:]:
             m = med[place, w]
+            load = (
+                f"browser {m['browser'] * 100:.0f} % of a core"
+                if BROWSER
+                else f"state.json {m['polls']:.1f}/s, frame.png {m['pictures']:.1f}/s"
+            )
             print(
                 f"master {place:9s} ratio {w:11s} {m['p50'] / base['p50']:5.2f} "
-                f"{m['p99'] / base['p99']:5.2f}   state.json {m['polls']:.1f}/s, "
-                f"frame.png {m['pictures']:.1f}/s (medians)"
+                f"{m['p99'] / base['p99']:5.2f}   {load} (medians)"
             )
     add, summary = histogram_cost()
     p50 = med[places[0], "no view"]["p50"]

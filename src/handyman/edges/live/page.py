@@ -28,6 +28,7 @@ main{display:grid;grid-template-columns:repeat(4,1fr);gap:10px;padding:10px 16px
 #hand img{width:100%;height:auto;border-radius:4px;background:#000;aspect-ratio:__ASPECT__}
 #plotcard{grid-column:span 2}
 canvas{width:100%;display:block}
+.plot{position:relative}.plot #plot{position:absolute;left:0;top:0}
 table{border-collapse:collapse;width:100%}
 td{padding:1px 6px 1px 0;white-space:nowrap}td.n{text-align:right;font-variant-numeric:tabular-nums}
 .lost{color:#fff;background:#b71c1c;border-radius:6px;padding:0 6px}
@@ -48,7 +49,8 @@ td{padding:1px 6px 1px 0;white-space:nowrap}td.n{text-align:right;font-variant-n
 <div class="sub" id="glove-how"></div></div>
 <div class="card" id="hand"><h2>Hand</h2>__HAND__</div>
 <div class="card" id="plotcard"><h2>Task position, last 10 s</h2>
-<canvas id="plot" height="430"></canvas>
+<div class="plot"><canvas id="plotgrid" height="430"></canvas>
+<canvas id="plot" height="430"></canvas></div>
 <div class="sub">solid: commanded__HANDLINE__</div></div>
 <div class="card wide2"><h2>Link</h2><table id="link"></table></div>
 <div class="card wide2"><h2>Task position now</h2><table id="task"></table></div>
@@ -66,8 +68,27 @@ function fmt(v, d) { return v === null || v === undefined ? "–" : v.toFixed(d)
 function age(s) { return s === null ? "never" : s < 1 ? (s * 1000).toFixed(0) + " ms ago"
   : s.toFixed(1) + " s ago"; }
 function ms(us) { return (us / 1000).toFixed(2); }
-function row(k, v, cls) { return "<tr><td>" + k + "</td><td class='n" + (cls ? " " + cls : "")
-  + "'>" + v + "</td></tr>"; }
+// A table keeps its rows and cells while its labels stay the same: a poll then changes
+// only the text that changed (a browser on the robot's machine shares its cores, and
+// rebuilding the rows 20 times a second was much of its work).
+function table(id, rows) {  // rows: [label, value, class, extra, colour]
+  const e = $(id), shape = rows.map(r => r[0] + (r[3] === undefined ? "" : "+")).join("|");
+  if (e.dataset.shape !== shape) {
+    e.innerHTML = rows.map(r => "<tr><td></td><td class='n'><span></span></td>"
+      + (r[3] === undefined ? "" : "<td class='n sub'></td>") + "</tr>").join("");
+    rows.forEach((r, i) => {
+      const c = e.rows[i].cells[0]; c.textContent = r[0]; if (r[4]) c.style.color = r[4];
+    });
+    e.dataset.shape = shape;
+  }
+  rows.forEach((r, i) => {
+    const cells = e.rows[i].cells, v = cells[1].firstChild, cls = r[2] || "";
+    if (v.textContent !== String(r[1])) v.textContent = r[1];
+    if (v.className !== cls) v.className = cls;
+    if (r[3] !== undefined && cells[2].textContent !== r[3]) cells[2].textContent = r[3];
+  });
+}
+function signed(v) { return (v >= 0 ? "+" : "") + v.toFixed(1); }
 function show(s) {
   const m = s.master;
   text("master", m ? m.short : "–");
@@ -88,34 +109,28 @@ function show(s) {
   const g = s.glove_time;
   text("glove", g.seconds === null ? "–" : g.seconds.toFixed(1) + " s");
   text("glove-how", (g.exact ? "" : "≈ ") + g.how);
-  const l = s.link;
-  let h = s.role === "slave"
-    ? row("datagrams received", l.datagrams)
-      + row("invalid (dropped)", l.invalid, l.invalid ? "warn" : "")
-      + row("from unknown senders (dropped)", l.unknown_peer, l.unknown_peer ? "warn" : "")
-      + (l.rejected === null ? ""
-        : row("rejected (authentication)", l.rejected, l.rejected ? "warn" : ""))
-      + row("last valid datagram", age(l.last_seen_s))
-      + row("link", l.last_seen_s === null ? "no datagram yet"
-        : l.lost ? "<span class='lost'>LOST: holding</span>" : "<span class='ok'>up</span>")
-      + row("times lost", l.losses)
-      + (s.tick === null || s.tick.count === 0 ? ""
-        : row("hand's 1 ms tick, p50 / p99", ms(s.tick.p50_us) + " / " + ms(s.tick.p99_us)
-          + " ms", s.tick.p99_us > 1000 ? "warn" : ""))
-    : row("datagrams sent", l.datagrams)
-      + row("sends failed", l.invalid, l.invalid ? "warn" : "")
-      + row("guard", s.armed ? "<span class='ok'>armed</span>"
-        : "<span class='lost'>disarmed</span>");
-  if ($("link").innerHTML !== h) $("link").innerHTML = h;
-  let t = "";
-  for (const k of ROT.concat(TRA)) {
-    const v = s.task[k], w = s.hand_task ? s.hand_task[k] : null;
-    t += "<tr><td style='color:" + COLOR[k] + "'>" + k + "</td><td class='n'>"
-      + (v >= 0 ? "+" : "") + v.toFixed(1) + " " + s.units[k] + "</td>"
-      + (w === null ? "" : "<td class='n sub'>hand " + (w >= 0 ? "+" : "") + w.toFixed(1) + "</td>")
-      + "</tr>";
-  }
-  $("task").innerHTML = t;
+  const l = s.link, warn = n => n ? "warn" : "";
+  table("link", s.role === "slave" ? [
+    ["datagrams received", l.datagrams],
+    ["invalid (dropped)", l.invalid, warn(l.invalid)],
+    ["from unknown senders (dropped)", l.unknown_peer, warn(l.unknown_peer)],
+    ...(l.rejected === null ? [] : [["rejected (authentication)", l.rejected, warn(l.rejected)]]),
+    ["last valid datagram", age(l.last_seen_s)],
+    l.last_seen_s === null ? ["link", "no datagram yet"]
+      : l.lost ? ["link", "LOST: holding", "lost"] : ["link", "up", "ok"],
+    ["times lost", l.losses],
+    ...(s.tick === null || s.tick.count === 0 ? [] : [["hand's 1 ms tick, p50 / p99",
+      ms(s.tick.p50_us) + " / " + ms(s.tick.p99_us) + " ms", s.tick.p99_us > 1000 ? "warn" : ""]]),
+  ] : [
+    ["datagrams sent", l.datagrams],
+    ["sends failed", l.invalid, warn(l.invalid)],
+    s.armed ? ["guard", "armed", "ok"] : ["guard", "disarmed", "lost"],
+  ]);
+  table("task", ROT.concat(TRA).map(k => {
+    const w = s.hand_task ? s.hand_task[k] : null;
+    return [k, signed(s.task[k]) + " " + s.units[k], "",
+      w === null ? undefined : "hand " + signed(w), COLOR[k]];
+  }));
 }
 function merge(h) {
   now = h.now;
@@ -140,9 +155,10 @@ function span(keys) {
   const step = m <= 5 ? 5 : m <= 10 ? 10 : m <= 20 ? 20 : 40;
   return Math.ceil(m / step) * step;
 }
-function axis(ctx, x0, y0, w, h, keys, unit, title) {
-  const lim = span(keys), y = v => y0 + h / 2 - v / lim * h / 2;
-  const x = t => x0 + w + (t - now) / WINDOW * w;
+// The plot is two canvases: the grid, labels and legend (drawn again only when the size or
+// a scale changes) under the lines (drawn every poll).
+function grid(ctx, x0, y0, w, h, keys, unit, title, lim) {
+  const y = v => y0 + h / 2 - v / lim * h / 2;
   ctx.strokeStyle = "#3a3e45"; ctx.fillStyle = "#9aa0a6"; ctx.lineWidth = 1;
   ctx.font = "11px system-ui,sans-serif"; ctx.textAlign = "right"; ctx.textBaseline = "middle";
   for (const v of [-lim, -lim / 2, 0, lim / 2, lim]) {
@@ -158,6 +174,15 @@ function axis(ctx, x0, y0, w, h, keys, unit, title) {
   }
   ctx.save(); ctx.translate(x0 - 46, y0 + h / 2); ctx.rotate(-Math.PI / 2);
   ctx.textBaseline = "middle"; ctx.fillText(title + " (" + unit + ")", 0, 0); ctx.restore();
+  ctx.textAlign = "left"; ctx.textBaseline = "middle"; ctx.font = "12px system-ui,sans-serif";
+  let lx = x0 + 8;
+  for (const k of keys) {
+    ctx.fillStyle = COLOR[k]; ctx.fillRect(lx, y0 + 8, 14, 3);
+    ctx.fillStyle = "#e4e4e4"; ctx.fillText(k, lx + 18, y0 + 10); lx += 52;
+  }
+}
+function lines(ctx, x0, y0, w, h, keys, lim) {
+  const y = v => y0 + h / 2 - v / lim * h / 2, x = t => x0 + w + (t - now) / WINDOW * w;
   ctx.save(); ctx.beginPath(); ctx.rect(x0, y0, w, h); ctx.clip();
   for (const [src, dash, width] of [[hist.hand, [4, 3], 1.2], [hist.task, [], 2]]) {
     for (const k of keys) {
@@ -171,22 +196,29 @@ function axis(ctx, x0, y0, w, h, keys, unit, title) {
     }
   }
   ctx.restore(); ctx.setLineDash([]);
-  ctx.textAlign = "left"; ctx.textBaseline = "middle"; ctx.font = "12px system-ui,sans-serif";
-  let lx = x0 + 8;
-  for (const k of keys) {
-    ctx.fillStyle = COLOR[k]; ctx.fillRect(lx, y0 + 8, 14, 3);
-    ctx.fillStyle = "#e4e4e4"; ctx.fillText(k, lx + 18, y0 + 10); lx += 52;
-  }
 }
-function draw() {
-  const c = $("plot"), r = window.devicePixelRatio || 1, w = c.clientWidth, h = 430;
+let drawn = "";
+function canvas(id, w, h, r) {
+  const c = $(id);
   if (c.width !== Math.round(w * r)) {
     c.width = Math.round(w * r); c.height = Math.round(h * r); c.style.height = h + "px";
   }
   const ctx = c.getContext("2d"); ctx.setTransform(r, 0, 0, r, 0, 0); ctx.clearRect(0, 0, w, h);
-  const left = 64, pw = w - left - 12, ph = (h - 70) / 2;
-  axis(ctx, left, 8, pw, ph, ROT, "deg", "rotation");
-  axis(ctx, left, 8 + ph + 36, pw, ph, TRA, "mm", "translation, trigger");
+  return ctx;
+}
+function draw() {
+  const r = window.devicePixelRatio || 1, w = $("plot").clientWidth, h = 430;
+  const left = 64, pw = w - left - 12, ph = (h - 70) / 2, low = 8 + ph + 36;
+  const rot = span(ROT), tra = span(TRA), key = [w, r, rot, tra].join();
+  if (key !== drawn) {
+    const g = canvas("plotgrid", w, h, r);
+    grid(g, left, 8, pw, ph, ROT, "deg", "rotation", rot);
+    grid(g, left, low, pw, ph, TRA, "mm", "translation, trigger", tra);
+    drawn = key;
+  }
+  const ctx = canvas("plot", w, h, r);
+  lines(ctx, left, 8, pw, ph, ROT, rot);
+  lines(ctx, left, low, pw, ph, TRA, tra);
 }
 function poll() {
   const sent = performance.now();  // one request every POLL ms, however long answers take
