@@ -33,6 +33,9 @@ shared machine's load falls on all alike:
 ``--view-fps HZ`` passes the slave's option of that name to the page's ways (pictures a
 second; the page asks for them at that rate too).
 
+``--priority realtime`` passes the slave's option of that name to every run (its loop at
+``SCHED_FIFO`` where the system allows it).
+
 ``--browser`` opens the page in a real headless Chromium on this machine instead of the
 poller (the page binds 127.0.0.1, so a browser that shows it runs beside the slave unless
 the slave listens remotely): the page's own script polls and draws, and the browser's
@@ -73,6 +76,7 @@ TIMEOUT = 120.0  # s: the longest one process may take
 WAYS = ("no view", "page open", "no pictures")
 PLACES = ("here", "elsewhere")
 VIEW_FPS: list[str] = []  # --view-fps for the page's ways (main sets it)
+PRIORITY: list[str] = []  # --priority for every slave (main sets it)
 FRAME = 1 / 90  # s: one glove frame, one datagram
 BROWSER: list[str] = []  # --browser: the headless browser to open the page in (main sets it)
 SENDER = r"""
@@ -180,7 +184,7 @@ def run(way: str, place: str, datagrams: bytes, work: Path) -> dict[str, float]:
     view = [] if way == "no view" else ["--view", "browser", "--view-port", "0", *VIEW_FPS]
     slave = handyman(
         "slave", "--robot", "sim", "--listen", f"udp://127.0.0.1:{port}",
-        "--log", str(log), "--force", *view,
+        "--log", str(log), "--force", *view, *PRIORITY,
     )  # fmt: skip
     errors = (work / "master.err").open("w")
     master = feed(place, port, datagrams, errors)
@@ -257,9 +261,13 @@ def main() -> None:
     parser.add_argument(
         "--browser", action="store_true", help="open the page in headless Chromium, not the poller"
     )
+    parser.add_argument(
+        "--priority", choices=("normal", "realtime"), default="normal", help="the slave's"
+    )
     args = parser.parse_args()
     if args.view_fps is not None:
         VIEW_FPS[:] = ["--view-fps", f"{args.view_fps:g}"]
+    PRIORITY[:] = ["--priority", args.priority]
     ways = WAYS
     if args.browser:
         found = next(

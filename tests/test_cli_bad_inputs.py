@@ -220,6 +220,7 @@ CASES = [
     case("slave --view-port 70000", 2, "--view-port"),
     case("slave --watchdog 0", 2, "--watchdog"),
     case("slave --idle-exit -1", 2, "--idle-exit"),
+    case("slave --priority fast", 2, "--priority", "invalid choice"),
     case("slave --status-every x", 2, "--status-every"),
     case("slave --auth {key_open} --idle-exit 0.1", 1, "{key_open}", "chmod 600"),
     case("slave --auth {key_short} --idle-exit 0.1", 1, "{key_short}", "at least 16"),

@@ -4,7 +4,7 @@
 [--hand NAME|PATH] [--snapshots DIR] [--poses FILE.npz [--poses-rate HZ]]
 [--view none|auto|native|browser] [--log FILE.jsonl] [--pose-log FILE.jsonl
 [--pose-rate HZ|tick]] [--idle-exit SECONDS] [--watchdog SECONDS] [--view-port PORT]
-[--view-fps HZ] [--force]
+[--view-fps HZ] [--priority normal|realtime] [--force]
 [--allow-remote] [--auth KEYFILE|env:NAME [--auth-state FILE] [--insecure-key-ok]]
 [--joints-out URL [--joints-rate HZ]] [--status-every SECONDS]``
 
@@ -151,6 +151,14 @@ def register(subparsers: Any) -> None:
         metavar="HZ",
         help="with --view browser: pictures of the hand a second (default 4; 0: the state "
         "only). Drawing them takes CPU the 1 kHz loop shares on a small machine",
+    )
+    p.add_argument(
+        "--priority",
+        choices=("normal", "realtime"),
+        default="normal",
+        help="the scheduling of the loop that steps the robot: normal (default) or realtime "
+        "(SCHED_FIFO where the system allows it, so that other work on its cores, such as "
+        "a browser showing the live page, cannot preempt a tick)",
     )
     p.add_argument(
         "--log",
@@ -355,6 +363,15 @@ def _run(args: argparse.Namespace) -> int:
         # kept out of the garbage collector's full passes, which otherwise walk it all
         # now and then in the middle of a tick.
         gc.freeze()
+        if args.priority == "realtime":
+            from ..edges.loops.priority import run_in_real_time
+
+            refused = run_in_real_time()
+            if refused is not None:
+                print(
+                    f"handyman: slave: --priority realtime: {refused}; running at normal priority",
+                    file=sys.stderr,
+                )
         try:
             with handle_signals(stop):
                 summary = run_slave(

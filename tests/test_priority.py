@@ -1,0 +1,72 @@
+"""The slave loop's real-time priority (``handyman slave --priority realtime``)."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from handyman.cli import main
+from handyman.edges.loops import priority
+from handyman.edges.loops.priority import REALTIME_PRIORITY, run_in_real_time
+
+pytestmark = pytest.mark.skipif(not hasattr(os, "SCHED_FIFO"), reason="no SCHED_FIFO here")
+
+
+def test_it_asks_for_fifo_for_the_calling_thread(monkeypatch):
+    asked = []
+    monkeypatch.setattr(os, "sched_setscheduler", lambda *a: asked.append(a))
+    assert run_in_real_time() is None
+    ((pid, policy, param),) = asked
+    assert (pid, policy, param.sched_priority) == (0, os.SCHED_FIFO, REALTIME_PRIORITY)
+
+
+def test_a_refusal_says_why_and_what_would_allow_it(monkeypatch):
+    def refuse(*_):
+        raise PermissionError(1, "Operation not permitted")
+
+    monkeypatch.setattr(os, "sched_setscheduler", refuse)
+    why = run_in_real_time()
+    assert why is not None and "refused it (Operation not permitted)" in why
+    assert "CAP_SYS_NICE" in why
+
+
+def test_without_real_time_scheduling_it_says_so(monkeypatch):
+    monkeypatch.delattr(os, "sched_setscheduler")
+    assert run_in_real_time() == "this system has no real-time scheduling"
+
+
+def test_the_slave_runs_on_at_normal_priority_when_refused(monkeypatch, capsys):
+    monkeypatch.setattr(priority, "run_in_real_time", lambda: "the system refused it (no)")
+    code = main(
+        ["slave", "--listen", "udp://127.0.0.1:0", "--priority", "realtime", "--idle-exit", "0.2"]
+    )
+    err = capsys.readouterr().err
+    assert code == 0
+    assert (
+        "handyman: slave: --priority realtime: the system refused it (no); running at normal "
+        "priority\n"
+    ) in err
+    assert "idle, exiting" in err
+
+
+def test_the_slave_asks_only_when_told(monkeypatch, capsys):
+    asked = []
+    monkeypatch.setattr(priority, "run_in_real_time", lambda: asked.append(1))
+    assert main(["slave", "--listen", "udp://127.0.0.1:0", "--idle-exit", "0.2"]) == 0
+    assert (
+        main(
+            [
+                "slave",
+                "--listen",
+                "udp://127.0.0.1:0",
+                "--priority",
+                "realtime",
+                "--idle-exit",
+                "0.2",
+            ]
+        )
+        == 0
+    )
+    assert asked == [1]
+    assert "--priority" not in capsys.readouterr().err
