@@ -526,7 +526,7 @@ class HandController:
                 tips[grasp.trigger] -= grasp.normals[grasp.trigger] * (trial[_PG] * 1e-3)
             # On floats (a moving DoF's every tick): the solved fingers' targets, the
             # others kept at the open posture.
-            goal: list[list[float] | None] = [None] * len(self._standby_rows)
+            goal: list[list[float] | None] = [None] * self.kin.n
             for f, tip in zip(self._solved[mode], pose.apply(tips).tolist(), strict=True):
                 goal[f] = tip
             rows, errors = self.kin.solve_rows(

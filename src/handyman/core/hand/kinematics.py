@@ -333,7 +333,7 @@ class FingerKinematics:
     def _solve_pose(
         self,
         q: list[list[float]],
-        goal: list[list[float]],
+        goal: list[list[float] | None],
         active: list[bool],
         iterations: int,
         tol: float,
@@ -341,12 +341,21 @@ class FingerKinematics:
         max_step: float,
     ) -> tuple[list[float], int]:
         """:meth:`solve` for one pose: moves ``q`` (n lists of 3) in place; the
-        per-finger errors and the iterations run."""
+        per-finger errors and the iterations run. A finger whose goal is None is not
+        solved and its error is not computed (NaN)."""
         fingers = [f for f in range(self.n) if active[f]]
-        err, norm, jac = [], [], []
+        err: list[list[float]] = []
+        norm: list[float] = []
+        jac: list[list[float] | None] = []
         for f in range(self.n):
+            g = goal[f]
+            if g is None:
+                err.append([math.nan] * 3)
+                norm.append(math.nan)
+                jac.append(None)
+                continue
             p, j = _chain(q[f], self._links[f], self._rolls[f], jacobian=f in fingers)
-            e = [goal[f][0] - p[0], goal[f][1] - p[1], goal[f][2] - p[2]]
+            e = [g[0] - p[0], g[1] - p[1], g[2] - p[2]]
             err.append(e)
             norm.append(math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]))
             jac.append(j)
@@ -374,7 +383,9 @@ class FingerKinematics:
                 scale = min(1.0, max_step / max(abs(d0), abs(d1), abs(d2), 1e-12))
                 d0, d1, d2 = d0 * scale, d1 * scale, d2 * scale
                 step = 1.0
-                g0, g1, g2 = goal[f]
+                g = goal[f]
+                assert g is not None  # a solved finger has a goal
+                g0, g1, g2 = g
                 for _ in range(4):  # halve the step until the error falls, three times
                     trial = [
                         min(max(q0 + d0 * step, lo[0]), hi[0]),
@@ -412,14 +423,12 @@ class FingerKinematics:
             The angles (n lists of 3) and each solved finger's error (m; None for the
             others).
         """
-        n = self.n
         q = [list(row) for row in q0]  # the solver moves its rows in place
         active = [g is not None for g in goal]
-        local: list[list[float]] = []
-        for f in range(n):
-            g = goal[f]
+        local: list[list[float] | None] = []
+        for f, g in enumerate(goal):
             if g is None:
-                local.append([0.0, 0.0, 0.0])  # not solved: its error is not reported
+                local.append(None)  # not solved, its error not computed
                 continue
             (r0, r1, r2), (b0, b1, b2) = self._to_base[f], self._base[f]
             d0, d1, d2 = g[0] - b0, g[1] - b1, g[2] - b2
