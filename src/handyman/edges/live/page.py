@@ -64,7 +64,6 @@ const COLOR = {XR: "#ef5350", YR: "#66bb6a", ZR: "#42a5f5",
 let hist = {t: [], task: {}, hand: {}}, next = null, now = 0;
 const $ = id => document.getElementById(id);
 function text(id, v) { const e = $(id); if (e.textContent !== v) e.textContent = v; }
-function fmt(v, d) { return v === null || v === undefined ? "–" : v.toFixed(d); }
 function age(s) { return s === null ? "never" : s < 1 ? (s * 1000).toFixed(0) + " ms ago"
   : s.toFixed(1) + " s ago"; }
 function ms(us) { return (us / 1000).toFixed(2); }
