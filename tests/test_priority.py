@@ -70,3 +70,44 @@ def test_the_slave_asks_only_when_told(monkeypatch, capsys):
     )
     assert asked == [1]
     assert "--priority" not in capsys.readouterr().err
+
+
+def test_the_heap_is_frozen_only_within_the_block():
+    import gc
+
+    assert gc.get_freeze_count() == 0
+    with priority.heap_frozen():
+        assert gc.get_freeze_count() > 1000  # what was loaded: modules, this test session
+    assert gc.get_freeze_count() == 0
+    with pytest.raises(RuntimeError), priority.heap_frozen():
+        raise RuntimeError("the loop failed")
+    assert gc.get_freeze_count() == 0
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="no per-thread /proc")
+def test_a_closing_render_worker_puts_its_idle_threads_back_to_normal():
+    """An idle-scheduled render thread on a busy machine may never run: once the robot has
+    stopped, its queued pictures are finished at ordinary priority."""
+    import threading
+
+    from handyman.edges.mujoco import render
+
+    ready, release = threading.Event(), threading.Event()
+    seen = {}
+
+    def idle_worker():
+        render.yield_to_the_robot()
+        seen["before"] = os.sched_getscheduler(0)
+        ready.set()
+        release.wait(10)
+        seen["after"] = os.sched_getscheduler(0)
+
+    older = render._threads()
+    worker = threading.Thread(target=idle_worker)
+    worker.start()
+    assert ready.wait(10)
+    render._back_to_normal(render._threads() - older)
+    release.set()
+    worker.join(10)
+    assert seen == {"before": os.SCHED_IDLE, "after": os.SCHED_OTHER}
+    assert os.sched_getscheduler(0) == os.SCHED_OTHER  # the caller's own thread untouched

@@ -221,6 +221,43 @@ def test_check_catches_rate_drift(recorded, tmp_path):
     assert "10.0% slower than their glove times at speed 1" in found[0].message
 
 
+def test_check_tells_a_stall_from_a_lost_rate(recorded, tmp_path):
+    """Declared real time, frames read 80 ms late and the next ones catching up (the machine
+    stalled; the source's absolute due times recovered): a warning naming the
+    frame, not an error. A lag that grows is still an error."""
+    glove = read_session(recorded).messages("/glove/raw")
+    assert len(glove) > 300  # room for the stall and blocks either side
+    t0, first = glove[0].log_time, glove[0].data["t"]
+
+    def read_at(late):
+        def edit(topic, t, data):
+            if topic == "/glove/raw":
+                return t0 + int(((data["t"] - first) + late(data["frame"])) * 1e9), data
+            return t, data
+
+        return edit
+
+    start = glove[200].data["frame"]
+    cases = {
+        # Frames start.. all read at once 80 ms after start was due, then on time again.
+        "stall": lambda f: max(0.0, 0.080 - (f - start) / 90) if f >= start else 0.0,
+        # From start on, each frame read 10% later than the last (the loop falls behind).
+        "lost": lambda f: 0.10 * (f - start) / 90 if f >= start else 0.0,
+    }
+    found = {}
+    for name, late in cases.items():
+        _rewrite(recorded, tmp_path / f"{name}.mcap", read_at(late))
+        s = read_session(tmp_path / f"{name}.mcap")
+        s.info["master"]["speed"] = 1.0
+        found[name] = [f for f in check_session(s) if f.where == "/glove/raw"]
+    assert [(f.level, f.message) for f in found["stall"]] == [
+        ("warning", "frame 200 was read 80 ms late and the next frames caught up "
+         "(the machine stalled; the rate was kept)")
+    ]  # fmt: skip
+    assert [f.level for f in found["lost"]] == ["error"]
+    assert "slower than their glove times at speed 1" in found["lost"][0].message
+
+
 class _Replayed:
     """A receiver handing out given datagrams, then setting ``stop``."""
 

@@ -199,6 +199,7 @@ def _run(args: argparse.Namespace) -> int:
     from ..edges.glove.health import GuardedGlove
     from ..edges.glove.serial import SerialGlove
     from ..edges.library import load_library
+    from ..edges.loops.priority import heap_frozen
     from ..edges.loops.runner import (
         JsonLog,
         MasterLoop,
@@ -249,6 +250,7 @@ def _run(args: argparse.Namespace) -> int:
                 frames,
                 UdpSender(destination, bind) as udp,
                 handle_signals(stop),
+                heap_frozen(),  # the recogniser's engines stay out of full GC passes
             ):
                 wire = udp if rec is None else rec.tap(udp)
                 sender = wire if key is None else SealedSender(wire, Sealer(key, sequence_now()))

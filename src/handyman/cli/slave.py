@@ -46,7 +46,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import gc
 import sys
 import threading
 import time
@@ -231,6 +230,7 @@ def _tick_figures(sim: SimRobot) -> Callable[[], dict[str, Any]]:
 def _run(args: argparse.Namespace) -> int:
     from ..core.link.transport import Receiver
     from ..core.slave import SlaveConfig, SlaveMachine
+    from ..edges.loops.priority import heap_frozen, run_in_real_time
     from ..edges.loops.runner import JsonLog, Robot, handle_signals, run_slave
     from ..edges.net.auth import Opener, ReplayState, load_key, session_floor
     from ..edges.net.udp import UdpReceiver, format_address
@@ -359,13 +359,10 @@ def _run(args: argparse.Namespace) -> int:
         rx: Receiver = receiver
         if rec is not None:
             rx, robot = rec.wrap(receiver, robot)
-        # What is loaded by now (MuJoCo, numpy, the model) lives as long as the process:
-        # kept out of the garbage collector's full passes, which otherwise walk it all
-        # now and then in the middle of a tick.
-        gc.freeze()
+        # What is loaded by now (MuJoCo, numpy, the model) is kept out of the garbage
+        # collector's full passes, which otherwise walk it all now and then mid-tick.
+        stack.enter_context(heap_frozen())
         if args.priority == "realtime":
-            from ..edges.loops.priority import run_in_real_time
-
             refused = run_in_real_time()
             if refused is not None:
                 print(

@@ -384,6 +384,7 @@ def run_demo(config: DemoConfig, progress: Progress, *, backend: str = "auto") -
     from ...edges.glove import open_glove
     from ...edges.glove.recording import Recording
     from ...edges.library import load_library
+    from ...edges.loops.priority import heap_frozen
     from ...edges.loops.runner import JsonLog, run_master
     from ...edges.net.auth import KEY_ENV, SealedSender, Sealer, generate_key, sequence_now
     from ...edges.net.udp import UdpSender, parse_address
@@ -480,14 +481,15 @@ def run_demo(config: DemoConfig, progress: Progress, *, backend: str = "auto") -
                         f"master: {config.engine} recogniser, {config.url}, speed {config.speed:g}"
                     )
                     t_master = time.monotonic()
-                    summary = run_master(
-                        _progress_frames(iter(src), kept, progress, status),
-                        loop,
-                        log=log,
-                        speed=config.speed,
-                        rate=src.rate,
-                        tail=LinkConfig().resync_frames,
-                    )
+                    with heap_frozen():  # the recogniser's engines stay out of full GC passes
+                        summary = run_master(
+                            _progress_frames(iter(src), kept, progress, status),
+                            loop,
+                            log=log,
+                            speed=config.speed,
+                            rate=src.rate,
+                            tail=LinkConfig().resync_frames,
+                        )
                     timings["master_s"] = time.monotonic() - t_master
             finally:
                 log.close()

@@ -21,6 +21,9 @@ __all__ = ["DRIFT_TOLERANCE", "Finding", "check_session"]
 #: at the recorded speed), overall and over any window of :data:`DRIFT_WINDOW` frames.
 DRIFT_TOLERANCE = 0.02
 DRIFT_WINDOW = 450  # frames: 5 s at 90 Hz
+PACE_BLOCK = 45  # frames: the median read lag of a block is a window's end
+#: A frame read this much later than its block's median lag is reported (a stall).
+STALL_WARNING = 0.050  # s
 
 
 @dataclass(frozen=True)
@@ -82,23 +85,55 @@ def _drift(session: Session, out: list[Finding]) -> None:
     if speed <= 0:
         return  # played as fast as possible: read times follow the machine, not the glove
     read = np.array([m.log_time for m in glove], dtype=np.int64) / 1e9  # (n,) s
-    n = len(t)
-    windows = [(0, n - 1)] + [(i, i + DRIFT_WINDOW) for i in range(0, n - DRIFT_WINDOW, 90)]
+    _pace(read - read[0] - (t - t[0]) / speed, t, speed, out)
+
+
+def _pace(lag: np.ndarray, t: np.ndarray, speed: float, out: list[Finding]) -> None:
+    """Read times against glove times: a sustained lag is an error, a caught-up stall a
+    warning.
+
+    ``lag`` (n,) is how late each frame was read, s, against the first. The source paces
+    frames on absolute due times, so a moment the machine stalls makes a few frames late
+    and the next ones catch up; only a lag that grows from block to block means the loop
+    or recorder did not keep the rate. Each end of a window is the median lag of a
+    :data:`PACE_BLOCK`-frame block, which a stall shorter than half a block cannot move.
+    """
+    n = len(lag)
+    block = min(PACE_BLOCK, max(1, n // 4))
+    starts = np.arange(0, n - block + 1, block)  # (k,) block starts
+    level = np.array([np.median(lag[i : i + block]) for i in starts])  # (k,) s
+    mid = t[starts + block // 2]  # (k,) glove time of each block
+    span = max(1, DRIFT_WINDOW // block)
+    pairs = [(0, len(starts) - 1)] + [(k, k + span) for k in range(len(starts) - span)]
     worst = (0.0, 0, 0)
-    for a, b in windows:
-        expected = (t[b] - t[a]) / speed
-        ratio = (read[b] - read[a]) / expected - 1.0 if expected > 0 else 0.0
+    for a, b in pairs:
+        expected = (mid[b] - mid[a]) / speed
+        ratio = (level[b] - level[a]) / expected if expected > 0 else 0.0
         if abs(ratio) > abs(worst[0]):
             worst = (ratio, a, b)
     ratio, a, b = worst
     if abs(ratio) > DRIFT_TOLERANCE:
         slow = "slower" if ratio > 0 else "faster"
+        first, last = int(starts[a]), int(starts[b]) + block - 1
         out.append(
             Finding(
                 "error",
                 "/glove/raw",
-                f"frames {a}..{b} were read {abs(ratio) * 100:.1f}% {slow} than their glove "
-                f"times at speed {speed:g}: the loop or recorder did not keep the glove's rate",
+                f"frames {first}..{last} were read {abs(ratio) * 100:.1f}% {slow} than their "
+                f"glove times at speed {speed:g}: the loop or recorder did not keep the "
+                "glove's rate",
+            )
+        )
+        return
+    late = lag - level[np.minimum(np.arange(n) // block, len(level) - 1)]  # (n,) s
+    i = int(np.argmax(late))
+    if late[i] > STALL_WARNING:
+        out.append(
+            Finding(
+                "warning",
+                "/glove/raw",
+                f"frame {i} was read {late[i] * 1e3:.0f} ms late and the next frames caught "
+                "up (the machine stalled; the rate was kept)",
             )
         )
 

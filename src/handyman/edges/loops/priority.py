@@ -1,4 +1,5 @@
-"""The robot loop's scheduling: a real-time priority for the thread that steps the hand.
+"""The loops' scheduling: a real-time priority for the thread that steps the hand, and a
+heap the garbage collector's full passes leave alone while a loop runs.
 
 At the default priority the 1 kHz loop shares its cores fairly with whatever else runs
 there (a browser showing the live page, the master): the kernel may preempt a tick for a
@@ -11,9 +12,12 @@ second for other work from real-time threads however busy they are
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import os
+from collections.abc import Iterator
 
-__all__ = ["REALTIME_PRIORITY", "run_in_real_time"]
+__all__ = ["REALTIME_PRIORITY", "heap_frozen", "run_in_real_time"]
 
 #: The ``SCHED_FIFO`` priority asked for (1-99): above ordinary work, below the kernel's
 #: own real-time threads (50 and up).
@@ -39,3 +43,19 @@ def run_in_real_time(priority: int = REALTIME_PRIORITY) -> str | None:
             "rtprio limit (limits.conf)"
         )
     return None
+
+
+@contextlib.contextmanager
+def heap_frozen() -> Iterator[None]:
+    """Within the block, what was loaded before it (modules, MuJoCo, the recogniser's
+    engines) stays out of the garbage collector's full passes.
+
+    It lives as long as the loop does, and a full pass walks all of it: with the fuzzy
+    recogniser built that is about a hundred thousand objects, a pass that held a master
+    frame for tens of milliseconds (``docs/performance.md``, "Garbage collection").
+    """
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()

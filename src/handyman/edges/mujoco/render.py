@@ -144,6 +144,31 @@ def yield_to_the_robot() -> None:
             os.setpriority(os.PRIO_PROCESS, 0, min(19, os.getpriority(os.PRIO_PROCESS, 0) + 10))
 
 
+def _threads() -> set[int]:
+    """This process's thread ids (Linux), or none where ``/proc`` does not list them."""
+    try:
+        return {int(t) for t in os.listdir("/proc/self/task")}
+    except OSError:
+        return set()
+
+
+def _back_to_normal(threads: set[int]) -> None:
+    """Give the ``SCHED_IDLE`` threads among ``threads`` the ordinary policy again.
+
+    Idle scheduling is for pictures taken while the robot runs; once it has stopped, the
+    pictures still queued must finish, and on a busy machine an idle thread may not run at
+    all (a render stuck starting its GL context held a slave's exit past the demo's
+    limit). Going back to ``SCHED_OTHER`` needs no privilege.
+    """
+    idle = getattr(os, "SCHED_IDLE", None)
+    if idle is None:
+        return
+    for tid in threads:
+        with contextlib.suppress(OSError):
+            if os.sched_getscheduler(tid) == idle:
+                os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0))
+
+
 class RenderWorker:
     """Renders PNGs on a thread of its own (which owns the GL context).
 
@@ -172,6 +197,7 @@ class RenderWorker:
         self._free: list[Any] = []  # MjData buffers to copy into (allocating one costs ~1 ms)
         self._lock = threading.Lock()
         self._error: HandymanError | None = None
+        self._older = _threads()  # the render thread and its GL threads are the newer ones
         self._thread = threading.Thread(target=self._run, name="handyman-render", daemon=True)
         self._thread.start()
 
@@ -227,12 +253,14 @@ class RenderWorker:
             snap.close()
 
     def close(self) -> None:
-        """Finish the queued pictures, then stop the thread and free the GL context.
+        """Finish the queued pictures at ordinary priority, then stop the thread and free
+        the GL context.
 
         Raises:
             HandymanError: a picture failed.
         """
         if self._thread.is_alive():
+            _back_to_normal(_threads() - self._older)
             self._jobs.put(None)
             self._thread.join()
         if self._error is not None:
