@@ -33,8 +33,9 @@ shared machine's load falls on all alike:
 ``--view-fps HZ`` passes the slave's option of that name to the page's ways (pictures a
 second; the page asks for them at that rate too).
 
-``--priority realtime`` passes the slave's option of that name to every run (its loop at
-``SCHED_FIFO`` where the system allows it).
+``--priority auto|realtime|normal`` passes the slave's option of that name to every run
+(default ``auto``, the slave's: its loop at ``SCHED_FIFO`` where the system allows it;
+``normal`` for the ordinary priority).
 
 ``--browser`` opens the page in a real headless Chromium on this machine instead of the
 poller (the page binds 127.0.0.1, so a browser that shows it runs beside the slave unless
@@ -69,6 +70,7 @@ from pathlib import Path
 from typing import TextIO
 
 import poller as page_poller
+from handyman.edges.loops.priority import PRIORITIES
 
 HERE = Path(__file__).resolve().parent
 GLOVE = f"sim://{HERE / 'slave_tick.toml'}?mode=3"
@@ -262,7 +264,7 @@ def main() -> None:
         "--browser", action="store_true", help="open the page in headless Chromium, not the poller"
     )
     parser.add_argument(
-        "--priority", choices=("normal", "realtime"), default="normal", help="the slave's"
+        "--priority", choices=PRIORITIES, default="auto", help="the slave's (default auto)"
     )
     args = parser.parse_args()
     if args.view_fps is not None:

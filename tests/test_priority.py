@@ -36,40 +36,52 @@ def test_without_real_time_scheduling_it_says_so(monkeypatch):
     assert run_in_real_time() == "this system has no real-time scheduling"
 
 
-def test_the_slave_runs_on_at_normal_priority_when_refused(monkeypatch, capsys):
+def test_by_default_the_slave_asks_and_runs_on_at_normal_priority_when_refused(monkeypatch, capsys):
     monkeypatch.setattr(priority, "run_in_real_time", lambda: "the system refused it (no)")
-    code = main(
-        ["slave", "--listen", "udp://127.0.0.1:0", "--priority", "realtime", "--idle-exit", "0.2"]
-    )
+    code = main(["slave", "--listen", "udp://127.0.0.1:0", "--idle-exit", "0.2"])
     err = capsys.readouterr().err
     assert code == 0
     assert (
-        "handyman: slave: --priority realtime: the system refused it (no); running at normal "
-        "priority\n"
+        "handyman: slave: real-time priority not available (the system refused it (no)); "
+        "running at normal priority\n"
     ) in err
     assert "idle, exiting" in err
 
 
-def test_the_slave_asks_only_when_told(monkeypatch, capsys):
+def test_realtime_refused_is_a_one_line_error_before_anything_starts(monkeypatch, capsys):
+    monkeypatch.setattr(priority, "run_in_real_time", lambda: "the system refused it (no)")
+    code = main(["slave", "--listen", "udp://127.0.0.1:0", "--priority", "realtime"])
+    err = capsys.readouterr().err
+    assert code == 1
+    assert err == "handyman: error: --priority realtime: the system refused it (no)\n"
+
+
+def test_normal_does_not_ask(monkeypatch, capsys):
     asked = []
     monkeypatch.setattr(priority, "run_in_real_time", lambda: asked.append(1))
-    assert main(["slave", "--listen", "udp://127.0.0.1:0", "--idle-exit", "0.2"]) == 0
-    assert (
-        main(
-            [
-                "slave",
-                "--listen",
-                "udp://127.0.0.1:0",
-                "--priority",
-                "realtime",
-                "--idle-exit",
-                "0.2",
-            ]
-        )
-        == 0
-    )
-    assert asked == [1]
-    assert "--priority" not in capsys.readouterr().err
+    args = ["slave", "--listen", "udp://127.0.0.1:0", "--idle-exit", "0.2"]
+    assert main([*args, "--priority", "normal"]) == 0
+    assert asked == []
+    assert main(args) == 0  # auto
+    assert main([*args, "--priority", "realtime"]) == 0  # probed, then asked for the loop
+    assert asked == [1, 1, 1]
+    assert "priority" not in capsys.readouterr().err
+
+
+def test_the_loop_thread_gets_its_scheduling_back_after(monkeypatch):
+    """In-process (an API caller, the tests) the thread that ran the loop is ordinary work
+    again once the loop is over, granted or not."""
+    calls = []
+    monkeypatch.setattr(os, "sched_setscheduler", lambda *a: calls.append((a[0], a[1])))
+    monkeypatch.setattr(os, "sched_getscheduler", lambda pid: os.SCHED_OTHER)
+    with priority.loop_priority("auto", notice=print) as real_time:
+        assert real_time and calls == [(0, os.SCHED_FIFO)]
+    assert calls == [(0, os.SCHED_FIFO), (0, os.SCHED_OTHER)]
+    assert priority.real_time_refused() is None
+    assert calls[2:] == [(0, os.SCHED_FIFO), (0, os.SCHED_OTHER)]  # the probe puts it back
+    with priority.loop_priority("normal", notice=print) as real_time:
+        assert not real_time
+    assert len(calls) == 4
 
 
 def test_the_heap_is_frozen_only_within_the_block():

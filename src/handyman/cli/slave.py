@@ -4,7 +4,7 @@
 [--hand NAME|PATH] [--snapshots DIR] [--poses FILE.npz [--poses-rate HZ]]
 [--view none|auto|native|browser] [--log FILE.jsonl] [--pose-log FILE.jsonl
 [--pose-rate HZ|tick]] [--idle-exit SECONDS] [--watchdog SECONDS] [--view-port PORT]
-[--view-fps HZ] [--priority normal|realtime] [--force]
+[--view-fps HZ] [--priority auto|realtime|normal] [--force]
 [--allow-remote] [--auth KEYFILE|env:NAME [--auth-state FILE] [--insecure-key-ok]]
 [--joints-out URL [--joints-rate HZ]] [--status-every SECONDS]``
 
@@ -52,6 +52,8 @@ import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
+from ..edges.loops.priority import PRIORITIES
+from ..errors import HandymanError
 from ._joints import add_joints_options, check_joints_options, open_joints_stream
 from ._output import add_force, check_folder, check_output
 from ._record import add_record, check_record, slave_recording
@@ -153,11 +155,12 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument(
         "--priority",
-        choices=("normal", "realtime"),
-        default="normal",
-        help="the scheduling of the loop that steps the robot: normal (default) or realtime "
-        "(SCHED_FIFO where the system allows it, so that other work on its cores, such as "
-        "a browser showing the live page, cannot preempt a tick)",
+        choices=PRIORITIES,
+        default="auto",
+        help="the scheduling of the loop that steps the robot: SCHED_FIFO, so that other "
+        "work on its cores (a browser showing the live page) cannot preempt a tick. auto "
+        "(default): asked for, and where the system refuses, one line and normal priority; "
+        "realtime: required (refused: an error before anything starts); normal: not asked",
     )
     p.add_argument(
         "--log",
@@ -230,7 +233,7 @@ def _tick_figures(sim: SimRobot) -> Callable[[], dict[str, Any]]:
 def _run(args: argparse.Namespace) -> int:
     from ..core.link.transport import Receiver
     from ..core.slave import SlaveConfig, SlaveMachine
-    from ..edges.loops.priority import heap_frozen, run_in_real_time
+    from ..edges.loops.priority import heap_frozen, loop_priority, real_time_refused
     from ..edges.loops.runner import JsonLog, Robot, handle_signals, run_slave
     from ..edges.net.auth import Opener, ReplayState, load_key, session_floor
     from ..edges.net.udp import UdpReceiver, format_address
@@ -252,6 +255,8 @@ def _run(args: argparse.Namespace) -> int:
     if args.auth_state and not args.auth:
         args.parser.error("--auth-state needs --auth")
     check_auth(args)
+    if args.priority == "realtime" and (refused := real_time_refused()) is not None:
+        raise HandymanError(f"--priority realtime: {refused}")
     if args.auth_state == "-":
         args.parser.error("--auth-state -: the replay state is a file that is read and rewritten")
     listen = args.listen
@@ -362,13 +367,11 @@ def _run(args: argparse.Namespace) -> int:
         # What is loaded by now (MuJoCo, numpy, the model) is kept out of the garbage
         # collector's full passes, which otherwise walk it all now and then mid-tick.
         stack.enter_context(heap_frozen())
-        if args.priority == "realtime":
-            refused = run_in_real_time()
-            if refused is not None:
-                print(
-                    f"handyman: slave: --priority realtime: {refused}; running at normal priority",
-                    file=sys.stderr,
-                )
+        stack.enter_context(
+            loop_priority(
+                args.priority, lambda text: print(f"handyman: slave: {text}", file=sys.stderr)
+            )
+        )
         try:
             with handle_signals(stop):
                 summary = run_slave(
