@@ -121,6 +121,9 @@ def run(frames: int, workdir: Path, sample_every: float = 0.5) -> dict[str, obje
     path = workdir / "session.csv"
     write_recording(path, rec)
     url = f"replay://{path}?speed=0"
+    # Built before the slave starts: its --idle-exit clock runs from then, and on a busy
+    # machine the build takes longer than the idle limit.
+    recognizer = make_recognizer("fuzzy", lib)
     slave_log = workdir / "slave.jsonl"
     command = [sys.executable, "-m", "handyman", "slave", "--listen", "udp://127.0.0.1:0"]
     command += ["--log", str(slave_log), "--idle-exit", "2"]
@@ -133,7 +136,6 @@ def run(frames: int, workdir: Path, sample_every: float = 0.5) -> dict[str, obje
         assert slave.stderr is not None
         line = slave.stderr.readline()
         address = parse_address(line.rsplit(" ", 1)[1].strip())
-        recognizer = make_recognizer("fuzzy", lib)
         session = MasterSession(sensor_index_from_library(lib, rec.sensors))
         recognize = recognize_with(recognizer, FeatureExtractor(rec.rate, sensors=rec.sensors))
         master_rss, slave_rss = Samples([]), Samples([])
