@@ -60,23 +60,27 @@ def run_in_real_time(priority: int = REALTIME_PRIORITY) -> str | None:
     return None
 
 
-def _restore(policy: int, param: os.sched_param) -> None:
-    with contextlib.suppress(OSError):
-        os.sched_setscheduler(0, policy, param)
+def _current() -> tuple[int, os.sched_param] | None:
+    """The calling thread's policy and parameters, to put back; None where unknown."""
+    if not (hasattr(os, "sched_getscheduler") and hasattr(os, "sched_getparam")):
+        return None
+    return os.sched_getscheduler(0), os.sched_getparam(0)
+
+
+def _restore(before: tuple[int, os.sched_param] | None) -> None:
+    if before is not None:
+        with contextlib.suppress(OSError):
+            os.sched_setscheduler(0, *before)
 
 
 def real_time_refused() -> str | None:
     """Whether this process may run a thread in real time: None if so, else why not (the
     calling thread is asked and put back, so a refusal is known before anything starts)."""
-    before = (os.sched_getscheduler(0), os.sched_getparam(0)) if _has_scheduler() else None
+    before = _current()
     refused = run_in_real_time()
-    if refused is None and before is not None:
-        _restore(*before)
+    if refused is None:
+        _restore(before)
     return refused
-
-
-def _has_scheduler() -> bool:
-    return hasattr(os, "sched_getscheduler") and hasattr(os, "sched_setscheduler")
 
 
 @contextlib.contextmanager
@@ -95,7 +99,7 @@ def loop_priority(choice: str, notice: Callable[[str], None]) -> Iterator[bool]:
     if choice == "normal":
         yield False
         return
-    before = (os.sched_getscheduler(0), os.sched_getparam(0)) if _has_scheduler() else None
+    before = _current()
     refused = run_in_real_time()
     if refused is not None:
         if choice == "realtime":
@@ -106,8 +110,7 @@ def loop_priority(choice: str, notice: Callable[[str], None]) -> Iterator[bool]:
     try:
         yield True
     finally:
-        if before is not None:
-            _restore(*before)
+        _restore(before)
 
 
 @contextlib.contextmanager
