@@ -219,13 +219,17 @@ def test_demo_on_the_four_finger_hand(tmp_path):
 )
 def test_demo_record_makes_one_session_file_that_checks(tmp_path):
     """``demo --record``: both sides merged into one file that ``session check`` passes, and
-    the report shows its per-stage latency (``session info``'s)."""
+    the report shows its per-stage latency (``session info``'s).
+
+    Recorded in real time, as a session is: at speed 4 the master must take 360 frames a
+    second beside the slave and two recorders, which a busy 2-core machine does not always
+    give it, and the check then rightly says the rate was not kept."""
     scenario = tmp_path / "short.toml"
     scenario.write_text(SCENARIO)
     out, record = tmp_path / "report", tmp_path / "demo.mcap"
     proc = subprocess.run(
         [sys.executable, "-m", "handyman", "demo", "--out", str(out), "--scenario", str(scenario),
-         "--speed", SPEED, "--robot", "sim", "--seed", "3", "--record", str(record)],
+         "--speed", "1", "--robot", "sim", "--seed", "3", "--record", str(record)],
         capture_output=True, text=True, timeout=HANG_GUARD,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
