@@ -4,7 +4,8 @@ simpful's ``Mamdani_inference(subdivisions=101)`` samples the output on
 ``linspace(lo, hi, 101)`` and takes the discrete weighted mean, which is MATLAB's
 centroid. It implements min implication only, and its shoulder sets (a == b) are 1 left
 of a, unlike MATLAB, so the generated MFs have strictly increasing parameters. Frames
-where no rule fires are skipped (simpful returns 0 there, MATLAB the mid-range).
+where no rule fires are skipped (simpful returns 0 there, MATLAB the mid-range), and so
+are frames whose rules barely fire (:data:`WEAKEST`).
 """
 
 from __future__ import annotations
@@ -20,6 +21,12 @@ from handyman.core.fuzzy import MembershipFunction as MF
 simpful = pytest.importorskip("simpful", reason="simpful not installed (extra 'oracles')")
 
 TOL = 1e-9  # same grid and formula; only MF rounding ((x - a) / w vs (x - a) * (1 / w)) differs
+#: Frames whose aggregated set peaks below this are skipped. simpful's falling slope is
+#: 1 + (x - b) * (-1 / (c - b)), which cancels to about 1e-16 absolute: a degree of 5e-123
+#: (MATLAB's (c - x) / (c - b), exact) came out 0 there, "no rule fired", against our
+#: centroid of 1.0. At a peak of 1e-6 that rounding moves the centroid by under 1e-9 of a
+#: range of 50.
+WEAKEST = 1e-6
 POINTS = 101
 INPUT_NAMES = ("xa", "xb", "xc")
 TERM_NAMES = ("ma", "mb", "mc", "md")  # letters only: simpful's rule regexes split on digits
@@ -143,7 +150,8 @@ def test_matches_simpful(fis, data):
         ]
     )
     ours = eng.evaluate(frames, on_no_rule="ignore")[:, 0]
-    fired = ~np.array([eng.explain(x).no_rule_fired[0] for x in frames])
+    explained = [eng.explain(x) for x in frames]
+    fired = [not e.no_rule_fired[0] and e.aggregated[0].max() >= WEAKEST for e in explained]
     fs = simpful_system(fis)
     for x, y, ok in zip(frames, ours, fired, strict=True):
         if not ok:
