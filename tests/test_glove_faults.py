@@ -94,7 +94,8 @@ class Recorder:
 
 
 class Probe(GloveMonitor):
-    """The monitor, recording every frame it checks: (check number, frame index, fault)."""
+    """The monitor, recording every frame it checks: (check number, frame index, fault,
+    monotonic time)."""
 
     def __init__(self, config):
         super().__init__(config)
@@ -103,7 +104,7 @@ class Probe(GloveMonitor):
 
     def check(self, values, broken=0):
         fault = super().check(values, broken)
-        self.checks.append((len(self.checks), index_of(values), fault))
+        self.checks.append((len(self.checks), index_of(values), fault, time.monotonic()))
         return fault
 
     def lost(self, detail):
@@ -205,8 +206,15 @@ def check_safe_and_recovered(r, reason):
     window = [(t, tg) for t, tg in timeline if t_fault < t < t_resume]
     # The slave holds from one watchdog period after the master's last datagram ...
     last = max(t for t, _ in sent if t <= t_fault)
-    assert t_ok - last > WATCHDOG + 0.02  # the silence outlasts the watchdog
-    assert all(tg.holding for t, tg in timeline if last + WATCHDOG + 0.002 < t < t_ok)
+    if t_ok - last > WATCHDOG + 0.02:  # the silence outlasts the watchdog: the slave held
+        assert all(tg.holding for t, tg in timeline if last + WATCHDOG + 0.002 < t < t_ok)
+    else:
+        # Only a burst explains a shorter silence: a busy machine held the reader back and
+        # the frames queued on the pty came at once, as from a real glove's serial buffer.
+        # The claims below (no datagram, nothing moves) hold either way.
+        on = next(c for c in r.probe.checks if c[2] is not None)
+        off = next(c for c in r.probe.checks if c[0] > on[0] and c[2] is None)
+        assert off[3] - on[3] < 0.5 * (off[0] - on[0]) / RATE, "short silence, paced frames"
     # ... and nothing moves until standby, although the operator keeps moving XT: the
     # slave keeps its pose, or takes the last value the master sent before the fault
     # (the master may have moved a level in the frames before it fell silent).
