@@ -12,7 +12,16 @@ from hypothesis import strategies as st
 from handyman.core.hand.controller import ControllerConfig, HandController, Phase
 from handyman.core.hand.kinematics import FingerKinematics, _chain, _dls_step
 from handyman.core.hand.model import GRASPS, JOINT_LOWER, JOINT_UPPER, OBJECT_HOME, STANDBY_Q
-from handyman.core.hand.pose import DOFS, Pose, matrix_rotvec, rotvec_matrix, task_pose, task_vector
+from handyman.core.hand.pose import (
+    DOFS,
+    Pose,
+    compose,
+    matrix_rotvec,
+    rotvec_matrix,
+    task_pose,
+    task_pose_between,
+    task_vector,
+)
 from handyman.core.slave import SlaveState, TaskTarget
 from handyman.core.vocabulary import MODE_DOFS, Dof, Mode, TaskPosition
 from handyman.edges.hands import load_hand, shipped_hands
@@ -134,6 +143,27 @@ def test_pose_algebra_and_task_displacement():
     x = np.zeros(len(DOFS))
     x[DOFS.index(Dof.ZR)] = 90.0
     np.testing.assert_allclose(task_pose(x).apply([1.0, 0.0, 0.0]), [0.0, 1.0, 0.0], atol=1e-12)
+
+
+_vec = st.lists(st.floats(-3.0, 3.0), min_size=3, max_size=3)
+
+
+@settings(max_examples=60, deadline=None)
+@given(_vec, _vec, _vec, _vec, st.lists(st.floats(-40.0, 40.0), min_size=7, max_size=7))
+def test_the_float_poses_are_the_array_poses(v, p, w, q, task):
+    """The controller's per-tick pose arithmetic on floats (``compose``, ``apply_rows``,
+    ``task_pose_between``) is the numpy one, to rounding."""
+    a = Pose(np.array(p), rotvec_matrix(np.array(v)))
+    b = Pose(np.array(q), rotvec_matrix(np.array(w)))
+    rot, pos = compose(a.rows(), b.rows())
+    np.testing.assert_allclose(rot, (a @ b).rot, atol=1e-12)
+    np.testing.assert_allclose(pos, (a @ b).pos, atol=1e-12)
+    pts = np.array([v, p, w])  # (3, 3)
+    np.testing.assert_allclose(a.apply_rows(pts.tolist()), a.apply(pts), atol=1e-12)
+    between = task_pose_between(a.rows(), task, b.rows())
+    want = a @ task_pose(np.array(task)) @ b
+    np.testing.assert_allclose(between.rot, want.rot, atol=1e-12)
+    np.testing.assert_allclose(between.pos, want.pos, atol=1e-12)
 
 
 # -- controller (numpy) --------------------------------------------------------------

@@ -46,7 +46,7 @@ from ..slave import SlaveState, TaskTarget
 from ..vocabulary import MODE_DOFS, Dof, Mode, TaskPosition
 from .default import default_hand
 from .kinematics import FingerKinematics
-from .pose import DOFS, Pose, task_pose
+from .pose import DOFS, Pose, Rows, task_pose_between
 from .spec import Grasp, HandSpec
 
 __all__ = ["ControllerConfig", "HandCommand", "HandController", "Phase"]
@@ -212,7 +212,8 @@ class HandController:
         self._masks = {m: _mask(g, n) for m, g in self._grasps.items()}
         self._solved = {m: np.flatnonzero(k).tolist() for m, k in self._masks.items()}
         self._standby_rows = self._standby.tolist()
-        self._tips = {m: g.tips for m, g in self._grasps.items()}  # (k, 3) object frame
+        # (k lists of 3): the grasp's fingertips in the object frame, on floats
+        self._tips = {m: g.tips.tolist() for m, g in self._grasps.items()}
         self._allowed = {mode: [d in MODE_DOFS[mode] for d in DOFS] for mode in self._masks}
         # The least distance of each link point from the object: the capsule's radius
         # added to what its surface keeps (_link_need).
@@ -229,9 +230,8 @@ class HandController:
         self._grasp_pose: Pose | None = None  # the object at grasp (world)
         self._frame: Pose | None = None  # the grasp frame in the object frame
         # The held object's target is _grasp_pose @ _frame @ task_pose @ _frame⁻¹; the
-        # constant factors are made once per grasp (the same products, in the same order).
-        self._hold_left: Pose | None = None  # _grasp_pose @ _frame
-        self._hold_right: Pose | None = None  # _frame⁻¹
+        # constant factors are made once per grasp, on floats.
+        self._hold: tuple[Rows, Rows] | None = None  # _grasp_pose @ _frame, _frame⁻¹
         self._task = np.zeros(_N)  # the achieved displacement
         self._made_task: tuple[Array, TaskPosition] | None = None  # _task, as a TaskPosition
         self._object_pose: Pose | None = None  # the held object's target for _task
@@ -389,11 +389,18 @@ class HandController:
             self._do_close(t, objects)
         elif phase is Phase.HOLD:
             self._do_hold(t)
+        # Each joint moves toward its target by at most `limit`; on floats, where numpy's
+        # per-call overhead on an (n, 3) array would be most of the cost.
         limit = self.config.joint_speed * self.config.dt
-        gap = self._q_des - self._q
-        # (np.minimum/np.maximum: np.clip's result at a fraction of its call overhead)
-        step = np.minimum(np.maximum(gap, -limit), limit)
-        self._q = np.where(np.abs(gap) <= limit, self._q_des, self._q + step)
+        self._q = np.array(
+            [
+                [
+                    d if abs(d - x) <= limit else (x + limit if d > x else x - limit)
+                    for d, x in zip(row_des, row, strict=True)
+                ]
+                for row_des, row in zip(self._q_des.tolist(), self._q.tolist(), strict=True)
+            ]
+        )
         return self._command(holding=False)
 
     def _command(self, *, holding: bool) -> HandCommand:
@@ -425,7 +432,7 @@ class HandController:
         self._phase_t = t
         self._close = None
         self._grasp_pose = self._frame = self._object_pose = None
-        self._hold_left = self._hold_right = None
+        self._hold = None
         self._task = np.zeros(_N)
         self._blocked.clear()
         self._pair_ref = self._rod_ref = None
@@ -474,8 +481,7 @@ class HandController:
             self._phase_t = t
             self._grasp_pose = objects[grasp.object]
             self._frame = Pose(grasp.centre, np.eye(3))
-            self._hold_left = self._grasp_pose @ self._frame
-            self._hold_right = self._frame.inverse()
+            self._hold = ((self._grasp_pose @ self._frame).rows(), self._frame.inverse().rows())
             self._task = np.zeros(_N)
             self._object_pose = self._object_target(self._task)
             self._ramp = ([0.0] * _N, self._ramp[1], t)
@@ -488,8 +494,8 @@ class HandController:
         assert self._grasp_pose is not None
         if self._mode is Mode.PISTOL:
             return self._grasp_pose
-        assert self._hold_left is not None and self._hold_right is not None
-        return self._hold_left @ task_pose(task) @ self._hold_right
+        assert self._hold is not None
+        return task_pose_between(self._hold[0], task.tolist(), self._hold[1])
 
     def _do_hold(self, t: float) -> None:
         assert self._mode is not None and self._target is not None
@@ -520,14 +526,16 @@ class HandController:
             trial = self._task.copy()
             trial[i] += step
             pose = self._object_target(trial)
-            tips = self._tips[mode]
-            if grasp.trigger is not None:
-                tips = tips.copy()
-                tips[grasp.trigger] -= grasp.normals[grasp.trigger] * (trial[_PG] * 1e-3)
             # On floats (a moving DoF's every tick): the solved fingers' targets, the
             # others kept at the open posture.
+            tips = self._tips[mode]
+            if grasp.trigger is not None:
+                k, press = grasp.trigger, float(trial[_PG]) * 1e-3
+                tips = list(tips)
+                normal = grasp.normals[k].tolist()
+                tips[k] = [c - n * press for c, n in zip(tips[k], normal, strict=True)]
             goal: list[list[float] | None] = [None] * self.kin.n
-            for f, tip in zip(self._solved[mode], pose.apply(tips).tolist(), strict=True):
+            for f, tip in zip(self._solved[mode], pose.apply_rows(tips), strict=True):
                 goal[f] = tip
             rows, errors = self.kin.solve_rows(
                 goal, self._q_des.tolist(), iterations=self.config.ik_iterations

@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 
 from ...core.hand.controller import ControllerConfig, HandCommand, HandController, Phase
 from ...core.hand.model import DEFAULT_HAND
-from ...core.hand.pose import Pose
+from ...core.hand.pose import Pose, Rows, compose
 from ...core.hand.spec import HandSpec
 from ...core.histogram import DurationHistogram
 from ...core.slave import SlaveStatus, TaskTarget
@@ -124,9 +124,12 @@ class _Object:
         self.state = "presented" if model.eq_active0[self.weld] else "parked"
         self.carrier_at_grasp: Pose | None = None
         self.grasp_pose: Pose | None = None
-        # carrier_at_grasp @ grasp_pose⁻¹, made once per grasp: the carrier's target is
-        # this @ the object's target (the same products in the same order as before).
-        self.carrier_per_object: Pose | None = None
+        # carrier_at_grasp @ grasp_pose⁻¹ on floats, made once per grasp: the carrier's
+        # target is this @ the object's target.
+        self.carrier_per_object: Rows | None = None
+        # The object target the carrier was last put at (None: not since placed or
+        # grasped); a tick that keeps it leaves the carrier where it is.
+        self.carried: Pose | None = None
 
 
 class _Poses(Mapping[str, Pose]):
@@ -364,11 +367,12 @@ class SimRobot(Closing):
                 self.data.eq_active[obj.weld] = 0
                 obj.state = "free"
                 self.stats.released += 1
-            if held and cmd.object_target is not None:
+            if held and cmd.object_target is not None and cmd.object_target is not obj.carried:
                 assert obj.carrier_per_object is not None
-                carrier = obj.carrier_per_object @ cmd.object_target
-                self.data.mocap_pos[obj.mocap] = carrier.pos
-                self.data.mocap_quat[obj.mocap] = _matrix_quat(self._mj, carrier.rot)
+                rot, pos = compose(obj.carrier_per_object, cmd.object_target.rows())
+                self.data.mocap_pos[obj.mocap] = pos
+                self._mj.mju_mat2Quat(self.data.mocap_quat[obj.mocap], np.array(rot).ravel())
+                obj.carried = cmd.object_target
 
     def _attach(self, obj: _Object) -> None:
         grasp = self.controller.grasp_pose
@@ -385,7 +389,8 @@ class SimRobot(Closing):
             self.data.mocap_pos[obj.mocap].copy(), _quat_matrix(self._mj, quat)
         )
         obj.grasp_pose = grasp
-        obj.carrier_per_object = obj.carrier_at_grasp @ grasp.inverse()
+        obj.carrier_per_object = (obj.carrier_at_grasp @ grasp.inverse()).rows()
+        obj.carried = None
         obj.state = "held"
         self.stats.attached += 1
 
@@ -396,6 +401,7 @@ class SimRobot(Closing):
         self.data.mocap_pos[obj.mocap] = pos
         self.data.mocap_quat[obj.mocap] = (1.0, 0.0, 0.0, 0.0)
         self.data.eq_active[obj.weld] = 1 if hold else 0
+        obj.carried = None
         if obj.name in self._triggers:
             self.data.qpos[self._triggers[obj.name]] = 0.0
         obj.state = "presented" if hold else "parked"

@@ -1,0 +1,125 @@
+"""The whole simulated tick (``SimRobot.step``: controller, command, ``mj_step``), as the
+real slave steps it, side by side with another source tree.
+
+Run: ``MUJOCO_GL=egl python benchmarks/bench_sim_tick.py [--against OTHER_SRC] [--rounds N]``
+(default 3 rounds; about a minute; ``OTHER_SRC`` another release's ``src``, e.g. from
+``git archive REV src | tar -x -C OLD``). Per session the master's bytes (a grasp, then
+each DoF of the mode out to level 7 (+14 mm / +14°; the trigger to 15 mm) and back, each
+value repeated on 6 frames as the master sends it) reach the slave's state machine one a
+glove frame, and after each the ticks due are stepped back to back, as ``handyman slave``
+does after each datagram. Every tick's wall time and the thread's CPU time are kept.
+With ``--against`` each round runs both trees, each in a process of its own, in turns;
+the figures are over all rounds' ticks. Prints p50 / p99 / max (µs) per session and tree,
+and the ratios of this tree's p50 and p99 to the other's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parents[1] / "src"
+SESSIONS = (("hand15", "3"), ("hand15", "5"), ("hand15", "pistol"), ("allegro16", "3"))
+FRAME = 1 / 90  # s, one glove frame
+
+
+def session(hand_name: str, mode_name: str) -> tuple[list[float], list[float]]:
+    """One session's tick times (wall, CPU; s), in this process's ``handyman``."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    from handyman.core.link.codec import StateWord, ValueWord, encode
+    from handyman.core.master.machine import MasterState, MasterStatus
+    from handyman.core.slave import SlaveMachine
+    from handyman.core.vocabulary import MODE_DOFS, Dof, Mode
+    from handyman.edges.hands import load_hand
+    from handyman.edges.mujoco.sim import SimRobot
+
+    mode = Mode(mode_name)
+    grasp, manipulation = {
+        Mode.TWO: (MasterState.GRASP2, MasterState.MANIPULATION2),
+        Mode.THREE: (MasterState.GRASP3, MasterState.MANIPULATION3),
+        Mode.FIVE: (MasterState.GRASP5, MasterState.MANIPULATION5),
+        Mode.PISTOL: (MasterState.GRASP_PISTOL, MasterState.MANIPULATION_PISTOL),
+    }[mode]
+    words = [encode(StateWord(MasterStatus(grasp)))] * 135
+    for dof in MODE_DOFS[mode]:
+        state = StateWord(MasterStatus(manipulation, dof))
+        words += [encode(state)] * 2
+        top = 15 if dof is Dof.PG else 7
+        for level in (*range(1, top + 1), *range(top - 1, -1, -1)):
+            words += [encode(ValueWord(dof, level))] * 6 + [encode(state)]
+    peer = ("127.0.0.1", 40000)
+    wall: list[float] = []
+    cpu: list[float] = []
+    with SimRobot(hand=load_hand(hand_name)) as robot:
+        machine = SlaveMachine(start=0.0)
+        for i, word in enumerate(words):
+            now = i * FRAME
+            robot.controller.set_target(machine.receive(bytes((word,)), peer, now), robot.time)
+            while robot.time + 0.5e-3 <= now + FRAME:
+                began, began_cpu = time.perf_counter(), time.thread_time()
+                robot.step()
+                wall.append(time.perf_counter() - began)
+                cpu.append(time.thread_time() - began_cpu)
+    return wall, cpu
+
+
+def run_in(src: Path, hand_name: str, mode_name: str) -> tuple[list[float], list[float]]:
+    """One session in a child process whose ``handyman`` is the one under ``src``."""
+    out = subprocess.run(
+        [sys.executable, __file__, "--one", hand_name, mode_name],
+        env={**os.environ, "PYTHONPATH": str(src)}, check=True, capture_output=True, text=True,
+    )  # fmt: skip
+    wall, cpu = json.loads(out.stdout)
+    return wall, cpu
+
+
+def figures(seconds: list[float]) -> tuple[float, float, float]:
+    us = np.array(seconds) * 1e6
+    p50, p99 = np.percentile(us, [50, 99])
+    return float(p50), float(p99), float(us.max())
+
+
+def main() -> None:
+    if sys.argv[1:2] == ["--one"]:
+        print(json.dumps(session(sys.argv[2], sys.argv[3])))
+        return
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--against", type=Path, help="another release's src to compare with")
+    parser.add_argument("--rounds", type=int, default=3)
+    args = parser.parse_args()
+    trees = {"this": HERE} | ({} if args.against is None else {"other": args.against})
+    print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    began = time.monotonic()
+    print(
+        f"{'session':<17} {'tree':<5} {'ticks':>6}  wall µs: p50   p99    max    cpu µs: p50   p99"
+    )
+    for hand_name, mode_name in SESSIONS:
+        got: dict[str, tuple[list[float], list[float]]] = {k: ([], []) for k in trees}
+        for r in range(args.rounds):
+            order = list(trees) if r % 2 == 0 else list(reversed(trees))
+            for key in order:
+                wall, cpu = run_in(trees[key], hand_name, mode_name)
+                got[key][0].extend(wall)
+                got[key][1].extend(cpu)
+        for key in trees:
+            w, c = figures(got[key][0]), figures(got[key][1])
+            print(
+                f"{hand_name + ' ' + mode_name:<17} {key:<5} {len(got[key][0]):6d}  wall "
+                f"{w[0]:6.0f} {w[1]:6.0f} {w[2]:6.0f}    cpu {c[0]:6.0f} {c[1]:6.0f}"
+            )
+        if "other" in got:
+            (t50, t99, _), (o50, o99, _) = figures(got["this"][0]), figures(got["other"][0])
+            print(f"{'':<17} ratio this / other: p50 {t50 / o50:.2f}  p99 {t99 / o99:.2f}")
+    print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}; "
+          f"{time.monotonic() - began:.0f} s")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
