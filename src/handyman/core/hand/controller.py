@@ -218,6 +218,7 @@ class HandController:
         # The least distance of each link point from the object: the capsule's radius
         # added to what its surface keeps (_link_need).
         self._rod_need = {m: self._link_need(g) + hand.tip_radius for m, g in self._grasps.items()}
+        self._extent = {m: hand.objects[g.object].extent for m, g in self._grasps.items()}
         #: Per mode, the preprogrammed approach posture ``(n, 3)``.
         self.pregrasp = {m: self._pregrasp(g, home) for m, g in self._grasps.items()}
         self._target: TaskTarget | None = None
@@ -226,7 +227,8 @@ class HandController:
         self._phase = Phase.STANDBY
         self._mode: Mode | None = None
         self._phase_t = 0.0
-        self._close: tuple[Array, Array] | None = None  # fingertip start and goal (world)
+        # The fingertips' start and goal (world, (k, 3) each) and the largest distance (m)
+        self._close: tuple[Array, Array, float] | None = None
         self._grasp_pose: Pose | None = None  # the object at grasp (world)
         self._frame: Pose | None = None  # the grasp frame in the object frame
         # The held object's target is _grasp_pose @ _frame @ task_pose @ _frame⁻¹; the
@@ -464,18 +466,29 @@ class HandController:
             # may place the object when the approach ends.
             if t > self._phase_t:
                 start = self.kin.fingertips(self._q)[mask]
-                self._close = (start, objects[grasp.object].apply(grasp.tips))
+                goal = objects[grasp.object].apply(grasp.tips)
+                span = float(np.max(np.linalg.norm(goal - start, axis=-1)))
+                self._close = (start, goal, span)
                 self._phase_t = t
             return
-        start, goal = self._close
-        span = float(np.max(np.linalg.norm(goal - start, axis=-1)))
+        start, goal, span = self._close
         elapsed = t - self._phase_t
         f = 1.0 if span == 0.0 else min(1.0, self.config.close_speed * elapsed / span)
-        target = self._open_tips.copy()
-        target[mask] = start + (goal - start) * f
-        sol = self.kin.solve(target, self._q_des, iterations=self.config.ik_iterations, mask=mask)
-        self._q_des = np.where(mask[:, None], sol.q, self._standby)
-        reached = bool((sol.error[mask] < self.config.reach_tol).all())
+        # On floats, as the moving tick's solve: the mode's fingers aim along the line,
+        # the others are not solved and stay open.
+        aims: list[list[float] | None] = [None] * self.kin.n
+        for finger, aim in zip(
+            self._solved[self._mode], (start + (goal - start) * f).tolist(), strict=True
+        ):
+            aims[finger] = aim
+        rows, errors = self.kin.solve_rows(
+            aims, self._q_des.tolist(), iterations=self.config.ik_iterations
+        )
+        for finger, e in enumerate(errors):
+            if e is None:
+                rows[finger] = self._standby_rows[finger]
+        self._q_des = np.array(rows)
+        reached = all(e < self.config.reach_tol for e in errors if e is not None)
         if f >= 1.0 and reached and np.array_equal(self._q, self._q_des):
             self._phase = Phase.HOLD
             self._phase_t = t
@@ -581,7 +594,7 @@ class HandController:
         rods = self._rod_ref if rod is not None else None
         rods_ok = rod is None
         if rods is not None and rods.rod is not None and rod is not None:
-            extent = self.hand.objects[self._grasps[mode].object].extent
+            extent = self._extent[mode]
             # The rotation angle from the trace: trace(AᵀB) = Σ A∘B.
             cos = (float(np.vdot(rods.rod.rot, rod.rot)) - 1.0) / 2.0
             turn = math.acos(min(1.0, max(-1.0, cos)))
