@@ -1,16 +1,19 @@
 """The whole simulated tick (``SimRobot.step``: controller, command, ``mj_step``), as the
 real slave steps it, side by side with another source tree.
 
-Run: ``MUJOCO_GL=egl python benchmarks/bench_sim_tick.py [--against OTHER_SRC] [--rounds N]``
-(default 3 rounds; about a minute; ``OTHER_SRC`` another release's ``src``, e.g. from
-``git archive REV src | tar -x -C OLD``). Per session the master's bytes (a grasp, then
-each DoF of the mode out to level 7 (+14 mm / +14°; the trigger to 15 mm) and back, each
-value repeated on 6 frames as the master sends it) reach the slave's state machine one a
-glove frame, and after each the ticks due are stepped back to back, as ``handyman slave``
-does after each datagram. Every tick's wall time and the thread's CPU time are kept.
-With ``--against`` each round runs both trees, each in a process of its own, in turns;
-the figures are over all rounds' ticks. Prints p50 / p99 / max (µs) per session and tree,
-and the ratios of this tree's p50 and p99 to the other's.
+Run: ``MUJOCO_GL=egl python benchmarks/bench_sim_tick.py [--against OTHER_SRC] [--rounds N]
+[--pace none|glove|both]`` (default 3 rounds, no pacing; about a minute, or 25 s a session
+paced; ``OTHER_SRC`` another release's ``src``, e.g. from ``git archive REV src | tar -x
+-C OLD``). Per session the master's bytes (a grasp, then each DoF of the mode out to
+level 7 (+14 mm / +14°; the trigger to 15 mm) and back, each value repeated on 6 frames
+as the master sends it) reach the slave's state machine one a glove frame, and after each
+the ticks due are stepped back to back, as ``handyman slave`` does after each datagram.
+Every tick's wall time and the thread's CPU time are kept. ``--pace glove`` waits for
+each frame's due time (1/90 s apart) before its ticks, as the slave waits for each
+datagram; ``none`` runs the frames back to back; ``both`` runs each tree both ways. Each
+round runs every tree and way, each in a process of its own, in turns; the figures are
+over all rounds' ticks. Prints p50 / p99 / max (µs) per session, tree and way, and the
+ratios of this tree's p50 and p99 to the other's (and of paced to back to back).
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ SESSIONS = (("hand15", "3"), ("hand15", "5"), ("hand15", "pistol"), ("allegro16"
 FRAME = 1 / 90  # s, one glove frame
 
 
-def session(hand_name: str, mode_name: str) -> tuple[list[float], list[float]]:
+def session(hand_name: str, mode_name: str, paced: bool) -> tuple[list[float], list[float]]:
     """One session's tick times (wall, CPU; s), in this process's ``handyman``."""
     os.environ.setdefault("MUJOCO_GL", "egl")
     from handyman.core.link.codec import StateWord, ValueWord, encode
@@ -59,8 +62,11 @@ def session(hand_name: str, mode_name: str) -> tuple[list[float], list[float]]:
     cpu: list[float] = []
     with SimRobot(hand=load_hand(hand_name)) as robot:
         machine = SlaveMachine(start=0.0)
+        start = time.monotonic()
         for i, word in enumerate(words):
             now = i * FRAME
+            if paced:
+                time.sleep(max(0.0, start + now - time.monotonic()))
             robot.controller.set_target(machine.receive(bytes((word,)), peer, now), robot.time)
             while robot.time + 0.5e-3 <= now + FRAME:
                 began, began_cpu = time.perf_counter(), time.thread_time()
@@ -70,10 +76,12 @@ def session(hand_name: str, mode_name: str) -> tuple[list[float], list[float]]:
     return wall, cpu
 
 
-def run_in(src: Path, hand_name: str, mode_name: str) -> tuple[list[float], list[float]]:
+def run_in(
+    src: Path, hand_name: str, mode_name: str, paced: bool
+) -> tuple[list[float], list[float]]:
     """One session in a child process whose ``handyman`` is the one under ``src``."""
     out = subprocess.run(
-        [sys.executable, __file__, "--one", hand_name, mode_name],
+        [sys.executable, __file__, "--one", hand_name, mode_name, str(int(paced))],
         env={**os.environ, "PYTHONPATH": str(src)}, check=True, capture_output=True, text=True,
     )  # fmt: skip
     wall, cpu = json.loads(out.stdout)
@@ -88,35 +96,49 @@ def figures(seconds: list[float]) -> tuple[float, float, float]:
 
 def main() -> None:
     if sys.argv[1:2] == ["--one"]:
-        print(json.dumps(session(sys.argv[2], sys.argv[3])))
+        print(json.dumps(session(sys.argv[2], sys.argv[3], sys.argv[4] == "1")))
         return
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--against", type=Path, help="another release's src to compare with")
     parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--pace", choices=("none", "glove", "both"), default="none")
     args = parser.parse_args()
     trees = {"this": HERE} | ({} if args.against is None else {"other": args.against})
+    paces = {"none": (False,), "glove": (True,), "both": (False, True)}[args.pace]
+    ways = [(tree, paced) for tree in trees for paced in paces]
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     began = time.monotonic()
     print(
-        f"{'session':<17} {'tree':<5} {'ticks':>6}  wall µs: p50   p99    max    cpu µs: p50   p99"
+        f"{'session':<17} {'tree':<5} {'paced':<5} {'ticks':>6}  wall µs: p50   p99    max    "
+        "cpu µs: p50   p99"
     )
     for hand_name, mode_name in SESSIONS:
-        got: dict[str, tuple[list[float], list[float]]] = {k: ([], []) for k in trees}
+        got: dict[tuple[str, bool], tuple[list[float], list[float]]] = {k: ([], []) for k in ways}
         for r in range(args.rounds):
-            order = list(trees) if r % 2 == 0 else list(reversed(trees))
-            for key in order:
-                wall, cpu = run_in(trees[key], hand_name, mode_name)
+            for key in ways if r % 2 == 0 else reversed(ways):
+                wall, cpu = run_in(trees[key[0]], hand_name, mode_name, key[1])
                 got[key][0].extend(wall)
                 got[key][1].extend(cpu)
-        for key in trees:
+        for key in ways:
             w, c = figures(got[key][0]), figures(got[key][1])
             print(
-                f"{hand_name + ' ' + mode_name:<17} {key:<5} {len(got[key][0]):6d}  wall "
-                f"{w[0]:6.0f} {w[1]:6.0f} {w[2]:6.0f}    cpu {c[0]:6.0f} {c[1]:6.0f}"
+                f"{hand_name + ' ' + mode_name:<17} {key[0]:<5} {'yes' if key[1] else 'no':<5} "
+                f"{len(got[key][0]):6d}  wall {w[0]:6.0f} {w[1]:6.0f} {w[2]:6.0f}    "
+                f"cpu {c[0]:6.0f} {c[1]:6.0f}"
             )
-        if "other" in got:
-            (t50, t99, _), (o50, o99, _) = figures(got["this"][0]), figures(got["other"][0])
-            print(f"{'':<17} ratio this / other: p50 {t50 / o50:.2f}  p99 {t99 / o99:.2f}")
+        for paced in paces:
+            if ("other", paced) in got:
+                t50, t99, _ = figures(got["this", paced][0])
+                o50, o99, _ = figures(got["other", paced][0])
+                print(f"{'':<23} this / other: p50 {t50 / o50:.2f}  p99 {t99 / o99:.2f}")
+        if len(paces) == 2:
+            for tree in trees:
+                g50, g99, _ = figures(got[tree, True][0])
+                n50, n99, _ = figures(got[tree, False][0])
+                print(
+                    f"{'':<23} {tree}, paced / back to back: p50 {g50 / n50:.2f}  "
+                    f"p99 {g99 / n99:.2f}"
+                )
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}; "
           f"{time.monotonic() - began:.0f} s")  # fmt: skip
 
