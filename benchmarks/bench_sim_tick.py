@@ -14,6 +14,9 @@ datagram; ``none`` runs the frames back to back; ``both`` runs each tree both wa
 round runs every tree and way, each in a process of its own, in turns; the figures are
 over all rounds' ticks. Prints p50 / p99 / max (µs) per session, tree and way, and the
 ratios of this tree's p50 and p99 to the other's (and of paced to back to back).
+``--breakdown`` adds, per tree and way, the ticks by what they did (the controller's phase;
+in a hold, whether a DoF moved and which full collision checks ran) with their p50 / p99
+and how many of the slowest 1 % they are.
 """
 
 from __future__ import annotations
@@ -33,8 +36,11 @@ SESSIONS = (("hand15", "3"), ("hand15", "5"), ("hand15", "pistol"), ("allegro16"
 FRAME = 1 / 90  # s, one glove frame
 
 
-def session(hand_name: str, mode_name: str, paced: bool) -> tuple[list[float], list[float]]:
-    """One session's tick times (wall, CPU; s), in this process's ``handyman``."""
+def session(
+    hand_name: str, mode_name: str, paced: bool
+) -> tuple[list[float], list[float], list[str]]:
+    """One session's tick times (wall, CPU; s) and what each tick did (:func:`kind`), in
+    this process's ``handyman``."""
     os.environ.setdefault("MUJOCO_GL", "egl")
     from handyman.core.link.codec import StateWord, ValueWord, encode
     from handyman.core.master.machine import MasterState, MasterStatus
@@ -60,7 +66,9 @@ def session(hand_name: str, mode_name: str, paced: bool) -> tuple[list[float], l
     peer = ("127.0.0.1", 40000)
     wall: list[float] = []
     cpu: list[float] = []
+    kinds: list[str] = []
     with SimRobot(hand=load_hand(hand_name)) as robot:
+        ctl = robot.controller
         machine = SlaveMachine(start=0.0)
         start = time.monotonic()
         for i, word in enumerate(words):
@@ -69,29 +77,65 @@ def session(hand_name: str, mode_name: str, paced: bool) -> tuple[list[float], l
                 time.sleep(max(0.0, start + now - time.monotonic()))
             robot.controller.set_target(machine.receive(bytes((word,)), peer, now), robot.time)
             while robot.time + 0.5e-3 <= now + FRAME:
+                before = [getattr(ctl, name, None) for name in _WATCHED]
                 began, began_cpu = time.perf_counter(), time.thread_time()
                 robot.step()
                 wall.append(time.perf_counter() - began)
                 cpu.append(time.thread_time() - began_cpu)
-    return wall, cpu
+                kinds.append(kind(ctl.phase.value, before, ctl))
+    return wall, cpu, kinds
+
+
+# The controller's achieved task and its last full collision checks (of the finger pairs,
+# of the object): each is replaced, never changed in place, so a new one means it was made.
+_WATCHED = ("_task", "_pair_ref", "_rod_ref")
+
+
+def kind(phase: str, before: list[object], ctl: object) -> str:
+    """What a tick did: its phase, and in a hold whether a DoF moved and which full
+    collision checks ran (``hold, moving, full check of the pairs`` ...)."""
+    after = [getattr(ctl, name, None) for name in _WATCHED]
+    new = [a is not b and a is not None for a, b in zip(after, before, strict=True)]
+    if phase != "hold":
+        return phase
+    parts = ["hold", "moving" if new[0] else "still"]
+    checks = [what for what, made in zip(("pairs", "object"), new[1:], strict=True) if made]
+    return ", ".join(parts + ([f"full check of the {' and '.join(checks)}"] if checks else []))
 
 
 def run_in(
     src: Path, hand_name: str, mode_name: str, paced: bool
-) -> tuple[list[float], list[float]]:
+) -> tuple[list[float], list[float], list[str]]:
     """One session in a child process whose ``handyman`` is the one under ``src``."""
     out = subprocess.run(
         [sys.executable, __file__, "--one", hand_name, mode_name, str(int(paced))],
         env={**os.environ, "PYTHONPATH": str(src)}, check=True, capture_output=True, text=True,
     )  # fmt: skip
-    wall, cpu = json.loads(out.stdout)
-    return wall, cpu
+    wall, cpu, kinds = json.loads(out.stdout)
+    return wall, cpu, kinds
 
 
 def figures(seconds: list[float]) -> tuple[float, float, float]:
     us = np.array(seconds) * 1e6
     p50, p99 = np.percentile(us, [50, 99])
     return float(p50), float(p99), float(us.max())
+
+
+def breakdown(wall: list[float], cpu: list[float], kinds: list[str]) -> None:
+    """Per kind of tick: how many, p50 / p99 (µs), and how many of the slowest 1 %."""
+    del cpu  # within 1 % of the wall time here
+    us = np.array(wall) * 1e6
+    slow = us >= np.percentile(us, 99)
+    labels = np.array(kinds)
+    print(
+        f"{'':<4} {'kind of tick':<50} {'ticks':>6}  p50   p99  of the slowest 1 % ({slow.sum()})"
+    )
+    for label in sorted(set(kinds), key=kinds.index):
+        mine = labels == label
+        p50, p99 = np.percentile(us[mine], [50, 99])
+        print(
+            f"{'':<4} {label:<50} {mine.sum():6d} {p50:5.0f} {p99:5.0f}  {(mine & slow).sum():5d}"
+        )
 
 
 def main() -> None:
@@ -102,6 +146,9 @@ def main() -> None:
     parser.add_argument("--against", type=Path, help="another release's src to compare with")
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--pace", choices=("none", "glove", "both"), default="none")
+    parser.add_argument(
+        "--breakdown", action="store_true", help="the ticks by what they did, per tree and way"
+    )
     args = parser.parse_args()
     trees = {"this": HERE} | ({} if args.against is None else {"other": args.against})
     paces = {"none": (False,), "glove": (True,), "both": (False, True)}[args.pace]
@@ -113,12 +160,15 @@ def main() -> None:
         "cpu µs: p50   p99"
     )
     for hand_name, mode_name in SESSIONS:
-        got: dict[tuple[str, bool], tuple[list[float], list[float]]] = {k: ([], []) for k in ways}
+        got: dict[tuple[str, bool], tuple[list[float], list[float], list[str]]] = {
+            k: ([], [], []) for k in ways
+        }
         for r in range(args.rounds):
             for key in ways if r % 2 == 0 else reversed(ways):
-                wall, cpu = run_in(trees[key[0]], hand_name, mode_name, key[1])
-                got[key][0].extend(wall)
-                got[key][1].extend(cpu)
+                for kept, more in zip(
+                    got[key], run_in(trees[key[0]], hand_name, mode_name, key[1]), strict=True
+                ):
+                    kept.extend(more)  # type: ignore[arg-type]
         for key in ways:
             w, c = figures(got[key][0]), figures(got[key][1])
             print(
@@ -139,6 +189,10 @@ def main() -> None:
                     f"{'':<23} {tree}, paced / back to back: p50 {g50 / n50:.2f}  "
                     f"p99 {g99 / n99:.2f}"
                 )
+        if args.breakdown:
+            for key in ways:
+                print(f"{hand_name + ' ' + mode_name:<17} {key[0]:<5} {'yes' if key[1] else 'no'}")
+                breakdown(*got[key])
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}; "
           f"{time.monotonic() - began:.0f} s")  # fmt: skip
 

@@ -474,21 +474,8 @@ class HandController:
         start, goal, span = self._close
         elapsed = t - self._phase_t
         f = 1.0 if span == 0.0 else min(1.0, self.config.close_speed * elapsed / span)
-        # On floats, as the moving tick's solve: the mode's fingers aim along the line,
-        # the others are not solved and stay open.
-        aims: list[list[float] | None] = [None] * self.kin.n
-        for finger, aim in zip(
-            self._solved[self._mode], (start + (goal - start) * f).tolist(), strict=True
-        ):
-            aims[finger] = aim
-        rows, errors = self.kin.solve_rows(
-            aims, self._q_des.tolist(), iterations=self.config.ik_iterations
-        )
-        for finger, e in enumerate(errors):
-            if e is None:
-                rows[finger] = self._standby_rows[finger]
+        rows, reached = self._solve(self._mode, (start + (goal - start) * f).tolist())
         self._q_des = np.array(rows)
-        reached = all(e < self.config.reach_tol for e in errors if e is not None)
         if f >= 1.0 and reached and np.array_equal(self._q, self._q_des):
             self._phase = Phase.HOLD
             self._phase_t = t
@@ -539,30 +526,36 @@ class HandController:
             trial = self._task.copy()
             trial[i] += step
             pose = self._object_target(trial)
-            # On floats (a moving DoF's every tick): the solved fingers' targets, the
-            # others kept at the open posture.
-            tips = self._tips[mode]
+            tips = self._tips[mode]  # on floats, as the solve
             if grasp.trigger is not None:
                 k, press = grasp.trigger, float(trial[_PG]) * 1e-3
                 tips = list(tips)
                 normal = grasp.normals[k].tolist()
                 tips[k] = [c - n * press for c, n in zip(tips[k], normal, strict=True)]
-            goal: list[list[float] | None] = [None] * self.kin.n
-            for f, tip in zip(self._solved[mode], pose.apply_rows(tips), strict=True):
-                goal[f] = tip
-            rows, errors = self.kin.solve_rows(
-                goal, self._q_des.tolist(), iterations=self.config.ik_iterations
-            )
-            for f, e in enumerate(errors):
-                if e is None:
-                    rows[f] = self._standby_rows[f]
-            if not all(e < self.config.reach_tol for e in errors if e is not None):
+            rows, reached = self._solve(mode, pose.apply_rows(tips))
+            if not reached:
                 self._blocked[i] = (direction, key, "reach")
             elif not self._clear(rows, mode, None if grasp.trigger is not None else pose):
                 self._blocked[i] = (direction, key, "collision")
             else:
                 self._task, self._q_des, self._object_pose = trial, np.array(rows), pose
                 self._blocked.pop(i, None)
+
+    def _solve(self, mode: Mode, tips: list[list[float]]) -> tuple[list[list[float]], bool]:
+        """The joints (n lists of 3) that put the mode's fingers on ``tips`` (k lists of 3,
+        palm frame), from the last targets, the other fingers at the open posture; and
+        whether every solved finger is within ``reach_tol``. On floats: the close and a
+        moving DoF solve every tick."""
+        goal: list[list[float] | None] = [None] * self.kin.n
+        for finger, tip in zip(self._solved[mode], tips, strict=True):
+            goal[finger] = tip
+        rows, errors = self.kin.solve_rows(
+            goal, self._q_des.tolist(), iterations=self.config.ik_iterations
+        )
+        for finger, e in enumerate(errors):
+            if e is None:
+                rows[finger] = self._standby_rows[finger]
+        return rows, all(e < self.config.reach_tol for e in errors if e is not None)
 
     def _clear(self, rows: list[list[float]], mode: Mode, rod: Pose | None) -> bool:
         """Whether the joints ``rows`` (n lists of 3) and the rod at ``rod`` meet the
