@@ -203,7 +203,6 @@ class HandController:
         self._reach_rows = np.stack(
             [length, length, links[:, 1] + 2.0 * links[:, 2]], axis=1
         ).tolist()
-        self._open_tips = self.kin.fingertips(self._standby)  # (n, 3)
         self._pairs = np.triu_indices(n, 1)  # (P,), (P,): every pair of fingers once
         self._pair_rows: tuple[list[int], list[int]] = (
             self._pairs[0].tolist(),
@@ -251,7 +250,7 @@ class HandController:
         """The approach posture: used fingertips ``approach_gap`` off their contact points
         (as near as the joints allow)."""
         mask = _mask(grasp, self.kin.n)
-        target = self._open_tips.copy()
+        target = self.kin.fingertips(self._standby)  # (n, 3): the others stay open
         target[mask] = home.apply(grasp.tips + grasp.normals * self.config.approach_gap)
         q0 = self._standby.copy()
         q0[:, 1:] += 0.5  # start from a bent finger: the straight one is singular

@@ -40,10 +40,6 @@ _TRANS = [DOFS.index(d) for d in (Dof.XT, Dof.YT, Dof.ZT)]
 def rotvec_matrix(v: Array) -> Array:
     """Rotation matrix ``(3, 3)`` of a rotation vector ``v (3,)`` (axis × angle, rad)."""
     x, y, z = (float(c) for c in v)
-    return _rotvec_matrix(x, y, z)
-
-
-def _rotvec_matrix(x: float, y: float, z: float) -> Array:
     return np.array(_rotvec_rows(x, y, z))
 
 
@@ -143,20 +139,23 @@ def task_pose(task: Array) -> Pose:
     one DoF that is the plain rotation about its axis; unlike Euler angles it needs no axis
     order when several DoFs move at once.
     """
-    values = task.tolist()
-    pos = np.array([values[i] * 1e-3 for i in _TRANS])
-    return Pose(pos, _rotvec_matrix(*(math.radians(values[i]) for i in _ROT)))
+    rot, pos = _task_rows(task.tolist())
+    return Pose(np.array(pos), np.array(rot))
+
+
+def _task_rows(task: list[float]) -> Rows:
+    """:func:`task_pose` on floats."""
+    return (
+        _rotvec_rows(*(math.radians(task[i]) for i in _ROT)),
+        [task[i] * 1e-3 for i in _TRANS],
+    )
 
 
 def task_pose_between(left: Rows, task: list[float], right: Rows) -> Pose:
     """``left @ task_pose(task) @ right`` for a task vector given as a list (:data:`DOFS`
     order; deg, mm), on floats: the hand controller makes one on every tick that moves a
     DoF, where numpy's per-call overhead on 3×3 arrays would be most of the cost."""
-    middle = (
-        _rotvec_rows(*(math.radians(task[i]) for i in _ROT)),
-        [task[i] * 1e-3 for i in _TRANS],
-    )
-    rot, pos = compose(compose(left, middle), right)
+    rot, pos = compose(compose(left, _task_rows(task)), right)
     return Pose(np.array(pos), np.array(rot))
 
 
