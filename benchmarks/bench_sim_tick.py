@@ -12,11 +12,15 @@ Every tick's wall time and the thread's CPU time are kept. ``--pace glove`` wait
 each frame's due time (1/90 s apart) before its ticks, as the slave waits for each
 datagram; ``none`` runs the frames back to back; ``both`` runs each tree both ways. Each
 round runs every tree and way, each in a process of its own, in turns; the figures are
-over all rounds' ticks. Prints p50 / p99 / max (µs) per session, tree and way, and the
-ratios of this tree's p50 and p99 to the other's (and of paced to back to back).
+over all rounds' ticks. Prints p50 / p99 / max (µs) per session, tree and way; the p50 /
+p99 of each tick's fastest round (a session's ticks are the same in every round, so this
+takes most of the shared machine's noise out: what a change of the code changes); and the
+ratios of this tree's p50 and p99 to the other's, both ways (and of paced to back to
+back).
 ``--breakdown`` adds, per tree and way, the ticks by what they did (the controller's phase;
-in a hold, whether a DoF moved and which full collision checks ran) with their p50 / p99
-and how many of the slowest 1 % they are.
+in a hold, whether a DoF moved, whether every link point was computed (a full collision
+check, or the finger pairs') and whether some were computed again from the object alone)
+with their p50 / p99 and how many of the slowest 1 % they are.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -69,6 +74,7 @@ def session(
     kinds: list[str] = []
     with SimRobot(hand=load_hand(hand_name)) as robot:
         ctl = robot.controller
+        counts = watch(ctl)
         machine = SlaveMachine(start=0.0)
         start = time.monotonic()
         for i, word in enumerate(words):
@@ -77,30 +83,43 @@ def session(
                 time.sleep(max(0.0, start + now - time.monotonic()))
             robot.controller.set_target(machine.receive(bytes((word,)), peer, now), robot.time)
             while robot.time + 0.5e-3 <= now + FRAME:
-                before = [getattr(ctl, name, None) for name in _WATCHED]
+                task, before = ctl._task, dict(counts)  # _task is replaced when it moves
                 began, began_cpu = time.perf_counter(), time.thread_time()
                 robot.step()
                 wall.append(time.perf_counter() - began)
                 cpu.append(time.thread_time() - began_cpu)
-                kinds.append(kind(ctl.phase.value, before, ctl))
+                kinds.append(kind(ctl.phase.value, ctl._task is not task, before, counts))
     return wall, cpu, kinds
 
 
-# The controller's achieved task and its last full collision checks (of the finger pairs,
-# of the object): each is replaced, never changed in place, so a new one means it was made.
-_WATCHED = ("_task", "_pair_ref", "_rod_ref")
+def watch(ctl: Any) -> dict[str, int]:
+    """Count, on the controller ``ctl``, its computations of every link point (a full
+    collision check, or the finger pairs': ``kin.link_points``) and of one finger's link
+    points from the object alone (``_rod_keys``, which earlier releases do not have)."""
+    counts = {"full": 0, "points": 0}
+    for owner, name, what in ((ctl.kin, "link_points", "full"), (ctl, "_rod_keys", "points")):
+        call = getattr(owner, name, None)
+        if call is not None:
+
+            def counted(*args: Any, _call: Any = call, _what: str = what) -> Any:
+                counts[_what] += 1
+                return _call(*args)
+
+            setattr(owner, name, counted)
+    return counts
 
 
-def kind(phase: str, before: list[object], ctl: object) -> str:
-    """What a tick did: its phase, and in a hold whether a DoF moved and which full
-    collision checks ran (``hold, moving, full check of the pairs`` ...)."""
-    after = [getattr(ctl, name, None) for name in _WATCHED]
-    new = [a is not b and a is not None for a, b in zip(after, before, strict=True)]
+def kind(phase: str, moved: bool, before: dict[str, int], after: dict[str, int]) -> str:
+    """What a tick did: its phase, and in a hold whether a DoF moved and which collision
+    computations ran (``hold, moving, full check`` ...)."""
     if phase != "hold":
         return phase
-    parts = ["hold", "moving" if new[0] else "still"]
-    checks = [what for what, made in zip(("pairs", "object"), new[1:], strict=True) if made]
-    return ", ".join(parts + ([f"full check of the {' and '.join(checks)}"] if checks else []))
+    parts = ["hold", "moving" if moved else "still"]
+    if after["full"] > before["full"]:
+        parts.append("full check")
+    if after["points"] > before["points"]:
+        parts.append("points from the object")
+    return ", ".join(parts)
 
 
 def run_in(
@@ -163,12 +182,17 @@ def main() -> None:
         got: dict[tuple[str, bool], tuple[list[float], list[float], list[str]]] = {
             k: ([], [], []) for k in ways
         }
+        each: dict[tuple[str, bool], list[list[float]]] = {k: [] for k in ways}  # per round
         for r in range(args.rounds):
             for key in ways if r % 2 == 0 else reversed(ways):
-                for kept, more in zip(
-                    got[key], run_in(trees[key[0]], hand_name, mode_name, key[1]), strict=True
-                ):
+                one = run_in(trees[key[0]], hand_name, mode_name, key[1])
+                each[key].append(one[0])
+                for kept, more in zip(got[key], one, strict=True):
                     kept.extend(more)  # type: ignore[arg-type]
+        # A session's ticks are the same in every round: each tick's fastest round is its
+        # cost with the shared machine's noise mostly taken out (what a change of the code
+        # changes); the figures above are what the ticks took.
+        fastest = {k: np.min(np.array(v), axis=0).tolist() for k, v in each.items()}
         for key in ways:
             w, c = figures(got[key][0]), figures(got[key][1])
             print(
@@ -176,11 +200,20 @@ def main() -> None:
                 f"{len(got[key][0]):6d}  wall {w[0]:6.0f} {w[1]:6.0f} {w[2]:6.0f}    "
                 f"cpu {c[0]:6.0f} {c[1]:6.0f}"
             )
+        for key in ways:
+            f50, f99, _ = figures(fastest[key])
+            print(
+                f"{'':<23} {key[0]:<5} {'yes' if key[1] else 'no':<5} each tick's fastest of "
+                f"{args.rounds} rounds: p50 {f50:6.0f}  p99 {f99:6.0f}"
+            )
         for paced in paces:
             if ("other", paced) in got:
                 t50, t99, _ = figures(got["this", paced][0])
                 o50, o99, _ = figures(got["other", paced][0])
                 print(f"{'':<23} this / other: p50 {t50 / o50:.2f}  p99 {t99 / o99:.2f}")
+                t50, t99, _ = figures(fastest["this", paced])
+                o50, o99, _ = figures(fastest["other", paced])
+                print(f"{'':<23} this / other, fastest: p50 {t50 / o50:.2f}  p99 {t99 / o99:.2f}")
         if len(paces) == 2:
             for tree in trees:
                 g50, g99, _ = figures(got[tree, True][0])

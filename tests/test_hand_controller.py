@@ -238,6 +238,70 @@ def test_the_incremental_collision_check_agrees_with_the_full_one(mode, hand, se
     assert full > 0
 
 
+@pytest.mark.parametrize("hand", shipped_hands())
+@pytest.mark.parametrize("mode", [Mode.TWO, Mode.THREE, Mode.FIVE], ids=lambda m: m.value)
+def test_the_collision_check_of_a_held_object_is_the_full_one_and_seldom_full(hand, mode):
+    """Through a hold that moves the object along each DoF of the mode out and back, as the
+    master commands it, every answer of ``_clear`` is the full computation's; and the
+    fingers on the object, whose points near it are computed again alone, leave the full
+    computation of every link point to a few ticks in a hundred."""
+    spec = load_hand(hand)
+    ctl, oracle = HandController(hand=spec), HandController(hand=spec)
+    counts = {"full": 0, "calls": 0}
+    link_points, clear = ctl.kin.link_points, ctl._clear
+
+    def counted(q):
+        counts["full"] += 1
+        return link_points(q)
+
+    def checked(rows, mode_, pose, *, rod=True):
+        counts["calls"] += 1
+        got = clear(rows, mode_, pose, rod=rod)
+        assert got == (oracle.clearance(np.array(rows), mode_, pose if rod else None) >= 0.0)
+        return got
+
+    ctl.kin.link_points, ctl._clear = counted, checked
+    objects = {name: Pose(spec.object_home.copy(), np.eye(3)) for name in spec.objects}
+    _, t = _run(ctl, tgt(SlaveState.GRASP, mode), 2.0, 0.0, objects)
+    assert ctl.phase is Phase.HOLD
+    for dof in MODE_DOFS[mode]:
+        for amount in (6.0, -6.0, 0.0):
+            target = tgt(SlaveState.MANIPULATION, mode, dof, TaskPosition(**{dof.name: amount}))
+            _, t = _run(ctl, target, 0.4, t, objects)
+    assert counts["calls"] > 1000  # the DoFs did move
+    assert counts["full"] < 0.05 * counts["calls"]
+
+
+@pytest.mark.parametrize("name", shipped_hands())
+def test_one_fingers_float_margins_are_the_array_ones(name):
+    """The joint centres on floats are the skeleton, and a link point's margin from the
+    object computed alone on floats (``_rod_keys``) is the full computation's, for random
+    postures and object poses."""
+    spec = load_hand(name)
+    ctl = HandController(hand=spec)
+    kin = ctl.kin
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        q = rng.uniform(kin.lower, kin.upper, size=(kin.n, 3))
+        rows = q.tolist()
+        np.testing.assert_allclose(
+            np.array(kin.skeleton_rows(rows, list(range(kin.n)))), kin.skeleton(q), atol=1e-15
+        )
+        rod = Pose(
+            spec.object_home + rng.normal(0.0, 0.01, 3), rotvec_matrix(rng.normal(0, 0.5, 3))
+        )
+        for mode in (Mode.TWO, Mode.THREE, Mode.FIVE):
+            want = ctl._rod_margins(kin.link_points(q), mode, rod)  # (n, K)
+            for f in range(kin.n):
+                nodes = kin.skeleton_rows(rows, [f])[0]
+                keys = [-1.0] * want.shape[1]  # every point computed, with nothing spent
+                got = ctl._rod_keys(nodes, rod.rows(), mode, f, keys, 0.0)
+                if got is None:
+                    assert want[f].min() < 0.0
+                else:
+                    np.testing.assert_allclose(got, want[f], rtol=0.0, atol=1e-12)
+
+
 @settings(max_examples=40, deadline=None)
 @given(
     hand=st.sampled_from(shipped_hands()),

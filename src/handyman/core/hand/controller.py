@@ -145,13 +145,34 @@ class ControllerConfig:
 
 
 @dataclass(frozen=True)
-class _Clearance:
-    """One part of a full collision check and where it was made: the finger pairs'
-    margins, or the fingers' from the object (with the object's pose)."""
+class _Budget:
+    """What the collision rules have left, as of the joints ``q`` and the object at
+    ``frame``.
 
-    q: list[list[float]]  # (n, 3) the joints
-    margins: list[float]  # (P,) per pair of fingers, or (n,) per finger from the object (m)
-    rod: Pose | None = None  # the object's pose (the object's part only)
+    The finger pairs' margins are those of the last time they were computed, at the
+    joints ``pair_q``. The link points' rules from the object are kept as keys: ``moved``
+    adds up, per finger, the joint bound of every step since the hold's first check (m),
+    ``carried`` the object's; a point computed when they were ``M`` and ``C`` with margin
+    ``m`` keeps ``m + M + C`` as its key and is met while its key is more than what they
+    add up to now.
+    """
+
+    q: list[list[float]]  # (n, 3)
+    frame: Rows
+    pair_q: list[list[float]]  # (n, 3)
+    pairs: list[float]  # (P,) the pairs of fingers' margins at pair_q (the order of _pairs)
+    moved: list[float]  # (n,)
+    carried: float
+    points: list[list[float]]  # (n, K) the link points' keys from the object
+    fingers: list[float]  # (n,) the least key of each finger's points
+
+
+def _between(weights: list[float]) -> tuple[int, float, int, float]:
+    """A link point's weights over [MCP, PIP, DIP, tip] as its two joint centres and their
+    weights (a point on a centre: that one twice, the second weight 0)."""
+    (a, *rest) = [k for k, w in enumerate(weights) if w != 0.0]
+    b = rest[0] if rest else a
+    return a, weights[a], b, weights[b] if rest else 0.0
 
 
 def _mask(grasp: Grasp, n: int) -> NDArray[np.bool_]:
@@ -218,6 +239,9 @@ class HandController:
         # added to what its surface keeps (_link_need).
         self._rod_need = {m: self._link_need(g) + hand.tip_radius for m, g in self._grasps.items()}
         self._extent = {m: hand.objects[g.object].extent for m, g in self._grasps.items()}
+        self._need_rows = {m: need.tolist() for m, need in self._rod_need.items()}
+        # Per link point, the two joint centres it lies between and their weights.
+        self._between = [_between(w) for w in self.kin.link_weights.tolist()]
         #: Per mode, the preprogrammed approach posture ``(n, 3)``.
         self.pregrasp = {m: self._pregrasp(g, home) for m, g in self._grasps.items()}
         self._target: TaskTarget | None = None
@@ -237,9 +261,8 @@ class HandController:
         self._made_task: tuple[Array, TaskPosition] | None = None  # _task, as a TaskPosition
         self._object_pose: Pose | None = None  # the held object's target for _task
         self._blocked: dict[int, tuple[float, bytes, str]] = {}  # DoF → (direction, _task, why)
-        # The last full check of the finger pairs, and of the fingers from the object.
-        self._pair_ref: _Clearance | None = None
-        self._rod_ref: _Clearance | None = None
+        # What the collision rules have left; None before a hold's first check.
+        self._budget: _Budget | None = None
         # The interpolation ramp: from, to (7 floats each, DOFS order), start time.
         self._ramp: tuple[list[float], list[float], float] = ([0.0] * _N, [0.0] * _N, -math.inf)
         self._last: HandCommand | None = None
@@ -299,15 +322,15 @@ class HandController:
         return out
 
     def _rod_margins(self, pts: Array, mode: Mode, rod: Pose) -> Array:
-        """``(n,)``: the margin of each finger, link points ``pts (n, K, 3)``, from the
-        mode's object at ``rod``."""
+        """``(n, K)``: the margin of each link point ``pts (n, K, 3)`` from the mode's
+        object at ``rod`` (infinite at a fingertip site that may touch it)."""
         obj = self.hand.objects[self._grasps[mode].object]
         loc = (pts - rod.pos) @ rod.rot  # object frame; its axis is y
         radial = np.hypot(loc[..., 0], loc[..., 2]) - obj.radius
         axial = np.abs(loc[..., 1] - obj.centre) - obj.half_length
         inside = np.minimum(np.maximum(radial, axial), 0.0)
         outside = np.hypot(np.maximum(radial, 0.0), np.maximum(axial, 0.0))
-        out: Array = (outside + inside - self._rod_need[mode]).min(axis=1)  # (n,)
+        out: Array = outside + inside - self._rod_need[mode]  # (n, K)
         return out
 
     # -- state -------------------------------------------------------------------------
@@ -436,7 +459,7 @@ class HandController:
         self._hold = None
         self._task = np.zeros(_N)
         self._blocked.clear()
-        self._pair_ref = self._rod_ref = None
+        self._budget = None
 
     def _transition(self, target: TaskTarget | None, t: float) -> None:
         if target is None or target.state is SlaveState.STANDBY:
@@ -534,7 +557,7 @@ class HandController:
             rows, reached = self._solve(mode, pose.apply_rows(tips))
             if not reached:
                 self._blocked[i] = (direction, key, "reach")
-            elif not self._clear(rows, mode, None if grasp.trigger is not None else pose):
+            elif not self._clear(rows, mode, pose, rod=grasp.trigger is None):
                 self._blocked[i] = (direction, key, "collision")
             else:
                 self._task, self._q_des, self._object_pose = trial, np.array(rows), pose
@@ -556,57 +579,128 @@ class HandController:
                 rows[finger] = self._standby_rows[finger]
         return rows, all(e < self.config.reach_tol for e in errors if e is not None)
 
-    def _clear(self, rows: list[list[float]], mode: Mode, rod: Pose | None) -> bool:
-        """Whether the joints ``rows`` (n lists of 3) and the rod at ``rod`` meet the
-        collision rules, computed in full only when a rule's margin left from the last
-        full check might be used up.
+    def _clear(self, rows: list[list[float]], mode: Mode, pose: Pose, *, rod: bool = True) -> bool:
+        """Whether the joints ``rows`` (n lists of 3), with the mode's object at ``pose``,
+        meet the collision rules (the rod's only if ``rod``), a rule computed only when
+        its margin might be used up since it last was. A step that meets them is taken:
+        the rules' budget (:class:`_Budget`) moves to it.
 
-        Every rule is a distance between link points of two fingers (or between a finger's
-        points and the rod) minus a constant, so it changes by at most how far those
-        points moved since then: a finger's points move at most
+        Every rule is a distance between link points of two fingers (or between a link
+        point and the rod) minus a constant, so it changes by at most how far those
+        points move: a finger's points move at most
         ``L·(|Δa| + |Δb|) + (L₂ + 2·L₃)·|Δc|`` (L its length; the PIP turns the last two
         links, the coupled DIP the last again), the rod's by its translation plus its
-        rotation angle times its farthest point's distance. Each rule is bounded on its
-        own, so one far from its limit (a finger the mode does not use) never asks for the
-        full check, however close another is; the finger pairs and the object are
-        recomputed apart, each when one of its rules may have run out.
+        rotation angle times its farthest point's distance.
+
+        - The finger pairs: while each pair's margin is more than its two fingers' motion
+          since the pairs were computed, they are met; else they are computed again, all
+          at once (a pair has K·K pairs of points: picking out the few near their limit
+          would cost as much).
+        - Each link point from the rod: while its key is more than the motion since,
+          added up, it is met; else that point is computed again alone. A finger that
+          rests on the object has a few points a fraction of a millimetre from it,
+          computed again every few ticks of motion; a finger far from it never is.
         """
-        # On floats: this runs on every tick that moves a DoF, where numpy's per-call
-        # overhead on (n, 3) arrays would be most of the cost. The finger pairs and the
-        # object each keep the reference of their own last full check, so the one whose
-        # margin runs out is recomputed alone.
-        pairs = self._pair_ref
-        pairs_ok = False
-        if pairs is not None:
-            moved = self._moved(rows, pairs.q)
-            pairs_ok = all(
-                m > moved[i] + moved[j]
-                for m, i, j in zip(pairs.margins, *self._pair_rows, strict=True)
-            )
-        rods = self._rod_ref if rod is not None else None
-        rods_ok = rod is None
-        if rods is not None and rods.rod is not None and rod is not None:
-            extent = self._extent[mode]
-            # The rotation angle from the trace: trace(AᵀB) = Σ A∘B.
-            cos = (float(np.vdot(rods.rod.rot, rod.rot)) - 1.0) / 2.0
-            turn = math.acos(min(1.0, max(-1.0, cos)))
-            carried = math.dist(rod.pos.tolist(), rods.rod.pos.tolist()) + turn * extent
-            moved = self._moved(rows, rods.q)
-            rods_ok = all(m - d > carried for m, d in zip(rods.margins, moved, strict=True))
-        if pairs_ok and rods_ok:
-            return True
+        # On floats, but for the pairs' distances: this runs on every tick that moves a
+        # DoF, where numpy's per-call overhead on (n, 3) arrays would be most of the cost.
+        budget = self._budget
+        if budget is None:
+            return self._full_check(rows, mode, pose, rod=rod)
+        pair_q, pairs = budget.pair_q, budget.pairs
+        since = self._moved(rows, pair_q)
+        if not all(
+            m > since[i] + since[j] for m, i, j in zip(pairs, *self._pair_rows, strict=True)
+        ):
+            pair_q, pairs = rows, self._pair_margins(self.kin.link_points(np.array(rows))).tolist()
+            if min(pairs) < 0.0:
+                return False
+        frame, moved, carried = budget.frame, budget.moved, budget.carried
+        points, fingers = budget.points, budget.fingers
+        if rod:
+            frame = pose.rows()
+            step = self._moved(rows, budget.q)
+            moved = [a + d for a, d in zip(moved, step, strict=True)]
+            carried += self._carried(budget.frame, frame, mode)
+            for f, key in enumerate(budget.fingers):
+                spent = moved[f] + carried
+                if key > spent:
+                    continue
+                nodes = self.kin.skeleton_rows(rows, [f])[0]
+                keys = self._rod_keys(nodes, frame, mode, f, budget.points[f], spent)
+                if keys is None:
+                    return False
+                if points is budget.points:
+                    points, fingers = list(points), list(fingers)
+                points[f], fingers[f] = keys, min(keys)
+        self._budget = _Budget(rows, frame, pair_q, pairs, moved, carried, points, fingers)
+        return True
+
+    def _full_check(self, rows: list[list[float]], mode: Mode, pose: Pose, *, rod: bool) -> bool:
+        """:meth:`_clear` with every rule computed (a hold's first check, or the first
+        after one that failed); the budget starts from their margins."""
         pts = self.kin.link_points(np.array(rows))  # (n, K, 3)
-        clear = True
-        if not pairs_ok:
-            pair = self._pair_margins(pts)
-            clear = bool((pair >= 0.0).all())
-            self._pair_ref = _Clearance(rows, pair.tolist()) if clear else None
-        if clear and not rods_ok and rod is not None:
-            margins = self._rod_margins(pts, mode, rod)
-            rods_clear = bool((margins >= 0.0).all())
-            self._rod_ref = _Clearance(rows, margins.tolist(), rod) if rods_clear else None
-            clear = clear and rods_clear
-        return clear
+        n, k = pts.shape[:2]
+        pairs = self._pair_margins(pts).tolist()
+        points = self._rod_margins(pts, mode, pose).tolist() if rod else [[math.inf] * k] * n
+        fingers = [min(p) for p in points]
+        if min(pairs, default=0.0) < 0.0 or min(fingers) < 0.0:
+            return False
+        frame = pose.rows()
+        self._budget = _Budget(rows, frame, rows, pairs, [0.0] * n, 0.0, points, fingers)
+        return True
+
+    def _carried(self, was: Rows, now: Rows, mode: Mode) -> float:
+        """How far (m) the mode's object's points may have moved from pose ``was`` to
+        ``now``: the translation plus the rotation angle times the farthest point's
+        distance."""
+        # The rotation angle from the trace: trace(AᵀB) = Σ A∘B.
+        (a0, a1, a2), p = was
+        (b0, b1, b2), q = now
+        trace = sum(x * y for x, y in zip(a0 + a1 + a2, b0 + b1 + b2, strict=True))
+        turn = math.acos(min(1.0, max(-1.0, (trace - 1.0) / 2.0)))
+        return math.dist(p, q) + turn * self._extent[mode]
+
+    def _rod_keys(
+        self,
+        nodes: list[list[float]],
+        frame: Rows,
+        mode: Mode,
+        f: int,
+        keys: list[float],
+        spent: float,
+    ) -> list[float] | None:
+        """Finger ``f``'s link points' keys (:class:`_Budget`) with those no more than
+        ``spent`` computed again, its joint centres and tip (palm frame) ``nodes`` and the
+        object at ``frame``: :meth:`_rod_margins` for those points, on floats; None if
+        one of them breaks the rule."""
+        obj = self.hand.objects[self._grasps[mode].object]
+        radius, centre, half = obj.radius, obj.centre, obj.half_length
+        (r0, r1, r2), (t0, t1, t2) = frame
+        local = [  # Rᵀ (p − t): the columns of R dotted with p − t
+            (
+                r0[0] * (x - t0) + r1[0] * (y - t1) + r2[0] * (z - t2),
+                r0[1] * (x - t0) + r1[1] * (y - t1) + r2[1] * (z - t2),
+                r0[2] * (x - t0) + r1[2] * (y - t1) + r2[2] * (z - t2),
+            )
+            for x, y, z in nodes
+        ]
+        out = list(keys)
+        need = self._need_rows[mode][f]
+        for k, key in enumerate(keys):
+            if key > spent:
+                continue
+            a, wa, b, wb = self._between[k]
+            (ax, ay, az), (bx, by, bz) = local[a], local[b]
+            x, y, z = wa * ax + wb * bx, wa * ay + wb * by, wa * az + wb * bz
+            radial = math.hypot(x, z) - radius
+            axial = abs(y - centre) - half
+            inside = min(max(radial, axial), 0.0)
+            outside = math.hypot(max(radial, 0.0), max(axial, 0.0))
+            margin = outside + inside - need[k]
+            if margin < 0.0:
+                return None
+            out[k] = margin + spent
+        return out
 
     def _moved(self, rows: list[list[float]], ref: list[list[float]]) -> list[float]:
         """How far (m) each finger's link points may have moved from joints ``ref`` to

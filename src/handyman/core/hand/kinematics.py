@@ -244,6 +244,7 @@ class FingerKinematics:
         self._upper = self.upper.tolist()
         self._base = self.base_pos.tolist()
         self._to_base = self._rot_t.tolist()
+        self._from_base = self.base_rot.tolist()
 
     def clip(self, q: Array) -> Array:
         """``q`` clipped to the joint limits."""
@@ -307,6 +308,35 @@ class FingerKinematics:
     def skeleton(self, q: Array) -> Array:
         """Joint centres and fingertip site ``(..., n, 4, 3)``: [MCP, PIP, DIP, tip], palm frame."""
         return self._points(q, _SKELETON)
+
+    def skeleton_rows(self, q: list[list[float]], fingers: list[int]) -> list[list[list[float]]]:
+        """:meth:`skeleton` on plain floats for the ``fingers`` only: per finger its [MCP,
+        PIP, DIP, tip] (lists of 3, palm frame) at ``q`` (n lists of 3), for a caller on
+        the tick that needs a few fingers' joints, where numpy's per-call overhead would be
+        most of the cost."""
+        out = []
+        for f in fingers:
+            a, b, c = q[f]
+            l1, l2, l3 = self._links[f]
+            ca, sa = math.cos(a), math.sin(a)
+            # The reach u and height w of each joint in the flexion plane, as in _chain.
+            u1, w1 = l1 * math.cos(b), l1 * math.sin(b)
+            b1, b2 = b + c, b + 2.0 * c
+            u2, w2 = u1 + l2 * math.cos(b1), w1 + l2 * math.sin(b1)
+            u3, w3 = u2 + l3 * math.cos(b2), w2 + l3 * math.sin(b2)
+            (r0, r1, r2), (x0, y0, z0) = self._from_base[f], self._base[f]
+            nodes = [[x0, y0, z0]]
+            for u, w in ((u1, w1), (u2, w2), (u3, w3)):
+                x, y, z = (u, -w * sa, w * ca) if self._rolls[f] else (u * ca, u * sa, w)
+                nodes.append(
+                    [
+                        r0[0] * x + r0[1] * y + r0[2] * z + x0,
+                        r1[0] * x + r1[1] * y + r1[2] * z + y0,
+                        r2[0] * x + r2[1] * y + r2[2] * z + z0,
+                    ]
+                )
+            out.append(nodes)
+        return out
 
     def link_points(self, q: Array) -> Array:
         """Points along each finger's links ``(..., n, K, 3)`` (palm frame), in the order
