@@ -210,9 +210,10 @@ def test_grasp_postures_are_clear_and_unused_fingers_stay_open():
     scale=st.sampled_from([1e-4, 1e-3, 1e-2]),
 )
 def test_the_incremental_collision_check_agrees_with_the_full_one(mode, hand, seed, scale):
-    """``_clear`` answers from motion bounds on the last full check whenever it can; its
-    answer is that of the full computation, along random walks of the joints and the rod
-    from the grasp, small steps (the bounds hold) to large ones (the rules break)."""
+    """``_clear`` answers from its rules' budget (motion bounds since each rule was last
+    computed) whenever it can; its answer is that of the full computation, along random
+    walks of the joints and the rod from the grasp, small steps (the bounds hold) to large
+    ones (the rules break)."""
     spec = load_hand(hand)
     ctl, oracle = HandController(hand=spec), HandController(hand=spec)
     rng = np.random.default_rng(seed)
