@@ -199,8 +199,11 @@ def test_slave_restarted_mid_session_resyncs(tmp_path, auth):
         slave_args = (*key_args, "--auth-state", str(tmp_path / "replay"))
     first = SlaveProcess(tmp_path / "s1.jsonl", *slave_args)
     second = None
+    # At twice the glove's rate the manipulation lasts a few seconds of wall time, so the
+    # restarted slave's start-up (its imports: seconds on a loaded 2-core machine) ends
+    # within it; at 8 times it did not always.
     master = master_process(
-        first.address, "--speed", "8", "--tail", str(TAIL), "--log", str(tmp_path / "m.jsonl"),
+        first.address, "--speed", "2", "--tail", str(TAIL), "--log", str(tmp_path / "m.jsonl"),
         *key_args,
     )  # fmt: skip
 
