@@ -55,12 +55,10 @@ def session(
     from handyman.edges.mujoco.sim import SimRobot
 
     mode = Mode(mode_name)
-    grasp, manipulation = {
-        Mode.TWO: (MasterState.GRASP2, MasterState.MANIPULATION2),
-        Mode.THREE: (MasterState.GRASP3, MasterState.MANIPULATION3),
-        Mode.FIVE: (MasterState.GRASP5, MasterState.MANIPULATION5),
-        Mode.PISTOL: (MasterState.GRASP_PISTOL, MasterState.MANIPULATION_PISTOL),
-    }[mode]
+    grasp, manipulation = (
+        next(s for s in MasterState if s.mode is mode and s.kind == kind)
+        for kind in ("grasp", "manipulation")
+    )
     words = [encode(StateWord(MasterStatus(grasp)))] * 135
     for dof in MODE_DOFS[mode]:
         state = StateWord(MasterStatus(manipulation, dof))

@@ -371,7 +371,7 @@ class SimRobot(Closing):
                 assert obj.carrier_per_object is not None
                 rot, pos = compose(obj.carrier_per_object, cmd.object_target.rows())
                 self.data.mocap_pos[obj.mocap] = pos
-                self._mj.mju_mat2Quat(self.data.mocap_quat[obj.mocap], np.array(rot).ravel())
+                self.data.mocap_quat[obj.mocap] = _matrix_quat(self._mj, np.array(rot))
                 obj.carried = cmd.object_target
 
     def _attach(self, obj: _Object) -> None:
